@@ -1,0 +1,561 @@
+//! Every payload exchanged between Rolland processes, with its service name (DESIGN.md §3).
+//!
+//! Payloads are `#[repr(C)]`, fixed-size, plain numbers only (no heap, no pointers, no `Drop`)
+//! so iceoryx2 can hand them between processes without copying. Each type carries an explicit
+//! iceoryx2 type name that includes [`SCHEMA_VERSION`]: two processes built from different
+//! schema versions refuse to connect instead of misreading each other's bytes.
+//!
+//! All payloads are valid when zero-filled ([`Zeroable`]), which lets large ones (the grids) be
+//! written in place into a loaned sample instead of being built on the stack.
+
+use core::marker::PhantomData;
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Bumped whenever any payload's layout changes; part of every iceoryx2 type name.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// Beams of one laser scan: Siemens LS4, 190° at 0.36° (thesis A.1 §3).
+pub const MAX_BEAMS: usize = 528;
+/// Evidence/distance grid side in cells: 300 × 300 cells of 2.5 cm = 7.5 m × 7.5 m (A.1 §4).
+pub const GRID_SIDE: usize = 300;
+pub const GRID_CELLS: usize = GRID_SIDE * GRID_SIDE;
+pub const GRID_RESOLUTION_M: f32 = 0.025;
+/// Poses of one trajectory.
+pub const MAX_TRAJECTORY_POINTS: usize = 256;
+pub const MAX_GRAPH_NODES: usize = 256;
+pub const MAX_GRAPH_EDGES: usize = 512;
+pub const MAX_ROUTES: usize = 16;
+/// Processes a supervisor can watch.
+pub const MAX_PROCESSES: usize = 16;
+/// Bytes of a fixed-size name (process names, route names).
+pub const NAME_LEN: usize = 24;
+
+/// Marker for payloads whose all-zero bit pattern is a valid value.
+///
+/// # Safety
+/// Implement only for `#[repr(C)]` types made of integers, floats and arrays of them.
+pub unsafe trait Zeroable: Sized {
+    fn zeroed() -> Self {
+        // SAFETY: guaranteed by the implementor.
+        unsafe { core::mem::zeroed() }
+    }
+}
+
+/// Common header of every payload.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.Header")]
+pub struct Header {
+    /// Per-publisher counter, starting at 1 (0 = never published).
+    pub seq: u64,
+    /// CLOCK_MONOTONIC time the data refers to (acquisition time for sensors).
+    pub stamp_ns: u64,
+    /// Oldest sensor stamp among the fresh inputs that produced this message; for sensor data
+    /// it equals `stamp_ns`. Lets the latency tools measure sensor-to-motor latency.
+    pub origin_ns: u64,
+}
+
+/// Access to the header every payload starts with.
+pub trait Message: Zeroable + ZeroCopySend + core::fmt::Debug + 'static {
+    fn header(&self) -> &Header;
+    fn header_mut(&mut self) -> &mut Header;
+}
+
+macro_rules! message {
+    ($($t:ty),* $(,)?) => {$(
+        unsafe impl Zeroable for $t {}
+        impl Message for $t {
+            fn header(&self) -> &Header { &self.header }
+            fn header_mut(&mut self) -> &mut Header { &mut self.header }
+        }
+    )*};
+}
+
+/// A planar pose in metres and radians.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.Pose2")]
+pub struct Pose2 {
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+}
+
+impl Pose2 {
+    pub const fn new(x: f64, y: f64, theta: f64) -> Self {
+        Self { x, y, theta }
+    }
+    pub fn is_finite(&self) -> bool {
+        self.x.is_finite() && self.y.is_finite() && self.theta.is_finite()
+    }
+}
+
+/// A fixed-size, NUL-padded UTF-8 name.
+#[derive(Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.Name")]
+pub struct Name {
+    pub bytes: [u8; NAME_LEN],
+}
+
+impl Name {
+    /// Truncates at a character boundary to fit.
+    pub fn new(s: &str) -> Self {
+        let mut bytes = [0u8; NAME_LEN];
+        let mut end = s.len().min(NAME_LEN);
+        while !s.is_char_boundary(end) {
+            end -= 1;
+        }
+        bytes[..end].copy_from_slice(&s.as_bytes()[..end]);
+        Self { bytes }
+    }
+    pub fn as_str(&self) -> &str {
+        let end = self.bytes.iter().position(|&b| b == 0).unwrap_or(NAME_LEN);
+        core::str::from_utf8(&self.bytes[..end]).unwrap_or("?")
+    }
+}
+
+impl Default for Name {
+    fn default() -> Self {
+        Self { bytes: [0; NAME_LEN] }
+    }
+}
+
+impl core::fmt::Debug for Name {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "{:?}", self.as_str())
+    }
+}
+
+/// Which scanner a scan comes from.
+pub const SCANNER_FRONT: u32 = 0;
+pub const SCANNER_REAR: u32 = 1;
+
+/// One laser scan (`laser/front`, `laser/rear`); ranges in the scanner's frame, beam `i` at
+/// `angle_min + i * angle_increment`. A beam with no echo reads `range_max`.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.LaserScan")]
+pub struct LaserScan {
+    pub header: Header,
+    pub scanner: u32,
+    pub beam_count: u32,
+    pub angle_min: f32,
+    pub angle_increment: f32,
+    pub range_max: f32,
+    pub _pad: u32,
+    pub ranges: [f32; MAX_BEAMS],
+}
+
+/// Wheel odometry (`odom`): pose in the `odom` frame, measured speeds.
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.Odometry")]
+pub struct Odometry {
+    pub header: Header,
+    pub pose: Pose2,
+    pub v: f64,
+    pub omega: f64,
+    /// Bit set of `BASE_*` flags.
+    pub flags: u32,
+    pub _pad: u32,
+}
+
+/// The base is braking on its own (stale `cmd/safe` or supervisor stop).
+pub const BASE_WATCHDOG_BRAKING: u32 = 1 << 0;
+pub const BASE_SUPERVISOR_STOP: u32 = 1 << 1;
+
+/// Head orientation tracker reading (`imu/head`), Euler angles in radians.
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.HeadOrientation")]
+pub struct HeadOrientation {
+    pub header: Header,
+    pub roll: f64,
+    pub pitch: f64,
+    pub yaw: f64,
+}
+
+/// A velocity command (`cmd/user`, `cmd/desired`, `cmd/safe`).
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.VelocityCommand")]
+pub struct VelocityCommand {
+    pub header: Header,
+    /// Translational speed of `base_link`, m/s.
+    pub v: f64,
+    /// Rotational speed, rad/s, counter-clockwise positive.
+    pub omega: f64,
+    /// For `cmd/safe`: the `LIMIT_*` bits of what safety changed; 0 elsewhere.
+    pub limited_by: u32,
+    pub _pad: u32,
+}
+
+/// Why safety changed a command (bits of `limited_by`).
+pub const LIMIT_SPEED: u32 = 1 << 0;
+pub const LIMIT_ACCELERATION: u32 = 1 << 1;
+pub const LIMIT_STALE_INPUT: u32 = 1 << 2;
+pub const LIMIT_NOT_FINITE: u32 = 1 << 3;
+pub const LIMIT_OBSTACLE: u32 = 1 << 4;
+pub const LIMIT_SUPERVISOR_STOP: u32 = 1 << 5;
+
+/// The evidence grid (`grid/evidence`): 300 × 300 cells, one byte of occupancy evidence each,
+/// occupied above 127. Cell `(col, row)` covers
+/// `[origin_x + col·res, origin_x + (col+1)·res) × [origin_y + row·res, …)` in the odom frame.
+#[derive(Debug, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.EvidenceGrid")]
+pub struct EvidenceGrid {
+    pub header: Header,
+    pub origin_x: f64,
+    pub origin_y: f64,
+    pub resolution: f32,
+    pub side: u32,
+    pub cells: [u8; GRID_CELLS],
+}
+
+/// The distance grid (`grid/distance`): distance to the nearest occupied cell in millimetres,
+/// same geometry as the evidence grid it was computed from.
+#[derive(Debug, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.DistanceGrid")]
+pub struct DistanceGrid {
+    pub header: Header,
+    pub origin_x: f64,
+    pub origin_y: f64,
+    pub resolution: f32,
+    pub side: u32,
+    pub cells_mm: [u16; GRID_CELLS],
+}
+
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.GraphNode")]
+pub struct GraphNode {
+    pub x: f32,
+    pub y: f32,
+    /// Distance to the nearest obstacle, m.
+    pub clearance: f32,
+    pub degree: u32,
+}
+
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.GraphEdge")]
+pub struct GraphEdge {
+    pub from: u16,
+    pub to: u16,
+    pub length: f32,
+    /// Narrowest clearance along the edge, m.
+    pub min_clearance: f32,
+}
+
+/// The Voronoi route graph (`graph/voronoi`).
+#[derive(Debug, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.VoronoiGraph")]
+pub struct VoronoiGraph {
+    pub header: Header,
+    pub node_count: u32,
+    pub edge_count: u32,
+    pub nodes: [GraphNode; MAX_GRAPH_NODES],
+    pub edges: [GraphEdge; MAX_GRAPH_EDGES],
+}
+
+/// A navigation target (`nav/goal`): reach `pose` (position and heading).
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.NavGoal")]
+pub struct NavGoal {
+    pub header: Header,
+    pub pose: Pose2,
+    pub goal_id: u32,
+    /// 1 = drive to `pose`, 0 = cancel.
+    pub active: u32,
+}
+
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.TrajectoryPoint")]
+pub struct TrajectoryPoint {
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+    pub v: f64,
+    pub omega: f64,
+}
+
+/// A timed path (`nav/trajectory`): poses with speeds.
+#[derive(Debug, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.Trajectory")]
+pub struct Trajectory {
+    pub header: Header,
+    pub goal_id: u32,
+    pub count: u32,
+    pub points: [TrajectoryPoint; MAX_TRAJECTORY_POINTS],
+}
+
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.RouteOption")]
+pub struct RouteOption {
+    /// ICAO word: Alfa, Bravo, …
+    pub name: Name,
+    pub target: Pose2,
+    pub length: f64,
+}
+
+/// The routes the chair currently offers (`hmi/routes`).
+#[derive(Debug, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.RouteSet")]
+pub struct RouteSet {
+    pub header: Header,
+    pub count: u32,
+    pub _pad: u32,
+    pub routes: [RouteOption; MAX_ROUTES],
+}
+
+/// What safety did with one command (`safety/check`).
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.SafetyCheck")]
+pub struct SafetyCheck {
+    pub header: Header,
+    pub requested_v: f64,
+    pub requested_omega: f64,
+    pub permitted_v: f64,
+    pub permitted_omega: f64,
+    pub limited_by: u32,
+    pub _pad: u32,
+}
+
+/// Ground truth of the simulated world (`sim/truth`), for reports and tests only: no process
+/// of the navigation chain may read it.
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.SimTruth")]
+pub struct SimTruth {
+    pub header: Header,
+    pub pose: Pose2,
+    pub v: f64,
+    pub omega: f64,
+    /// Distance travelled by `base_link`, m.
+    pub distance_m: f64,
+    /// Smallest distance between footprint and world seen so far, m.
+    pub min_clearance_m: f64,
+    /// Clearance now, m.
+    pub clearance_m: f64,
+    /// Number of collision events (footprint entering the world's obstacles).
+    pub collisions: u32,
+    pub in_collision: u32,
+}
+
+/// Process states in heartbeats and supervisor state.
+pub const PROC_DOWN: u32 = 0;
+pub const PROC_STARTING: u32 = 1;
+pub const PROC_UP: u32 = 2;
+pub const PROC_STALLED: u32 = 3;
+/// Non-critical process that exhausted its restarts.
+pub const PROC_FAILED: u32 = 4;
+
+/// Real-time settings the process asked for and got (bits of `Heartbeat::rt_refused`).
+pub const RT_POLICY: u32 = 1 << 0;
+pub const RT_AFFINITY: u32 = 1 << 1;
+pub const RT_MEMLOCK: u32 = 1 << 2;
+pub const RT_TIMER_SLACK: u32 = 1 << 3;
+
+/// Per-process heartbeat (`<process>/heartbeat`), published every cycle.
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.Heartbeat")]
+pub struct Heartbeat {
+    pub header: Header,
+    pub process: Name,
+    pub pid: u32,
+    /// `RT_*` bits of settings the machine refused.
+    pub rt_refused: u32,
+    pub cycles: u64,
+    pub period_ns: u64,
+    pub deadline_ns: u64,
+    /// Execution time of the last step.
+    pub exec_ns: u64,
+    pub exec_max_ns: u64,
+    /// Start jitter of the last cycle: actual wake-up minus planned wake-up.
+    pub jitter_ns: u64,
+    pub jitter_max_ns: u64,
+    pub overruns: u64,
+    pub consecutive_overruns: u32,
+    /// Step errors (bad input handled without panicking).
+    pub step_errors: u32,
+}
+
+/// Why the supervisor stopped the chair.
+pub const CAUSE_NONE: u32 = 0;
+pub const CAUSE_DIED: u32 = 1;
+pub const CAUSE_STALLED: u32 = 2;
+pub const CAUSE_OVERRUN: u32 = 3;
+pub const CAUSE_NOT_STARTED: u32 = 4;
+pub const CAUSE_OPERATOR: u32 = 5;
+
+pub fn cause_name(cause: u32) -> &'static str {
+    match cause {
+        CAUSE_NONE => "none",
+        CAUSE_DIED => "died",
+        CAUSE_STALLED => "stalled",
+        CAUSE_OVERRUN => "deadline overrun",
+        CAUSE_NOT_STARTED => "not started",
+        CAUSE_OPERATOR => "operator",
+        _ => "unknown",
+    }
+}
+
+/// The safe-stop order (`supervisor/stop`), published every supervisor cycle. The base brakes
+/// while `stop != 0` and also when this message is stale: silence of the supervisor is a stop.
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.SupervisorStop")]
+pub struct SupervisorStop {
+    pub header: Header,
+    pub stop: u32,
+    pub cause: u32,
+    /// The process whose failure caused the stop.
+    pub process: Name,
+    /// When the cause was detected (CLOCK_MONOTONIC).
+    pub since_ns: u64,
+}
+
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.ProcessHealth")]
+pub struct ProcessHealth {
+    pub name: Name,
+    pub state: u32,
+    pub critical: u32,
+    pub pid: u32,
+    pub restarts: u32,
+    pub cycles: u64,
+    pub last_exec_ns: u64,
+    pub exec_max_ns: u64,
+    pub overruns: u64,
+    pub last_heartbeat_ns: u64,
+}
+
+/// Health of every process and the current stop (`supervisor/state`).
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.SupervisorState")]
+pub struct SupervisorState {
+    pub header: Header,
+    pub stop: SupervisorStop,
+    pub count: u32,
+    pub _pad: u32,
+    pub processes: [ProcessHealth; MAX_PROCESSES],
+}
+
+/// Operator request to clear a latched stop (`supervisor/clear`), sent by `rolland clear`.
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.ClearRequest")]
+pub struct ClearRequest {
+    pub header: Header,
+    pub requester_pid: u32,
+    pub _pad: u32,
+}
+
+message!(
+    LaserScan,
+    Odometry,
+    HeadOrientation,
+    VelocityCommand,
+    EvidenceGrid,
+    DistanceGrid,
+    VoronoiGraph,
+    NavGoal,
+    Trajectory,
+    RouteSet,
+    SafetyCheck,
+    SimTruth,
+    Heartbeat,
+    SupervisorStop,
+    SupervisorState,
+    ClearRequest,
+);
+
+/// A service name bound to its payload type, so a topic can only be opened with its own type.
+#[derive(Debug)]
+pub struct Topic<T> {
+    pub name: &'static str,
+    _payload: PhantomData<fn() -> T>,
+}
+
+impl<T> Clone for Topic<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<T> Copy for Topic<T> {}
+
+impl<T> Topic<T> {
+    pub const fn new(name: &'static str) -> Self {
+        Self { name, _payload: PhantomData }
+    }
+}
+
+/// The services of the process set (DESIGN.md §2).
+pub mod topics {
+    use super::*;
+    pub const LASER_FRONT: Topic<LaserScan> = Topic::new("laser/front");
+    pub const LASER_REAR: Topic<LaserScan> = Topic::new("laser/rear");
+    pub const ODOM: Topic<Odometry> = Topic::new("odom");
+    pub const IMU_HEAD: Topic<HeadOrientation> = Topic::new("imu/head");
+    pub const GRID_EVIDENCE: Topic<EvidenceGrid> = Topic::new("grid/evidence");
+    pub const GRID_DISTANCE: Topic<DistanceGrid> = Topic::new("grid/distance");
+    pub const GRAPH_VORONOI: Topic<VoronoiGraph> = Topic::new("graph/voronoi");
+    pub const CMD_USER: Topic<VelocityCommand> = Topic::new("cmd/user");
+    pub const CMD_DESIRED: Topic<VelocityCommand> = Topic::new("cmd/desired");
+    pub const CMD_SAFE: Topic<VelocityCommand> = Topic::new("cmd/safe");
+    pub const NAV_GOAL: Topic<NavGoal> = Topic::new("nav/goal");
+    pub const NAV_TRAJECTORY: Topic<Trajectory> = Topic::new("nav/trajectory");
+    pub const HMI_ROUTES: Topic<RouteSet> = Topic::new("hmi/routes");
+    pub const SAFETY_CHECK: Topic<SafetyCheck> = Topic::new("safety/check");
+    pub const SIM_TRUTH: Topic<SimTruth> = Topic::new("sim/truth");
+    pub const SUPERVISOR_STATE: Topic<SupervisorState> = Topic::new("supervisor/state");
+    pub const SUPERVISOR_STOP: Topic<SupervisorStop> = Topic::new("supervisor/stop");
+    pub const SUPERVISOR_CLEAR: Topic<ClearRequest> = Topic::new("supervisor/clear");
+
+    /// `<process>/heartbeat`: one service per process so a dead publisher's leftovers only
+    /// touch its own service.
+    pub fn heartbeat_service_name(process: &str) -> String {
+        format!("{process}/heartbeat")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_and_truncate_on_char_boundary() {
+        assert_eq!(Name::new("safety").as_str(), "safety");
+        let long = "ä".repeat(20); // 40 bytes
+        let n = Name::new(&long);
+        assert!(n.as_str().len() <= NAME_LEN);
+        assert!(n.as_str().chars().all(|c| c == 'ä'));
+    }
+
+    #[test]
+    fn grid_payloads_have_the_thesis_geometry() {
+        assert_eq!(GRID_CELLS, 90_000);
+        assert!(core::mem::size_of::<EvidenceGrid>() >= 90_000);
+        assert!(core::mem::size_of::<EvidenceGrid>() < 90_100);
+        assert_eq!(MAX_BEAMS, 528);
+    }
+
+    #[test]
+    fn type_names_carry_the_schema_version() {
+        let name = unsafe { <LaserScan as ZeroCopySend>::type_name() };
+        assert_eq!(name, format!("rolland.v{SCHEMA_VERSION}.LaserScan"));
+    }
+}

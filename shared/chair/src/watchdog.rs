@@ -1,0 +1,140 @@
+//! The base's own stop rule: it trusts no one to tell it to stop.
+
+use crate::{ramp_towards, ChairConfig};
+
+/// What the base drives after applying its watchdog.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BaseCommand {
+    pub v: f64,
+    pub omega: f64,
+    /// Braking because `cmd/safe` is stale or missing.
+    pub watchdog_braking: bool,
+    /// Braking because the supervisor ordered a stop or went silent.
+    pub supervisor_stop: bool,
+}
+
+/// The rule the simulator and the real `base` driver share: `cmd/safe` older than
+/// `cmd_timeout`, a `supervisor/stop` that is set, or no fresh `supervisor/stop` at all →
+/// brake at the deceleration limit. Otherwise follow `cmd/safe` within the acceleration limits.
+#[derive(Debug, Clone)]
+pub struct BaseWatchdog {
+    cmd_timeout_ns: u64,
+    stop_timeout_ns: u64,
+    accel_max: f64,
+    decel_max: f64,
+    alpha_max: f64,
+    v_max: f64,
+    v_reverse_max: f64,
+    omega_max: f64,
+}
+
+impl BaseWatchdog {
+    pub fn new(chair: &ChairConfig) -> Self {
+        Self {
+            cmd_timeout_ns: (chair.base.cmd_timeout_ms * 1e6) as u64,
+            stop_timeout_ns: (chair.base.stop_timeout_ms * 1e6) as u64,
+            accel_max: chair.limits.accel_max,
+            decel_max: chair.limits.decel_max,
+            alpha_max: chair.limits.alpha_max,
+            v_max: chair.limits.v_max,
+            v_reverse_max: chair.limits.v_reverse_max,
+            omega_max: chair.limits.omega_max,
+        }
+    }
+
+    /// `cmd_safe`: `(stamp_ns, v, ω)` of the newest `cmd/safe`; `stop`: `(stamp_ns, stop set)`
+    /// of the newest `supervisor/stop`; `(v, ω)`: what the wheels do now; `dt`: control period.
+    pub fn command(
+        &self,
+        now_ns: u64,
+        cmd_safe: Option<(u64, f64, f64)>,
+        stop: Option<(u64, bool)>,
+        v: f64,
+        omega: f64,
+        dt: f64,
+    ) -> BaseCommand {
+        let fresh = |stamp: u64, timeout: u64| now_ns.saturating_sub(stamp) <= timeout;
+        let supervisor_stop = match stop {
+            Some((stamp, set)) => set || !fresh(stamp, self.stop_timeout_ns),
+            None => true,
+        };
+        let target = match cmd_safe {
+            Some((stamp, tv, tw)) if fresh(stamp, self.cmd_timeout_ns) && tv.is_finite() && tw.is_finite() => {
+                Some((tv.clamp(-self.v_reverse_max, self.v_max), tw.clamp(-self.omega_max, self.omega_max)))
+            }
+            _ => None,
+        };
+        let watchdog_braking = target.is_none();
+        if watchdog_braking || supervisor_stop {
+            return BaseCommand {
+                v: ramp_towards(v, 0.0, self.decel_max * dt),
+                omega: ramp_towards(omega, 0.0, self.alpha_max * dt),
+                watchdog_braking,
+                supervisor_stop,
+            };
+        }
+        let (tv, tw) = target.unwrap_or((0.0, 0.0));
+        // Slowing down may use the braking deceleration; speeding up the acceleration limit.
+        let dv_max = if tv.abs() < v.abs() || tv * v < 0.0 { self.decel_max } else { self.accel_max };
+        BaseCommand {
+            v: ramp_towards(v, tv, dv_max * dt),
+            omega: ramp_towards(omega, tw, self.alpha_max * dt),
+            watchdog_braking: false,
+            supervisor_stop: false,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MS: u64 = 1_000_000;
+
+    fn wd() -> BaseWatchdog {
+        BaseWatchdog::new(&ChairConfig::rolland3())
+    }
+
+    #[test]
+    fn follows_a_fresh_command_within_the_acceleration_limit() {
+        let c = wd().command(1000 * MS, Some((995 * MS, 1.0, 0.0)), Some((995 * MS, false)), 0.0, 0.0, 0.01);
+        assert!(!c.watchdog_braking && !c.supervisor_stop);
+        assert!(c.v > 0.0 && c.v <= ChairConfig::rolland3().limits.accel_max * 0.01 + 1e-12);
+    }
+
+    #[test]
+    fn brakes_when_cmd_safe_is_stale() {
+        let c = wd().command(1000 * MS, Some((850 * MS, 1.0, 0.0)), Some((995 * MS, false)), 1.0, 0.0, 0.01);
+        assert!(c.watchdog_braking);
+        assert!(c.v < 1.0);
+        // Negative control: the same command 5 ms old is followed.
+        let c = wd().command(1000 * MS, Some((995 * MS, 1.0, 0.0)), Some((995 * MS, false)), 1.0, 0.0, 0.01);
+        assert!(!c.watchdog_braking && c.v == 1.0);
+    }
+
+    #[test]
+    fn brakes_on_supervisor_stop_or_its_silence_or_not_finite_commands() {
+        let w = wd();
+        let c = w.command(1000 * MS, Some((995 * MS, 1.0, 0.0)), Some((995 * MS, true)), 1.0, 0.0, 0.01);
+        assert!(c.supervisor_stop && c.v < 1.0);
+        let c = w.command(1000 * MS, Some((995 * MS, 1.0, 0.0)), Some((500 * MS, false)), 1.0, 0.0, 0.01);
+        assert!(c.supervisor_stop && c.v < 1.0);
+        let c = w.command(1000 * MS, Some((995 * MS, 1.0, 0.0)), None, 1.0, 0.0, 0.01);
+        assert!(c.supervisor_stop);
+        let c = w.command(1000 * MS, Some((995 * MS, f64::NAN, 0.0)), Some((995 * MS, false)), 1.0, 0.0, 0.01);
+        assert!(c.watchdog_braking && c.v < 1.0);
+    }
+
+    #[test]
+    fn braking_comes_to_rest_at_the_deceleration_limit() {
+        let w = wd();
+        let (mut v, mut t) = (1.0, 0.0);
+        while v > 0.0 {
+            v = w.command(0, None, None, v, 0.0, 0.01).v;
+            t += 0.01;
+            assert!(t < 10.0);
+        }
+        let decel = ChairConfig::rolland3().limits.decel_max;
+        assert!((t - 1.0 / decel).abs() < 0.02, "{t}");
+    }
+}
