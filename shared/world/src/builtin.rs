@@ -1,0 +1,135 @@
+//! Built-in worlds, so the demo runs with no files.
+
+use crate::OccupancyMap;
+
+pub const BUILTIN_WORLDS: &[&str] = &["office", "narrow_door", "narrow_door_2", "narrow_door_3", "narrow_door_4"];
+
+const RES: f64 = 0.025;
+const WALL: f64 = 0.10;
+
+/// A built-in world by name, or `None`.
+pub fn builtin_world(name: &str) -> Option<OccupancyMap> {
+    match name {
+        "office" => Some(office()),
+        // Thesis Table 4.1, runs 1–4: (door width env_2, corridor width env_3).
+        "narrow_door" => Some(narrow_door(1.0, 1.5)),
+        "narrow_door_2" => Some(narrow_door(1.5, 1.5)),
+        "narrow_door_3" => Some(narrow_door(1.0, 2.3)),
+        "narrow_door_4" => Some(narrow_door(1.5, 2.3)),
+        _ => None,
+    }
+}
+
+/// An office floor, 24 m × 12 m: a 2 m corridor along x at y ∈ [5, 7], four rooms to the
+/// north and three to the south, doors 0.80–1.00 m wide, desks, cabinets and a column.
+fn office() -> OccupancyMap {
+    let (w, h) = (24.0, 12.0);
+    let mut m = OccupancyMap::new((w / RES) as usize, (h / RES) as usize, RES, 0.0, 0.0);
+    // Outer walls.
+    m.fill_rect(0.0, 0.0, w, WALL);
+    m.fill_rect(0.0, h - WALL, w, h);
+    m.fill_rect(0.0, 0.0, WALL, h);
+    m.fill_rect(w - WALL, 0.0, w, h);
+    // Corridor walls.
+    m.fill_rect(0.0, 5.0 - WALL, w, 5.0);
+    m.fill_rect(0.0, 7.0, w, 7.0 + WALL);
+    // North rooms: x ∈ [0,6), [6,12), [12,18), [18,24); doors in the corridor wall.
+    for (i, door_w) in [0.80, 0.90, 1.00, 0.85].iter().enumerate() {
+        let x0 = 6.0 * i as f64;
+        if i > 0 {
+            m.fill_rect(x0 - WALL / 2.0, 7.0, x0 + WALL / 2.0, h);
+        }
+        let dx = x0 + 2.5;
+        m.clear_rect(dx, 7.0, dx + door_w, 7.0 + WALL);
+        // A desk against the far wall and a cabinet.
+        m.fill_rect(x0 + 1.0, 10.9, x0 + 2.6, 11.9);
+        m.fill_rect(x0 + 4.6, 8.0, x0 + 5.4, 8.5);
+    }
+    // South rooms: x ∈ [0,8), [8,16), [16,24).
+    for (i, door_w) in [1.00, 0.80, 0.90].iter().enumerate() {
+        let x0 = 8.0 * i as f64;
+        if i > 0 {
+            m.fill_rect(x0 - WALL / 2.0, 0.0, x0 + WALL / 2.0, 5.0);
+        }
+        let dx = x0 + 3.5;
+        m.clear_rect(dx, 5.0 - WALL, dx + door_w, 5.0);
+        // A meeting table in the middle of the room.
+        m.fill_rect(x0 + 2.5, 1.5, x0 + 5.0, 2.5);
+    }
+    // A column in the corridor's end bay and a bench against the north wall.
+    m.fill_rect(21.8, 5.0, 22.2, 5.3);
+    m.fill_rect(14.0, 6.65, 15.5, 7.0);
+    m.finish()
+}
+
+/// Thesis Fig. 4.1: a corridor of width `corridor` along x (y ∈ [0, corridor]), start at
+/// (0, 0.75, 0); a door of width `door` in the corridor's south wall starting 2 m ahead of the
+/// start; a room behind it holding the goal (2.5 or 2.75, −1.0, −90°).
+fn narrow_door(door: f64, corridor: f64) -> OccupancyMap {
+    let (x_min, y_min) = (-2.0, -3.5);
+    let (w, h) = (9.0, corridor + 4.5);
+    let mut m = OccupancyMap::new((w / RES) as usize, (h / RES) as usize, RES, x_min, y_min);
+    let (x_max, y_max) = (x_min + w, y_min + h);
+    m.fill_rect(x_min, y_min, x_max, y_min + WALL);
+    m.fill_rect(x_min, y_max - WALL, x_max, y_max);
+    m.fill_rect(x_min, y_min, x_min + WALL, y_max);
+    m.fill_rect(x_max - WALL, y_min, x_max, y_max);
+    // The corridor's north wall and the south wall with the door.
+    m.fill_rect(x_min, corridor, x_max, corridor + WALL);
+    m.fill_rect(x_min, -WALL, x_max, 0.0);
+    m.clear_rect(2.0, -WALL, 2.0 + door, 0.0);
+    m.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Footprint;
+
+    fn chair() -> Footprint {
+        Footprint::new(&rolland_chair::ChairConfig::rolland3().geometry.footprint, 0.0125)
+    }
+
+    #[test]
+    fn office_corridor_is_free_and_doors_are_80_to_100_cm() {
+        let m = office();
+        let fp = chair();
+        for x in [1.5, 6.0, 12.0, 18.0, 20.5] {
+            assert!(!m.footprint_collides(&fp, x, 6.0, 0.0), "corridor blocked at x={x}");
+        }
+        // Measure every door opening in the corridor walls by scanning along them.
+        for wall_y in [7.0 + WALL / 2.0, 5.0 - WALL / 2.0] {
+            let mut widths = vec![];
+            let mut run = 0usize;
+            let mut x = 0.0125;
+            while x < 24.0 {
+                if m.is_occupied(x, wall_y) {
+                    if run > 0 {
+                        widths.push(run as f64 * RES);
+                    }
+                    run = 0;
+                } else {
+                    run += 1;
+                }
+                x += RES;
+            }
+            assert!(!widths.is_empty());
+            for w in widths {
+                assert!((0.79..=1.01).contains(&w), "door {w} m");
+            }
+        }
+    }
+
+    #[test]
+    fn narrow_door_scene_has_the_thesis_start_and_goal_free() {
+        let fp = chair();
+        for name in &BUILTIN_WORLDS[1..] {
+            let m = builtin_world(name).unwrap();
+            assert!(!m.footprint_collides(&fp, 0.0, 0.75, 0.0), "{name}: start");
+            assert!(!m.footprint_collides(&fp, 2.5, -1.0, -std::f64::consts::FRAC_PI_2), "{name}: goal");
+            // The door is there: straight below the start is wall.
+            assert!(m.is_occupied(0.0, -0.05));
+            assert!(!m.is_occupied(2.4, -0.05));
+        }
+    }
+}

@@ -1,0 +1,314 @@
+use rolland_chair::normalize_angle;
+
+/// A static occupancy map of the world, row 0 at `origin_y`, column 0 at `origin_x`.
+#[derive(Debug, Clone)]
+pub struct OccupancyMap {
+    pub width: usize,
+    pub height: usize,
+    pub resolution: f64,
+    pub origin_x: f64,
+    pub origin_y: f64,
+    occupied: Vec<bool>,
+    /// Euclidean distance from each cell centre to the nearest occupied cell centre, m.
+    distance: Vec<f32>,
+}
+
+impl OccupancyMap {
+    /// A map with every cell free; call [`OccupancyMap::finish`] after drawing into it.
+    pub fn new(width: usize, height: usize, resolution: f64, origin_x: f64, origin_y: f64) -> Self {
+        Self {
+            width,
+            height,
+            resolution,
+            origin_x,
+            origin_y,
+            occupied: vec![false; width * height],
+            distance: Vec::new(),
+        }
+    }
+
+    pub fn set_occupied(&mut self, col: usize, row: usize, occ: bool) {
+        if col < self.width && row < self.height {
+            self.occupied[row * self.width + col] = occ;
+        }
+    }
+
+    /// Marks the axis-aligned rectangle `[x0, x1] × [y0, y1]` (m) occupied.
+    pub fn fill_rect(&mut self, x0: f64, y0: f64, x1: f64, y1: f64) {
+        let (c0, r0) = self.cell_of(x0.min(x1), y0.min(y1));
+        let (c1, r1) = self.cell_of(x0.max(x1) - 1e-9, y0.max(y1) - 1e-9);
+        for r in r0.max(0)..=r1.min(self.height as i64 - 1) {
+            for c in c0.max(0)..=c1.min(self.width as i64 - 1) {
+                self.occupied[r as usize * self.width + c as usize] = true;
+            }
+        }
+    }
+
+    /// Marks the rectangle free again (doors cut into walls).
+    pub fn clear_rect(&mut self, x0: f64, y0: f64, x1: f64, y1: f64) {
+        let (c0, r0) = self.cell_of(x0.min(x1), y0.min(y1));
+        let (c1, r1) = self.cell_of(x0.max(x1) - 1e-9, y0.max(y1) - 1e-9);
+        for r in r0.max(0)..=r1.min(self.height as i64 - 1) {
+            for c in c0.max(0)..=c1.min(self.width as i64 - 1) {
+                self.occupied[r as usize * self.width + c as usize] = false;
+            }
+        }
+    }
+
+    /// Computes the distance transform; call once after the map is drawn.
+    pub fn finish(mut self) -> Self {
+        self.distance = distance_transform(&self.occupied, self.width, self.height, self.resolution);
+        self
+    }
+
+    pub fn cell_of(&self, x: f64, y: f64) -> (i64, i64) {
+        (
+            ((x - self.origin_x) / self.resolution).floor() as i64,
+            ((y - self.origin_y) / self.resolution).floor() as i64,
+        )
+    }
+
+    /// Outside the map counts as occupied: the simulated chair cannot leave its world.
+    pub fn is_occupied_cell(&self, col: i64, row: i64) -> bool {
+        if col < 0 || row < 0 || col >= self.width as i64 || row >= self.height as i64 {
+            return true;
+        }
+        self.occupied[row as usize * self.width + col as usize]
+    }
+
+    pub fn is_occupied(&self, x: f64, y: f64) -> bool {
+        let (c, r) = self.cell_of(x, y);
+        self.is_occupied_cell(c, r)
+    }
+
+    /// Distance from `(x, y)` to the nearest obstacle, m (0 inside or outside the map).
+    pub fn distance_at(&self, x: f64, y: f64) -> f64 {
+        let (c, r) = self.cell_of(x, y);
+        if c < 0 || r < 0 || c >= self.width as i64 || r >= self.height as i64 {
+            return 0.0;
+        }
+        self.distance.get(r as usize * self.width + c as usize).copied().unwrap_or(0.0) as f64
+    }
+
+    pub fn occupied_cells(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.occupied
+            .iter()
+            .enumerate()
+            .filter(|(_, &o)| o)
+            .map(|(i, _)| (i % self.width, i / self.width))
+    }
+
+    /// Range along a ray from `(x, y)` at `angle` to the first occupied cell, up to `max`
+    /// (grid traversal after Amanatides & Woo: every cell the ray crosses is visited once).
+    pub fn cast_ray(&self, x: f64, y: f64, angle: f64, max: f64) -> f64 {
+        let (dx, dy) = (angle.cos(), angle.sin());
+        let res = self.resolution;
+        let gx = (x - self.origin_x) / res;
+        let gy = (y - self.origin_y) / res;
+        let (mut c, mut r) = (gx.floor() as i64, gy.floor() as i64);
+        if self.is_occupied_cell(c, r) {
+            return 0.0;
+        }
+        let step_c: i64 = if dx > 0.0 { 1 } else { -1 };
+        let step_r: i64 = if dy > 0.0 { 1 } else { -1 };
+        let t_delta_c = if dx != 0.0 { (1.0 / dx).abs() } else { f64::INFINITY };
+        let t_delta_r = if dy != 0.0 { (1.0 / dy).abs() } else { f64::INFINITY };
+        let mut t_max_c = if dx > 0.0 {
+            (c as f64 + 1.0 - gx) * t_delta_c
+        } else if dx < 0.0 {
+            (gx - c as f64) * t_delta_c
+        } else {
+            f64::INFINITY
+        };
+        let mut t_max_r = if dy > 0.0 {
+            (r as f64 + 1.0 - gy) * t_delta_r
+        } else if dy < 0.0 {
+            (gy - r as f64) * t_delta_r
+        } else {
+            f64::INFINITY
+        };
+        let max_cells = max / res;
+        loop {
+            let t = if t_max_c < t_max_r {
+                let t = t_max_c;
+                t_max_c += t_delta_c;
+                c += step_c;
+                t
+            } else {
+                let t = t_max_r;
+                t_max_r += t_delta_r;
+                r += step_r;
+                t
+            };
+            if t >= max_cells {
+                return max;
+            }
+            if self.is_occupied_cell(c, r) {
+                return t * res;
+            }
+        }
+    }
+
+    /// Smallest distance between the footprint outline at `pose` and any obstacle, m.
+    /// Zero means the footprint touches or overlaps an obstacle.
+    pub fn footprint_clearance(&self, footprint: &Footprint, x: f64, y: f64, theta: f64) -> f64 {
+        let (s, c) = theta.sin_cos();
+        let mut min = f64::INFINITY;
+        for &[px, py] in &footprint.outline_samples {
+            let wx = x + c * px - s * py;
+            let wy = y + s * px + c * py;
+            let d = self.distance_at(wx, wy) - self.resolution * 0.5;
+            min = min.min(d.max(0.0));
+        }
+        min
+    }
+
+    /// Whether the footprint at `pose` overlaps an obstacle: its outline is within half a cell
+    /// of an occupied cell. (An obstacle wholly inside the outline cannot be reached without
+    /// crossing the outline first, so the outline suffices for a moving chair.)
+    pub fn footprint_collides(&self, footprint: &Footprint, x: f64, y: f64, theta: f64) -> bool {
+        self.footprint_clearance(footprint, x, y, theta) <= 0.0
+    }
+
+    /// A pose where the chair stands free, for validating scenario start poses.
+    pub fn pose_is_free(&self, footprint: &Footprint, x: f64, y: f64, theta: f64) -> bool {
+        !self.footprint_collides(footprint, x, y, normalize_angle(theta))
+    }
+}
+
+/// The chair outline, sampled densely enough (≤ half a world cell) for collision checks.
+#[derive(Debug, Clone)]
+pub struct Footprint {
+    pub polygon: Vec<[f64; 2]>,
+    pub outline_samples: Vec<[f64; 2]>,
+}
+
+impl Footprint {
+    pub fn new(polygon: &[[f64; 2]], spacing: f64) -> Self {
+        let mut samples = Vec::new();
+        for i in 0..polygon.len() {
+            let [x0, y0] = polygon[i];
+            let [x1, y1] = polygon[(i + 1) % polygon.len()];
+            let len = ((x1 - x0).powi(2) + (y1 - y0).powi(2)).sqrt();
+            let n = (len / spacing).ceil().max(1.0) as usize;
+            for k in 0..n {
+                let t = k as f64 / n as f64;
+                samples.push([x0 + t * (x1 - x0), y0 + t * (y1 - y0)]);
+            }
+        }
+        Self { polygon: polygon.to_vec(), outline_samples: samples }
+    }
+}
+
+/// Exact Euclidean distance transform (Felzenszwalb & Huttenlocher), in metres.
+fn distance_transform(occ: &[bool], w: usize, h: usize, res: f64) -> Vec<f32> {
+    const INF: f64 = 1e20;
+    let mut grid: Vec<f64> = occ.iter().map(|&o| if o { 0.0 } else { INF }).collect();
+    let n = w.max(h);
+    let (mut f, mut d, mut v, mut z) = (vec![0.0; n], vec![0.0; n], vec![0usize; n], vec![0.0; n + 1]);
+    let mut pass = |grid: &mut Vec<f64>, len: usize, idx: &dyn Fn(usize) -> usize| {
+        for q in 0..len {
+            f[q] = grid[idx(q)];
+        }
+        dt1d(&f[..len], &mut d[..len], &mut v, &mut z);
+        for q in 0..len {
+            grid[idx(q)] = d[q];
+        }
+    };
+    for x in 0..w {
+        pass(&mut grid, h, &|y| y * w + x);
+    }
+    for y in 0..h {
+        pass(&mut grid, w, &|x| y * w + x);
+    }
+    grid.iter().map(|&g| (g.sqrt() * res).min(f32::MAX as f64) as f32).collect()
+}
+
+fn dt1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
+    let n = f.len();
+    let parabola_cut = |q: usize, p: usize| {
+        ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * q as f64 - 2.0 * p as f64)
+    };
+    let mut k = 0usize;
+    v[0] = 0;
+    z[0] = f64::NEG_INFINITY;
+    z[1] = f64::INFINITY;
+    for q in 1..n {
+        let mut s = parabola_cut(q, v[k]);
+        // z[0] is −∞, so this never steps below k = 0.
+        while s <= z[k] {
+            k -= 1;
+            s = parabola_cut(q, v[k]);
+        }
+        k += 1;
+        v[k] = q;
+        z[k] = s;
+        z[k + 1] = f64::INFINITY;
+    }
+    k = 0;
+    for q in 0..n {
+        while z[k + 1] < q as f64 {
+            k += 1;
+        }
+        let p = v[k];
+        d[q] = (q as f64 - p as f64).powi(2) + f[p];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn box_world() -> OccupancyMap {
+        // 4 m × 4 m room with 5 cm walls.
+        let mut m = OccupancyMap::new(160, 160, 0.025, 0.0, 0.0);
+        m.fill_rect(0.0, 0.0, 4.0, 0.05);
+        m.fill_rect(0.0, 3.95, 4.0, 4.0);
+        m.fill_rect(0.0, 0.0, 0.05, 4.0);
+        m.fill_rect(3.95, 0.0, 4.0, 4.0);
+        m.finish()
+    }
+
+    #[test]
+    fn rays_hit_the_walls_at_the_right_range() {
+        let m = box_world();
+        let r = m.cast_ray(2.0, 2.0, 0.0, 50.0);
+        assert!((r - 1.95).abs() < 0.03, "{r}");
+        let r = m.cast_ray(2.0, 2.0, std::f64::consts::PI, 50.0);
+        assert!((r - 1.95).abs() < 0.03, "{r}");
+        let r = m.cast_ray(2.0, 2.0, std::f64::consts::FRAC_PI_4, 50.0);
+        assert!((r - 1.95 * 2f64.sqrt()).abs() < 0.05, "{r}");
+        assert_eq!(m.cast_ray(2.0, 2.0, 0.0, 1.0), 1.0);
+    }
+
+    #[test]
+    fn distance_transform_matches_brute_force() {
+        let mut m = OccupancyMap::new(40, 30, 0.1, 0.0, 0.0);
+        for (c, r) in [(3, 4), (20, 25), (39, 0), (10, 10)] {
+            m.set_occupied(c, r, true);
+        }
+        let m = m.finish();
+        for r in 0..30 {
+            for c in 0..40 {
+                let mut best = f64::INFINITY;
+                for (oc, or) in m.occupied_cells() {
+                    let d = (((c as f64 - oc as f64).powi(2) + (r as f64 - or as f64).powi(2)).sqrt()) * 0.1;
+                    best = best.min(d);
+                }
+                let got = m.distance_at(c as f64 * 0.1 + 0.05, r as f64 * 0.1 + 0.05);
+                assert!((got - best).abs() < 1e-4, "({c},{r}) {got} vs {best}");
+            }
+        }
+    }
+
+    #[test]
+    fn footprint_collides_only_when_touching() {
+        let m = box_world();
+        let fp = Footprint::new(&[[0.5, -0.3], [0.5, 0.3], [-0.5, 0.3], [-0.5, -0.3]], 0.0125);
+        assert!(!m.footprint_collides(&fp, 2.0, 2.0, 0.0));
+        let c = m.footprint_clearance(&fp, 2.0, 2.0, 0.0);
+        assert!((c - 1.45).abs() < 0.04, "{c}");
+        assert!(m.footprint_collides(&fp, 3.5, 2.0, 0.0));
+        assert!(m.footprint_collides(&fp, 2.0, 3.7, 0.0));
+    }
+}
