@@ -1,0 +1,23 @@
+//! The real-time runtime every Rolland process runs on.
+//!
+//! - [`deployment`]: the deployment file (`rt_config/*.toml`) and each process's section;
+//! - [`rt`]: scheduling policy, priority, CPU affinity, memory locking and timer slack;
+//! - [`ipc`]: iceoryx2 ports under the run's own prefix and root, so two runs never meet;
+//! - [`cycle`]: the cycle accounting (execution time, start jitter, overruns) and the loop that
+//!   wakes on the period or on a trigger topic and publishes the heartbeat;
+//! - [`process_main`]: the whole life of a process shell — configuration, ports, settings,
+//!   cycle, clean shutdown on SIGTERM/SIGINT.
+
+pub mod clock;
+pub mod cycle;
+pub mod deployment;
+pub mod ipc;
+pub mod rt;
+mod shell;
+pub mod signals;
+
+pub use clock::monotonic_ns;
+pub use cycle::{CycleInfo, CycleStats};
+pub use deployment::{Deployment, DeploymentError, Policy, ProcessSection, RtSettings};
+pub use ipc::{Ipc, IpcError, Latest, Pub, RunIdentity};
+pub use shell::{process_main, ProcessContext, ShellError};

@@ -1,0 +1,362 @@
+//! Deployment files: which processes run, with which period, deadline and real-time settings.
+//!
+//! ```toml
+//! [deployment]
+//! name = "sim"
+//! chair = "chair.toml"        # relative to this file
+//! strict = false              # true: a refused real-time setting is fatal
+//! auto_clear_s = 1.0          # optional: clear a latched stop once all is healthy this long
+//!
+//! [supervisor]
+//! period_ms = 10
+//!
+//! [processes.safety]
+//! binary = "rolland-safety"
+//! critical = true
+//! period_ms = 20
+//! deadline_ms = 10
+//! triggers = ["grid/evidence", "cmd/desired"]
+//! policy = "fifo"
+//! priority = 80
+//! cpus = [1]
+//! lock_memory = true
+//! ```
+
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum DeploymentError {
+    #[error("{path}: cannot read: {source}")]
+    Read { path: String, source: std::io::Error },
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("{path}: field `{field}`: {message}")]
+    Invalid { path: String, field: String, message: String },
+    #[error("{path}: no section [processes.{process}]")]
+    NoSuchProcess { path: String, process: String },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Policy {
+    #[default]
+    Other,
+    Fifo,
+}
+
+/// Real-time settings of one process.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RtSettings {
+    pub policy: Policy,
+    /// 1..=99 for `fifo`; ignored for `other`.
+    pub priority: u8,
+    /// CPUs to pin to; empty = any.
+    pub cpus: Vec<usize>,
+    pub lock_memory: bool,
+    pub timer_slack_us: Option<u64>,
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DeploymentSection {
+    pub name: String,
+    /// Chair file, relative to the deployment file.
+    pub chair: String,
+    #[serde(default)]
+    pub strict: bool,
+    #[serde(default)]
+    pub auto_clear_s: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SupervisorSection {
+    pub period_ms: f64,
+    /// A process is stalled after this many of its periods without a heartbeat.
+    #[serde(default = "default_stall_periods")]
+    pub stall_periods: u32,
+    /// Consecutive deadline overruns that count as a failure.
+    #[serde(default = "default_overrun_limit")]
+    pub overrun_limit: u32,
+    /// A stalled process is killed and restarted after this long.
+    #[serde(default = "default_stall_kill_s")]
+    pub stall_kill_s: f64,
+    /// First restart delay; doubled after each restart up to `restart_backoff_max_ms`.
+    #[serde(default = "default_backoff_ms")]
+    pub restart_backoff_ms: f64,
+    #[serde(default = "default_backoff_max_ms")]
+    pub restart_backoff_max_ms: f64,
+    /// Restarts of a non-critical process before it is left down.
+    #[serde(default = "default_restart_limit")]
+    pub restart_limit: u32,
+    /// Time a process has to send its first heartbeat.
+    #[serde(default = "default_startup_s")]
+    pub startup_timeout_s: f64,
+    #[serde(default)]
+    pub policy: Policy,
+    #[serde(default)]
+    pub priority: u8,
+    #[serde(default)]
+    pub cpus: Vec<usize>,
+    #[serde(default)]
+    pub lock_memory: bool,
+}
+
+fn default_stall_periods() -> u32 {
+    3
+}
+fn default_overrun_limit() -> u32 {
+    5
+}
+fn default_stall_kill_s() -> f64 {
+    2.0
+}
+fn default_backoff_ms() -> f64 {
+    100.0
+}
+fn default_backoff_max_ms() -> f64 {
+    2000.0
+}
+fn default_restart_limit() -> u32 {
+    5
+}
+fn default_startup_s() -> f64 {
+    5.0
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ProcessSection {
+    /// Executable name, looked up beside the supervisor's own executable.
+    pub binary: String,
+    #[serde(default)]
+    pub args: Vec<String>,
+    /// Its failure stops the chair (drivers/sim, mapping, safety, control).
+    pub critical: bool,
+    pub period_ms: f64,
+    pub deadline_ms: f64,
+    /// Topics whose publication wakes this process at once (iceoryx2 events); the period then
+    /// only bounds the time between cycles.
+    #[serde(default)]
+    pub triggers: Vec<String>,
+    #[serde(default)]
+    pub policy: Policy,
+    #[serde(default)]
+    pub priority: u8,
+    #[serde(default)]
+    pub cpus: Vec<usize>,
+    #[serde(default)]
+    pub lock_memory: bool,
+    #[serde(default)]
+    pub timer_slack_us: Option<u64>,
+    /// Process-specific parameters, validated by the process's own library.
+    #[serde(default)]
+    pub params: toml::Table,
+}
+
+impl ProcessSection {
+    pub fn rt(&self) -> RtSettings {
+        RtSettings {
+            policy: self.policy,
+            priority: self.priority,
+            cpus: self.cpus.clone(),
+            lock_memory: self.lock_memory,
+            timer_slack_us: self.timer_slack_us,
+        }
+    }
+    pub fn period_ns(&self) -> u64 {
+        (self.period_ms * 1e6) as u64
+    }
+    pub fn deadline_ns(&self) -> u64 {
+        (self.deadline_ms * 1e6) as u64
+    }
+}
+
+impl SupervisorSection {
+    pub fn rt(&self) -> RtSettings {
+        RtSettings {
+            policy: self.policy,
+            priority: self.priority,
+            cpus: self.cpus.clone(),
+            lock_memory: self.lock_memory,
+            timer_slack_us: None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+struct DeploymentFile {
+    deployment: DeploymentSection,
+    supervisor: SupervisorSection,
+    processes: BTreeMap<String, ProcessSection>,
+}
+
+/// A loaded, validated deployment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Deployment {
+    pub path: PathBuf,
+    pub deployment: DeploymentSection,
+    pub supervisor: SupervisorSection,
+    pub processes: BTreeMap<String, ProcessSection>,
+    /// The chair file, resolved relative to the deployment file.
+    pub chair_path: PathBuf,
+}
+
+/// Topic names a process may name as a trigger.
+pub const TRIGGER_TOPICS: &[&str] = &[
+    "laser/front",
+    "laser/rear",
+    "odom",
+    "imu/head",
+    "grid/evidence",
+    "grid/distance",
+    "graph/voronoi",
+    "cmd/user",
+    "cmd/desired",
+    "nav/goal",
+    "nav/trajectory",
+];
+
+impl Deployment {
+    pub fn load(path: &Path) -> Result<Self, DeploymentError> {
+        let p = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| DeploymentError::Read { path: p.clone(), source })?;
+        Self::parse(&text, path)
+    }
+
+    pub fn parse(text: &str, path: &Path) -> Result<Self, DeploymentError> {
+        let p = path.display().to_string();
+        let file: DeploymentFile =
+            toml::from_str(text).map_err(|e| DeploymentError::Parse { path: p.clone(), message: e.to_string() })?;
+        let invalid = |field: String, message: &str| DeploymentError::Invalid {
+            path: p.clone(),
+            field,
+            message: message.to_string(),
+        };
+        let s = &file.supervisor;
+        for (f, v) in [
+            ("supervisor.period_ms", s.period_ms),
+            ("supervisor.stall_kill_s", s.stall_kill_s),
+            ("supervisor.restart_backoff_ms", s.restart_backoff_ms),
+            ("supervisor.restart_backoff_max_ms", s.restart_backoff_max_ms),
+            ("supervisor.startup_timeout_s", s.startup_timeout_s),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(invalid(f.into(), "must be a positive number"));
+            }
+        }
+        if s.stall_periods == 0 {
+            return Err(invalid("supervisor.stall_periods".into(), "must be at least 1"));
+        }
+        if s.overrun_limit == 0 {
+            return Err(invalid("supervisor.overrun_limit".into(), "must be at least 1"));
+        }
+        check_rt(&s.rt(), "supervisor").map_err(|(f, m)| invalid(f, &m))?;
+        if let Some(a) = file.deployment.auto_clear_s {
+            if !(a.is_finite() && a >= 0.0) {
+                return Err(invalid("deployment.auto_clear_s".into(), "must be a non-negative number"));
+            }
+        }
+        if file.processes.is_empty() {
+            return Err(invalid("processes".into(), "names no process"));
+        }
+        if file.processes.len() > rolland_messages::MAX_PROCESSES {
+            return Err(invalid("processes".into(), &format!("at most {} processes", rolland_messages::MAX_PROCESSES)));
+        }
+        for (name, proc_) in &file.processes {
+            let f = |x: &str| format!("processes.{name}.{x}");
+            if name.is_empty() || name.len() > rolland_messages::NAME_LEN || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+                return Err(invalid(format!("processes.{name}"), "process names are 1–24 characters of [A-Za-z0-9_]"));
+            }
+            if proc_.binary.is_empty() || proc_.binary.contains('/') {
+                return Err(invalid(f("binary"), "must be a bare executable name"));
+            }
+            if !(proc_.period_ms.is_finite() && proc_.period_ms > 0.0) {
+                return Err(invalid(f("period_ms"), "must be a positive number"));
+            }
+            if !(proc_.deadline_ms.is_finite() && proc_.deadline_ms > 0.0) {
+                return Err(invalid(f("deadline_ms"), "must be a positive number"));
+            }
+            for t in &proc_.triggers {
+                if !TRIGGER_TOPICS.contains(&t.as_str()) {
+                    return Err(invalid(f("triggers"), &format!("unknown topic `{t}`")));
+                }
+            }
+            check_rt(&proc_.rt(), &format!("processes.{name}")).map_err(|(f, m)| invalid(f, &m))?;
+        }
+        let chair = path.parent().unwrap_or(Path::new(".")).join(&file.deployment.chair);
+        Ok(Self {
+            path: path.to_path_buf(),
+            deployment: file.deployment,
+            supervisor: file.supervisor,
+            processes: file.processes,
+            chair_path: chair,
+        })
+    }
+
+    pub fn process(&self, name: &str) -> Result<&ProcessSection, DeploymentError> {
+        self.processes.get(name).ok_or_else(|| DeploymentError::NoSuchProcess {
+            path: self.path.display().to_string(),
+            process: name.to_string(),
+        })
+    }
+
+}
+
+fn check_rt(rt: &RtSettings, prefix: &str) -> Result<(), (String, String)> {
+    if rt.policy == Policy::Fifo && !(1..=99).contains(&rt.priority) {
+        return Err((format!("{prefix}.priority"), "fifo needs a priority in 1..=99".into()));
+    }
+    if rt.cpus.iter().any(|&c| c >= 1024) {
+        return Err((format!("{prefix}.cpus"), "CPU numbers must be below 1024".into()));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = r#"
+[deployment]
+name = "t"
+chair = "chair.toml"
+[supervisor]
+period_ms = 10
+[processes.safety]
+binary = "rolland-safety"
+critical = true
+period_ms = 20
+deadline_ms = 10
+triggers = ["grid/evidence"]
+policy = "fifo"
+priority = 80
+"#;
+
+    #[test]
+    fn parses_a_deployment_and_resolves_the_chair_beside_it() {
+        let d = Deployment::parse(GOOD, Path::new("/x/rt_config/t.toml")).unwrap();
+        assert_eq!(d.chair_path, Path::new("/x/rt_config/chair.toml"));
+        let s = d.process("safety").unwrap();
+        assert_eq!(s.rt().policy, Policy::Fifo);
+        assert_eq!(s.period_ns(), 20_000_000);
+        assert_eq!(d.supervisor.stall_periods, 3);
+    }
+
+    #[test]
+    fn errors_name_file_and_field() {
+        let e = Deployment::parse(&GOOD.replace("priority = 80", "priority = 0"), Path::new("d.toml")).unwrap_err().to_string();
+        assert!(e.contains("d.toml") && e.contains("processes.safety.priority"), "{e}");
+        let e = Deployment::parse(&GOOD.replace("period_ms = 20", "period_ms = -2"), Path::new("d.toml")).unwrap_err().to_string();
+        assert!(e.contains("processes.safety.period_ms"), "{e}");
+        let e = Deployment::parse(&GOOD.replace("critical", "critcal"), Path::new("d.toml")).unwrap_err().to_string();
+        assert!(e.contains("d.toml") && e.contains("critcal") && e.contains("line"), "{e}");
+        let e = Deployment::parse(&GOOD.replace("grid/evidence", "grid/evidense"), Path::new("d.toml")).unwrap_err().to_string();
+        assert!(e.contains("triggers") && e.contains("grid/evidense"), "{e}");
+        let e = Deployment::parse(GOOD, Path::new("d.toml")).unwrap().process("nope").unwrap_err().to_string();
+        assert!(e.contains("processes.nope"), "{e}");
+    }
+}

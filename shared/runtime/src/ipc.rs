@@ -1,0 +1,348 @@
+//! iceoryx2 ports for Rolland messages.
+//!
+//! Every run of a deployment gets its own [`RunIdentity`]: an iceoryx2 file prefix (shared
+//! memory in `/dev/shm`) and root directory (node and service files), so two runs or parallel
+//! tests on one machine never see each other. Every topic is a publish-subscribe service plus
+//! an event service of the same name; publishing notifies the event so that processes that
+//! name the topic as a trigger wake at once.
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::node::NodeView;
+use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
+use rolland_messages::{Header, Message, Topic};
+use std::path::PathBuf;
+
+#[derive(Debug, thiserror::Error)]
+#[error("iceoryx2: {what}: {detail}")]
+pub struct IpcError {
+    pub what: String,
+    pub detail: String,
+}
+
+fn err(what: impl Into<String>, detail: impl core::fmt::Debug) -> IpcError {
+    IpcError { what: what.into(), detail: format!("{detail:?}") }
+}
+
+/// Samples a subscriber may hold at once: the newest kept one plus incoming ones.
+const MAX_BORROWED: usize = 4;
+/// Queue per subscriber; older samples are overwritten (safe overflow), newest kept.
+const BUFFER: usize = 16;
+
+/// The environment variables through which a run reaches its processes.
+pub const ENV_PREFIX: &str = "ROLLAND_IPC_PREFIX";
+pub const ENV_ROOT: &str = "ROLLAND_IPC_ROOT";
+
+/// Where one run's shared memory and management files live.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunIdentity {
+    /// iceoryx2 file prefix, e.g. `rl4242x1a2b_`.
+    pub prefix: String,
+    /// iceoryx2 root directory, e.g. `/tmp/rolland/rl4242x1a2b/`.
+    pub root: PathBuf,
+}
+
+impl RunIdentity {
+    /// A fresh identity, unique on this machine (pid and clock).
+    pub fn unique() -> Self {
+        let id = format!("rl{}x{:x}", std::process::id(), crate::monotonic_ns());
+        Self::named(&id)
+    }
+
+    /// A fixed identity: `rolland clear` and tools attach to a running deployment by its id.
+    pub fn named(id: &str) -> Self {
+        Self { prefix: format!("{id}_"), root: std::env::temp_dir().join("rolland").join(id) }
+    }
+
+    /// The id that [`RunIdentity::named`] takes.
+    pub fn id(&self) -> &str {
+        self.prefix.trim_end_matches('_')
+    }
+
+    /// From `ROLLAND_IPC_PREFIX`/`ROLLAND_IPC_ROOT`, or the id `rolland` when unset (a process
+    /// started by hand joins the default run).
+    pub fn from_env() -> Self {
+        match (std::env::var(ENV_PREFIX), std::env::var(ENV_ROOT)) {
+            (Ok(prefix), Ok(root)) => Self { prefix, root: PathBuf::from(root) },
+            _ => Self::named("rolland"),
+        }
+    }
+
+    pub fn export(&self, cmd: &mut std::process::Command) {
+        cmd.env(ENV_PREFIX, &self.prefix).env(ENV_ROOT, &self.root);
+    }
+
+    pub fn iceoryx_config(&self) -> Result<Config, IpcError> {
+        let mut config = Config::default();
+        config.global.prefix =
+            FileName::new(self.prefix.as_bytes()).map_err(|e| err(format!("prefix `{}`", self.prefix), e))?;
+        let mut root = self.root.display().to_string();
+        if !root.ends_with('/') {
+            root.push('/');
+        }
+        config
+            .global
+            .set_root_path(&Path::new(root.as_bytes()).map_err(|e| err(format!("root `{root}`"), e))?);
+        Ok(config)
+    }
+}
+
+/// One process's iceoryx2 node.
+pub struct Ipc {
+    node: Node<ipc::Service>,
+    config: Config,
+    pub run: RunIdentity,
+}
+
+impl Ipc {
+    pub fn open(run: &RunIdentity, node_name: &str) -> Result<Self, IpcError> {
+        // iceoryx2's own warnings (e.g. about a peer that died) are noise in the chair's log;
+        // IOX2_LOG_LEVEL still overrides.
+        set_log_level_from_env_or(LogLevel::Error);
+        let config = run.iceoryx_config()?;
+        let name = NodeName::new(node_name).map_err(|e| err(format!("node name `{node_name}`"), e))?;
+        let node = NodeBuilder::new()
+            .name(&name)
+            .config(&config)
+            // Signals are handled by the runtime (signals.rs), not by iceoryx2.
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| err("create node", e))?;
+        Ok(Self { node, config, run: run.clone() })
+    }
+
+    pub fn node(&self) -> &Node<ipc::Service> {
+        &self.node
+    }
+
+    fn service_name(name: &str) -> Result<ServiceName, IpcError> {
+        ServiceName::new(name).map_err(|e| err(format!("service name `{name}`"), e))
+    }
+
+    fn pubsub<T: Message>(
+        &self,
+        name: &str,
+    ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>, IpcError> {
+        // Every side opens with the same settings, so whoever comes first creates the service.
+        self.node
+            .service_builder(&Self::service_name(name)?)
+            .publish_subscribe::<T>()
+            .max_publishers(4)
+            .max_subscribers(12)
+            .history_size(1)
+            .subscriber_max_buffer_size(BUFFER)
+            .subscriber_max_borrowed_samples(MAX_BORROWED)
+            .enable_safe_overflow(true)
+            .open_or_create()
+            .map_err(|e| err(format!("open service `{name}`"), e))
+    }
+
+    fn event(&self, name: &str) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, IpcError> {
+        self.node
+            .service_builder(&Self::service_name(name)?)
+            .event()
+            .max_notifiers(4)
+            .max_listeners(8)
+            .open_or_create()
+            .map_err(|e| err(format!("open event `{name}`"), e))
+    }
+
+    pub fn publisher<T: Message>(&self, topic: Topic<T>) -> Result<Pub<T>, IpcError> {
+        self.publisher_named(topic.name)
+    }
+
+    pub fn publisher_named<T: Message>(&self, name: &str) -> Result<Pub<T>, IpcError> {
+        let publisher = self
+            .pubsub::<T>(name)?
+            .publisher_builder()
+            .create()
+            .map_err(|e| err(format!("publisher `{name}`"), e))?;
+        let notifier = self
+            .event(name)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| err(format!("notifier `{name}`"), e))?;
+        Ok(Pub { publisher, notifier, seq: 0, name: name.to_string() })
+    }
+
+    pub fn subscriber<T: Message>(&self, topic: Topic<T>) -> Result<Latest<T>, IpcError> {
+        self.subscriber_named(topic.name)
+    }
+
+    pub fn subscriber_named<T: Message>(&self, name: &str) -> Result<Latest<T>, IpcError> {
+        let subscriber = self
+            .pubsub::<T>(name)?
+            .subscriber_builder()
+            .create()
+            .map_err(|e| err(format!("subscriber `{name}`"), e))?;
+        Ok(Latest { subscriber, newest: None, received: 0 })
+    }
+
+    /// A listener on a topic's event service (for trigger wake-ups).
+    pub fn listener(&self, name: &str) -> Result<Listener<ipc::Service>, IpcError> {
+        self.event(name)?
+            .listener_builder()
+            .create()
+            .map_err(|e| err(format!("listener `{name}`"), e))
+    }
+
+    /// Removes the resources of dead nodes of this run (e.g. a process killed with SIGKILL).
+    /// The processes must have been reaped first, or iceoryx2 still sees them as alive.
+    pub fn cleanup_dead_nodes(&self) -> (usize, usize) {
+        let s = self.node.try_cleanup_dead_nodes();
+        (s.cleanups as usize, s.failed_cleanups as usize)
+    }
+
+    /// Names of the nodes of this run that are alive, dead, or inaccessible.
+    pub fn list_nodes(&self) -> Result<NodeCensus, IpcError> {
+        list_nodes(&self.config)
+    }
+}
+
+/// How many nodes a run has in each state.
+#[derive(Debug, Default, Clone, PartialEq, Eq)]
+pub struct NodeCensus {
+    pub alive: Vec<String>,
+    pub dead: usize,
+    pub other: usize,
+}
+
+fn list_nodes(config: &Config) -> Result<NodeCensus, IpcError> {
+    let mut census = NodeCensus::default();
+    Node::<ipc::Service>::list(config, |state| {
+        match state {
+            NodeState::Alive(view) => census.alive.push(
+                view.details().as_ref().map(|d| d.name().to_string()).unwrap_or_else(|| "?".to_string()),
+            ),
+            NodeState::Dead(_) => census.dead += 1,
+            _ => census.other += 1,
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| err("list nodes", e))?;
+    Ok(census)
+}
+
+/// Cleans up what a finished run left: dead nodes through the API, then the run's root
+/// directory once no node of it is left. Returns the census found before cleaning.
+pub fn cleanup_run(run: &RunIdentity) -> Result<NodeCensus, IpcError> {
+    let config = run.iceoryx_config()?;
+    if !run.root.exists() {
+        return Ok(NodeCensus::default());
+    }
+    let census = list_nodes(&config)?;
+    Node::<ipc::Service>::list(&config, |state| {
+        if let NodeState::Dead(view) = state {
+            let _ = view.try_remove_stale_resources();
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| err("list nodes", e))?;
+    let after = list_nodes(&config)?;
+    if after.alive.is_empty() && after.dead == 0 {
+        let _ = std::fs::remove_dir_all(&run.root);
+    }
+    Ok(census)
+}
+
+/// Shared-memory files of a run still in `/dev/shm` (for tests: none may be left).
+pub fn leftover_shm_files(run: &RunIdentity) -> Vec<String> {
+    std::fs::read_dir("/dev/shm")
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n.starts_with(&run.prefix))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// A publisher that writes samples in place and wakes the topic's listeners.
+pub struct Pub<T: Message> {
+    publisher: Publisher<ipc::Service, T, ()>,
+    notifier: Notifier<ipc::Service>,
+    seq: u64,
+    name: String,
+}
+
+impl<T: Message> Pub<T> {
+    /// Loans a zero-filled sample, lets `fill` write the payload in place (no stack copy of
+    /// large payloads), sets the header and sends it.
+    pub fn publish_with(&mut self, stamp_ns: u64, origin_ns: u64, fill: impl FnOnce(&mut T)) -> Result<(), IpcError> {
+        let mut sample = self.publisher.loan_uninit().map_err(|e| err(format!("loan on `{}`", self.name), e))?;
+        // SAFETY: every Message is Zeroable: all-zero bytes are a valid value.
+        let mut sample = unsafe {
+            core::ptr::write_bytes(sample.payload_mut().as_mut_ptr(), 0, 1);
+            sample.assume_init()
+        };
+        let payload = sample.payload_mut();
+        fill(payload);
+        self.seq += 1;
+        *payload.header_mut() = Header { seq: self.seq, stamp_ns, origin_ns };
+        sample.send().map_err(|e| err(format!("send on `{}`", self.name), e))?;
+        self.notifier.notify().map_err(|e| err(format!("notify on `{}`", self.name), e))?;
+        Ok(())
+    }
+
+    /// Publishes a copy of `msg` with a fresh sequence number; stamps as in `msg.header()`.
+    pub fn publish_copy(&mut self, msg: &T) -> Result<(), IpcError>
+    where
+        T: Copy,
+    {
+        let h = *msg.header();
+        self.publish_with(h.stamp_ns, h.origin_ns, |p| *p = *msg)
+    }
+}
+
+/// A subscriber that keeps the newest sample (zero-copy: the sample stays in shared memory).
+pub struct Latest<T: Message> {
+    subscriber: Subscriber<ipc::Service, T, ()>,
+    newest: Option<Sample<ipc::Service, T, ()>>,
+    received: u64,
+}
+
+impl<T: Message> Latest<T> {
+    /// Takes everything queued and keeps the newest; true if anything new arrived.
+    pub fn update(&mut self) -> Result<bool, IpcError> {
+        let mut any = false;
+        loop {
+            match self.subscriber.receive() {
+                Ok(Some(s)) => {
+                    self.newest = Some(s);
+                    self.received += 1;
+                    any = true;
+                }
+                Ok(None) => return Ok(any),
+                Err(e) => return Err(err("receive", e)),
+            }
+        }
+    }
+
+    /// Calls `f` on every queued sample in order, keeping the last one (for recorders).
+    pub fn drain(&mut self, mut f: impl FnMut(&T)) -> Result<usize, IpcError> {
+        let mut n = 0;
+        loop {
+            match self.subscriber.receive() {
+                Ok(Some(s)) => {
+                    f(s.payload());
+                    self.newest = Some(s);
+                    self.received += 1;
+                    n += 1;
+                }
+                Ok(None) => return Ok(n),
+                Err(e) => return Err(err("receive", e)),
+            }
+        }
+    }
+
+    pub fn get(&self) -> Option<&T> {
+        self.newest.as_ref().map(|s| s.payload())
+    }
+
+    pub fn received(&self) -> u64 {
+        self.received
+    }
+}

@@ -1,0 +1,198 @@
+//! The life of a process shell: read the environment the supervisor set, load the deployment
+//! and chair, open the ports, apply the real-time settings, run the cycle until SIGTERM/SIGINT.
+//!
+//! Environment (set by the supervisor; defaults let a process be started by hand):
+//! `ROLLAND_DEPLOYMENT` (default `rt_config/sim.toml`), `ROLLAND_PROCESS` (the section, default
+//! the process's own name), `ROLLAND_IPC_PREFIX`/`ROLLAND_IPC_ROOT` (the run), `ROLLAND_SCENARIO`
+//! (scenario file, for `sim` and `hmi`), `ROLLAND_EPOCH_NS` (the run's t = 0).
+
+use crate::clock::{monotonic_ns, sleep_until_ns};
+use crate::cycle::{next_release, CycleInfo, CycleStats};
+use crate::deployment::{Deployment, DeploymentError, ProcessSection};
+use crate::ipc::{Ipc, IpcError, Pub, RunIdentity};
+use crate::rt;
+use crate::signals;
+use iceoryx2::prelude::*;
+use rolland_chair::{load_chair_file, ChairConfig, ChairError};
+use rolland_messages::{topics, Heartbeat, Name};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+pub const ENV_DEPLOYMENT: &str = "ROLLAND_DEPLOYMENT";
+pub const ENV_PROCESS: &str = "ROLLAND_PROCESS";
+pub const ENV_SCENARIO: &str = "ROLLAND_SCENARIO";
+pub const ENV_EPOCH: &str = "ROLLAND_EPOCH_NS";
+
+#[derive(Debug, thiserror::Error)]
+pub enum ShellError {
+    #[error(transparent)]
+    Deployment(#[from] DeploymentError),
+    #[error(transparent)]
+    Chair(#[from] ChairError),
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    #[error("real-time settings refused in a strict deployment: {0}")]
+    Strict(String),
+    #[error("{0}")]
+    Setup(String),
+}
+
+/// Everything a process shell needs to set itself up.
+pub struct ProcessContext {
+    pub name: String,
+    pub deployment: Deployment,
+    pub section: ProcessSection,
+    pub chair: ChairConfig,
+    pub ipc: Ipc,
+    pub scenario_path: Option<PathBuf>,
+    /// The run's t = 0 (CLOCK_MONOTONIC ns).
+    pub epoch_ns: u64,
+}
+
+fn context(default_name: &str) -> Result<ProcessContext, ShellError> {
+    let name = std::env::var(ENV_PROCESS).unwrap_or_else(|_| default_name.to_string());
+    let path = std::env::var(ENV_DEPLOYMENT).unwrap_or_else(|_| "rt_config/sim.toml".to_string());
+    let deployment = Deployment::load(std::path::Path::new(&path))?;
+    let section = deployment.process(&name)?.clone();
+    let chair = load_chair_file(&deployment.chair_path)?;
+    let ipc = Ipc::open(&RunIdentity::from_env(), &name)?;
+    let epoch_ns = std::env::var(ENV_EPOCH).ok().and_then(|s| s.parse().ok()).unwrap_or_else(monotonic_ns);
+    let scenario_path = std::env::var(ENV_SCENARIO).ok().map(PathBuf::from);
+    Ok(ProcessContext { name, deployment, section, chair, ipc, scenario_path, epoch_ns })
+}
+
+/// Runs a process: `setup` opens the ports and builds the step state (it runs once, before the
+/// real-time settings take effect); the closure it returns runs once per cycle. A step error
+/// is counted and reported (rate-limited), never fatal: bad input must not kill the loop.
+pub fn process_main<F, C>(default_name: &str, setup: F) -> ExitCode
+where
+    F: FnOnce(&ProcessContext) -> Result<C, ShellError>,
+    C: FnMut(&CycleInfo) -> Result<(), String>,
+{
+    signals::install_termination_handlers();
+    let prog = format!("rolland-{default_name}");
+    let ctx = match context(default_name) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("{prog}: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    match run(&ctx, setup) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{prog} ({}): {e}", ctx.name);
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn run<F, C>(ctx: &ProcessContext, setup: F) -> Result<(), ShellError>
+where
+    F: FnOnce(&ProcessContext) -> Result<C, ShellError>,
+    C: FnMut(&CycleInfo) -> Result<(), String>,
+{
+    let mut step = setup(ctx)?;
+    let mut heartbeat: Pub<Heartbeat> = ctx.ipc.publisher_named(&topics::heartbeat_service_name(&ctx.name))?;
+    let listeners = ctx
+        .section
+        .triggers
+        .iter()
+        .map(|t| ctx.ipc.listener(t))
+        .collect::<Result<Vec<_>, _>>()?;
+
+    // Real-time settings after the ports exist (mlockall would otherwise break later mappings).
+    let settings = ctx.section.rt();
+    let mut report = rt::apply_thread_settings(&settings);
+    if settings.lock_memory {
+        rt::lock_memory(&mut report);
+    }
+    for m in &report.messages {
+        eprintln!("rolland-{}: real-time setting refused: {m}", ctx.name);
+    }
+    if ctx.deployment.deployment.strict && report.refused != 0 {
+        return Err(ShellError::Strict(report.messages.join("; ")));
+    }
+
+    let name = Name::new(&ctx.name);
+    let pid = std::process::id();
+    let period = ctx.section.period_ns();
+    let mut stats = CycleStats::new(period, ctx.section.deadline_ns());
+    let waitset = if listeners.is_empty() {
+        None
+    } else {
+        Some(
+            WaitSetBuilder::new()
+                .signal_handling_mode(SignalHandlingMode::Disabled)
+                .create::<ipc::Service>()
+                .map_err(|e| ShellError::Setup(format!("waitset: {e:?}")))?,
+        )
+    };
+    let guards = match &waitset {
+        Some(ws) => listeners
+            .iter()
+            .map(|l| ws.attach_notification(l))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| ShellError::Setup(format!("waitset attach: {e:?}")))?,
+        None => Vec::new(),
+    };
+
+    let mut release = monotonic_ns();
+    let mut last_error_report = 0u64;
+    let mut suppressed = 0u32;
+    while !signals::termination_requested() {
+        let triggered = match &waitset {
+            Some(ws) => {
+                let timeout = release.saturating_sub(monotonic_ns());
+                let mut fired = false;
+                let _ = ws.wait_and_process_once_with_timeout(
+                    |id| {
+                        for (g, l) in guards.iter().zip(&listeners) {
+                            if id.has_event_from(g) {
+                                // Drain so the next wait blocks until the next publication.
+                                let _ = l.try_wait(|_| {});
+                                fired = true;
+                            }
+                        }
+                        CallbackProgression::Continue
+                    },
+                    Duration::from_nanos(timeout.max(1)),
+                );
+                fired
+            }
+            None => {
+                sleep_until_ns(release);
+                false
+            }
+        };
+        if signals::termination_requested() {
+            break;
+        }
+        let woke = monotonic_ns();
+        if !triggered && woke < release {
+            continue; // woken early by a signal
+        }
+        let planned = if triggered { woke } else { release };
+        let info = CycleInfo { now_ns: woke, cycle: stats.cycles + 1, triggered };
+        if let Err(e) = step(&info) {
+            stats.step_errors = stats.step_errors.saturating_add(1);
+            // At most one line a second, so a flood of bad input cannot flood the log.
+            if woke.saturating_sub(last_error_report) > 1_000_000_000 {
+                let more = if suppressed > 0 { format!(" ({suppressed} more since last report)") } else { String::new() };
+                eprintln!("rolland-{}: step error: {e}{more}", ctx.name);
+                last_error_report = woke;
+                suppressed = 0;
+            } else {
+                suppressed += 1;
+            }
+        }
+        let done = monotonic_ns();
+        stats.record(planned, woke, done);
+        let refused = report.refused;
+        heartbeat.publish_with(done, done, |hb| stats.fill_heartbeat(hb, &name, pid, refused, done))?;
+        release = if triggered { woke + period } else { next_release(release, period, done) };
+    }
+    drop(guards);
+    Ok(())
+}
