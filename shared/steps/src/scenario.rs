@@ -1,0 +1,322 @@
+//! Scenarios: the world, the start pose, the scripted user, targets and faults of a run.
+//!
+//! ```toml
+//! duration_s = 30.0
+//! seed = 1
+//! [world]
+//! builtin = "office"          # or: map = "maps/floor.yaml" (relative to this file)
+//! [start]
+//! pose = [1.5, 6.0, 0.0]      # x, y (m), θ (rad) in the world
+//! [[user]]                    # from t on, the user asks for (v, ω)
+//! t = 1.0
+//! v = 0.8
+//! omega = 0.0
+//! [[head]]                    # head orientation tracker (roll, pitch, yaw in rad)
+//! t = 0.0
+//! roll = 0.0
+//! pitch = 0.0
+//! yaw = 0.0
+//! [[goal]]                    # nav/goal at t
+//! t = 5.0
+//! pose = [10.0, 6.0, 0.0]
+//! [[fault]]                   # kill (SIGKILL), stop (SIGSTOP), cont (SIGCONT), clear
+//! t = 8.0
+//! action = "kill"
+//! process = "safety"
+//! ```
+
+use rolland_world::{builtin_world, load_ros_map, Footprint, OccupancyMap, BUILTIN_WORLDS};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("{path}: cannot read: {source}")]
+    Read { path: String, source: std::io::Error },
+    #[error("{path}: {message}")]
+    Parse { path: String, message: String },
+    #[error("{path}: field `{field}`: {message}")]
+    Invalid { path: String, field: String, message: String },
+    #[error("{path}: world: {source}")]
+    Map { path: String, source: rolland_world::MapError },
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WorldSpec {
+    pub builtin: Option<String>,
+    pub map: Option<String>,
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StartSpec {
+    pub pose: [f64; 3],
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct UserCommand {
+    pub t: f64,
+    pub v: f64,
+    pub omega: f64,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct HeadPose {
+    pub t: f64,
+    #[serde(default)]
+    pub roll: f64,
+    #[serde(default)]
+    pub pitch: f64,
+    #[serde(default)]
+    pub yaw: f64,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GoalSpec {
+    pub t: f64,
+    pub pose: [f64; 3],
+}
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum FaultAction {
+    Kill,
+    Stop,
+    Cont,
+    Clear,
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FaultSpec {
+    pub t: f64,
+    pub action: FaultAction,
+    #[serde(default)]
+    pub process: Option<String>,
+}
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    #[serde(default)]
+    name: Option<String>,
+    duration_s: f64,
+    #[serde(default)]
+    seed: u64,
+    world: WorldSpec,
+    start: StartSpec,
+    #[serde(default)]
+    user: Vec<UserCommand>,
+    #[serde(default)]
+    head: Vec<HeadPose>,
+    #[serde(default)]
+    goal: Vec<GoalSpec>,
+    #[serde(default)]
+    fault: Vec<FaultSpec>,
+}
+
+/// A loaded, validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    pub path: PathBuf,
+    pub name: String,
+    pub duration_s: f64,
+    pub seed: u64,
+    pub world: WorldSpec,
+    pub start: [f64; 3],
+    pub user: Vec<UserCommand>,
+    pub head: Vec<HeadPose>,
+    pub goals: Vec<GoalSpec>,
+    pub faults: Vec<FaultSpec>,
+}
+
+impl Scenario {
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ScenarioError::Read { path: path.display().to_string(), source })?;
+        Self::parse(&text, path)
+    }
+
+    pub fn parse(text: &str, path: &Path) -> Result<Self, ScenarioError> {
+        let p = path.display().to_string();
+        let f: ScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::Parse { path: p.clone(), message: e.to_string() })?;
+        let bad = |field: String, message: &str| ScenarioError::Invalid { path: p.clone(), field, message: message.into() };
+        if !(f.duration_s.is_finite() && f.duration_s > 0.0 && f.duration_s <= 86_400.0) {
+            return Err(bad("duration_s".into(), "must be in (0, 86400] s"));
+        }
+        match (&f.world.builtin, &f.world.map) {
+            (Some(b), None) => {
+                if !BUILTIN_WORLDS.contains(&b.as_str()) {
+                    return Err(bad("world.builtin".into(), &format!("unknown world `{b}`; built-ins: {}", BUILTIN_WORLDS.join(", "))));
+                }
+            }
+            (None, Some(_)) => {}
+            _ => return Err(bad("world".into(), "give exactly one of `builtin` or `map`")),
+        }
+        if f.start.pose.iter().any(|v| !v.is_finite()) {
+            return Err(bad("start.pose".into(), "must be finite"));
+        }
+        let check_times = |times: Vec<f64>, table: &str| -> Result<(), ScenarioError> {
+            let mut last = -1.0;
+            for (i, t) in times.into_iter().enumerate() {
+                if !(t.is_finite() && t >= 0.0) {
+                    return Err(bad(format!("{table}[{i}].t"), "must be a non-negative number"));
+                }
+                if t < last {
+                    return Err(bad(format!("{table}[{i}].t"), "times must not decrease"));
+                }
+                last = t;
+            }
+            Ok(())
+        };
+        check_times(f.user.iter().map(|u| u.t).collect(), "user")?;
+        check_times(f.head.iter().map(|u| u.t).collect(), "head")?;
+        check_times(f.goal.iter().map(|u| u.t).collect(), "goal")?;
+        check_times(f.fault.iter().map(|u| u.t).collect(), "fault")?;
+        for (i, u) in f.user.iter().enumerate() {
+            // Non-finite user commands are allowed on purpose: tests feed them to safety.
+            if u.v.is_infinite() || u.omega.is_infinite() {
+                return Err(bad(format!("user[{i}]"), "v and omega must not be infinite (NaN is allowed for fault tests)"));
+            }
+        }
+        for (i, h) in f.head.iter().enumerate() {
+            if ![h.roll, h.pitch, h.yaw].iter().all(|v| v.is_finite()) {
+                return Err(bad(format!("head[{i}]"), "angles must be finite"));
+            }
+        }
+        for (i, g) in f.goal.iter().enumerate() {
+            if g.pose.iter().any(|v| !v.is_finite()) {
+                return Err(bad(format!("goal[{i}].pose"), "must be finite"));
+            }
+        }
+        for (i, fl) in f.fault.iter().enumerate() {
+            match (fl.action, &fl.process) {
+                (FaultAction::Clear, _) => {}
+                (_, None) => return Err(bad(format!("fault[{i}].process"), "kill, stop and cont need a process")),
+                _ => {}
+            }
+        }
+        Ok(Self {
+            path: path.to_path_buf(),
+            name: f.name.unwrap_or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()),
+            duration_s: f.duration_s,
+            seed: f.seed,
+            world: f.world,
+            start: f.start.pose,
+            user: f.user,
+            head: f.head,
+            goals: f.goal,
+            faults: f.fault,
+        })
+    }
+
+    /// Checks faults name processes of the deployment.
+    pub fn check_processes(&self, known: &[&str]) -> Result<(), ScenarioError> {
+        for (i, fl) in self.faults.iter().enumerate() {
+            if let Some(p) = &fl.process {
+                if !known.contains(&p.as_str()) {
+                    return Err(ScenarioError::Invalid {
+                        path: self.path.display().to_string(),
+                        field: format!("fault[{i}].process"),
+                        message: format!("no process `{p}` in the deployment (has: {})", known.join(", ")),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Loads the world and checks the chair starts free in it.
+    pub fn load_world(&self, footprint: &Footprint) -> Result<OccupancyMap, ScenarioError> {
+        let p = self.path.display().to_string();
+        let world = match (&self.world.builtin, &self.world.map) {
+            (Some(b), _) => builtin_world(b).ok_or_else(|| ScenarioError::Invalid {
+                path: p.clone(),
+                field: "world.builtin".into(),
+                message: format!("unknown world `{b}`"),
+            })?,
+            (None, Some(m)) => {
+                let mp = Path::new(m);
+                let mp = if mp.is_absolute() { mp.to_path_buf() } else { self.path.parent().unwrap_or(Path::new(".")).join(mp) };
+                load_ros_map(&mp).map_err(|source| ScenarioError::Map { path: p.clone(), source })?
+            }
+            (None, None) => {
+                return Err(ScenarioError::Invalid { path: p, field: "world".into(), message: "no world".into() })
+            }
+        };
+        let [x, y, th] = self.start;
+        if !world.pose_is_free(footprint, x, y, th) {
+            return Err(ScenarioError::Invalid {
+                path: p,
+                field: "start.pose".into(),
+                message: format!("the chair at ({x}, {y}, {th}) overlaps an obstacle of the world"),
+            });
+        }
+        Ok(world)
+    }
+
+    /// The scripted user's request at `t` seconds into the run.
+    pub fn user_command_at(&self, t: f64) -> (f64, f64) {
+        self.user.iter().take_while(|u| u.t <= t).last().map(|u| (u.v, u.omega)).unwrap_or((0.0, 0.0))
+    }
+
+    pub fn head_at(&self, t: f64) -> (f64, f64, f64) {
+        self.head.iter().take_while(|h| h.t <= t).last().map(|h| (h.roll, h.pitch, h.yaw)).unwrap_or((0.0, 0.0, 0.0))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const S: &str = r#"
+duration_s = 10
+seed = 3
+[world]
+builtin = "office"
+[start]
+pose = [1.5, 6.0, 0.0]
+[[user]]
+t = 1.0
+v = 0.5
+omega = 0.0
+[[user]]
+t = 4.0
+v = 0.0
+omega = 0.2
+[[fault]]
+t = 2.0
+action = "kill"
+process = "safety"
+"#;
+
+    #[test]
+    fn user_script_is_piecewise_constant() {
+        let s = Scenario::parse(S, Path::new("s.toml")).unwrap();
+        assert_eq!(s.user_command_at(0.5), (0.0, 0.0));
+        assert_eq!(s.user_command_at(1.0), (0.5, 0.0));
+        assert_eq!(s.user_command_at(9.0), (0.0, 0.2));
+        let fp = Footprint::new(&rolland_chair::ChairConfig::rolland3().geometry.footprint, 0.0125);
+        s.load_world(&fp).unwrap();
+    }
+
+    #[test]
+    fn errors_name_the_file_and_field() {
+        let e = Scenario::parse(&S.replace("t = 4.0", "t = 0.5"), Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("s.toml") && e.contains("user[1].t"), "{e}");
+        let e = Scenario::parse(&S.replace("\"office\"", "\"moon\""), Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("world.builtin") && e.contains("moon"), "{e}");
+        let e = Scenario::parse(&S.replace("action = \"kill\"", "action = \"explode\""), Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("s.toml") && e.contains("explode"), "{e}");
+        let s = Scenario::parse(&S.replace("[1.5, 6.0, 0.0]", "[0.0, 0.0, 0.0]"), Path::new("s.toml")).unwrap();
+        let fp = Footprint::new(&rolland_chair::ChairConfig::rolland3().geometry.footprint, 0.0125);
+        let e = s.load_world(&fp).unwrap_err().to_string();
+        assert!(e.contains("start.pose"), "{e}");
+        let e = Scenario::parse(S, Path::new("s.toml")).unwrap().check_processes(&["sim"]).unwrap_err().to_string();
+        assert!(e.contains("fault[0].process") && e.contains("safety"), "{e}");
+    }
+}

@@ -1,0 +1,354 @@
+//! The simulated chair in its world: replaces the laser, base and imu drivers.
+//!
+//! Rolland III as a differential drive about the rear-axle midpoint, following `cmd/safe`
+//! through the same [`BaseWatchdog`] the real base uses, with wheel slip on the true motion
+//! and encoder noise on odometry; two 190° scanners ray-cast in the world; the head tracker
+//! follows the scenario's scripted head. Ground truth (collisions, clearance, distance) is
+//! published on `sim/truth` for reports only.
+
+use crate::scenario::Scenario;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use rolland_chair::{integrate_pose, BaseWatchdog, ChairConfig, ScannerConfig};
+use rolland_messages::*;
+use rolland_world::{Footprint, OccupancyMap};
+
+/// Upper bound of one integration step: after a stall (SIGSTOP of the simulator) the world
+/// does not jump; the chair stood still while nobody simulated it.
+const MAX_DT: f64 = 0.05;
+/// A collision is over once the footprint is this far from the obstacle again, m.
+const COLLISION_RELEASE_M: f64 = 0.02;
+
+pub struct SimState {
+    world: OccupancyMap,
+    footprint: Footprint,
+    chair: ChairConfig,
+    watchdog: BaseWatchdog,
+    scenario_epoch_ns: u64,
+    scenario: Scenario,
+    rng: ChaCha8Rng,
+    last_ns: Option<u64>,
+    /// True pose and wheel speeds.
+    pose: (f64, f64, f64),
+    v: f64,
+    omega: f64,
+    /// Odometry (dead reckoning from noisy encoders).
+    odom_pose: (f64, f64, f64),
+    odom_v: f64,
+    odom_omega: f64,
+    base_flags: u32,
+    next_scan_ns: [u64; 2],
+    distance_m: f64,
+    clearance_m: f64,
+    min_clearance_m: f64,
+    collisions: u32,
+    in_collision: bool,
+}
+
+/// What one simulator step produced.
+#[derive(Debug, Clone, Copy)]
+pub struct SimTick {
+    pub odom: Odometry,
+    pub head: HeadOrientation,
+    pub truth: SimTruth,
+    /// Which scanners (front, rear) finished a scan this tick; render them with
+    /// [`SimState::render_scan`].
+    pub scans_due: [bool; 2],
+}
+
+impl SimState {
+    pub fn new(world: OccupancyMap, chair: &ChairConfig, scenario: &Scenario, epoch_ns: u64) -> Self {
+        let footprint = Footprint::new(&chair.geometry.footprint, world.resolution * 0.5);
+        let [x, y, th] = scenario.start;
+        let clearance = world.footprint_clearance(&footprint, x, y, th);
+        let phase = |s: &ScannerConfig| epoch_ns + (s.phase_s.max(0.0) * 1e9) as u64 + scan_period_ns(s);
+        Self {
+            watchdog: BaseWatchdog::new(chair),
+            next_scan_ns: [phase(&chair.scanners.front), phase(&chair.scanners.rear)],
+            world,
+            footprint,
+            chair: chair.clone(),
+            scenario_epoch_ns: epoch_ns,
+            scenario: scenario.clone(),
+            rng: ChaCha8Rng::seed_from_u64(scenario.seed ^ 0x5151_0001),
+            last_ns: None,
+            pose: (x, y, th),
+            v: 0.0,
+            omega: 0.0,
+            // Odometry starts at the origin of its own frame, as a real base does.
+            odom_pose: (0.0, 0.0, 0.0),
+            odom_v: 0.0,
+            odom_omega: 0.0,
+            base_flags: 0,
+            distance_m: 0.0,
+            clearance_m: clearance,
+            min_clearance_m: clearance,
+            collisions: 0,
+            in_collision: false,
+        }
+    }
+
+    pub fn world(&self) -> &OccupancyMap {
+        &self.world
+    }
+
+    /// One simulation step at `now_ns`, driving with the newest `cmd/safe` and
+    /// `supervisor/stop` (or their absence).
+    pub fn step(&mut self, now_ns: u64, cmd_safe: Option<&VelocityCommand>, stop: Option<&SupervisorStop>) -> SimTick {
+        let dt = match self.last_ns {
+            Some(last) => (now_ns.saturating_sub(last) as f64 * 1e-9).min(MAX_DT),
+            None => 0.0,
+        };
+        self.last_ns = Some(now_ns);
+        let cmd = self.watchdog.command(
+            now_ns,
+            cmd_safe.map(|c| (c.header.stamp_ns, c.v, c.omega)),
+            stop.map(|s| (s.header.stamp_ns, s.stop != 0)),
+            self.v,
+            self.omega,
+            dt,
+        );
+        self.base_flags = (if cmd.watchdog_braking { BASE_WATCHDOG_BRAKING } else { 0 })
+            | (if cmd.supervisor_stop { BASE_SUPERVISOR_STOP } else { 0 });
+        self.v = cmd.v;
+        self.omega = cmd.omega;
+
+        if dt > 0.0 {
+            self.advance(dt);
+        }
+
+        let stamp = now_ns;
+        let h = Header { seq: 0, stamp_ns: stamp, origin_ns: stamp };
+        let (ox, oy, oth) = self.odom_pose;
+        let odom = Odometry {
+            header: h,
+            pose: Pose2::new(ox, oy, oth),
+            v: self.odom_v,
+            omega: self.odom_omega,
+            flags: self.base_flags,
+            _pad: 0,
+        };
+        let t = now_ns.saturating_sub(self.scenario_epoch_ns) as f64 * 1e-9;
+        let (roll, pitch, yaw) = self.scenario.head_at(t);
+        let head = HeadOrientation { header: h, roll, pitch, yaw };
+        let (x, y, th) = self.pose;
+        let truth = SimTruth {
+            header: h,
+            pose: Pose2::new(x, y, th),
+            v: self.v,
+            omega: self.omega,
+            distance_m: self.distance_m,
+            min_clearance_m: self.min_clearance_m,
+            clearance_m: self.clearance_m,
+            collisions: self.collisions,
+            in_collision: self.in_collision as u32,
+        };
+        let mut scans_due = [false; 2];
+        for (i, s) in [&self.chair.scanners.front, &self.chair.scanners.rear].into_iter().enumerate() {
+            if now_ns >= self.next_scan_ns[i] {
+                scans_due[i] = true;
+                let p = scan_period_ns(s);
+                // Keep the scan clock's phase; skip scans missed during a stall.
+                while self.next_scan_ns[i] <= now_ns {
+                    self.next_scan_ns[i] += p;
+                }
+            }
+        }
+        SimTick { odom, head, truth, scans_due }
+    }
+
+    fn advance(&mut self, dt: f64) {
+        // Slip: the ground takes a little less or more than the wheels give.
+        let slip = self.chair.base.slip;
+        let v_true = self.v * (1.0 + gauss(&mut self.rng, slip));
+        let w_true = self.omega * (1.0 + gauss(&mut self.rng, slip));
+        let (x, y, th) = self.pose;
+        let (nx, ny, nth) = integrate_pose(x, y, th, v_true, w_true, dt);
+        let clearance = self.world.footprint_clearance(&self.footprint, nx, ny, nth);
+        if clearance <= 0.0 {
+            // The chair hit something: it stays where it touched and its wheels stall.
+            if !self.in_collision {
+                self.collisions += 1;
+            }
+            self.in_collision = true;
+            self.v = 0.0;
+            self.omega = 0.0;
+            self.clearance_m = 0.0;
+            self.min_clearance_m = 0.0;
+        } else {
+            // A chair pressed against a wall is one collision, not one per step.
+            if clearance >= COLLISION_RELEASE_M {
+                self.in_collision = false;
+            }
+            self.distance_m += ((nx - x).powi(2) + (ny - y).powi(2)).sqrt();
+            self.pose = (nx, ny, nth);
+            self.clearance_m = clearance;
+            self.min_clearance_m = self.min_clearance_m.min(clearance);
+        }
+        // Encoders measure the wheels (which spin as commanded, slip or not) with noise.
+        let enc = self.chair.base.encoder_noise;
+        let b = self.chair.geometry.axle_width_m;
+        let (vl, vr) = rolland_chair::wheel_speeds(self.v, self.omega, b);
+        let vl = vl * (1.0 + gauss(&mut self.rng, enc));
+        let vr = vr * (1.0 + gauss(&mut self.rng, enc));
+        self.odom_v = (vl + vr) / 2.0;
+        self.odom_omega = (vr - vl) / b;
+        let (ox, oy, oth) = self.odom_pose;
+        self.odom_pose = integrate_pose(ox, oy, oth, self.odom_v, self.odom_omega, dt);
+    }
+
+    /// Ray-casts scanner `which` (0 front, 1 rear) from the true pose into `out`.
+    pub fn render_scan(&mut self, which: usize, stamp_ns: u64, out: &mut LaserScan) {
+        let s = if which == 0 { &self.chair.scanners.front } else { &self.chair.scanners.rear };
+        let (x, y, th) = self.pose;
+        let [sx, sy, sth] = s.pose;
+        let (sin, cos) = th.sin_cos();
+        let ox = x + cos * sx - sin * sy;
+        let oy = y + sin * sx + cos * sy;
+        let n = s.beams.min(MAX_BEAMS);
+        let fov = s.fov_deg.to_radians();
+        let inc = fov / (n - 1) as f64;
+        let amin = -fov / 2.0;
+        let noise_sd = s.range_noise_m;
+        out.header = Header { seq: 0, stamp_ns, origin_ns: stamp_ns };
+        out.scanner = which as u32;
+        out.beam_count = n as u32;
+        out.angle_min = amin as f32;
+        out.angle_increment = inc as f32;
+        out.range_max = s.range_max_m as f32;
+        for i in 0..n {
+            let a = th + sth + amin + inc * i as f64;
+            let r = self.world.cast_ray(ox, oy, a, s.range_max_m);
+            let r = if r >= s.range_max_m {
+                s.range_max_m
+            } else {
+                // The LS4 reports in 5 mm steps.
+                let noisy = (r + gauss(&mut self.rng, noise_sd)).clamp(0.0, s.range_max_m);
+                (noisy / 0.005).round() * 0.005
+            };
+            out.ranges[i] = r as f32;
+        }
+        for r in out.ranges.iter_mut().skip(n) {
+            *r = 0.0;
+        }
+    }
+}
+
+/// A zero-mean Gaussian sample; no noise for a zero (or invalid) deviation.
+fn gauss(rng: &mut ChaCha8Rng, sd: f64) -> f64 {
+    match Normal::new(0.0, sd) {
+        Ok(n) if sd > 0.0 => n.sample(rng),
+        _ => 0.0,
+    }
+}
+
+fn scan_period_ns(s: &ScannerConfig) -> u64 {
+    (1e9 / s.rate_hz) as u64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn scenario(extra: &str) -> Scenario {
+        let text = format!("duration_s = 10\nseed = 1\n[world]\nbuiltin = \"office\"\n[start]\npose = [1.0, 6.0, 0.0]\n{extra}");
+        Scenario::parse(&text, Path::new("t.toml")).unwrap()
+    }
+
+    fn cmd(now: u64, v: f64, w: f64) -> VelocityCommand {
+        VelocityCommand { header: Header { seq: 1, stamp_ns: now, origin_ns: now }, v, omega: w, ..Default::default() }
+    }
+
+    fn go(now: u64) -> SupervisorStop {
+        SupervisorStop { header: Header { seq: 1, stamp_ns: now, origin_ns: now }, ..Default::default() }
+    }
+
+    fn sim(s: &Scenario) -> SimState {
+        let chair = ChairConfig::rolland3();
+        let fp = Footprint::new(&chair.geometry.footprint, 0.0125);
+        SimState::new(s.load_world(&fp).unwrap(), &chair, s, 0)
+    }
+
+    #[test]
+    fn drives_forward_and_odometry_follows_roughly() {
+        let s = scenario("");
+        let mut sim = sim(&s);
+        let mut t = 0;
+        let mut last = None;
+        for _ in 0..300 {
+            t += 10_000_000;
+            last = Some(sim.step(t, Some(&cmd(t, 0.5, 0.0)), Some(&go(t))));
+        }
+        let tick = last.unwrap();
+        assert!(tick.truth.pose.x > 1.0 + 1.0, "{:?}", tick.truth.pose);
+        assert!((tick.odom.pose.x - (tick.truth.pose.x - 1.0)).abs() < 0.1);
+        assert_eq!(tick.truth.collisions, 0);
+    }
+
+    #[test]
+    fn brakes_without_cmd_safe() {
+        let s = scenario("");
+        let mut sim = sim(&s);
+        let mut t = 0;
+        for _ in 0..200 {
+            t += 10_000_000;
+            sim.step(t, Some(&cmd(t, 1.0, 0.0)), Some(&go(t)));
+        }
+        let c = cmd(t, 1.0, 0.0);
+        let mut tick = sim.step(t, Some(&c), Some(&go(t)));
+        assert!(tick.truth.v > 0.9);
+        for _ in 0..150 {
+            t += 10_000_000;
+            tick = sim.step(t, Some(&c), Some(&go(t)));
+        }
+        assert_eq!(tick.truth.v, 0.0);
+        assert_ne!(tick.odom.flags & BASE_WATCHDOG_BRAKING, 0);
+    }
+
+    #[test]
+    fn driving_into_a_wall_is_a_collision() {
+        // Facing the corridor's north wall 0.6 m ahead, full speed.
+        let s = scenario("").clone();
+        let mut s2 = s.clone();
+        s2.start = [3.0, 5.8, std::f64::consts::FRAC_PI_2];
+        let mut sim = sim(&s2);
+        let mut t = 0;
+        let mut tick = None;
+        for _ in 0..400 {
+            t += 10_000_000;
+            tick = Some(sim.step(t, Some(&cmd(t, 1.5, 0.0)), Some(&go(t))));
+        }
+        let tick = tick.unwrap();
+        assert_eq!(tick.truth.collisions, 1);
+        assert_eq!(tick.truth.min_clearance_m, 0.0);
+    }
+
+    #[test]
+    fn scans_see_the_corridor_walls() {
+        let s = scenario("");
+        let mut sim = sim(&s);
+        let mut scan = LaserScan { ..unsafe { core::mem::zeroed() } };
+        sim.render_scan(0, 5, &mut scan);
+        assert_eq!(scan.beam_count, 528);
+        // Beam at +90° (left; beam 0 is at −95°) sees the corridor's north wall 1 m away.
+        let left = scan.ranges[(185.0 / 190.0 * 527.0_f64).round() as usize];
+        assert!((left - 1.0).abs() < 0.03, "{left}");
+        let ahead = scan.ranges[264];
+        assert!(ahead > 10.0, "{ahead}");
+    }
+
+    #[test]
+    fn same_seed_same_world() {
+        let s = scenario("");
+        let (mut a, mut b) = (sim(&s), sim(&s));
+        let mut t = 0;
+        for _ in 0..100 {
+            t += 10_000_000;
+            let ta = a.step(t, Some(&cmd(t, 0.7, 0.1)), Some(&go(t)));
+            let tb = b.step(t, Some(&cmd(t, 0.7, 0.1)), Some(&go(t)));
+            assert_eq!(ta.odom.pose, tb.odom.pose);
+        }
+    }
+}
