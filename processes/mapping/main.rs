@@ -1,1 +1,49 @@
-fn main() {}
+//! `mapping`: lays every laser scan into the evidence grid and publishes it (`grid/evidence`).
+//! Woken by each scan (trigger topics `laser/front`, `laser/rear`).
+
+use rolland_messages::topics;
+use rolland_runtime::{process_main, CycleInfo, IpcError};
+use rolland_steps::mapping::MappingState;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    process_main("mapping", |ctx| {
+        let mut state = MappingState::new(&ctx.chair);
+        let mut scans = [ctx.ipc.subscriber(topics::LASER_FRONT)?, ctx.ipc.subscriber(topics::LASER_REAR)?];
+        let mut odom = ctx.ipc.subscriber(topics::ODOM)?;
+        let mut grid = ctx.ipc.publisher(topics::GRID_EVIDENCE)?;
+        let mut seen = [0u64; 2];
+        Ok(move |_cycle: &CycleInfo| {
+            let e = |e: IpcError| e.to_string();
+            odom.update().map_err(e)?;
+            let Some(pose) = odom.get().map(|o| o.pose) else {
+                return Ok(()); // no odometry yet: nothing can be placed
+            };
+            let mut stamp = None::<(u64, u64)>;
+            let mut errors = Vec::new();
+            for (i, sub) in scans.iter_mut().enumerate() {
+                sub.update().map_err(e)?;
+                if let Some(scan) = sub.get() {
+                    if scan.header.seq != seen[i] {
+                        seen[i] = scan.header.seq;
+                        match state.integrate(scan, &pose) {
+                            Ok(()) => {
+                                let (s, o) = stamp.unwrap_or((0, u64::MAX));
+                                stamp = Some((s.max(scan.header.stamp_ns), o.min(scan.header.origin_ns)));
+                            }
+                            Err(err) => errors.push(err),
+                        }
+                    }
+                }
+            }
+            if let Some((s, o)) = stamp {
+                grid.publish_with(s, o, |g| state.write_grid(g)).map_err(e)?;
+            }
+            if errors.is_empty() {
+                Ok(())
+            } else {
+                Err(format!("scan refused: {}", errors.join("; ")))
+            }
+        })
+    })
+}

@@ -1,1 +1,38 @@
-fn main() {}
+//! `safety`: checks every desired command and publishes the only command the base obeys,
+//! `cmd/safe`, with the record of the check on `safety/check`. Woken by each new evidence
+//! grid and each desired command.
+
+use rolland_messages::topics;
+use rolland_runtime::{process_main, CycleInfo, IpcError, ShellError};
+use rolland_steps::params::parse_params;
+use rolland_steps::safety::{SafetyInputs, SafetyParams, SafetyState};
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    process_main("safety", |ctx| {
+        let params: SafetyParams = parse_params(&ctx.section.params, &ctx.name).map_err(ShellError::Setup)?;
+        let mut state = SafetyState::new(&ctx.chair, &params);
+        let mut desired = ctx.ipc.subscriber(topics::CMD_DESIRED)?;
+        let mut odom = ctx.ipc.subscriber(topics::ODOM)?;
+        let mut grid = ctx.ipc.subscriber(topics::GRID_EVIDENCE)?;
+        let mut stop = ctx.ipc.subscriber(topics::SUPERVISOR_STOP)?;
+        let mut cmd_safe = ctx.ipc.publisher(topics::CMD_SAFE)?;
+        let mut check = ctx.ipc.publisher(topics::SAFETY_CHECK)?;
+        Ok(move |cycle: &CycleInfo| {
+            let e = |e: IpcError| e.to_string();
+            desired.update().map_err(e)?;
+            odom.update().map_err(e)?;
+            grid.update().map_err(e)?;
+            stop.update().map_err(e)?;
+            let inputs = SafetyInputs {
+                desired: desired.get(),
+                odom: odom.get(),
+                grid: grid.get().map(|g| &g.header),
+                stop: stop.get(),
+            };
+            let (cmd, record) = state.step(cycle.now_ns, &inputs);
+            cmd_safe.publish_copy(&cmd).map_err(e)?;
+            check.publish_copy(&record).map_err(e)
+        })
+    })
+}

@@ -1,1 +1,144 @@
-fn main() {}
+//! `rolland`: run a deployment (real processes or lockstep), clear a latched stop.
+//!
+//! ```text
+//! rolland run [DEPLOYMENT] [--scenario FILE] [--report FILE] [--duration S] [--lockstep]
+//! rolland clear [--run-id ID]
+//! ```
+
+mod realtime;
+
+use clap::{Parser, Subcommand};
+use rolland_run::report::Report;
+use rolland_run::{lockstep, svg};
+use rolland_runtime::Deployment;
+use rolland_steps::scenario::Scenario;
+use rolland_world::{Footprint, OccupancyMap};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "rolland", about = "Rolland wheelchair navigation: run the process set, clear stops")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Start the supervisor with a deployment and a scenario; write the report and an SVG.
+    Run(RunArgs),
+    /// Clear a latched safe stop (refused while a critical process is not up).
+    Clear {
+        /// The run to clear (printed by `rolland run`; default: the deployment name `sim`).
+        #[arg(long, default_value = "sim")]
+        run_id: String,
+    },
+}
+
+#[derive(clap::Args, Clone)]
+pub struct RunArgs {
+    /// Deployment file.
+    #[arg(default_value = "rt_config/sim.toml")]
+    pub deployment: PathBuf,
+    /// Scenario file (world, start pose, scripted user, goals, faults).
+    #[arg(long, default_value = "scenarios/office_demo.toml")]
+    pub scenario: PathBuf,
+    /// Report file (JSON); the SVG is written beside it.
+    #[arg(long, default_value = "rolland-report.json")]
+    pub report: PathBuf,
+    /// Run this long instead of the scenario's duration, s.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Run the whole set in this process on simulated time (deterministic).
+    #[arg(long)]
+    pub lockstep: bool,
+    /// The run's iceoryx2 identity (prefix and root); default: the deployment's name.
+    #[arg(long)]
+    pub run_id: Option<String>,
+    /// No live status line.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(args) => run(&args),
+        Command::Clear { run_id } => realtime::clear(&run_id),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("rolland: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Everything a run needs, loaded and checked before anything starts.
+pub struct Prepared {
+    pub deployment: Deployment,
+    pub chair: rolland_chair::ChairConfig,
+    pub scenario: Scenario,
+    pub world: OccupancyMap,
+}
+
+fn prepare(args: &RunArgs) -> Result<Prepared, String> {
+    let deployment = Deployment::load(&args.deployment).map_err(|e| e.to_string())?;
+    let chair = rolland_chair::load_chair_file(&deployment.chair_path).map_err(|e| e.to_string())?;
+    let mut scenario = Scenario::load(&args.scenario).map_err(|e| e.to_string())?;
+    let names: Vec<&str> = deployment.processes.keys().map(String::as_str).collect();
+    scenario.check_processes(&names).map_err(|e| e.to_string())?;
+    if let Some(d) = args.duration {
+        if !(d.is_finite() && d > 0.0) {
+            return Err(format!("--duration {d}: must be a positive number of seconds"));
+        }
+        scenario.duration_s = d;
+    }
+    let footprint = Footprint::new(&chair.geometry.footprint, 0.0125);
+    let world = scenario.load_world(&footprint).map_err(|e| e.to_string())?;
+    Ok(Prepared { deployment, chair, scenario, world })
+}
+
+fn run(args: &RunArgs) -> Result<(), String> {
+    let prepared = prepare(args)?;
+    let (mut report, trace) = if args.lockstep {
+        lockstep::run_lockstep(&prepared.deployment, &prepared.chair, &prepared.scenario, &prepared.world)?
+    } else {
+        realtime::run(args, &prepared)?
+    };
+    let svg_path = args.report.with_extension("svg");
+    let title = format!(
+        "{} — {} ({}), {:.1} s, {:.2} m, {} collision(s), {} stop(s)",
+        report.scenario, report.deployment, report.mode, report.duration_s, report.distance_m, report.collisions, report.stops.len()
+    );
+    write_file(&svg_path, &svg::render(&prepared.world, &prepared.chair.geometry.footprint, &trace, &title))?;
+    report.svg = Some(svg_path.display().to_string());
+    let json = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
+    write_file(&args.report, &(json + "\n"))?;
+    print_summary(&report, &args.report);
+    Ok(())
+}
+
+fn write_file(path: &Path, text: &str) -> Result<(), String> {
+    if let Some(dir) = path.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        }
+    }
+    std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn print_summary(r: &Report, path: &Path) {
+    println!(
+        "{} ({}): {:.1} s, {:.2} m driven, {} collision(s), min clearance {:.2} m, final pose [{:.2}, {:.2}, {:.2}]",
+        r.scenario, r.mode, r.duration_s, r.distance_m, r.collisions, r.min_clearance_m, r.final_pose[0], r.final_pose[1], r.final_pose[2]
+    );
+    for s in &r.stops {
+        let after = s.stopped_after_ms.map(|v| format!("{v:.0} ms")).unwrap_or_else(|| "never".into());
+        println!("  stop at {:.2} s: {} — at rest after {after}", s.t_s, s.cause);
+    }
+    let l = &r.latency_ms.scan_to_cmd_safe;
+    println!("  scan → cmd/safe: p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms ({} scans)", l.p50, l.p99, l.max, l.samples);
+    println!("  report: {}", path.display());
+}

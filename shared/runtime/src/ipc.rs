@@ -243,6 +243,9 @@ pub fn cleanup_run(run: &RunIdentity) -> Result<NodeCensus, IpcError> {
     .map_err(|e| err("list nodes", e))?;
     let after = list_nodes(&config)?;
     if after.alive.is_empty() && after.dead == 0 {
+        // SAFETY: no node of this run is left, so nobody uses its global management segment
+        // (the one file iceoryx2 keeps per prefix); the run's prefix is ours alone.
+        let _ = unsafe { iceoryx2::testing::remove_global_mgmt_segment::<ipc::Service>(&config) };
         let _ = std::fs::remove_dir_all(&run.root);
     }
     Ok(census)

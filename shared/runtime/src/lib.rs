@@ -8,6 +8,7 @@
 //! - [`process_main`]: the whole life of a process shell — configuration, ports, settings,
 //!   cycle, clean shutdown on SIGTERM/SIGINT.
 
+pub mod children;
 pub mod clock;
 pub mod cycle;
 pub mod deployment;
@@ -15,6 +16,14 @@ pub mod ipc;
 pub mod rt;
 mod shell;
 pub mod signals;
+
+/// The environment through which the supervisor hands a run to its processes.
+pub mod shell_env {
+    pub const DEPLOYMENT: &str = "ROLLAND_DEPLOYMENT";
+    pub const PROCESS: &str = "ROLLAND_PROCESS";
+    pub const SCENARIO: &str = "ROLLAND_SCENARIO";
+    pub const EPOCH: &str = "ROLLAND_EPOCH_NS";
+}
 
 pub use clock::monotonic_ns;
 pub use cycle::{CycleInfo, CycleStats};

@@ -19,10 +19,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
-pub const ENV_DEPLOYMENT: &str = "ROLLAND_DEPLOYMENT";
-pub const ENV_PROCESS: &str = "ROLLAND_PROCESS";
-pub const ENV_SCENARIO: &str = "ROLLAND_SCENARIO";
-pub const ENV_EPOCH: &str = "ROLLAND_EPOCH_NS";
+use crate::shell_env::{DEPLOYMENT as ENV_DEPLOYMENT, EPOCH as ENV_EPOCH, PROCESS as ENV_PROCESS, SCENARIO as ENV_SCENARIO};
 
 #[derive(Debug, thiserror::Error)]
 pub enum ShellError {

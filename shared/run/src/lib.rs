@@ -1,0 +1,8 @@
+//! Runs of a deployment, seen from outside: the [`recorder`] turns what the process set
+//! publishes into a [`report::Report`] (JSON) and an SVG of the run; [`lockstep`] runs the
+//! whole set's step code in one process on simulated time and feeds the same recorder.
+
+pub mod lockstep;
+pub mod recorder;
+pub mod report;
+pub mod svg;

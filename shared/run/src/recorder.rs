@@ -1,0 +1,310 @@
+//! Turns what a run publishes into its report: ground truth from `sim/truth`, stops from
+//! `supervisor/stop`, process figures from heartbeats and `supervisor/state`, and the
+//! scan-to-`cmd/safe` latency from `origin_ns`.
+
+use crate::report::*;
+use rolland_messages::*;
+use std::collections::{BTreeMap, BTreeSet};
+
+/// Speeds below these count as "at rest".
+const REST_V: f64 = 1e-3;
+const REST_OMEGA: f64 = 1e-3;
+/// Cap on stored per-cycle samples per process (a day-long run keeps its first samples).
+const MAX_SAMPLES: usize = 2_000_000;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrailPoint {
+    pub t_s: f64,
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+}
+
+#[derive(Debug, Clone)]
+struct PendingStop {
+    report: StopReport,
+    since_ns: u64,
+    start_distance: Option<f64>,
+    pose: [f64; 3],
+}
+
+#[derive(Debug, Default, Clone)]
+struct ProcRecord {
+    critical: bool,
+    /// Per instance (pid): newest cycles and overruns.
+    instances: BTreeMap<u32, (u64, u64)>,
+    exec_ns: Vec<u64>,
+    restarts: u32,
+    state: u32,
+    rt_refused: u32,
+}
+
+pub struct Recorder {
+    epoch_ns: u64,
+    truth: Option<SimTruth>,
+    trail: Vec<TrailPoint>,
+    last_trail_ns: u64,
+    collision_points: Vec<[f64; 2]>,
+    was_in_collision: bool,
+    stop_seen: (u32, u32, u64),
+    cleared_once: bool,
+    pending: Vec<PendingStop>,
+    stops: Vec<(StopReport, [f64; 3])>,
+    scans: BTreeSet<u64>,
+    latencies_ns: Vec<u64>,
+    procs: BTreeMap<String, ProcRecord>,
+}
+
+impl Recorder {
+    pub fn new(epoch_ns: u64, processes: &[(String, bool)]) -> Self {
+        let procs = processes
+            .iter()
+            .map(|(n, c)| (n.clone(), ProcRecord { critical: *c, ..Default::default() }))
+            .collect();
+        Self {
+            epoch_ns,
+            truth: None,
+            trail: Vec::new(),
+            last_trail_ns: 0,
+            collision_points: Vec::new(),
+            was_in_collision: false,
+            stop_seen: (1, CAUSE_NOT_STARTED, 0),
+            cleared_once: false,
+            pending: Vec::new(),
+            stops: Vec::new(),
+            scans: BTreeSet::new(),
+            latencies_ns: Vec::new(),
+            procs,
+        }
+    }
+
+    fn t_s(&self, ns: u64) -> f64 {
+        ns.saturating_sub(self.epoch_ns) as f64 * 1e-9
+    }
+
+    pub fn on_truth(&mut self, t: &SimTruth) {
+        let now = t.header.stamp_ns;
+        if now.saturating_sub(self.last_trail_ns) >= 50_000_000 || self.trail.is_empty() {
+            self.trail.push(TrailPoint { t_s: self.t_s(now), x: t.pose.x, y: t.pose.y, theta: t.pose.theta });
+            self.last_trail_ns = now;
+        }
+        if t.in_collision != 0 && !self.was_in_collision {
+            self.collision_points.push([t.pose.x, t.pose.y]);
+        }
+        self.was_in_collision = t.in_collision != 0;
+        let at_rest = t.v.abs() < REST_V && t.omega.abs() < REST_OMEGA;
+        let mut done = Vec::new();
+        for (k, p) in self.pending.iter_mut().enumerate() {
+            if now < p.since_ns {
+                continue;
+            }
+            let start = *p.start_distance.get_or_insert(t.distance_m);
+            if at_rest {
+                p.report.stopped_after_ms = Some(now.saturating_sub(p.since_ns) as f64 * 1e-6);
+                p.report.distance_m = Some(t.distance_m - start);
+                p.pose = [t.pose.x, t.pose.y, t.pose.theta];
+                done.push(k);
+            }
+        }
+        for k in done.into_iter().rev() {
+            let p = self.pending.remove(k);
+            self.stops.push((p.report, p.pose));
+        }
+        self.truth = Some(*t);
+    }
+
+    pub fn on_stop(&mut self, s: &SupervisorStop) {
+        let key = (s.stop, s.cause, s.since_ns);
+        if key == self.stop_seen {
+            return;
+        }
+        self.stop_seen = key;
+        if s.stop == 0 {
+            self.cleared_once = true;
+            return;
+        }
+        // The start-up stop (until every process is first up) is not an event of the run.
+        if !self.cleared_once && s.cause == CAUSE_NOT_STARTED {
+            return;
+        }
+        let process = s.process.as_str().to_string();
+        let pose = self.truth.map(|t| [t.pose.x, t.pose.y, t.pose.theta]).unwrap_or_default();
+        self.pending.push(PendingStop {
+            report: StopReport {
+                t_s: self.t_s(s.since_ns),
+                cause: format!("{process}: {}", cause_name(s.cause)),
+                process,
+                stopped_after_ms: None,
+                distance_m: None,
+            },
+            since_ns: s.since_ns,
+            start_distance: None,
+            pose,
+        });
+    }
+
+    pub fn on_scan(&mut self, scan_stamp_ns: u64) {
+        self.scans.insert(scan_stamp_ns);
+        // Keep the last two seconds: a scan older than that never reaches the motors.
+        while let Some(&first) = self.scans.iter().next() {
+            if scan_stamp_ns.saturating_sub(first) > 2_000_000_000 {
+                self.scans.remove(&first);
+            } else {
+                break;
+            }
+        }
+    }
+
+    /// A `cmd/safe` whose origin is a scan's stamp is the first command acting on that scan.
+    pub fn on_cmd_safe(&mut self, c: &VelocityCommand) {
+        if self.scans.remove(&c.header.origin_ns) {
+            self.latencies_ns.push(c.header.stamp_ns.saturating_sub(c.header.origin_ns));
+        }
+    }
+
+    pub fn on_heartbeat(&mut self, process: &str, hb: &Heartbeat) {
+        if let Some(p) = self.procs.get_mut(process) {
+            let first = !p.instances.contains_key(&hb.pid);
+            let e = p.instances.entry(hb.pid).or_insert((0, 0));
+            if first || hb.cycles > e.0 {
+                *e = (hb.cycles, hb.overruns);
+                if p.exec_ns.len() < MAX_SAMPLES {
+                    p.exec_ns.push(hb.exec_ns);
+                }
+            }
+            p.rt_refused |= hb.rt_refused;
+        }
+    }
+
+    pub fn on_supervisor_state(&mut self, s: &SupervisorState) {
+        self.on_stop(&s.stop);
+        for h in s.processes.iter().take(s.count as usize) {
+            if let Some(p) = self.procs.get_mut(h.name.as_str()) {
+                p.restarts = h.restarts;
+                p.state = h.state;
+            }
+        }
+    }
+
+    pub fn truth(&self) -> Option<&SimTruth> {
+        self.truth.as_ref()
+    }
+
+    /// The report, with the run's identification filled in by the caller.
+    pub fn finish(mut self, scenario: &str, deployment: &str, mode: &str, seed: u64, duration_s: f64) -> (Report, RunTrace) {
+        for p in std::mem::take(&mut self.pending) {
+            self.stops.push((p.report, p.pose));
+        }
+        let t = self.truth.unwrap_or_default();
+        let processes = self
+            .procs
+            .iter()
+            .map(|(name, p)| {
+                let (cycles, overruns) = p.instances.values().fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+                let mut refused = Vec::new();
+                for (bit, n) in [(RT_POLICY, "policy"), (RT_AFFINITY, "affinity"), (RT_MEMLOCK, "memlock"), (RT_TIMER_SLACK, "timer_slack")] {
+                    if p.rt_refused & bit != 0 {
+                        refused.push(n.to_string());
+                    }
+                }
+                let state = match p.state {
+                    PROC_UP => "up",
+                    PROC_STARTING => "starting",
+                    PROC_STALLED => "stalled",
+                    PROC_FAILED => "failed",
+                    _ => "down",
+                };
+                (
+                    name.clone(),
+                    ProcessReport {
+                        critical: p.critical,
+                        cycles,
+                        overruns,
+                        restarts: p.restarts,
+                        exec_us: Percentiles::of(&p.exec_ns, 1e-3),
+                        state: state.into(),
+                        rt_refused: refused,
+                    },
+                )
+            })
+            .collect();
+        let report = Report {
+            scenario: scenario.into(),
+            deployment: deployment.into(),
+            mode: mode.into(),
+            seed,
+            duration_s,
+            collisions: t.collisions,
+            distance_m: t.distance_m,
+            final_pose: [t.pose.x, t.pose.y, t.pose.theta],
+            min_clearance_m: if self.truth.is_some() { t.min_clearance_m } else { 0.0 },
+            stops: self.stops.iter().map(|(s, _)| s.clone()).collect(),
+            processes,
+            latency_ms: LatencyReport { scan_to_cmd_safe: Percentiles::of(&self.latencies_ns, 1e-6) },
+            svg: None,
+        };
+        let trace = RunTrace {
+            trail: self.trail,
+            collisions: self.collision_points,
+            stops: self.stops.into_iter().map(|(s, pose)| (s.cause, pose)).collect(),
+        };
+        (report, trace)
+    }
+}
+
+/// What the SVG draws besides the world.
+#[derive(Debug, Clone, Default)]
+pub struct RunTrace {
+    pub trail: Vec<TrailPoint>,
+    pub collisions: Vec<[f64; 2]>,
+    pub stops: Vec<(String, [f64; 3])>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MS: u64 = 1_000_000;
+
+    fn truth(t: u64, v: f64, d: f64) -> SimTruth {
+        SimTruth { header: Header { seq: 1, stamp_ns: t, origin_ns: t }, v, distance_m: d, ..Default::default() }
+    }
+
+    fn stop(stop: u32, cause: u32, since: u64) -> SupervisorStop {
+        SupervisorStop { stop, cause, since_ns: since, process: Name::new("safety"), ..Default::default() }
+    }
+
+    #[test]
+    fn a_stop_is_timed_from_cause_to_rest() {
+        let mut r = Recorder::new(0, &[("safety".into(), true)]);
+        r.on_stop(&stop(1, CAUSE_NOT_STARTED, 0));
+        r.on_stop(&stop(0, CAUSE_NONE, 500 * MS));
+        r.on_truth(&truth(1000 * MS, 1.0, 5.0));
+        r.on_stop(&stop(1, CAUSE_DIED, 1005 * MS));
+        r.on_truth(&truth(1010 * MS, 1.0, 5.01));
+        r.on_truth(&truth(1500 * MS, 0.2, 5.3));
+        r.on_truth(&truth(1700 * MS, 0.0, 5.35));
+        let (rep, _) = r.finish("s", "d", "realtime", 0, 2.0);
+        assert_eq!(rep.stops.len(), 1, "the start-up stop is not an event");
+        let s = &rep.stops[0];
+        assert_eq!(s.cause, "safety: died");
+        assert!((s.stopped_after_ms.unwrap() - 695.0).abs() < 1e-6);
+        assert!((s.distance_m.unwrap() - 0.34).abs() < 1e-9);
+    }
+
+    #[test]
+    fn latency_counts_the_first_command_acting_on_each_scan() {
+        let mut r = Recorder::new(0, &[]);
+        r.on_scan(100 * MS);
+        let cmd = |stamp: u64, origin: u64| VelocityCommand {
+            header: Header { seq: 1, stamp_ns: stamp, origin_ns: origin },
+            ..Default::default()
+        };
+        r.on_cmd_safe(&cmd(102 * MS, 100 * MS));
+        r.on_cmd_safe(&cmd(110 * MS, 100 * MS)); // same scan again: not a new sample
+        r.on_cmd_safe(&cmd(111 * MS, 99 * MS)); // not a scan
+        let (rep, _) = r.finish("s", "d", "realtime", 0, 1.0);
+        assert_eq!(rep.latency_ms.scan_to_cmd_safe.samples, 1);
+        assert!((rep.latency_ms.scan_to_cmd_safe.max - 2.0).abs() < 1e-9);
+    }
+}

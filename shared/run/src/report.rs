@@ -1,0 +1,90 @@
+//! The run report. Field names are an interface: other tools read them.
+
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct Percentiles {
+    pub p50: f64,
+    pub p99: f64,
+    pub max: f64,
+    pub samples: usize,
+}
+
+impl Percentiles {
+    /// Nearest-rank percentiles of `values` (in any unit; scaled by `scale`).
+    pub fn of(values: &[u64], scale: f64) -> Self {
+        if values.is_empty() {
+            return Self::default();
+        }
+        let mut v = values.to_vec();
+        v.sort_unstable();
+        let rank = |q: f64| v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1] as f64 * scale;
+        Self { p50: rank(0.50), p99: rank(0.99), max: v[v.len() - 1] as f64 * scale, samples: v.len() }
+    }
+}
+
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct StopReport {
+    /// When the cause was detected, s since the run's start.
+    pub t_s: f64,
+    /// e.g. "safety: died".
+    pub cause: String,
+    pub process: String,
+    /// From the cause to the chair at rest, ms (`null` if it never came to rest in the run).
+    pub stopped_after_ms: Option<f64>,
+    /// Distance travelled between cause and rest, m.
+    pub distance_m: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct ProcessReport {
+    pub critical: bool,
+    pub cycles: u64,
+    pub overruns: u64,
+    pub restarts: u32,
+    pub exec_us: Percentiles,
+    /// State at the end of the run: up, down, stalled, starting, failed.
+    pub state: String,
+    /// Real-time settings the machine refused (names).
+    pub rt_refused: Vec<String>,
+}
+
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct LatencyReport {
+    pub scan_to_cmd_safe: Percentiles,
+}
+
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct Report {
+    pub scenario: String,
+    pub deployment: String,
+    /// "realtime" or "lockstep".
+    pub mode: String,
+    pub seed: u64,
+    pub duration_s: f64,
+    pub collisions: u32,
+    pub distance_m: f64,
+    pub final_pose: [f64; 3],
+    pub min_clearance_m: f64,
+    pub stops: Vec<StopReport>,
+    pub processes: BTreeMap<String, ProcessReport>,
+    pub latency_ms: LatencyReport,
+    /// The SVG of the run, if one was written.
+    pub svg: Option<String>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nearest_rank_percentiles() {
+        let v: Vec<u64> = (1..=100).collect();
+        let p = Percentiles::of(&v, 1.0);
+        assert_eq!((p.p50, p.p99, p.max, p.samples), (50.0, 99.0, 100.0, 100));
+        let p = Percentiles::of(&[7], 0.5);
+        assert_eq!((p.p50, p.p99, p.max), (3.5, 3.5, 3.5));
+        assert_eq!(Percentiles::of(&[], 1.0).samples, 0);
+    }
+}

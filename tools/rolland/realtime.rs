@@ -1,0 +1,227 @@
+//! A real-time run: the supervisor and its processes as OS processes over iceoryx2, watched
+//! by a recorder node; faults of the scenario injected by signal at their times.
+
+use crate::{Prepared, RunArgs};
+use rolland_messages::*;
+use rolland_run::recorder::{Recorder, RunTrace};
+use rolland_run::report::Report;
+use rolland_runtime::children::{self, ChildProcess};
+use rolland_runtime::ipc::{cleanup_run, leftover_shm_files, RunIdentity};
+use rolland_runtime::{monotonic_ns, shell_env, signals, Ipc, RtSettings};
+use rolland_steps::scenario::FaultAction;
+use std::io::{IsTerminal, Write};
+use std::time::Duration;
+
+pub fn run(args: &RunArgs, p: &Prepared) -> Result<(Report, RunTrace), String> {
+    let bin_dir = children::binary_dir();
+    for (name, proc_) in &p.deployment.processes {
+        let bin = bin_dir.join(&proc_.binary);
+        if !bin.exists() {
+            return Err(format!(
+                "{}: field `processes.{name}.binary`: no executable `{}` in {}",
+                p.deployment.path.display(),
+                proc_.binary,
+                bin_dir.display()
+            ));
+        }
+    }
+    let supervisor_bin = bin_dir.join("rolland-supervisor");
+    let run_id = args.run_id.clone().unwrap_or_else(|| p.deployment.deployment.name.clone());
+    let run = RunIdentity::named(&run_id);
+    let census = cleanup_run(&run).map_err(|e| e.to_string())?;
+    if !census.alive.is_empty() {
+        return Err(format!("run `{run_id}` is already active ({}); choose another --run-id", census.alive.join(", ")));
+    }
+    signals::install_termination_handlers();
+    let epoch = monotonic_ns();
+    let abs = |p: &std::path::Path| std::fs::canonicalize(p).map(|p| p.display().to_string()).map_err(|e| format!("{}: {e}", p.display()));
+    let env = vec![
+        (rolland_runtime::ipc::ENV_PREFIX.to_string(), run.prefix.clone()),
+        (rolland_runtime::ipc::ENV_ROOT.to_string(), run.root.display().to_string()),
+        (shell_env::EPOCH.to_string(), epoch.to_string()),
+        (shell_env::SCENARIO.to_string(), abs(&args.scenario)?),
+        (shell_env::DEPLOYMENT.to_string(), abs(&args.deployment)?),
+    ];
+    let deployment_arg = abs(&args.deployment)?;
+    let ipc = Ipc::open(&run, "recorder").map_err(|e| e.to_string())?;
+    let mut supervisor = children::spawn(&supervisor_bin, &[deployment_arg], &env, &RtSettings::default())
+        .map_err(|e| format!("{}: {e}", supervisor_bin.display()))?;
+    if !args.quiet {
+        eprintln!("rolland: run `{run_id}` started (clear a stop with: rolland clear --run-id {run_id})");
+    }
+    let result = record(args, p, &ipc, &mut supervisor, epoch);
+    // Whatever happened, bring the set down and leave nothing behind.
+    supervisor.signal(libc::SIGTERM);
+    let deadline = std::time::Instant::now() + Duration::from_secs(6);
+    while supervisor.try_reap().is_none() {
+        if std::time::Instant::now() > deadline {
+            supervisor.signal(libc::SIGKILL);
+            let _ = supervisor.child.wait();
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    drop(ipc);
+    let _ = cleanup_run(&run);
+    let left = leftover_shm_files(&run);
+    if !left.is_empty() {
+        eprintln!("rolland: warning: shared memory left behind: {}", left.join(", "));
+    }
+    result
+}
+
+fn record(args: &RunArgs, p: &Prepared, ipc: &Ipc, supervisor: &mut ChildProcess, epoch: u64) -> Result<(Report, RunTrace), String> {
+    let e = |e: rolland_runtime::IpcError| e.to_string();
+    let names: Vec<(String, bool)> = p.deployment.processes.iter().map(|(n, s)| (n.clone(), s.critical)).collect();
+    let mut recorder = Recorder::new(epoch, &names);
+    let mut truth = ipc.subscriber(topics::SIM_TRUTH).map_err(e)?;
+    let mut cmd_safe = ipc.subscriber(topics::CMD_SAFE).map_err(e)?;
+    let mut lasers = [ipc.subscriber(topics::LASER_FRONT).map_err(e)?, ipc.subscriber(topics::LASER_REAR).map_err(e)?];
+    let mut state = ipc.subscriber(topics::SUPERVISOR_STATE).map_err(e)?;
+    let mut stop = ipc.subscriber(topics::SUPERVISOR_STOP).map_err(e)?;
+    let mut clear = ipc.publisher(topics::SUPERVISOR_CLEAR).map_err(e)?;
+    let mut heartbeats = names
+        .iter()
+        .map(|(n, _)| ipc.subscriber_named::<Heartbeat>(&topics::heartbeat_service_name(n)).map(|s| (n.clone(), s)))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(e)?;
+    let end = epoch + (p.scenario.duration_s * 1e9) as u64;
+    let mut faults = p.scenario.faults.iter().peekable();
+    let tty = std::io::stderr().is_terminal();
+    let mut next_status = epoch;
+    while monotonic_ns() < end && !signals::termination_requested() {
+        if let Some(exit) = supervisor.try_reap() {
+            return Err(format!("the supervisor ended early ({})", exit.description));
+        }
+        for l in lasers.iter_mut() {
+            l.drain(|s| recorder.on_scan(s.header.stamp_ns)).map_err(e)?;
+        }
+        truth.drain(|t| recorder.on_truth(t)).map_err(e)?;
+        cmd_safe.drain(|c| recorder.on_cmd_safe(c)).map_err(e)?;
+        stop.drain(|s| recorder.on_stop(s)).map_err(e)?;
+        state.drain(|s| recorder.on_supervisor_state(s)).map_err(e)?;
+        for (n, hb) in heartbeats.iter_mut() {
+            hb.drain(|h| recorder.on_heartbeat(n, h)).map_err(e)?;
+        }
+        let now = monotonic_ns();
+        while let Some(f) = faults.peek() {
+            if epoch + (f.t * 1e9) as u64 > now {
+                break;
+            }
+            inject(f.action, f.process.as_deref(), state.get(), &mut clear, now, args.quiet)?;
+            faults.next();
+        }
+        if !args.quiet && now >= next_status {
+            next_status = now + if tty { 200_000_000 } else { 5_000_000_000 };
+            let line = status_line(now.saturating_sub(epoch), recorder.truth(), state.get());
+            if tty {
+                eprint!("\r{line}\x1b[K");
+            } else {
+                eprintln!("{line}");
+            }
+            let _ = std::io::stderr().flush();
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    if tty && !args.quiet {
+        eprintln!();
+    }
+    Ok(recorder.finish(&p.scenario.name, &p.deployment.deployment.name, "realtime", p.scenario.seed, p.scenario.duration_s))
+}
+
+fn inject(
+    action: FaultAction,
+    process: Option<&str>,
+    state: Option<&SupervisorState>,
+    clear: &mut rolland_runtime::Pub<ClearRequest>,
+    now: u64,
+    quiet: bool,
+) -> Result<(), String> {
+    if action == FaultAction::Clear {
+        if !quiet {
+            eprintln!("rolland: fault injection: clear");
+        }
+        return clear.publish_with(now, now, |c| c.requester_pid = std::process::id()).map_err(|e| e.to_string());
+    }
+    let name = process.unwrap_or_default();
+    let pid = state
+        .and_then(|s| s.processes.iter().take(s.count as usize).find(|h| h.name.as_str() == name))
+        .map(|h| h.pid)
+        .filter(|&pid| pid != 0);
+    let Some(pid) = pid else {
+        eprintln!("rolland: fault injection: `{name}` has no running process; {action:?} skipped");
+        return Ok(());
+    };
+    let sig = match action {
+        FaultAction::Kill => libc::SIGKILL,
+        FaultAction::Stop => libc::SIGSTOP,
+        FaultAction::Cont => libc::SIGCONT,
+        FaultAction::Clear => unreachable!("handled above"),
+    };
+    if !quiet {
+        eprintln!("rolland: fault injection: {action:?} {name} (pid {pid})");
+    }
+    // SAFETY: kill(2) with a pid taken from the supervisor's state of this run.
+    unsafe { libc::kill(pid as libc::pid_t, sig) };
+    Ok(())
+}
+
+fn status_line(t_ns: u64, truth: Option<&SimTruth>, state: Option<&SupervisorState>) -> String {
+    let mut s = format!("t {:6.1} s", t_ns as f64 * 1e-9);
+    if let Some(t) = truth {
+        s += &format!(
+            " | pose [{:6.2} {:6.2} {:5.2}] | v {:5.2} m/s ω {:5.2} rad/s | collisions {}",
+            t.pose.x, t.pose.y, t.pose.theta, t.v, t.omega, t.collisions
+        );
+    }
+    if let Some(st) = state {
+        let procs: Vec<String> = st
+            .processes
+            .iter()
+            .take(st.count as usize)
+            .map(|h| {
+                let mark = match h.state {
+                    PROC_UP => "up",
+                    PROC_STARTING => "starting",
+                    PROC_STALLED => "STALLED",
+                    PROC_FAILED => "FAILED",
+                    _ => "DOWN",
+                };
+                format!("{} {mark}", h.name.as_str())
+            })
+            .collect();
+        s += &format!(" | {}", procs.join(", "));
+        if st.stop.stop != 0 {
+            s += &format!(" | STOP: {} {}", st.stop.process.as_str(), cause_name(st.stop.cause));
+        }
+    }
+    s
+}
+
+/// `rolland clear`: asks the supervisor of run `run_id` to clear its stop, and reports.
+pub fn clear(run_id: &str) -> Result<(), String> {
+    let run = RunIdentity::named(run_id);
+    if !run.root.exists() {
+        return Err(format!("no run `{run_id}` on this machine"));
+    }
+    let ipc = Ipc::open(&run, &format!("clear{}", std::process::id())).map_err(|e| e.to_string())?;
+    let mut state = ipc.subscriber(topics::SUPERVISOR_STATE).map_err(|e| e.to_string())?;
+    let mut publisher = ipc.publisher(topics::SUPERVISOR_CLEAR).map_err(|e| e.to_string())?;
+    let now = monotonic_ns();
+    publisher.publish_with(now, now, |c| c.requester_pid = std::process::id()).map_err(|e| e.to_string())?;
+    let deadline = now + 1_000_000_000;
+    while monotonic_ns() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+        let _ = state.update();
+        if let Some(s) = state.get() {
+            if s.header.stamp_ns > now + 20_000_000 {
+                if s.stop.stop == 0 {
+                    println!("stop cleared");
+                    return Ok(());
+                }
+                return Err(format!("clear refused: stop remains ({}: {})", s.stop.process.as_str(), cause_name(s.stop.cause)));
+            }
+        }
+    }
+    Err(format!("run `{run_id}`: no answer from its supervisor"))
+}
