@@ -57,6 +57,7 @@ fn run() -> Result<(), String> {
     let ns = |ms: f64| (ms * 1e6) as u64;
     let cfg = SupervisionConfig {
         stall_periods: s.stall_periods,
+        stall_min_ns: ns(s.stall_min_ms),
         overrun_limit: s.overrun_limit,
         stall_kill_ns: ns(s.stall_kill_s * 1e3),
         backoff_ns: ns(s.restart_backoff_ms),
@@ -99,7 +100,6 @@ fn run() -> Result<(), String> {
     let mut kids: Vec<Option<ChildProcess>> = names.iter().map(|_| None).collect();
     let period = ns(s.period_ms);
     let mut release = monotonic_ns();
-    let mut last_stop = (1u32, CAUSE_NOT_STARTED);
 
     while !signals::termination_requested() {
         let now = monotonic_ns();
@@ -150,12 +150,13 @@ fn run() -> Result<(), String> {
             }
         }
         for ev in supervision.take_events() {
-            log(epoch, &format!("{} {}", ev.process, ev.what));
+            if ev.process.is_empty() {
+                log(epoch, &ev.what);
+            } else {
+                log(epoch, &format!("{}: {}", ev.process, ev.what));
+            }
         }
         let stop = *supervision.stop();
-        if (stop.stop, stop.cause) != last_stop {
-            last_stop = (stop.stop, stop.cause);
-        }
         let stamp = monotonic_ns();
         let _ = stop_pub.publish_with(stamp, stamp, |m| {
             *m = stop;

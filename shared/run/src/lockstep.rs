@@ -181,6 +181,7 @@ pub fn run_lockstep(
     let ms = |v: f64| (v * 1e6) as u64;
     let cfg = SupervisionConfig {
         stall_periods: s.stall_periods,
+        stall_min_ns: ms(s.stall_min_ms),
         overrun_limit: s.overrun_limit,
         stall_kill_ns: ms(s.stall_kill_s * 1e3),
         backoff_ns: ms(s.restart_backoff_ms),
@@ -282,6 +283,7 @@ pub fn run_lockstep(
             let mut state: Box<SupervisorState> = zeroed_box();
             supervision.fill_state(&mut state);
             state.header = stop.header;
+            recorder.on_stop(&stop);
             recorder.on_supervisor_state(&state);
         }
         now += TICK_NS;

@@ -176,8 +176,8 @@ impl Recorder {
         }
     }
 
+    /// Process figures only; stops come from `supervisor/stop` ([`Recorder::on_stop`]).
     pub fn on_supervisor_state(&mut self, s: &SupervisorState) {
-        self.on_stop(&s.stop);
         for h in s.processes.iter().take(s.count as usize) {
             if let Some(p) = self.procs.get_mut(h.name.as_str()) {
                 p.restarts = h.restarts;
@@ -195,6 +195,7 @@ impl Recorder {
         for p in std::mem::take(&mut self.pending) {
             self.stops.push((p.report, p.pose));
         }
+        self.stops.sort_by(|a, b| a.0.t_s.total_cmp(&b.0.t_s));
         let t = self.truth.unwrap_or_default();
         let processes = self
             .procs

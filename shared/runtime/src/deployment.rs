@@ -77,6 +77,11 @@ pub struct SupervisorSection {
     /// A process is stalled after this many of its periods without a heartbeat.
     #[serde(default = "default_stall_periods")]
     pub stall_periods: u32,
+    /// Lower bound of the stall time, ms: on a machine without real-time guarantees (a VM
+    /// whose vCPUs are descheduled for tens of ms) a short-period process would otherwise be
+    /// declared stalled by the machine's hiccups. 0 on the chair's real-time PC.
+    #[serde(default)]
+    pub stall_min_ms: f64,
     /// Consecutive deadline overruns that count as a failure.
     #[serde(default = "default_overrun_limit")]
     pub overrun_limit: u32,
@@ -247,6 +252,9 @@ impl Deployment {
             if !(v.is_finite() && v > 0.0) {
                 return Err(invalid(f.into(), "must be a positive number"));
             }
+        }
+        if !(s.stall_min_ms.is_finite() && s.stall_min_ms >= 0.0) {
+            return Err(invalid("supervisor.stall_min_ms".into(), "must be a non-negative number"));
         }
         if s.stall_periods == 0 {
             return Err(invalid("supervisor.stall_periods".into(), "must be at least 1"));

@@ -15,6 +15,8 @@ pub struct ProcessSpec {
 #[derive(Debug, Clone, PartialEq)]
 pub struct SupervisionConfig {
     pub stall_periods: u32,
+    /// Lower bound of the stall time (see the deployment's `stall_min_ms`).
+    pub stall_min_ns: u64,
     pub overrun_limit: u32,
     pub stall_kill_ns: u64,
     pub backoff_ns: u64,
@@ -250,7 +252,7 @@ impl Supervision {
                     }
                 }
                 PROC_UP => {
-                    let limit = p.spec.period_ns * self.cfg.stall_periods as u64;
+                    let limit = (p.spec.period_ns * self.cfg.stall_periods as u64).max(self.cfg.stall_min_ns);
                     if now_ns.saturating_sub(p.last_hb_ns) > limit {
                         self.procs[i].state = PROC_STALLED;
                         self.procs[i].stalled_since_ns = now_ns;
@@ -320,6 +322,7 @@ mod tests {
     fn cfg(auto: Option<u64>) -> SupervisionConfig {
         SupervisionConfig {
             stall_periods: 3,
+            stall_min_ns: 0,
             overrun_limit: 5,
             stall_kill_ns: 2000 * MS,
             backoff_ns: 100 * MS,
