@@ -9,7 +9,8 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     process_main("control", |ctx| {
-        let params: ControlParams = parse_params(&ctx.section.params, &ctx.name).map_err(ShellError::Setup)?;
+        let params: ControlParams =
+            parse_params(&ctx.section.params, &ctx.name).map_err(ShellError::Setup)?;
         let mut state = ControlState::new(&params);
         let mut user = ctx.ipc.subscriber(topics::CMD_USER)?;
         let mut desired = ctx.ipc.publisher(topics::CMD_DESIRED)?;

@@ -9,7 +9,10 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     process_main("hmi", |ctx| {
-        let path = ctx.scenario_path.clone().ok_or_else(|| ShellError::Setup("no scenario (ROLLAND_SCENARIO)".into()))?;
+        let path = ctx
+            .scenario_path
+            .clone()
+            .ok_or_else(|| ShellError::Setup("no scenario (ROLLAND_SCENARIO)".into()))?;
         let scenario = Scenario::load(&path).map_err(|e| ShellError::Setup(e.to_string()))?;
         let mut state = HmiState::new(&scenario, ctx.epoch_ns);
         state.resume_at(monotonic_ns());

@@ -9,7 +9,10 @@ use std::process::ExitCode;
 fn main() -> ExitCode {
     process_main("mapping", |ctx| {
         let mut state = MappingState::new(&ctx.chair);
-        let mut scans = [ctx.ipc.subscriber(topics::LASER_FRONT)?, ctx.ipc.subscriber(topics::LASER_REAR)?];
+        let mut scans = [
+            ctx.ipc.subscriber(topics::LASER_FRONT)?,
+            ctx.ipc.subscriber(topics::LASER_REAR)?,
+        ];
         let mut odom = ctx.ipc.subscriber(topics::ODOM)?;
         let mut grid = ctx.ipc.publisher(topics::GRID_EVIDENCE)?;
         let mut seen = [0u64; 2];
@@ -29,7 +32,10 @@ fn main() -> ExitCode {
                         match state.integrate(scan, &pose) {
                             Ok(()) => {
                                 let (s, o) = stamp.unwrap_or((0, u64::MAX));
-                                stamp = Some((s.max(scan.header.stamp_ns), o.min(scan.header.origin_ns)));
+                                stamp = Some((
+                                    s.max(scan.header.stamp_ns),
+                                    o.min(scan.header.origin_ns),
+                                ));
                             }
                             Err(err) => errors.push(err),
                         }
@@ -37,7 +43,8 @@ fn main() -> ExitCode {
                 }
             }
             if let Some((s, o)) = stamp {
-                grid.publish_with(s, o, |g| state.write_grid(g)).map_err(e)?;
+                grid.publish_with(s, o, |g| state.write_grid(g))
+                    .map_err(e)?;
             }
             if errors.is_empty() {
                 Ok(())

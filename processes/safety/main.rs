@@ -10,7 +10,8 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     process_main("safety", |ctx| {
-        let params: SafetyParams = parse_params(&ctx.section.params, &ctx.name).map_err(ShellError::Setup)?;
+        let params: SafetyParams =
+            parse_params(&ctx.section.params, &ctx.name).map_err(ShellError::Setup)?;
         let mut state = SafetyState::new(&ctx.chair, &params);
         let mut desired = ctx.ipc.subscriber(topics::CMD_DESIRED)?;
         let mut odom = ctx.ipc.subscriber(topics::ODOM)?;

@@ -11,10 +11,15 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     process_main("sim", |ctx| {
-        let path = ctx.scenario_path.clone().ok_or_else(|| ShellError::Setup("no scenario (ROLLAND_SCENARIO)".into()))?;
+        let path = ctx
+            .scenario_path
+            .clone()
+            .ok_or_else(|| ShellError::Setup("no scenario (ROLLAND_SCENARIO)".into()))?;
         let scenario = Scenario::load(&path).map_err(|e| ShellError::Setup(e.to_string()))?;
         let footprint = Footprint::new(&ctx.chair.geometry.footprint, 0.0125);
-        let world = scenario.load_world(&footprint).map_err(|e| ShellError::Setup(e.to_string()))?;
+        let world = scenario
+            .load_world(&footprint)
+            .map_err(|e| ShellError::Setup(e.to_string()))?;
         let mut sim = SimState::new(world, &ctx.chair, &scenario, ctx.epoch_ns);
 
         let mut cmd_safe = ctx.ipc.subscriber(topics::CMD_SAFE)?;
@@ -22,7 +27,10 @@ fn main() -> ExitCode {
         let mut odom = ctx.ipc.publisher(topics::ODOM)?;
         let mut head = ctx.ipc.publisher(topics::IMU_HEAD)?;
         let mut truth = ctx.ipc.publisher(topics::SIM_TRUTH)?;
-        let mut lasers = [ctx.ipc.publisher(topics::LASER_FRONT)?, ctx.ipc.publisher(topics::LASER_REAR)?];
+        let mut lasers = [
+            ctx.ipc.publisher(topics::LASER_FRONT)?,
+            ctx.ipc.publisher(topics::LASER_REAR)?,
+        ];
 
         Ok(move |cycle: &rolland_runtime::CycleInfo| {
             let e = |e: rolland_runtime::IpcError| e.to_string();
@@ -32,7 +40,9 @@ fn main() -> ExitCode {
             let tick = sim.step(now, cmd_safe.get(), stop.get());
             for (i, laser) in lasers.iter_mut().enumerate() {
                 if tick.scans_due[i] {
-                    laser.publish_with(now, now, |scan| sim.render_scan(i, now, scan)).map_err(e)?;
+                    laser
+                        .publish_with(now, now, |scan| sim.render_scan(i, now, scan))
+                        .map_err(e)?;
                 }
             }
             odom.publish_copy(&tick.odom).map_err(e)?;

@@ -50,7 +50,11 @@ fn run() -> Result<(), String> {
         .iter()
         .map(|n| {
             let p = &deployment.processes[n];
-            ProcessSpec { name: n.clone(), critical: p.critical, period_ns: p.period_ns() }
+            ProcessSpec {
+                name: n.clone(),
+                critical: p.critical,
+                period_ns: p.period_ns(),
+            }
         })
         .collect();
     let s = &deployment.supervisor;
@@ -68,9 +72,15 @@ fn run() -> Result<(), String> {
     };
     let mut supervision = Supervision::new(cfg, specs, monotonic_ns());
 
-    let mut state_pub = ipc.publisher(topics::SUPERVISOR_STATE).map_err(|e| e.to_string())?;
-    let mut stop_pub = ipc.publisher(topics::SUPERVISOR_STOP).map_err(|e| e.to_string())?;
-    let mut clear_sub = ipc.subscriber(topics::SUPERVISOR_CLEAR).map_err(|e| e.to_string())?;
+    let mut state_pub = ipc
+        .publisher(topics::SUPERVISOR_STATE)
+        .map_err(|e| e.to_string())?;
+    let mut stop_pub = ipc
+        .publisher(topics::SUPERVISOR_STOP)
+        .map_err(|e| e.to_string())?;
+    let mut clear_sub = ipc
+        .subscriber(topics::SUPERVISOR_CLEAR)
+        .map_err(|e| e.to_string())?;
     let mut heartbeats = names
         .iter()
         .map(|n| ipc.subscriber_named::<Heartbeat>(&topics::heartbeat_service_name(n)))
@@ -87,14 +97,23 @@ fn run() -> Result<(), String> {
 
     // Children inherit the run's environment; the deployment path is made absolute.
     let mut env: Vec<(String, String)> = vec![
-        (rolland_runtime::shell_env::DEPLOYMENT.into(), path.display().to_string()),
+        (
+            rolland_runtime::shell_env::DEPLOYMENT.into(),
+            path.display().to_string(),
+        ),
         (rolland_runtime::shell_env::EPOCH.into(), epoch.to_string()),
         (rolland_runtime::ipc::ENV_PREFIX.into(), run.prefix.clone()),
-        (rolland_runtime::ipc::ENV_ROOT.into(), run.root.display().to_string()),
+        (
+            rolland_runtime::ipc::ENV_ROOT.into(),
+            run.root.display().to_string(),
+        ),
     ];
     if let Ok(sc) = std::env::var(rolland_runtime::shell_env::SCENARIO) {
         let abs = std::fs::canonicalize(&sc).unwrap_or_else(|_| PathBuf::from(&sc));
-        env.push((rolland_runtime::shell_env::SCENARIO.into(), abs.display().to_string()));
+        env.push((
+            rolland_runtime::shell_env::SCENARIO.into(),
+            abs.display().to_string(),
+        ));
     }
     let bin_dir = children::binary_dir();
     let mut kids: Vec<Option<ChildProcess>> = names.iter().map(|_| None).collect();
@@ -107,7 +126,13 @@ fn run() -> Result<(), String> {
         for (i, slot) in kids.iter_mut().enumerate() {
             if let Some(c) = slot {
                 if let Some(exit) = c.try_reap() {
-                    log(epoch, &format!("{} (pid {}) ended: {}", names[i], exit.pid, exit.description));
+                    log(
+                        epoch,
+                        &format!(
+                            "{} (pid {}) ended: {}",
+                            names[i], exit.pid, exit.description
+                        ),
+                    );
                     *slot = None;
                     supervision.on_exit(i, now);
                 }
@@ -129,7 +154,10 @@ fn run() -> Result<(), String> {
                     // its successor opens the same services.
                     let (cleaned, failed) = ipc.cleanup_dead_nodes();
                     if cleaned + failed > 0 {
-                        log(epoch, &format!("cleaned {cleaned} dead node(s), {failed} failed"));
+                        log(
+                            epoch,
+                            &format!("cleaned {cleaned} dead node(s), {failed} failed"),
+                        );
                     }
                     let p = &deployment.processes[&names[i]];
                     let mut env_i = env.clone();
@@ -139,7 +167,11 @@ fn run() -> Result<(), String> {
                             supervision.on_spawned(i, c.pid(), now);
                             kids[i] = Some(c);
                         }
-                        Err(e) => supervision.on_spawn_failed(i, now, &format!("{}: {e}", bin_dir.join(&p.binary).display())),
+                        Err(e) => supervision.on_spawn_failed(
+                            i,
+                            now,
+                            &format!("{}: {e}", bin_dir.join(&p.binary).display()),
+                        ),
                     }
                 }
                 Action::Kill(i) => {

@@ -11,13 +11,19 @@ use clap::{Parser, Subcommand};
 use rolland_run::report::Report;
 use rolland_run::{lockstep, svg};
 use rolland_runtime::Deployment;
+use rolland_steps::control::ControlParams;
+use rolland_steps::params::parse_params;
+use rolland_steps::safety::SafetyParams;
 use rolland_steps::scenario::Scenario;
 use rolland_world::{Footprint, OccupancyMap};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "rolland", about = "Rolland wheelchair navigation: run the process set, clear stops")]
+#[command(
+    name = "rolland",
+    about = "Rolland wheelchair navigation: run the process set, clear stops"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -85,34 +91,73 @@ pub struct Prepared {
 
 fn prepare(args: &RunArgs) -> Result<Prepared, String> {
     let deployment = Deployment::load(&args.deployment).map_err(|e| e.to_string())?;
-    let chair = rolland_chair::load_chair_file(&deployment.chair_path).map_err(|e| e.to_string())?;
+    let chair =
+        rolland_chair::load_chair_file(&deployment.chair_path).map_err(|e| e.to_string())?;
     let mut scenario = Scenario::load(&args.scenario).map_err(|e| e.to_string())?;
     let names: Vec<&str> = deployment.processes.keys().map(String::as_str).collect();
-    scenario.check_processes(&names).map_err(|e| e.to_string())?;
+    scenario
+        .check_processes(&names)
+        .map_err(|e| e.to_string())?;
     if let Some(d) = args.duration {
         if !(d.is_finite() && d > 0.0) {
-            return Err(format!("--duration {d}: must be a positive number of seconds"));
+            return Err(format!(
+                "--duration {d}: must be a positive number of seconds"
+            ));
         }
         scenario.duration_s = d;
     }
+    // Process parameters are checked here too, so a typo stops the run before it starts
+    // rather than leaving a process that cannot start.
+    for (name, p) in &deployment.processes {
+        let checked = match p.binary.as_str() {
+            "rolland-control" => parse_params::<ControlParams>(&p.params, name).map(|_| ()),
+            "rolland-safety" => parse_params::<SafetyParams>(&p.params, name).map(|_| ()),
+            _ => Ok(()),
+        };
+        checked.map_err(|e| format!("{}: {e}", deployment.path.display()))?;
+    }
     let footprint = Footprint::new(&chair.geometry.footprint, 0.0125);
     let world = scenario.load_world(&footprint).map_err(|e| e.to_string())?;
-    Ok(Prepared { deployment, chair, scenario, world })
+    Ok(Prepared {
+        deployment,
+        chair,
+        scenario,
+        world,
+    })
 }
 
 fn run(args: &RunArgs) -> Result<(), String> {
     let prepared = prepare(args)?;
     let (mut report, trace) = if args.lockstep {
-        lockstep::run_lockstep(&prepared.deployment, &prepared.chair, &prepared.scenario, &prepared.world)?
+        lockstep::run_lockstep(
+            &prepared.deployment,
+            &prepared.chair,
+            &prepared.scenario,
+            &prepared.world,
+        )?
     } else {
         realtime::run(args, &prepared)?
     };
     let svg_path = args.report.with_extension("svg");
     let title = format!(
         "{} — {} ({}), {:.1} s, {:.2} m, {} collision(s), {} stop(s)",
-        report.scenario, report.deployment, report.mode, report.duration_s, report.distance_m, report.collisions, report.stops.len()
+        report.scenario,
+        report.deployment,
+        report.mode,
+        report.duration_s,
+        report.distance_m,
+        report.collisions,
+        report.stops.len()
     );
-    write_file(&svg_path, &svg::render(&prepared.world, &prepared.chair.geometry.footprint, &trace, &title))?;
+    write_file(
+        &svg_path,
+        &svg::render(
+            &prepared.world,
+            &prepared.chair.geometry.footprint,
+            &trace,
+            &title,
+        ),
+    )?;
     report.svg = Some(svg_path.display().to_string());
     let json = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
     write_file(&args.report, &(json + "\n"))?;
@@ -135,10 +180,19 @@ fn print_summary(r: &Report, path: &Path) {
         r.scenario, r.mode, r.duration_s, r.distance_m, r.collisions, r.min_clearance_m, r.final_pose[0], r.final_pose[1], r.final_pose[2]
     );
     for s in &r.stops {
-        let after = s.stopped_after_ms.map(|v| format!("{v:.0} ms")).unwrap_or_else(|| "never".into());
-        println!("  stop at {:.2} s: {} — at rest after {after}", s.t_s, s.cause);
+        let after = s
+            .stopped_after_ms
+            .map(|v| format!("{v:.0} ms"))
+            .unwrap_or_else(|| "never".into());
+        println!(
+            "  stop at {:.2} s: {} — at rest after {after}",
+            s.t_s, s.cause
+        );
     }
     let l = &r.latency_ms.scan_to_cmd_safe;
-    println!("  scan → cmd/safe: p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms ({} scans)", l.p50, l.p99, l.max, l.samples);
+    println!(
+        "  scan → cmd/safe: p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms ({} scans)",
+        l.p50, l.p99, l.max, l.samples
+    );
     println!("  report: {}", path.display());
 }

@@ -26,28 +26,51 @@ pub fn run(args: &RunArgs, p: &Prepared) -> Result<(Report, RunTrace), String> {
         }
     }
     let supervisor_bin = bin_dir.join("rolland-supervisor");
-    let run_id = args.run_id.clone().unwrap_or_else(|| p.deployment.deployment.name.clone());
+    let run_id = args
+        .run_id
+        .clone()
+        .unwrap_or_else(|| p.deployment.deployment.name.clone());
     let run = RunIdentity::named(&run_id);
     let census = cleanup_run(&run).map_err(|e| e.to_string())?;
     if !census.alive.is_empty() {
-        return Err(format!("run `{run_id}` is already active ({}); choose another --run-id", census.alive.join(", ")));
+        return Err(format!(
+            "run `{run_id}` is already active ({}); choose another --run-id",
+            census.alive.join(", ")
+        ));
     }
     signals::install_termination_handlers();
     let epoch = monotonic_ns();
-    let abs = |p: &std::path::Path| std::fs::canonicalize(p).map(|p| p.display().to_string()).map_err(|e| format!("{}: {e}", p.display()));
+    let abs = |p: &std::path::Path| {
+        std::fs::canonicalize(p)
+            .map(|p| p.display().to_string())
+            .map_err(|e| format!("{}: {e}", p.display()))
+    };
     let env = vec![
-        (rolland_runtime::ipc::ENV_PREFIX.to_string(), run.prefix.clone()),
-        (rolland_runtime::ipc::ENV_ROOT.to_string(), run.root.display().to_string()),
+        (
+            rolland_runtime::ipc::ENV_PREFIX.to_string(),
+            run.prefix.clone(),
+        ),
+        (
+            rolland_runtime::ipc::ENV_ROOT.to_string(),
+            run.root.display().to_string(),
+        ),
         (shell_env::EPOCH.to_string(), epoch.to_string()),
         (shell_env::SCENARIO.to_string(), abs(&args.scenario)?),
         (shell_env::DEPLOYMENT.to_string(), abs(&args.deployment)?),
     ];
     let deployment_arg = abs(&args.deployment)?;
     let ipc = Ipc::open(&run, "recorder").map_err(|e| e.to_string())?;
-    let mut supervisor = children::spawn(&supervisor_bin, &[deployment_arg], &env, &RtSettings::default())
-        .map_err(|e| format!("{}: {e}", supervisor_bin.display()))?;
+    let mut supervisor = children::spawn(
+        &supervisor_bin,
+        &[deployment_arg],
+        &env,
+        &RtSettings::default(),
+    )
+    .map_err(|e| format!("{}: {e}", supervisor_bin.display()))?;
     if !args.quiet {
-        eprintln!("rolland: run `{run_id}` started (clear a stop with: rolland clear --run-id {run_id})");
+        eprintln!(
+            "rolland: run `{run_id}` started (clear a stop with: rolland clear --run-id {run_id})"
+        );
     }
     let result = record(args, p, &ipc, &mut supervisor, epoch);
     // Whatever happened, bring the set down and leave nothing behind.
@@ -65,24 +88,44 @@ pub fn run(args: &RunArgs, p: &Prepared) -> Result<(Report, RunTrace), String> {
     let _ = cleanup_run(&run);
     let left = leftover_shm_files(&run);
     if !left.is_empty() {
-        eprintln!("rolland: warning: shared memory left behind: {}", left.join(", "));
+        eprintln!(
+            "rolland: warning: shared memory left behind: {}",
+            left.join(", ")
+        );
     }
     result
 }
 
-fn record(args: &RunArgs, p: &Prepared, ipc: &Ipc, supervisor: &mut ChildProcess, epoch: u64) -> Result<(Report, RunTrace), String> {
+fn record(
+    args: &RunArgs,
+    p: &Prepared,
+    ipc: &Ipc,
+    supervisor: &mut ChildProcess,
+    epoch: u64,
+) -> Result<(Report, RunTrace), String> {
     let e = |e: rolland_runtime::IpcError| e.to_string();
-    let names: Vec<(String, bool)> = p.deployment.processes.iter().map(|(n, s)| (n.clone(), s.critical)).collect();
+    let names: Vec<(String, bool)> = p
+        .deployment
+        .processes
+        .iter()
+        .map(|(n, s)| (n.clone(), s.critical))
+        .collect();
     let mut recorder = Recorder::new(epoch, &names);
     let mut truth = ipc.subscriber(topics::SIM_TRUTH).map_err(e)?;
     let mut cmd_safe = ipc.subscriber(topics::CMD_SAFE).map_err(e)?;
-    let mut lasers = [ipc.subscriber(topics::LASER_FRONT).map_err(e)?, ipc.subscriber(topics::LASER_REAR).map_err(e)?];
+    let mut lasers = [
+        ipc.subscriber(topics::LASER_FRONT).map_err(e)?,
+        ipc.subscriber(topics::LASER_REAR).map_err(e)?,
+    ];
     let mut state = ipc.subscriber(topics::SUPERVISOR_STATE).map_err(e)?;
     let mut stop = ipc.subscriber(topics::SUPERVISOR_STOP).map_err(e)?;
     let mut clear = ipc.publisher(topics::SUPERVISOR_CLEAR).map_err(e)?;
     let mut heartbeats = names
         .iter()
-        .map(|(n, _)| ipc.subscriber_named::<Heartbeat>(&topics::heartbeat_service_name(n)).map(|s| (n.clone(), s)))
+        .map(|(n, _)| {
+            ipc.subscriber_named::<Heartbeat>(&topics::heartbeat_service_name(n))
+                .map(|s| (n.clone(), s))
+        })
         .collect::<Result<Vec<_>, _>>()
         .map_err(e)?;
     let end = epoch + (p.scenario.duration_s * 1e9) as u64;
@@ -94,12 +137,15 @@ fn record(args: &RunArgs, p: &Prepared, ipc: &Ipc, supervisor: &mut ChildProcess
             return Err(format!("the supervisor ended early ({})", exit.description));
         }
         for l in lasers.iter_mut() {
-            l.drain(|s| recorder.on_scan(s.header.stamp_ns)).map_err(e)?;
+            l.drain(|s| recorder.on_scan(s.header.stamp_ns))
+                .map_err(e)?;
         }
         truth.drain(|t| recorder.on_truth(t)).map_err(e)?;
         cmd_safe.drain(|c| recorder.on_cmd_safe(c)).map_err(e)?;
         stop.drain(|s| recorder.on_stop(s)).map_err(e)?;
-        state.drain(|s| recorder.on_supervisor_state(s)).map_err(e)?;
+        state
+            .drain(|s| recorder.on_supervisor_state(s))
+            .map_err(e)?;
         for (n, hb) in heartbeats.iter_mut() {
             hb.drain(|h| recorder.on_heartbeat(n, h)).map_err(e)?;
         }
@@ -108,7 +154,20 @@ fn record(args: &RunArgs, p: &Prepared, ipc: &Ipc, supervisor: &mut ChildProcess
             if epoch + (f.t * 1e9) as u64 > now {
                 break;
             }
-            inject(f.action, f.process.as_deref(), state.get(), &mut clear, now, args.quiet)?;
+            let pid = inject(
+                f.action,
+                f.process.as_deref(),
+                state.get(),
+                &mut clear,
+                now,
+                args.quiet,
+            )?;
+            recorder.on_fault(
+                now,
+                &format!("{:?}", f.action).to_lowercase(),
+                f.process.as_deref(),
+                pid,
+            );
             faults.next();
         }
         if !args.quiet && now >= next_status {
@@ -126,7 +185,13 @@ fn record(args: &RunArgs, p: &Prepared, ipc: &Ipc, supervisor: &mut ChildProcess
     if tty && !args.quiet {
         eprintln!();
     }
-    Ok(recorder.finish(&p.scenario.name, &p.deployment.deployment.name, "realtime", p.scenario.seed, p.scenario.duration_s))
+    Ok(recorder.finish(
+        &p.scenario.name,
+        &p.deployment.deployment.name,
+        "realtime",
+        p.scenario.seed,
+        p.scenario.duration_s,
+    ))
 }
 
 fn inject(
@@ -136,21 +201,29 @@ fn inject(
     clear: &mut rolland_runtime::Pub<ClearRequest>,
     now: u64,
     quiet: bool,
-) -> Result<(), String> {
+) -> Result<Option<u32>, String> {
     if action == FaultAction::Clear {
         if !quiet {
             eprintln!("rolland: fault injection: clear");
         }
-        return clear.publish_with(now, now, |c| c.requester_pid = std::process::id()).map_err(|e| e.to_string());
+        return clear
+            .publish_with(now, now, |c| c.requester_pid = std::process::id())
+            .map(|_| None)
+            .map_err(|e| e.to_string());
     }
     let name = process.unwrap_or_default();
     let pid = state
-        .and_then(|s| s.processes.iter().take(s.count as usize).find(|h| h.name.as_str() == name))
+        .and_then(|s| {
+            s.processes
+                .iter()
+                .take(s.count as usize)
+                .find(|h| h.name.as_str() == name)
+        })
         .map(|h| h.pid)
         .filter(|&pid| pid != 0);
     let Some(pid) = pid else {
         eprintln!("rolland: fault injection: `{name}` has no running process; {action:?} skipped");
-        return Ok(());
+        return Ok(None);
     };
     let sig = match action {
         FaultAction::Kill => libc::SIGKILL,
@@ -163,7 +236,7 @@ fn inject(
     }
     // SAFETY: kill(2) with a pid taken from the supervisor's state of this run.
     unsafe { libc::kill(pid as libc::pid_t, sig) };
-    Ok(())
+    Ok(Some(pid))
 }
 
 fn status_line(t_ns: u64, truth: Option<&SimTruth>, state: Option<&SupervisorState>) -> String {
@@ -192,7 +265,11 @@ fn status_line(t_ns: u64, truth: Option<&SimTruth>, state: Option<&SupervisorSta
             .collect();
         s += &format!(" | {}", procs.join(", "));
         if st.stop.stop != 0 {
-            s += &format!(" | STOP: {} {}", st.stop.process.as_str(), cause_name(st.stop.cause));
+            s += &format!(
+                " | STOP: {} {}",
+                st.stop.process.as_str(),
+                cause_name(st.stop.cause)
+            );
         }
     }
     s
@@ -204,11 +281,18 @@ pub fn clear(run_id: &str) -> Result<(), String> {
     if !run.root.exists() {
         return Err(format!("no run `{run_id}` on this machine"));
     }
-    let ipc = Ipc::open(&run, &format!("clear{}", std::process::id())).map_err(|e| e.to_string())?;
-    let mut state = ipc.subscriber(topics::SUPERVISOR_STATE).map_err(|e| e.to_string())?;
-    let mut publisher = ipc.publisher(topics::SUPERVISOR_CLEAR).map_err(|e| e.to_string())?;
+    let ipc =
+        Ipc::open(&run, &format!("clear{}", std::process::id())).map_err(|e| e.to_string())?;
+    let mut state = ipc
+        .subscriber(topics::SUPERVISOR_STATE)
+        .map_err(|e| e.to_string())?;
+    let mut publisher = ipc
+        .publisher(topics::SUPERVISOR_CLEAR)
+        .map_err(|e| e.to_string())?;
     let now = monotonic_ns();
-    publisher.publish_with(now, now, |c| c.requester_pid = std::process::id()).map_err(|e| e.to_string())?;
+    publisher
+        .publish_with(now, now, |c| c.requester_pid = std::process::id())
+        .map_err(|e| e.to_string())?;
     let deadline = now + 1_000_000_000;
     while monotonic_ns() < deadline {
         std::thread::sleep(Duration::from_millis(20));
@@ -219,7 +303,11 @@ pub fn clear(run_id: &str) -> Result<(), String> {
                     println!("stop cleared");
                     return Ok(());
                 }
-                return Err(format!("clear refused: stop remains ({}: {})", s.stop.process.as_str(), cause_name(s.stop.cause)));
+                return Err(format!(
+                    "clear refused: stop remains ({}: {})",
+                    s.stop.process.as_str(),
+                    cause_name(s.stop.cause)
+                ));
             }
         }
     }

@@ -4,11 +4,18 @@ use std::path::Path;
 #[derive(Debug, thiserror::Error)]
 pub enum ChairError {
     #[error("{path}: cannot read: {source}")]
-    Read { path: String, source: std::io::Error },
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
     #[error("{path}: {message}")]
     Parse { path: String, message: String },
     #[error("{path}: field `{field}`: {message}")]
-    Invalid { path: String, field: String, message: String },
+    Invalid {
+        path: String,
+        field: String,
+        message: String,
+    },
 }
 
 /// Speed and acceleration limits of the chair.
@@ -105,11 +112,20 @@ impl ChairConfig {
         if self.geometry.footprint.len() < 3 {
             return Err(bad("geometry.footprint", "needs at least 3 points"));
         }
-        if self.geometry.footprint.iter().flatten().any(|v| !v.is_finite()) {
+        if self
+            .geometry
+            .footprint
+            .iter()
+            .flatten()
+            .any(|v| !v.is_finite())
+        {
             return Err(bad("geometry.footprint", "coordinates must be finite"));
         }
         if signed_area(&self.geometry.footprint) <= 0.0 {
-            return Err(bad("geometry.footprint", "must be counter-clockwise with positive area"));
+            return Err(bad(
+                "geometry.footprint",
+                "must be counter-clockwise with positive area",
+            ));
         }
         let positive = [
             ("geometry.axle_width_m", self.geometry.axle_width_m),
@@ -127,12 +143,18 @@ impl ChairConfig {
                 return Err(bad(field, "must be a positive number"));
             }
         }
-        for (field, v) in [("base.encoder_noise", self.base.encoder_noise), ("base.slip", self.base.slip)] {
+        for (field, v) in [
+            ("base.encoder_noise", self.base.encoder_noise),
+            ("base.slip", self.base.slip),
+        ] {
             if !(v.is_finite() && (0.0..0.5).contains(&v)) {
                 return Err(bad(field, "must be in [0, 0.5)"));
             }
         }
-        for (name, s) in [("front", &self.scanners.front), ("rear", &self.scanners.rear)] {
+        for (name, s) in [
+            ("front", &self.scanners.front),
+            ("rear", &self.scanners.rear),
+        ] {
             let f = |x: &str| format!("scanners.{name}.{x}");
             if s.pose.iter().any(|v| !v.is_finite()) {
                 return Err(bad(&f("pose"), "must be finite"));
@@ -141,7 +163,10 @@ impl ChairConfig {
                 return Err(bad(&f("fov_deg"), "must be in (0, 360]"));
             }
             if s.beams < 2 || s.beams > rolland_max_beams() {
-                return Err(bad(&f("beams"), &format!("must be in [2, {}]", rolland_max_beams())));
+                return Err(bad(
+                    &f("beams"),
+                    &format!("must be in [2, {}]", rolland_max_beams()),
+                ));
             }
             if !(s.rate_hz > 0.0 && s.rate_hz <= 100.0) {
                 return Err(bad(&f("rate_hz"), "must be in (0, 100]"));
@@ -217,11 +242,21 @@ mod tests {
     #[test]
     fn errors_name_the_file_and_field() {
         let text = ROLLAND3_TOML.replace("v_max = 1.5", "v_max = -1.0");
-        let e = ChairConfig::from_toml(&text, "x/chair.toml").unwrap_err().to_string();
-        assert!(e.contains("x/chair.toml") && e.contains("limits.v_max"), "{e}");
+        let e = ChairConfig::from_toml(&text, "x/chair.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("x/chair.toml") && e.contains("limits.v_max"),
+            "{e}"
+        );
         let text = ROLLAND3_TOML.replace("axle_width_m", "axle_widht_m");
-        let e = ChairConfig::from_toml(&text, "x/chair.toml").unwrap_err().to_string();
-        assert!(e.contains("x/chair.toml") && e.contains("axle_widht_m"), "{e}");
+        let e = ChairConfig::from_toml(&text, "x/chair.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("x/chair.toml") && e.contains("axle_widht_m"),
+            "{e}"
+        );
     }
 
     #[test]

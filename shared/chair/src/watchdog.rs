@@ -59,8 +59,13 @@ impl BaseWatchdog {
             None => true,
         };
         let target = match cmd_safe {
-            Some((stamp, tv, tw)) if fresh(stamp, self.cmd_timeout_ns) && tv.is_finite() && tw.is_finite() => {
-                Some((tv.clamp(-self.v_reverse_max, self.v_max), tw.clamp(-self.omega_max, self.omega_max)))
+            Some((stamp, tv, tw))
+                if fresh(stamp, self.cmd_timeout_ns) && tv.is_finite() && tw.is_finite() =>
+            {
+                Some((
+                    tv.clamp(-self.v_reverse_max, self.v_max),
+                    tw.clamp(-self.omega_max, self.omega_max),
+                ))
             }
             _ => None,
         };
@@ -75,7 +80,11 @@ impl BaseWatchdog {
         }
         let (tv, tw) = target.unwrap_or((0.0, 0.0));
         // Slowing down may use the braking deceleration; speeding up the acceleration limit.
-        let dv_max = if tv.abs() < v.abs() || tv * v < 0.0 { self.decel_max } else { self.accel_max };
+        let dv_max = if tv.abs() < v.abs() || tv * v < 0.0 {
+            self.decel_max
+        } else {
+            self.accel_max
+        };
         BaseCommand {
             v: ramp_towards(v, tv, dv_max * dt),
             omega: ramp_towards(omega, tw, self.alpha_max * dt),
@@ -97,31 +106,73 @@ mod tests {
 
     #[test]
     fn follows_a_fresh_command_within_the_acceleration_limit() {
-        let c = wd().command(1000 * MS, Some((995 * MS, 1.0, 0.0)), Some((995 * MS, false)), 0.0, 0.0, 0.01);
+        let c = wd().command(
+            1000 * MS,
+            Some((995 * MS, 1.0, 0.0)),
+            Some((995 * MS, false)),
+            0.0,
+            0.0,
+            0.01,
+        );
         assert!(!c.watchdog_braking && !c.supervisor_stop);
         assert!(c.v > 0.0 && c.v <= ChairConfig::rolland3().limits.accel_max * 0.01 + 1e-12);
     }
 
     #[test]
     fn brakes_when_cmd_safe_is_stale() {
-        let c = wd().command(1000 * MS, Some((850 * MS, 1.0, 0.0)), Some((995 * MS, false)), 1.0, 0.0, 0.01);
+        let c = wd().command(
+            1000 * MS,
+            Some((850 * MS, 1.0, 0.0)),
+            Some((995 * MS, false)),
+            1.0,
+            0.0,
+            0.01,
+        );
         assert!(c.watchdog_braking);
         assert!(c.v < 1.0);
         // Negative control: the same command 5 ms old is followed.
-        let c = wd().command(1000 * MS, Some((995 * MS, 1.0, 0.0)), Some((995 * MS, false)), 1.0, 0.0, 0.01);
+        let c = wd().command(
+            1000 * MS,
+            Some((995 * MS, 1.0, 0.0)),
+            Some((995 * MS, false)),
+            1.0,
+            0.0,
+            0.01,
+        );
         assert!(!c.watchdog_braking && c.v == 1.0);
     }
 
     #[test]
     fn brakes_on_supervisor_stop_or_its_silence_or_not_finite_commands() {
         let w = wd();
-        let c = w.command(1000 * MS, Some((995 * MS, 1.0, 0.0)), Some((995 * MS, true)), 1.0, 0.0, 0.01);
+        let c = w.command(
+            1000 * MS,
+            Some((995 * MS, 1.0, 0.0)),
+            Some((995 * MS, true)),
+            1.0,
+            0.0,
+            0.01,
+        );
         assert!(c.supervisor_stop && c.v < 1.0);
-        let c = w.command(1000 * MS, Some((995 * MS, 1.0, 0.0)), Some((500 * MS, false)), 1.0, 0.0, 0.01);
+        let c = w.command(
+            1000 * MS,
+            Some((995 * MS, 1.0, 0.0)),
+            Some((500 * MS, false)),
+            1.0,
+            0.0,
+            0.01,
+        );
         assert!(c.supervisor_stop && c.v < 1.0);
         let c = w.command(1000 * MS, Some((995 * MS, 1.0, 0.0)), None, 1.0, 0.0, 0.01);
         assert!(c.supervisor_stop);
-        let c = w.command(1000 * MS, Some((995 * MS, f64::NAN, 0.0)), Some((995 * MS, false)), 1.0, 0.0, 0.01);
+        let c = w.command(
+            1000 * MS,
+            Some((995 * MS, f64::NAN, 0.0)),
+            Some((995 * MS, false)),
+            1.0,
+            0.0,
+            0.01,
+        );
         assert!(c.watchdog_braking && c.v < 1.0);
     }
 

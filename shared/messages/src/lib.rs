@@ -117,7 +117,9 @@ impl Name {
 
 impl Default for Name {
     fn default() -> Self {
-        Self { bytes: [0; NAME_LEN] }
+        Self {
+            bytes: [0; NAME_LEN],
+        }
     }
 }
 
@@ -499,7 +501,10 @@ impl<T> Copy for Topic<T> {}
 
 impl<T> Topic<T> {
     pub const fn new(name: &'static str) -> Self {
-        Self { name, _payload: PhantomData }
+        Self {
+            name,
+            _payload: PhantomData,
+        }
     }
 }
 

@@ -123,7 +123,12 @@ struct Setup<'a> {
 impl Setup<'_> {
     fn build(&self, kind: Kind, now_ns: u64) -> StepState {
         match kind {
-            Kind::Sim => StepState::Sim(Box::new(SimState::new(self.world.clone(), self.chair, self.scenario, EPOCH_NS))),
+            Kind::Sim => StepState::Sim(Box::new(SimState::new(
+                self.world.clone(),
+                self.chair,
+                self.scenario,
+                EPOCH_NS,
+            ))),
             Kind::Hmi => {
                 let mut h = HmiState::new(self.scenario, EPOCH_NS);
                 h.resume_at(now_ns);
@@ -143,7 +148,12 @@ pub fn run_lockstep(
     scenario: &Scenario,
     world: &OccupancyMap,
 ) -> Result<(Report, RunTrace), String> {
-    let section_of = |kind: Kind| deployment.processes.iter().find(|(_, p)| Kind::of_binary(&p.binary) == Some(kind));
+    let section_of = |kind: Kind| {
+        deployment
+            .processes
+            .iter()
+            .find(|(_, p)| Kind::of_binary(&p.binary) == Some(kind))
+    };
     let control = match section_of(Kind::Control) {
         Some((n, p)) => parse_params(&p.params, n)?,
         None => ControlParams::default(),
@@ -152,12 +162,22 @@ pub fn run_lockstep(
         Some((n, p)) => parse_params(&p.params, n)?,
         None => SafetyParams::default(),
     };
-    let setup = Setup { chair, scenario, world, control, safety };
+    let setup = Setup {
+        chair,
+        scenario,
+        world,
+        control,
+        safety,
+    };
 
     let mut procs = Vec::new();
     for (name, p) in &deployment.processes {
         let kind = Kind::of_binary(&p.binary).ok_or_else(|| {
-            format!("{}: processes.{name}: lockstep cannot run binary `{}`", deployment.path.display(), p.binary)
+            format!(
+                "{}: processes.{name}: lockstep cannot run binary `{}`",
+                deployment.path.display(),
+                p.binary
+            )
         })?;
         procs.push(Proc {
             name: name.clone(),
@@ -175,7 +195,11 @@ pub fn run_lockstep(
     }
     let specs = procs
         .iter()
-        .map(|p| ProcessSpec { name: p.name.clone(), critical: deployment.processes[&p.name].critical, period_ns: p.period_ns })
+        .map(|p| ProcessSpec {
+            name: p.name.clone(),
+            critical: deployment.processes[&p.name].critical,
+            period_ns: p.period_ns,
+        })
         .collect();
     let s = &deployment.supervisor;
     let ms = |v: f64| (v * 1e6) as u64;
@@ -191,7 +215,10 @@ pub fn run_lockstep(
         auto_clear_ns: deployment.deployment.auto_clear_s.map(|a| ms(a * 1e3)),
     };
     let mut supervision = Supervision::new(cfg, specs, EPOCH_NS);
-    let names: Vec<(String, bool)> = procs.iter().map(|p| (p.name.clone(), deployment.processes[&p.name].critical)).collect();
+    let names: Vec<(String, bool)> = procs
+        .iter()
+        .map(|p| (p.name.clone(), deployment.processes[&p.name].critical))
+        .collect();
     let mut recorder = Recorder::new(EPOCH_NS, &names);
     // Data-flow order within a tick; the supervision's indices stay those of `procs`.
     let mut order: Vec<usize> = (0..procs.len()).collect();
@@ -211,6 +238,13 @@ pub fn run_lockstep(
                 break;
             }
             let idx = f.process.as_deref().and_then(|n| supervision.index_of(n));
+            let pid = idx.map(|i| procs[i].pid).filter(|&p| p != 0);
+            recorder.on_fault(
+                now,
+                &format!("{:?}", f.action).to_lowercase(),
+                f.process.as_deref(),
+                pid,
+            );
             match (f.action, idx) {
                 (FaultAction::Kill, Some(i)) => {
                     procs[i].state = None;
@@ -243,12 +277,21 @@ pub fn run_lockstep(
             if !(triggered || now >= p.next_release_ns) {
                 continue;
             }
-            p.next_release_ns = if triggered { now + p.period_ns } else { p.next_release_ns.max(now) + p.period_ns };
+            p.next_release_ns = if triggered {
+                now + p.period_ns
+            } else {
+                p.next_release_ns.max(now) + p.period_ns
+            };
             p.cycles += 1;
             if let Some(state) = p.state.as_mut() {
                 run_step(state, now, &mut bus, &mut recorder)?;
             }
-            let hb = Heartbeat { pid: p.pid, cycles: p.cycles, period_ns: p.period_ns, ..Default::default() };
+            let hb = Heartbeat {
+                pid: p.pid,
+                cycles: p.cycles,
+                period_ns: p.period_ns,
+                ..Default::default()
+            };
             recorder.on_heartbeat(&p.name, &hb);
             supervision.on_heartbeat(i, &hb, now);
         }
@@ -278,7 +321,11 @@ pub fn run_lockstep(
             }
             supervision.take_events();
             let mut stop = *supervision.stop();
-            stop.header = Header { seq: bus.count("supervisor/stop"), stamp_ns: now, origin_ns: now };
+            stop.header = Header {
+                seq: bus.count("supervisor/stop"),
+                stamp_ns: now,
+                origin_ns: now,
+            };
             bus.stop = Some(stop);
             let mut state: Box<SupervisorState> = zeroed_box();
             supervision.fill_state(&mut state);
@@ -288,10 +335,21 @@ pub fn run_lockstep(
         }
         now += TICK_NS;
     }
-    Ok(recorder.finish(&scenario.name, &deployment.deployment.name, "lockstep", scenario.seed, scenario.duration_s))
+    Ok(recorder.finish(
+        &scenario.name,
+        &deployment.deployment.name,
+        "lockstep",
+        scenario.seed,
+        scenario.duration_s,
+    ))
 }
 
-fn run_step(state: &mut StepState, now: u64, bus: &mut Bus, recorder: &mut Recorder) -> Result<(), String> {
+fn run_step(
+    state: &mut StepState,
+    now: u64,
+    bus: &mut Bus,
+    recorder: &mut Recorder,
+) -> Result<(), String> {
     match state {
         StepState::Sim(sim) => {
             let tick = sim.step(now, bus.cmd_safe.as_ref(), bus.stop.as_ref());
@@ -320,7 +378,9 @@ fn run_step(state: &mut StepState, now: u64, bus: &mut Bus, recorder: &mut Recor
             bus.cmd_desired = Some(d);
         }
         StepState::Mapping(m, seen) => {
-            let Some(pose) = bus.odom.map(|o| o.pose) else { return Ok(()) };
+            let Some(pose) = bus.odom.map(|o| o.pose) else {
+                return Ok(());
+            };
             let mut stamp = None::<(u64, u64)>;
             for i in 0..2 {
                 if let Some(scan) = &bus.scans[i] {
@@ -328,7 +388,8 @@ fn run_step(state: &mut StepState, now: u64, bus: &mut Bus, recorder: &mut Recor
                         seen[i] = scan.header.seq;
                         if m.integrate(scan, &pose).is_ok() {
                             let (s, o) = stamp.unwrap_or((0, u64::MAX));
-                            stamp = Some((s.max(scan.header.stamp_ns), o.min(scan.header.origin_ns)));
+                            stamp =
+                                Some((s.max(scan.header.stamp_ns), o.min(scan.header.origin_ns)));
                         }
                     }
                 }
@@ -336,7 +397,11 @@ fn run_step(state: &mut StepState, now: u64, bus: &mut Bus, recorder: &mut Recor
             if let Some((s, o)) = stamp {
                 let mut grid = bus.grid.take().unwrap_or_else(zeroed_box);
                 m.write_grid(&mut grid);
-                grid.header = Header { seq: bus.count("grid/evidence"), stamp_ns: s, origin_ns: o };
+                grid.header = Header {
+                    seq: bus.count("grid/evidence"),
+                    stamp_ns: s,
+                    origin_ns: o,
+                };
                 bus.grid = Some(grid);
             }
         }

@@ -51,6 +51,7 @@ pub struct Recorder {
     pending: Vec<PendingStop>,
     stops: Vec<(StopReport, [f64; 3])>,
     scans: BTreeSet<u64>,
+    faults: Vec<FaultReport>,
     latencies_ns: Vec<u64>,
     procs: BTreeMap<String, ProcRecord>,
 }
@@ -59,7 +60,15 @@ impl Recorder {
     pub fn new(epoch_ns: u64, processes: &[(String, bool)]) -> Self {
         let procs = processes
             .iter()
-            .map(|(n, c)| (n.clone(), ProcRecord { critical: *c, ..Default::default() }))
+            .map(|(n, c)| {
+                (
+                    n.clone(),
+                    ProcRecord {
+                        critical: *c,
+                        ..Default::default()
+                    },
+                )
+            })
             .collect();
         Self {
             epoch_ns,
@@ -73,6 +82,7 @@ impl Recorder {
             pending: Vec::new(),
             stops: Vec::new(),
             scans: BTreeSet::new(),
+            faults: Vec::new(),
             latencies_ns: Vec::new(),
             procs,
         }
@@ -85,7 +95,12 @@ impl Recorder {
     pub fn on_truth(&mut self, t: &SimTruth) {
         let now = t.header.stamp_ns;
         if now.saturating_sub(self.last_trail_ns) >= 50_000_000 || self.trail.is_empty() {
-            self.trail.push(TrailPoint { t_s: self.t_s(now), x: t.pose.x, y: t.pose.y, theta: t.pose.theta });
+            self.trail.push(TrailPoint {
+                t_s: self.t_s(now),
+                x: t.pose.x,
+                y: t.pose.y,
+                theta: t.pose.theta,
+            });
             self.last_trail_ns = now;
         }
         if t.in_collision != 0 && !self.was_in_collision {
@@ -102,6 +117,7 @@ impl Recorder {
             if at_rest {
                 p.report.stopped_after_ms = Some(now.saturating_sub(p.since_ns) as f64 * 1e-6);
                 p.report.distance_m = Some(t.distance_m - start);
+                p.report.odometer_at_rest_m = Some(t.distance_m);
                 p.pose = [t.pose.x, t.pose.y, t.pose.theta];
                 done.push(k);
             }
@@ -121,6 +137,15 @@ impl Recorder {
         self.stop_seen = key;
         if s.stop == 0 {
             self.cleared_once = true;
+            let t = self.t_s(s.since_ns);
+            for r in self
+                .pending
+                .iter_mut()
+                .map(|p| &mut p.report)
+                .chain(self.stops.iter_mut().map(|(r, _)| r))
+            {
+                r.cleared_t_s.get_or_insert(t);
+            }
             return;
         }
         // The start-up stop (until every process is first up) is not an event of the run.
@@ -128,7 +153,10 @@ impl Recorder {
             return;
         }
         let process = s.process.as_str().to_string();
-        let pose = self.truth.map(|t| [t.pose.x, t.pose.y, t.pose.theta]).unwrap_or_default();
+        let pose = self
+            .truth
+            .map(|t| [t.pose.x, t.pose.y, t.pose.theta])
+            .unwrap_or_default();
         self.pending.push(PendingStop {
             report: StopReport {
                 t_s: self.t_s(s.since_ns),
@@ -136,10 +164,21 @@ impl Recorder {
                 process,
                 stopped_after_ms: None,
                 distance_m: None,
+                odometer_at_rest_m: None,
+                cleared_t_s: None,
             },
             since_ns: s.since_ns,
             start_distance: None,
             pose,
+        });
+    }
+
+    pub fn on_fault(&mut self, t_ns: u64, action: &str, process: Option<&str>, pid: Option<u32>) {
+        self.faults.push(FaultReport {
+            t_s: self.t_s(t_ns),
+            action: action.into(),
+            process: process.map(String::from),
+            pid,
         });
     }
 
@@ -158,7 +197,8 @@ impl Recorder {
     /// A `cmd/safe` whose origin is a scan's stamp is the first command acting on that scan.
     pub fn on_cmd_safe(&mut self, c: &VelocityCommand) {
         if self.scans.remove(&c.header.origin_ns) {
-            self.latencies_ns.push(c.header.stamp_ns.saturating_sub(c.header.origin_ns));
+            self.latencies_ns
+                .push(c.header.stamp_ns.saturating_sub(c.header.origin_ns));
         }
     }
 
@@ -191,7 +231,14 @@ impl Recorder {
     }
 
     /// The report, with the run's identification filled in by the caller.
-    pub fn finish(mut self, scenario: &str, deployment: &str, mode: &str, seed: u64, duration_s: f64) -> (Report, RunTrace) {
+    pub fn finish(
+        mut self,
+        scenario: &str,
+        deployment: &str,
+        mode: &str,
+        seed: u64,
+        duration_s: f64,
+    ) -> (Report, RunTrace) {
         for p in std::mem::take(&mut self.pending) {
             self.stops.push((p.report, p.pose));
         }
@@ -201,9 +248,17 @@ impl Recorder {
             .procs
             .iter()
             .map(|(name, p)| {
-                let (cycles, overruns) = p.instances.values().fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+                let (cycles, overruns) = p
+                    .instances
+                    .values()
+                    .fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
                 let mut refused = Vec::new();
-                for (bit, n) in [(RT_POLICY, "policy"), (RT_AFFINITY, "affinity"), (RT_MEMLOCK, "memlock"), (RT_TIMER_SLACK, "timer_slack")] {
+                for (bit, n) in [
+                    (RT_POLICY, "policy"),
+                    (RT_AFFINITY, "affinity"),
+                    (RT_MEMLOCK, "memlock"),
+                    (RT_TIMER_SLACK, "timer_slack"),
+                ] {
                     if p.rt_refused & bit != 0 {
                         refused.push(n.to_string());
                     }
@@ -238,16 +293,27 @@ impl Recorder {
             collisions: t.collisions,
             distance_m: t.distance_m,
             final_pose: [t.pose.x, t.pose.y, t.pose.theta],
-            min_clearance_m: if self.truth.is_some() { t.min_clearance_m } else { 0.0 },
+            min_clearance_m: if self.truth.is_some() {
+                t.min_clearance_m
+            } else {
+                0.0
+            },
             stops: self.stops.iter().map(|(s, _)| s.clone()).collect(),
+            faults: self.faults,
             processes,
-            latency_ms: LatencyReport { scan_to_cmd_safe: Percentiles::of(&self.latencies_ns, 1e-6) },
+            latency_ms: LatencyReport {
+                scan_to_cmd_safe: Percentiles::of(&self.latencies_ns, 1e-6),
+            },
             svg: None,
         };
         let trace = RunTrace {
             trail: self.trail,
             collisions: self.collision_points,
-            stops: self.stops.into_iter().map(|(s, pose)| (s.cause, pose)).collect(),
+            stops: self
+                .stops
+                .into_iter()
+                .map(|(s, pose)| (s.cause, pose))
+                .collect(),
         };
         (report, trace)
     }
@@ -268,11 +334,26 @@ mod tests {
     const MS: u64 = 1_000_000;
 
     fn truth(t: u64, v: f64, d: f64) -> SimTruth {
-        SimTruth { header: Header { seq: 1, stamp_ns: t, origin_ns: t }, v, distance_m: d, ..Default::default() }
+        SimTruth {
+            header: Header {
+                seq: 1,
+                stamp_ns: t,
+                origin_ns: t,
+            },
+            v,
+            distance_m: d,
+            ..Default::default()
+        }
     }
 
     fn stop(stop: u32, cause: u32, since: u64) -> SupervisorStop {
-        SupervisorStop { stop, cause, since_ns: since, process: Name::new("safety"), ..Default::default() }
+        SupervisorStop {
+            stop,
+            cause,
+            since_ns: since,
+            process: Name::new("safety"),
+            ..Default::default()
+        }
     }
 
     #[test]
@@ -298,7 +379,11 @@ mod tests {
         let mut r = Recorder::new(0, &[]);
         r.on_scan(100 * MS);
         let cmd = |stamp: u64, origin: u64| VelocityCommand {
-            header: Header { seq: 1, stamp_ns: stamp, origin_ns: origin },
+            header: Header {
+                seq: 1,
+                stamp_ns: stamp,
+                origin_ns: origin,
+            },
             ..Default::default()
         };
         r.on_cmd_safe(&cmd(102 * MS, 100 * MS));

@@ -19,8 +19,14 @@ impl Percentiles {
         }
         let mut v = values.to_vec();
         v.sort_unstable();
-        let rank = |q: f64| v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1] as f64 * scale;
-        Self { p50: rank(0.50), p99: rank(0.99), max: v[v.len() - 1] as f64 * scale, samples: v.len() }
+        let rank =
+            |q: f64| v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1] as f64 * scale;
+        Self {
+            p50: rank(0.50),
+            p99: rank(0.99),
+            max: v[v.len() - 1] as f64 * scale,
+            samples: v.len(),
+        }
     }
 }
 
@@ -35,6 +41,20 @@ pub struct StopReport {
     pub stopped_after_ms: Option<f64>,
     /// Distance travelled between cause and rest, m.
     pub distance_m: Option<f64>,
+    /// The chair's odometer (ground truth) when it came to rest, m.
+    pub odometer_at_rest_m: Option<f64>,
+    /// When the stop was cleared, s since the run's start (`null`: still latched at the end).
+    pub cleared_t_s: Option<f64>,
+}
+
+/// A fault injected by the run (scenario `[[fault]]`), at the time it was carried out.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct FaultReport {
+    pub t_s: f64,
+    pub action: String,
+    pub process: Option<String>,
+    /// The pid signalled, if any.
+    pub pid: Option<u32>,
 }
 
 #[derive(Debug, Clone, Serialize, PartialEq, Default)]
@@ -68,6 +88,7 @@ pub struct Report {
     pub final_pose: [f64; 3],
     pub min_clearance_m: f64,
     pub stops: Vec<StopReport>,
+    pub faults: Vec<FaultReport>,
     pub processes: BTreeMap<String, ProcessReport>,
     pub latency_ms: LatencyReport,
     /// The SVG of the run, if one was written.

@@ -6,7 +6,12 @@ use std::fmt::Write;
 
 const PX_PER_M: f64 = 40.0;
 
-pub fn render(world: &OccupancyMap, footprint: &[[f64; 2]], trace: &RunTrace, title: &str) -> String {
+pub fn render(
+    world: &OccupancyMap,
+    footprint: &[[f64; 2]],
+    trace: &RunTrace,
+    title: &str,
+) -> String {
     let w_m = world.width as f64 * world.resolution;
     let h_m = world.height as f64 * world.resolution;
     let (x0, y0) = (world.origin_x, world.origin_y);
@@ -35,7 +40,12 @@ pub fn render(world: &OccupancyMap, footprint: &[[f64; 2]], trace: &RunTrace, ti
                 }
                 let x = start as f64 * cell;
                 let y = (world.height - 1 - row) as f64 * cell;
-                let _ = write!(d, "M{x:.1} {y:.1}h{:.1}v{cell:.1}h-{:.1}z", (col - start) as f64 * cell, (col - start) as f64 * cell);
+                let _ = write!(
+                    d,
+                    "M{x:.1} {y:.1}h{:.1}v{cell:.1}h-{:.1}z",
+                    (col - start) as f64 * cell,
+                    (col - start) as f64 * cell
+                );
             } else {
                 col += 1;
             }
@@ -52,14 +62,37 @@ pub fn render(world: &OccupancyMap, footprint: &[[f64; 2]], trace: &RunTrace, ti
         let (sn, cs) = p.theta.sin_cos();
         let pts: Vec<String> = footprint
             .iter()
-            .map(|[fx, fy]| format!("{:.1},{:.1}", sx(p.x + cs * fx - sn * fy), sy(p.y + sn * fx + cs * fy)))
+            .map(|[fx, fy]| {
+                format!(
+                    "{:.1},{:.1}",
+                    sx(p.x + cs * fx - sn * fy),
+                    sy(p.y + sn * fx + cs * fy)
+                )
+            })
             .collect();
-        let _ = writeln!(s, r##"<polygon points="{}" fill="none" stroke="#3a7bd5" stroke-width="1" opacity="0.6"/>"##, pts.join(" "));
+        let _ = writeln!(
+            s,
+            r##"<polygon points="{}" fill="none" stroke="#3a7bd5" stroke-width="1" opacity="0.6"/>"##,
+            pts.join(" ")
+        );
     }
-    let pts: Vec<String> = trace.trail.iter().map(|p| format!("{:.1},{:.1}", sx(p.x), sy(p.y))).collect();
-    let _ = writeln!(s, r##"<polyline points="{}" fill="none" stroke="#1b4f9c" stroke-width="2"/>"##, pts.join(" "));
+    let pts: Vec<String> = trace
+        .trail
+        .iter()
+        .map(|p| format!("{:.1},{:.1}", sx(p.x), sy(p.y)))
+        .collect();
+    let _ = writeln!(
+        s,
+        r##"<polyline points="{}" fill="none" stroke="#1b4f9c" stroke-width="2"/>"##,
+        pts.join(" ")
+    );
     if let Some(p) = trace.trail.first() {
-        let _ = writeln!(s, r##"<circle cx="{:.1}" cy="{:.1}" r="5" fill="#2e9e44"><title>start</title></circle>"##, sx(p.x), sy(p.y));
+        let _ = writeln!(
+            s,
+            r##"<circle cx="{:.1}" cy="{:.1}" r="5" fill="#2e9e44"><title>start</title></circle>"##,
+            sx(p.x),
+            sy(p.y)
+        );
     }
     for [x, y] in &trace.collisions {
         let (cx, cy) = (sx(*x), sy(*y));
@@ -90,5 +123,8 @@ pub fn render(world: &OccupancyMap, footprint: &[[f64; 2]], trace: &RunTrace, ti
 }
 
 fn xml_escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }

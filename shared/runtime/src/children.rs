@@ -30,7 +30,12 @@ pub fn binary_dir() -> PathBuf {
 }
 
 /// Starts `binary` with `args`, the extra environment, and `rt` applied in the child.
-pub fn spawn(binary: &Path, args: &[String], env: &[(String, String)], rt: &RtSettings) -> std::io::Result<ChildProcess> {
+pub fn spawn(
+    binary: &Path,
+    args: &[String],
+    env: &[(String, String)],
+    rt: &RtSettings,
+) -> std::io::Result<ChildProcess> {
     let mut cmd = Command::new(binary);
     cmd.args(args);
     for (k, v) in env {
@@ -45,7 +50,9 @@ pub fn spawn(binary: &Path, args: &[String], env: &[(String, String)], rt: &RtSe
             Ok(())
         });
     }
-    Ok(ChildProcess { child: cmd.spawn()? })
+    Ok(ChildProcess {
+        child: cmd.spawn()?,
+    })
 }
 
 impl ChildProcess {
@@ -56,9 +63,15 @@ impl ChildProcess {
     /// Non-blocking: `Some` once the child has ended (and is reaped).
     pub fn try_reap(&mut self) -> Option<ExitInfo> {
         match self.child.try_wait() {
-            Ok(Some(status)) => Some(ExitInfo { pid: self.pid(), description: describe(status) }),
+            Ok(Some(status)) => Some(ExitInfo {
+                pid: self.pid(),
+                description: describe(status),
+            }),
             Ok(None) => None,
-            Err(e) => Some(ExitInfo { pid: self.pid(), description: format!("wait failed: {e}") }),
+            Err(e) => Some(ExitInfo {
+                pid: self.pid(),
+                description: format!("wait failed: {e}"),
+            }),
         }
     }
 

@@ -31,7 +31,11 @@ pub struct CycleStats {
 
 impl CycleStats {
     pub fn new(period_ns: u64, deadline_ns: u64) -> Self {
-        Self { period_ns, deadline_ns, ..Default::default() }
+        Self {
+            period_ns,
+            deadline_ns,
+            ..Default::default()
+        }
     }
 
     /// One cycle released at `planned_ns`, started at `woke_ns`, finished at `done_ns`.
@@ -51,9 +55,20 @@ impl CycleStats {
     }
 
     /// Fills a heartbeat in place.
-    pub fn fill_heartbeat(&mut self, hb: &mut Heartbeat, process: &Name, pid: u32, rt_refused: u32, now_ns: u64) {
+    pub fn fill_heartbeat(
+        &mut self,
+        hb: &mut Heartbeat,
+        process: &Name,
+        pid: u32,
+        rt_refused: u32,
+        now_ns: u64,
+    ) {
         self.seq += 1;
-        hb.header = Header { seq: self.seq, stamp_ns: now_ns, origin_ns: now_ns };
+        hb.header = Header {
+            seq: self.seq,
+            stamp_ns: now_ns,
+            origin_ns: now_ns,
+        };
         hb.process = *process;
         hb.pid = pid;
         hb.rt_refused = rt_refused;

@@ -29,11 +29,18 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum DeploymentError {
     #[error("{path}: cannot read: {source}")]
-    Read { path: String, source: std::io::Error },
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
     #[error("{path}: {message}")]
     Parse { path: String, message: String },
     #[error("{path}: field `{field}`: {message}")]
-    Invalid { path: String, field: String, message: String },
+    Invalid {
+        path: String,
+        field: String,
+        message: String,
+    },
     #[error("{path}: no section [processes.{process}]")]
     NoSuchProcess { path: String, process: String },
 }
@@ -228,14 +235,19 @@ pub const TRIGGER_TOPICS: &[&str] = &[
 impl Deployment {
     pub fn load(path: &Path) -> Result<Self, DeploymentError> {
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| DeploymentError::Read { path: p.clone(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| DeploymentError::Read {
+            path: p.clone(),
+            source,
+        })?;
         Self::parse(&text, path)
     }
 
     pub fn parse(text: &str, path: &Path) -> Result<Self, DeploymentError> {
         let p = path.display().to_string();
-        let file: DeploymentFile =
-            toml::from_str(text).map_err(|e| DeploymentError::Parse { path: p.clone(), message: e.to_string() })?;
+        let file: DeploymentFile = toml::from_str(text).map_err(|e| DeploymentError::Parse {
+            path: p.clone(),
+            message: e.to_string(),
+        })?;
         let invalid = |field: String, message: &str| DeploymentError::Invalid {
             path: p.clone(),
             field,
@@ -246,7 +258,10 @@ impl Deployment {
             ("supervisor.period_ms", s.period_ms),
             ("supervisor.stall_kill_s", s.stall_kill_s),
             ("supervisor.restart_backoff_ms", s.restart_backoff_ms),
-            ("supervisor.restart_backoff_max_ms", s.restart_backoff_max_ms),
+            (
+                "supervisor.restart_backoff_max_ms",
+                s.restart_backoff_max_ms,
+            ),
             ("supervisor.startup_timeout_s", s.startup_timeout_s),
         ] {
             if !(v.is_finite() && v > 0.0) {
@@ -254,30 +269,51 @@ impl Deployment {
             }
         }
         if !(s.stall_min_ms.is_finite() && s.stall_min_ms >= 0.0) {
-            return Err(invalid("supervisor.stall_min_ms".into(), "must be a non-negative number"));
+            return Err(invalid(
+                "supervisor.stall_min_ms".into(),
+                "must be a non-negative number",
+            ));
         }
         if s.stall_periods == 0 {
-            return Err(invalid("supervisor.stall_periods".into(), "must be at least 1"));
+            return Err(invalid(
+                "supervisor.stall_periods".into(),
+                "must be at least 1",
+            ));
         }
         if s.overrun_limit == 0 {
-            return Err(invalid("supervisor.overrun_limit".into(), "must be at least 1"));
+            return Err(invalid(
+                "supervisor.overrun_limit".into(),
+                "must be at least 1",
+            ));
         }
         check_rt(&s.rt(), "supervisor").map_err(|(f, m)| invalid(f, &m))?;
         if let Some(a) = file.deployment.auto_clear_s {
             if !(a.is_finite() && a >= 0.0) {
-                return Err(invalid("deployment.auto_clear_s".into(), "must be a non-negative number"));
+                return Err(invalid(
+                    "deployment.auto_clear_s".into(),
+                    "must be a non-negative number",
+                ));
             }
         }
         if file.processes.is_empty() {
             return Err(invalid("processes".into(), "names no process"));
         }
         if file.processes.len() > rolland_messages::MAX_PROCESSES {
-            return Err(invalid("processes".into(), &format!("at most {} processes", rolland_messages::MAX_PROCESSES)));
+            return Err(invalid(
+                "processes".into(),
+                &format!("at most {} processes", rolland_messages::MAX_PROCESSES),
+            ));
         }
         for (name, proc_) in &file.processes {
             let f = |x: &str| format!("processes.{name}.{x}");
-            if name.is_empty() || name.len() > rolland_messages::NAME_LEN || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-                return Err(invalid(format!("processes.{name}"), "process names are 1–24 characters of [A-Za-z0-9_]"));
+            if name.is_empty()
+                || name.len() > rolland_messages::NAME_LEN
+                || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+            {
+                return Err(invalid(
+                    format!("processes.{name}"),
+                    "process names are 1–24 characters of [A-Za-z0-9_]",
+                ));
             }
             if proc_.binary.is_empty() || proc_.binary.contains('/') {
                 return Err(invalid(f("binary"), "must be a bare executable name"));
@@ -295,7 +331,10 @@ impl Deployment {
             }
             check_rt(&proc_.rt(), &format!("processes.{name}")).map_err(|(f, m)| invalid(f, &m))?;
         }
-        let chair = path.parent().unwrap_or(Path::new(".")).join(&file.deployment.chair);
+        let chair = path
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join(&file.deployment.chair);
         Ok(Self {
             path: path.to_path_buf(),
             deployment: file.deployment,
@@ -306,20 +345,27 @@ impl Deployment {
     }
 
     pub fn process(&self, name: &str) -> Result<&ProcessSection, DeploymentError> {
-        self.processes.get(name).ok_or_else(|| DeploymentError::NoSuchProcess {
-            path: self.path.display().to_string(),
-            process: name.to_string(),
-        })
+        self.processes
+            .get(name)
+            .ok_or_else(|| DeploymentError::NoSuchProcess {
+                path: self.path.display().to_string(),
+                process: name.to_string(),
+            })
     }
-
 }
 
 fn check_rt(rt: &RtSettings, prefix: &str) -> Result<(), (String, String)> {
     if rt.policy == Policy::Fifo && !(1..=99).contains(&rt.priority) {
-        return Err((format!("{prefix}.priority"), "fifo needs a priority in 1..=99".into()));
+        return Err((
+            format!("{prefix}.priority"),
+            "fifo needs a priority in 1..=99".into(),
+        ));
     }
     if rt.cpus.iter().any(|&c| c >= 1024) {
-        return Err((format!("{prefix}.cpus"), "CPU numbers must be below 1024".into()));
+        return Err((
+            format!("{prefix}.cpus"),
+            "CPU numbers must be below 1024".into(),
+        ));
     }
     Ok(())
 }
@@ -356,15 +402,42 @@ priority = 80
 
     #[test]
     fn errors_name_file_and_field() {
-        let e = Deployment::parse(&GOOD.replace("priority = 80", "priority = 0"), Path::new("d.toml")).unwrap_err().to_string();
-        assert!(e.contains("d.toml") && e.contains("processes.safety.priority"), "{e}");
-        let e = Deployment::parse(&GOOD.replace("period_ms = 20", "period_ms = -2"), Path::new("d.toml")).unwrap_err().to_string();
+        let e = Deployment::parse(
+            &GOOD.replace("priority = 80", "priority = 0"),
+            Path::new("d.toml"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("d.toml") && e.contains("processes.safety.priority"),
+            "{e}"
+        );
+        let e = Deployment::parse(
+            &GOOD.replace("period_ms = 20", "period_ms = -2"),
+            Path::new("d.toml"),
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("processes.safety.period_ms"), "{e}");
-        let e = Deployment::parse(&GOOD.replace("critical", "critcal"), Path::new("d.toml")).unwrap_err().to_string();
-        assert!(e.contains("d.toml") && e.contains("critcal") && e.contains("line"), "{e}");
-        let e = Deployment::parse(&GOOD.replace("grid/evidence", "grid/evidense"), Path::new("d.toml")).unwrap_err().to_string();
+        let e = Deployment::parse(&GOOD.replace("critical", "critcal"), Path::new("d.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("d.toml") && e.contains("critcal") && e.contains("line"),
+            "{e}"
+        );
+        let e = Deployment::parse(
+            &GOOD.replace("grid/evidence", "grid/evidense"),
+            Path::new("d.toml"),
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("triggers") && e.contains("grid/evidense"), "{e}");
-        let e = Deployment::parse(GOOD, Path::new("d.toml")).unwrap().process("nope").unwrap_err().to_string();
+        let e = Deployment::parse(GOOD, Path::new("d.toml"))
+            .unwrap()
+            .process("nope")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("processes.nope"), "{e}");
     }
 }

@@ -6,11 +6,11 @@
 //! an event service of the same name; publishing notifies the event so that processes that
 //! name the topic as a trigger wake at once.
 
+use iceoryx2::node::NodeView;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::node::NodeView;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
 use rolland_messages::{Header, Message, Topic};
@@ -24,7 +24,10 @@ pub struct IpcError {
 }
 
 fn err(what: impl Into<String>, detail: impl core::fmt::Debug) -> IpcError {
-    IpcError { what: what.into(), detail: format!("{detail:?}") }
+    IpcError {
+        what: what.into(),
+        detail: format!("{detail:?}"),
+    }
 }
 
 /// Samples a subscriber may hold at once: the newest kept one plus incoming ones.
@@ -54,7 +57,10 @@ impl RunIdentity {
 
     /// A fixed identity: `rolland clear` and tools attach to a running deployment by its id.
     pub fn named(id: &str) -> Self {
-        Self { prefix: format!("{id}_"), root: std::env::temp_dir().join("rolland").join(id) }
+        Self {
+            prefix: format!("{id}_"),
+            root: std::env::temp_dir().join("rolland").join(id),
+        }
     }
 
     /// The id that [`RunIdentity::named`] takes.
@@ -66,7 +72,10 @@ impl RunIdentity {
     /// started by hand joins the default run).
     pub fn from_env() -> Self {
         match (std::env::var(ENV_PREFIX), std::env::var(ENV_ROOT)) {
-            (Ok(prefix), Ok(root)) => Self { prefix, root: PathBuf::from(root) },
+            (Ok(prefix), Ok(root)) => Self {
+                prefix,
+                root: PathBuf::from(root),
+            },
             _ => Self::named("rolland"),
         }
     }
@@ -77,15 +86,15 @@ impl RunIdentity {
 
     pub fn iceoryx_config(&self) -> Result<Config, IpcError> {
         let mut config = Config::default();
-        config.global.prefix =
-            FileName::new(self.prefix.as_bytes()).map_err(|e| err(format!("prefix `{}`", self.prefix), e))?;
+        config.global.prefix = FileName::new(self.prefix.as_bytes())
+            .map_err(|e| err(format!("prefix `{}`", self.prefix), e))?;
         let mut root = self.root.display().to_string();
         if !root.ends_with('/') {
             root.push('/');
         }
-        config
-            .global
-            .set_root_path(&Path::new(root.as_bytes()).map_err(|e| err(format!("root `{root}`"), e))?);
+        config.global.set_root_path(
+            &Path::new(root.as_bytes()).map_err(|e| err(format!("root `{root}`"), e))?,
+        );
         Ok(config)
     }
 }
@@ -103,7 +112,8 @@ impl Ipc {
         // IOX2_LOG_LEVEL still overrides.
         set_log_level_from_env_or(LogLevel::Error);
         let config = run.iceoryx_config()?;
-        let name = NodeName::new(node_name).map_err(|e| err(format!("node name `{node_name}`"), e))?;
+        let name =
+            NodeName::new(node_name).map_err(|e| err(format!("node name `{node_name}`"), e))?;
         let node = NodeBuilder::new()
             .name(&name)
             .config(&config)
@@ -111,7 +121,11 @@ impl Ipc {
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .map_err(|e| err("create node", e))?;
-        Ok(Self { node, config, run: run.clone() })
+        Ok(Self {
+            node,
+            config,
+            run: run.clone(),
+        })
     }
 
     pub fn node(&self) -> &Node<ipc::Service> {
@@ -125,7 +139,10 @@ impl Ipc {
     fn pubsub<T: Message>(
         &self,
         name: &str,
-    ) -> Result<iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>, IpcError> {
+    ) -> Result<
+        iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>,
+        IpcError,
+    > {
         // Every side opens with the same settings, so whoever comes first creates the service.
         self.node
             .service_builder(&Self::service_name(name)?)
@@ -140,7 +157,10 @@ impl Ipc {
             .map_err(|e| err(format!("open service `{name}`"), e))
     }
 
-    fn event(&self, name: &str) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, IpcError> {
+    fn event(
+        &self,
+        name: &str,
+    ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, IpcError> {
         self.node
             .service_builder(&Self::service_name(name)?)
             .event()
@@ -165,7 +185,12 @@ impl Ipc {
             .notifier_builder()
             .create()
             .map_err(|e| err(format!("notifier `{name}`"), e))?;
-        Ok(Pub { publisher, notifier, seq: 0, name: name.to_string() })
+        Ok(Pub {
+            publisher,
+            notifier,
+            seq: 0,
+            name: name.to_string(),
+        })
     }
 
     pub fn subscriber<T: Message>(&self, topic: Topic<T>) -> Result<Latest<T>, IpcError> {
@@ -178,7 +203,11 @@ impl Ipc {
             .subscriber_builder()
             .create()
             .map_err(|e| err(format!("subscriber `{name}`"), e))?;
-        Ok(Latest { subscriber, newest: None, received: 0 })
+        Ok(Latest {
+            subscriber,
+            newest: None,
+            received: 0,
+        })
     }
 
     /// A listener on a topic's event service (for trigger wake-ups).
@@ -215,7 +244,10 @@ fn list_nodes(config: &Config) -> Result<NodeCensus, IpcError> {
     Node::<ipc::Service>::list(config, |state| {
         match state {
             NodeState::Alive(view) => census.alive.push(
-                view.details().as_ref().map(|d| d.name().to_string()).unwrap_or_else(|| "?".to_string()),
+                view.details()
+                    .as_ref()
+                    .map(|d| d.name().to_string())
+                    .unwrap_or_else(|| "?".to_string()),
             ),
             NodeState::Dead(_) => census.dead += 1,
             _ => census.other += 1,
@@ -274,8 +306,16 @@ pub struct Pub<T: Message> {
 impl<T: Message> Pub<T> {
     /// Loans a zero-filled sample, lets `fill` write the payload in place (no stack copy of
     /// large payloads), sets the header and sends it.
-    pub fn publish_with(&mut self, stamp_ns: u64, origin_ns: u64, fill: impl FnOnce(&mut T)) -> Result<(), IpcError> {
-        let mut sample = self.publisher.loan_uninit().map_err(|e| err(format!("loan on `{}`", self.name), e))?;
+    pub fn publish_with(
+        &mut self,
+        stamp_ns: u64,
+        origin_ns: u64,
+        fill: impl FnOnce(&mut T),
+    ) -> Result<(), IpcError> {
+        let mut sample = self
+            .publisher
+            .loan_uninit()
+            .map_err(|e| err(format!("loan on `{}`", self.name), e))?;
         // SAFETY: every Message is Zeroable: all-zero bytes are a valid value.
         let mut sample = unsafe {
             core::ptr::write_bytes(sample.payload_mut().as_mut_ptr(), 0, 1);
@@ -284,9 +324,17 @@ impl<T: Message> Pub<T> {
         let payload = sample.payload_mut();
         fill(payload);
         self.seq += 1;
-        *payload.header_mut() = Header { seq: self.seq, stamp_ns, origin_ns };
-        sample.send().map_err(|e| err(format!("send on `{}`", self.name), e))?;
-        self.notifier.notify().map_err(|e| err(format!("notify on `{}`", self.name), e))?;
+        *payload.header_mut() = Header {
+            seq: self.seq,
+            stamp_ns,
+            origin_ns,
+        };
+        sample
+            .send()
+            .map_err(|e| err(format!("send on `{}`", self.name), e))?;
+        self.notifier
+            .notify()
+            .map_err(|e| err(format!("notify on `{}`", self.name), e))?;
         Ok(())
     }
 

@@ -27,28 +27,53 @@ pub fn apply_thread_settings(rt: &RtSettings) -> RtReport {
     let mut report = RtReport::default();
     if rt.policy == Policy::Fifo {
         use thread_priority::*;
-        let result = ThreadPriority::try_from(rt.priority).map_err(|e| format!("{e:?}")).and_then(|prio| {
-            set_thread_priority_and_policy(
-                thread_native_id(),
-                prio,
-                ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo),
-            )
+        let result = ThreadPriority::try_from(rt.priority)
             .map_err(|e| format!("{e:?}"))
-        });
+            .and_then(|prio| {
+                set_thread_priority_and_policy(
+                    thread_native_id(),
+                    prio,
+                    ThreadSchedulePolicy::Realtime(RealtimeThreadSchedulePolicy::Fifo),
+                )
+                .map_err(|e| format!("{e:?}"))
+            });
         if let Err(e) = result {
-            report.refuse(RT_POLICY, format!("SCHED_FIFO priority {} refused ({e}); running on with SCHED_OTHER", rt.priority));
+            report.refuse(
+                RT_POLICY,
+                format!(
+                    "SCHED_FIFO priority {} refused ({e}); running on with SCHED_OTHER",
+                    rt.priority
+                ),
+            );
         }
     }
     if !rt.cpus.is_empty() {
         if let Err(e) = set_affinity(0, &rt.cpus) {
-            report.refuse(RT_AFFINITY, format!("CPU affinity {:?} refused ({e}); running on any CPU", rt.cpus));
+            report.refuse(
+                RT_AFFINITY,
+                format!(
+                    "CPU affinity {:?} refused ({e}); running on any CPU",
+                    rt.cpus
+                ),
+            );
         }
     }
     if let Some(us) = rt.timer_slack_us {
         // SAFETY: plain prctl with integer arguments.
-        let r = unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, (us * 1000) as libc::c_ulong, 0, 0, 0) };
+        let r = unsafe {
+            libc::prctl(
+                libc::PR_SET_TIMERSLACK,
+                (us * 1000) as libc::c_ulong,
+                0,
+                0,
+                0,
+            )
+        };
         if r != 0 {
-            report.refuse(RT_TIMER_SLACK, format!("timer slack {us} µs refused ({})", errno_text()));
+            report.refuse(
+                RT_TIMER_SLACK,
+                format!("timer slack {us} µs refused ({})", errno_text()),
+            );
         }
     }
     report
@@ -76,7 +101,10 @@ pub fn set_affinity(pid: libc::pid_t, cpus: &[usize]) -> Result<(), String> {
 pub fn lock_memory(report: &mut RtReport) {
     // SAFETY: plain syscall.
     if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } != 0 {
-        report.refuse(RT_MEMLOCK, format!("mlockall refused ({}); memory may be paged", errno_text()));
+        report.refuse(
+            RT_MEMLOCK,
+            format!("mlockall refused ({}); memory may be paged", errno_text()),
+        );
     }
 }
 
@@ -94,7 +122,9 @@ pub fn apply_in_child_before_exec(rt: &RtSettings) {
             libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
         }
         if rt.policy == Policy::Fifo {
-            let param = libc::sched_param { sched_priority: rt.priority as libc::c_int };
+            let param = libc::sched_param {
+                sched_priority: rt.priority as libc::c_int,
+            };
             libc::sched_setscheduler(0, libc::SCHED_FIFO, &param);
         }
     }
@@ -106,7 +136,10 @@ mod tests {
 
     #[test]
     fn an_impossible_cpu_is_reported_not_fatal() {
-        let r = apply_thread_settings(&RtSettings { cpus: vec![1023], ..Default::default() });
+        let r = apply_thread_settings(&RtSettings {
+            cpus: vec![1023],
+            ..Default::default()
+        });
         assert_eq!(r.refused & RT_AFFINITY, RT_AFFINITY);
         assert!(r.messages[0].contains("affinity"));
     }

@@ -19,7 +19,10 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use crate::shell_env::{DEPLOYMENT as ENV_DEPLOYMENT, EPOCH as ENV_EPOCH, PROCESS as ENV_PROCESS, SCENARIO as ENV_SCENARIO};
+use crate::shell_env::{
+    DEPLOYMENT as ENV_DEPLOYMENT, EPOCH as ENV_EPOCH, PROCESS as ENV_PROCESS,
+    SCENARIO as ENV_SCENARIO,
+};
 
 #[derive(Debug, thiserror::Error)]
 pub enum ShellError {
@@ -54,9 +57,20 @@ fn context(default_name: &str) -> Result<ProcessContext, ShellError> {
     let section = deployment.process(&name)?.clone();
     let chair = load_chair_file(&deployment.chair_path)?;
     let ipc = Ipc::open(&RunIdentity::from_env(), &name)?;
-    let epoch_ns = std::env::var(ENV_EPOCH).ok().and_then(|s| s.parse().ok()).unwrap_or_else(monotonic_ns);
+    let epoch_ns = std::env::var(ENV_EPOCH)
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(monotonic_ns);
     let scenario_path = std::env::var(ENV_SCENARIO).ok().map(PathBuf::from);
-    Ok(ProcessContext { name, deployment, section, chair, ipc, scenario_path, epoch_ns })
+    Ok(ProcessContext {
+        name,
+        deployment,
+        section,
+        chair,
+        ipc,
+        scenario_path,
+        epoch_ns,
+    })
 }
 
 /// Runs a process: `setup` opens the ports and builds the step state (it runs once, before the
@@ -91,7 +105,9 @@ where
     C: FnMut(&CycleInfo) -> Result<(), String>,
 {
     let mut step = setup(ctx)?;
-    let mut heartbeat: Pub<Heartbeat> = ctx.ipc.publisher_named(&topics::heartbeat_service_name(&ctx.name))?;
+    let mut heartbeat: Pub<Heartbeat> = ctx
+        .ipc
+        .publisher_named(&topics::heartbeat_service_name(&ctx.name))?;
     let listeners = ctx
         .section
         .triggers
@@ -171,12 +187,20 @@ where
             continue; // woken early by a signal
         }
         let planned = if triggered { woke } else { release };
-        let info = CycleInfo { now_ns: woke, cycle: stats.cycles + 1, triggered };
+        let info = CycleInfo {
+            now_ns: woke,
+            cycle: stats.cycles + 1,
+            triggered,
+        };
         if let Err(e) = step(&info) {
             stats.step_errors = stats.step_errors.saturating_add(1);
             // At most one line a second, so a flood of bad input cannot flood the log.
             if woke.saturating_sub(last_error_report) > 1_000_000_000 {
-                let more = if suppressed > 0 { format!(" ({suppressed} more since last report)") } else { String::new() };
+                let more = if suppressed > 0 {
+                    format!(" ({suppressed} more since last report)")
+                } else {
+                    String::new()
+                };
                 eprintln!("rolland-{}: step error: {e}{more}", ctx.name);
                 last_error_report = woke;
                 suppressed = 0;
@@ -187,8 +211,14 @@ where
         let done = monotonic_ns();
         stats.record(planned, woke, done);
         let refused = report.refused;
-        heartbeat.publish_with(done, done, |hb| stats.fill_heartbeat(hb, &name, pid, refused, done))?;
-        release = if triggered { woke + period } else { next_release(release, period, done) };
+        heartbeat.publish_with(done, done, |hb| {
+            stats.fill_heartbeat(hb, &name, pid, refused, done)
+        })?;
+        release = if triggered {
+            woke + period
+        } else {
+            next_release(release, period, done)
+        };
     }
     drop(guards);
     Ok(())

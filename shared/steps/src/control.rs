@@ -15,7 +15,9 @@ pub struct ControlParams {
 
 impl Default for ControlParams {
     fn default() -> Self {
-        Self { user_timeout_ms: 150.0 }
+        Self {
+            user_timeout_ms: 150.0,
+        }
     }
 }
 
@@ -34,11 +36,17 @@ pub enum ControlVerdict {
 
 impl ControlState {
     pub fn new(params: &ControlParams) -> Self {
-        Self { user_timeout_ns: (params.user_timeout_ms * 1e6) as u64 }
+        Self {
+            user_timeout_ns: (params.user_timeout_ms * 1e6) as u64,
+        }
     }
 
     /// The desired command at `now_ns` from the newest `cmd/user`.
-    pub fn step(&mut self, now_ns: u64, user: Option<&VelocityCommand>) -> (VelocityCommand, ControlVerdict) {
+    pub fn step(
+        &mut self,
+        now_ns: u64,
+        user: Option<&VelocityCommand>,
+    ) -> (VelocityCommand, ControlVerdict) {
         let mut out = VelocityCommand::default();
         out.header.stamp_ns = now_ns;
         out.header.origin_ns = now_ns;
@@ -65,7 +73,16 @@ mod tests {
     use super::*;
 
     fn user(seq: u64, stamp: u64, v: f64) -> VelocityCommand {
-        VelocityCommand { header: Header { seq, stamp_ns: stamp, origin_ns: stamp }, v, omega: 0.1, ..Default::default() }
+        VelocityCommand {
+            header: Header {
+                seq,
+                stamp_ns: stamp,
+                origin_ns: stamp,
+            },
+            v,
+            omega: 0.1,
+            ..Default::default()
+        }
     }
 
     #[test]

@@ -20,7 +20,11 @@ pub struct HmiOutput {
 
 impl HmiState {
     pub fn new(scenario: &Scenario, epoch_ns: u64) -> Self {
-        Self { scenario: scenario.clone(), epoch_ns, goals_sent: 0 }
+        Self {
+            scenario: scenario.clone(),
+            epoch_ns,
+            goals_sent: 0,
+        }
     }
 
     /// A restarted hmi must not resend old goals: it resumes at the scenario time `now_ns`.
@@ -37,8 +41,17 @@ impl HmiState {
         let t = self.t(now_ns);
         let (v, omega) = self.scenario.user_command_at(t);
         // The scripted user is the input device: its reading is the sensor stamp.
-        let header = Header { seq: 0, stamp_ns: now_ns, origin_ns: now_ns };
-        let cmd_user = VelocityCommand { header, v, omega, ..Default::default() };
+        let header = Header {
+            seq: 0,
+            stamp_ns: now_ns,
+            origin_ns: now_ns,
+        };
+        let cmd_user = VelocityCommand {
+            header,
+            v,
+            omega,
+            ..Default::default()
+        };
         let goal = match self.scenario.goals.get(self.goals_sent) {
             Some(g) if g.t <= t => {
                 self.goals_sent += 1;

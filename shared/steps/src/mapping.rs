@@ -32,7 +32,10 @@ impl MappingState {
             origin_cell: (-half, -half),
             res: GRID_RESOLUTION_M as f64,
             scanner_pose: [chair.scanners.front.pose, chair.scanners.rear.pose],
-            range_max: [chair.scanners.front.range_max_m, chair.scanners.rear.range_max_m],
+            range_max: [
+                chair.scanners.front.range_max_m,
+                chair.scanners.rear.range_max_m,
+            ],
             scans_integrated: 0,
         }
     }
@@ -47,7 +50,10 @@ impl MappingState {
 
     /// Odom-frame coordinates of the window's (0, 0) corner.
     pub fn origin(&self) -> (f64, f64) {
-        (self.origin_cell.0 as f64 * self.res, self.origin_cell.1 as f64 * self.res)
+        (
+            self.origin_cell.0 as f64 * self.res,
+            self.origin_cell.1 as f64 * self.res,
+        )
     }
 
     fn recentre(&mut self, x: f64, y: f64) {
@@ -58,8 +64,14 @@ impl MappingState {
         if (x - cx).abs() < RECENTRE_M && (y - cy).abs() < RECENTRE_M {
             return;
         }
-        let new_origin = ((x / self.res).floor() as i64 - half, (y / self.res).floor() as i64 - half);
-        let (dc, dr) = (new_origin.0 - self.origin_cell.0, new_origin.1 - self.origin_cell.1);
+        let new_origin = (
+            (x / self.res).floor() as i64 - half,
+            (y / self.res).floor() as i64 - half,
+        );
+        let (dc, dr) = (
+            new_origin.0 - self.origin_cell.0,
+            new_origin.1 - self.origin_cell.1,
+        );
         let side = GRID_SIDE as i64;
         let mut shifted = vec![UNKNOWN; GRID_CELLS];
         for r in 0..side {
@@ -90,7 +102,11 @@ impl MappingState {
             s => return Err(format!("unknown scanner id {s}")),
         };
         let n = scan.beam_count as usize;
-        if n == 0 || n > MAX_BEAMS || !scan.angle_min.is_finite() || !scan.angle_increment.is_finite() {
+        if n == 0
+            || n > MAX_BEAMS
+            || !scan.angle_min.is_finite()
+            || !scan.angle_increment.is_finite()
+        {
             return Err(format!("malformed scan: {n} beams"));
         }
         self.recentre(pose.x, pose.y);
@@ -108,7 +124,8 @@ impl MappingState {
             }
             let hit = r < range_max;
             let r = r.min(max_in_grid);
-            let a = pose.theta + sth + scan.angle_min as f64 + scan.angle_increment as f64 * i as f64;
+            let a =
+                pose.theta + sth + scan.angle_min as f64 + scan.angle_increment as f64 * i as f64;
             let end = self.cell(ox + r * a.cos(), oy + r * a.sin());
             self.trace(start, end, hit);
         }
@@ -117,7 +134,10 @@ impl MappingState {
     }
 
     fn cell(&self, x: f64, y: f64) -> (i64, i64) {
-        ((x / self.res).floor() as i64 - self.origin_cell.0, (y / self.res).floor() as i64 - self.origin_cell.1)
+        (
+            (x / self.res).floor() as i64 - self.origin_cell.0,
+            (y / self.res).floor() as i64 - self.origin_cell.1,
+        )
     }
 
     /// Bresenham from `a` to `b`: free evidence along the way, hit evidence at `b`.
@@ -125,7 +145,10 @@ impl MappingState {
         let side = GRID_SIDE as i64;
         let (mut x, mut y) = a;
         let (dx, dy) = ((b.0 - a.0).abs(), -(b.1 - a.1).abs());
-        let (sx, sy) = (if a.0 < b.0 { 1 } else { -1 }, if a.1 < b.1 { 1 } else { -1 });
+        let (sx, sy) = (
+            if a.0 < b.0 { 1 } else { -1 },
+            if a.1 < b.1 { 1 } else { -1 },
+        );
         let mut err = dx + dy;
         loop {
             if (x, y) == b {
@@ -197,7 +220,11 @@ mod tests {
         // Scanner at x = 0.78: straight-ahead beam ends at 2.78.
         assert!(at(2.79, 0.01) > UNKNOWN, "{}", at(2.79, 0.01));
         assert!(at(1.5, 0.01) < UNKNOWN);
-        assert_eq!(at(-2.0, 2.0), UNKNOWN, "behind the front scanner nothing was seen");
+        assert_eq!(
+            at(-2.0, 2.0),
+            UNKNOWN,
+            "behind the front scanner nothing was seen"
+        );
     }
 
     #[test]
@@ -206,7 +233,8 @@ mod tests {
         let mut m = MappingState::new(&chair);
         m.integrate(&scan(2.0), &Pose2::new(0.0, 0.0, 0.0)).unwrap();
         let occupied_before = m.cells().iter().filter(|&&c| c > UNKNOWN).count();
-        m.integrate(&scan(50.0), &Pose2::new(1.0, 0.0, 0.0)).unwrap();
+        m.integrate(&scan(50.0), &Pose2::new(1.0, 0.0, 0.0))
+            .unwrap();
         let (ox, _) = m.origin();
         assert!((ox - (1.0 - 3.75)).abs() < 0.03, "{ox}");
         assert!(occupied_before > 0);
@@ -216,7 +244,9 @@ mod tests {
     fn bad_input_is_refused_not_integrated() {
         let chair = ChairConfig::rolland3();
         let mut m = MappingState::new(&chair);
-        assert!(m.integrate(&scan(2.0), &Pose2::new(f64::NAN, 0.0, 0.0)).is_err());
+        assert!(m
+            .integrate(&scan(2.0), &Pose2::new(f64::NAN, 0.0, 0.0))
+            .is_err());
         let mut s = scan(2.0);
         s.beam_count = 9999;
         assert!(m.integrate(&s, &Pose2::default()).is_err());

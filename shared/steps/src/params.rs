@@ -3,7 +3,10 @@
 use serde::de::DeserializeOwned;
 
 /// Parses a params table into `T` (which denies unknown fields), naming the table in errors.
-pub fn parse_params<T: DeserializeOwned + Default>(table: &toml::Table, process: &str) -> Result<T, String> {
+pub fn parse_params<T: DeserializeOwned + Default>(
+    table: &toml::Table,
+    process: &str,
+) -> Result<T, String> {
     if table.is_empty() {
         return Ok(T::default());
     }

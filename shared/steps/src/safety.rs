@@ -21,7 +21,12 @@ pub struct SafetyParams {
 
 impl Default for SafetyParams {
     fn default() -> Self {
-        Self { desired_timeout_ms: 100.0, odom_timeout_ms: 100.0, grid_timeout_ms: 200.0, stop_timeout_ms: 200.0 }
+        Self {
+            desired_timeout_ms: 100.0,
+            odom_timeout_ms: 100.0,
+            grid_timeout_ms: 200.0,
+            stop_timeout_ms: 200.0,
+        }
     }
 }
 
@@ -76,7 +81,9 @@ impl SafetyState {
         match input.odom {
             None => limited |= LIMIT_STALE_INPUT,
             Some(o) if stale(o.header.stamp_ns, 1) => limited |= LIMIT_STALE_INPUT,
-            Some(o) if !(o.pose.is_finite() && o.v.is_finite() && o.omega.is_finite()) => limited |= LIMIT_NOT_FINITE,
+            Some(o) if !(o.pose.is_finite() && o.v.is_finite() && o.omega.is_finite()) => {
+                limited |= LIMIT_NOT_FINITE
+            }
             Some(_) => {}
         }
         match input.grid {
@@ -91,7 +98,10 @@ impl SafetyState {
             (tv, tw) = (0.0, 0.0);
         }
         let l = &self.limits;
-        let (cv, cw) = (tv.clamp(-l.v_reverse_max, l.v_max), tw.clamp(-l.omega_max, l.omega_max));
+        let (cv, cw) = (
+            tv.clamp(-l.v_reverse_max, l.v_max),
+            tw.clamp(-l.omega_max, l.omega_max),
+        );
         if (cv, cw) != (tv, tw) {
             limited |= LIMIT_SPEED;
         }
@@ -129,8 +139,18 @@ impl SafetyState {
         if origin == u64::MAX {
             origin = now_ns;
         }
-        let header = Header { seq: 0, stamp_ns: now_ns, origin_ns: origin };
-        let cmd = VelocityCommand { header, v, omega: w, limited_by: limited, _pad: 0 };
+        let header = Header {
+            seq: 0,
+            stamp_ns: now_ns,
+            origin_ns: origin,
+        };
+        let cmd = VelocityCommand {
+            header,
+            v,
+            omega: w,
+            limited_by: limited,
+            _pad: 0,
+        };
         let check = SafetyCheck {
             header,
             requested_v: req_v,
@@ -158,17 +178,41 @@ mod tests {
     }
 
     fn fresh(now: u64, v: f64, w: f64) -> Fixture {
-        let h = |seq: u64| Header { seq, stamp_ns: now, origin_ns: now };
+        let h = |seq: u64| Header {
+            seq,
+            stamp_ns: now,
+            origin_ns: now,
+        };
         Fixture {
-            desired: VelocityCommand { header: h(now), v, omega: w, ..Default::default() },
-            odom: Odometry { header: h(now), ..Default::default() },
+            desired: VelocityCommand {
+                header: h(now),
+                v,
+                omega: w,
+                ..Default::default()
+            },
+            odom: Odometry {
+                header: h(now),
+                ..Default::default()
+            },
             grid: h(now),
-            stop: SupervisorStop { header: h(now), ..Default::default() },
+            stop: SupervisorStop {
+                header: h(now),
+                ..Default::default()
+            },
         }
     }
 
     fn run(s: &mut SafetyState, now: u64, f: &Fixture) -> VelocityCommand {
-        s.step(now, &SafetyInputs { desired: Some(&f.desired), odom: Some(&f.odom), grid: Some(&f.grid), stop: Some(&f.stop) }).0
+        s.step(
+            now,
+            &SafetyInputs {
+                desired: Some(&f.desired),
+                odom: Some(&f.odom),
+                grid: Some(&f.grid),
+                stop: Some(&f.stop),
+            },
+        )
+        .0
     }
 
     fn state() -> SafetyState {
@@ -182,7 +226,10 @@ mod tests {
         for k in 1..=400 {
             let now = k * 20 * MS;
             let out = run(&mut s, now, &fresh(now, 5.0, 0.0));
-            assert!(out.v >= v - 1e-12 && out.v - v <= 0.8 * 0.02 + 1e-9, "acceleration bound");
+            assert!(
+                out.v >= v - 1e-12 && out.v - v <= 0.8 * 0.02 + 1e-9,
+                "acceleration bound"
+            );
             v = out.v;
         }
         assert_eq!(v, 1.5);
@@ -214,7 +261,10 @@ mod tests {
             }
             if broken < 4 {
                 assert_eq!(out.v, 0.0, "input {broken} stale must stop the chair");
-                assert_ne!(out.limited_by & (LIMIT_STALE_INPUT | LIMIT_SUPERVISOR_STOP), 0);
+                assert_ne!(
+                    out.limited_by & (LIMIT_STALE_INPUT | LIMIT_SUPERVISOR_STOP),
+                    0
+                );
             } else {
                 assert_eq!(out.v, 1.0, "negative control");
             }
@@ -259,7 +309,11 @@ mod tests {
         let out = run(&mut s, 100 * MS, &f);
         assert_eq!(out.header.origin_ns, 95 * MS);
         // Next cycle only the grid is new.
-        f.grid = Header { seq: 2, stamp_ns: 118 * MS, origin_ns: 117 * MS };
+        f.grid = Header {
+            seq: 2,
+            stamp_ns: 118 * MS,
+            origin_ns: 117 * MS,
+        };
         let out = run(&mut s, 120 * MS, &f);
         assert_eq!(out.header.origin_ns, 117 * MS);
     }

@@ -32,13 +32,23 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     #[error("{path}: cannot read: {source}")]
-    Read { path: String, source: std::io::Error },
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
     #[error("{path}: {message}")]
     Parse { path: String, message: String },
     #[error("{path}: field `{field}`: {message}")]
-    Invalid { path: String, field: String, message: String },
+    Invalid {
+        path: String,
+        field: String,
+        message: String,
+    },
     #[error("{path}: world: {source}")]
-    Map { path: String, source: rolland_world::MapError },
+    Map {
+        path: String,
+        source: rolland_world::MapError,
+    },
 }
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -136,26 +146,46 @@ pub struct Scenario {
 
 impl Scenario {
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| ScenarioError::Read { path: path.display().to_string(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Read {
+            path: path.display().to_string(),
+            source,
+        })?;
         Self::parse(&text, path)
     }
 
     pub fn parse(text: &str, path: &Path) -> Result<Self, ScenarioError> {
         let p = path.display().to_string();
-        let f: ScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::Parse { path: p.clone(), message: e.to_string() })?;
-        let bad = |field: String, message: &str| ScenarioError::Invalid { path: p.clone(), field, message: message.into() };
+        let f: ScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::Parse {
+            path: p.clone(),
+            message: e.to_string(),
+        })?;
+        let bad = |field: String, message: &str| ScenarioError::Invalid {
+            path: p.clone(),
+            field,
+            message: message.into(),
+        };
         if !(f.duration_s.is_finite() && f.duration_s > 0.0 && f.duration_s <= 86_400.0) {
             return Err(bad("duration_s".into(), "must be in (0, 86400] s"));
         }
         match (&f.world.builtin, &f.world.map) {
             (Some(b), None) => {
                 if !BUILTIN_WORLDS.contains(&b.as_str()) {
-                    return Err(bad("world.builtin".into(), &format!("unknown world `{b}`; built-ins: {}", BUILTIN_WORLDS.join(", "))));
+                    return Err(bad(
+                        "world.builtin".into(),
+                        &format!(
+                            "unknown world `{b}`; built-ins: {}",
+                            BUILTIN_WORLDS.join(", ")
+                        ),
+                    ));
                 }
             }
             (None, Some(_)) => {}
-            _ => return Err(bad("world".into(), "give exactly one of `builtin` or `map`")),
+            _ => {
+                return Err(bad(
+                    "world".into(),
+                    "give exactly one of `builtin` or `map`",
+                ))
+            }
         }
         if f.start.pose.iter().any(|v| !v.is_finite()) {
             return Err(bad("start.pose".into(), "must be finite"));
@@ -164,7 +194,10 @@ impl Scenario {
             let mut last = -1.0;
             for (i, t) in times.into_iter().enumerate() {
                 if !(t.is_finite() && t >= 0.0) {
-                    return Err(bad(format!("{table}[{i}].t"), "must be a non-negative number"));
+                    return Err(bad(
+                        format!("{table}[{i}].t"),
+                        "must be a non-negative number",
+                    ));
                 }
                 if t < last {
                     return Err(bad(format!("{table}[{i}].t"), "times must not decrease"));
@@ -180,7 +213,10 @@ impl Scenario {
         for (i, u) in f.user.iter().enumerate() {
             // Non-finite user commands are allowed on purpose: tests feed them to safety.
             if u.v.is_infinite() || u.omega.is_infinite() {
-                return Err(bad(format!("user[{i}]"), "v and omega must not be infinite (NaN is allowed for fault tests)"));
+                return Err(bad(
+                    format!("user[{i}]"),
+                    "v and omega must not be infinite (NaN is allowed for fault tests)",
+                ));
             }
         }
         for (i, h) in f.head.iter().enumerate() {
@@ -196,13 +232,22 @@ impl Scenario {
         for (i, fl) in f.fault.iter().enumerate() {
             match (fl.action, &fl.process) {
                 (FaultAction::Clear, _) => {}
-                (_, None) => return Err(bad(format!("fault[{i}].process"), "kill, stop and cont need a process")),
+                (_, None) => {
+                    return Err(bad(
+                        format!("fault[{i}].process"),
+                        "kill, stop and cont need a process",
+                    ))
+                }
                 _ => {}
             }
         }
         Ok(Self {
             path: path.to_path_buf(),
-            name: f.name.unwrap_or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()),
+            name: f.name.unwrap_or_else(|| {
+                path.file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            }),
             duration_s: f.duration_s,
             seed: f.seed,
             world: f.world,
@@ -222,7 +267,10 @@ impl Scenario {
                     return Err(ScenarioError::Invalid {
                         path: self.path.display().to_string(),
                         field: format!("fault[{i}].process"),
-                        message: format!("no process `{p}` in the deployment (has: {})", known.join(", ")),
+                        message: format!(
+                            "no process `{p}` in the deployment (has: {})",
+                            known.join(", ")
+                        ),
                     });
                 }
             }
@@ -241,11 +289,22 @@ impl Scenario {
             })?,
             (None, Some(m)) => {
                 let mp = Path::new(m);
-                let mp = if mp.is_absolute() { mp.to_path_buf() } else { self.path.parent().unwrap_or(Path::new(".")).join(mp) };
-                load_ros_map(&mp).map_err(|source| ScenarioError::Map { path: p.clone(), source })?
+                let mp = if mp.is_absolute() {
+                    mp.to_path_buf()
+                } else {
+                    self.path.parent().unwrap_or(Path::new(".")).join(mp)
+                };
+                load_ros_map(&mp).map_err(|source| ScenarioError::Map {
+                    path: p.clone(),
+                    source,
+                })?
             }
             (None, None) => {
-                return Err(ScenarioError::Invalid { path: p, field: "world".into(), message: "no world".into() })
+                return Err(ScenarioError::Invalid {
+                    path: p,
+                    field: "world".into(),
+                    message: "no world".into(),
+                })
             }
         };
         let [x, y, th] = self.start;
@@ -261,11 +320,21 @@ impl Scenario {
 
     /// The scripted user's request at `t` seconds into the run.
     pub fn user_command_at(&self, t: f64) -> (f64, f64) {
-        self.user.iter().take_while(|u| u.t <= t).last().map(|u| (u.v, u.omega)).unwrap_or((0.0, 0.0))
+        self.user
+            .iter()
+            .take_while(|u| u.t <= t)
+            .last()
+            .map(|u| (u.v, u.omega))
+            .unwrap_or((0.0, 0.0))
     }
 
     pub fn head_at(&self, t: f64) -> (f64, f64, f64) {
-        self.head.iter().take_while(|h| h.t <= t).last().map(|h| (h.roll, h.pitch, h.yaw)).unwrap_or((0.0, 0.0, 0.0))
+        self.head
+            .iter()
+            .take_while(|h| h.t <= t)
+            .last()
+            .map(|h| (h.roll, h.pitch, h.yaw))
+            .unwrap_or((0.0, 0.0, 0.0))
     }
 }
 
@@ -300,23 +369,49 @@ process = "safety"
         assert_eq!(s.user_command_at(0.5), (0.0, 0.0));
         assert_eq!(s.user_command_at(1.0), (0.5, 0.0));
         assert_eq!(s.user_command_at(9.0), (0.0, 0.2));
-        let fp = Footprint::new(&rolland_chair::ChairConfig::rolland3().geometry.footprint, 0.0125);
+        let fp = Footprint::new(
+            &rolland_chair::ChairConfig::rolland3().geometry.footprint,
+            0.0125,
+        );
         s.load_world(&fp).unwrap();
     }
 
     #[test]
     fn errors_name_the_file_and_field() {
-        let e = Scenario::parse(&S.replace("t = 4.0", "t = 0.5"), Path::new("s.toml")).unwrap_err().to_string();
+        let e = Scenario::parse(&S.replace("t = 4.0", "t = 0.5"), Path::new("s.toml"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("s.toml") && e.contains("user[1].t"), "{e}");
-        let e = Scenario::parse(&S.replace("\"office\"", "\"moon\""), Path::new("s.toml")).unwrap_err().to_string();
+        let e = Scenario::parse(&S.replace("\"office\"", "\"moon\""), Path::new("s.toml"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("world.builtin") && e.contains("moon"), "{e}");
-        let e = Scenario::parse(&S.replace("action = \"kill\"", "action = \"explode\""), Path::new("s.toml")).unwrap_err().to_string();
+        let e = Scenario::parse(
+            &S.replace("action = \"kill\"", "action = \"explode\""),
+            Path::new("s.toml"),
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("s.toml") && e.contains("explode"), "{e}");
-        let s = Scenario::parse(&S.replace("[1.5, 6.0, 0.0]", "[0.0, 0.0, 0.0]"), Path::new("s.toml")).unwrap();
-        let fp = Footprint::new(&rolland_chair::ChairConfig::rolland3().geometry.footprint, 0.0125);
+        let s = Scenario::parse(
+            &S.replace("[1.5, 6.0, 0.0]", "[0.0, 0.0, 0.0]"),
+            Path::new("s.toml"),
+        )
+        .unwrap();
+        let fp = Footprint::new(
+            &rolland_chair::ChairConfig::rolland3().geometry.footprint,
+            0.0125,
+        );
         let e = s.load_world(&fp).unwrap_err().to_string();
         assert!(e.contains("start.pose"), "{e}");
-        let e = Scenario::parse(S, Path::new("s.toml")).unwrap().check_processes(&["sim"]).unwrap_err().to_string();
-        assert!(e.contains("fault[0].process") && e.contains("safety"), "{e}");
+        let e = Scenario::parse(S, Path::new("s.toml"))
+            .unwrap()
+            .check_processes(&["sim"])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("fault[0].process") && e.contains("safety"),
+            "{e}"
+        );
     }
 }

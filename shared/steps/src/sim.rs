@@ -58,11 +58,17 @@ pub struct SimTick {
 }
 
 impl SimState {
-    pub fn new(world: OccupancyMap, chair: &ChairConfig, scenario: &Scenario, epoch_ns: u64) -> Self {
+    pub fn new(
+        world: OccupancyMap,
+        chair: &ChairConfig,
+        scenario: &Scenario,
+        epoch_ns: u64,
+    ) -> Self {
         let footprint = Footprint::new(&chair.geometry.footprint, world.resolution * 0.5);
         let [x, y, th] = scenario.start;
         let clearance = world.footprint_clearance(&footprint, x, y, th);
-        let phase = |s: &ScannerConfig| epoch_ns + (s.phase_s.max(0.0) * 1e9) as u64 + scan_period_ns(s);
+        let phase =
+            |s: &ScannerConfig| epoch_ns + (s.phase_s.max(0.0) * 1e9) as u64 + scan_period_ns(s);
         Self {
             watchdog: BaseWatchdog::new(chair),
             next_scan_ns: [phase(&chair.scanners.front), phase(&chair.scanners.rear)],
@@ -95,7 +101,12 @@ impl SimState {
 
     /// One simulation step at `now_ns`, driving with the newest `cmd/safe` and
     /// `supervisor/stop` (or their absence).
-    pub fn step(&mut self, now_ns: u64, cmd_safe: Option<&VelocityCommand>, stop: Option<&SupervisorStop>) -> SimTick {
+    pub fn step(
+        &mut self,
+        now_ns: u64,
+        cmd_safe: Option<&VelocityCommand>,
+        stop: Option<&SupervisorStop>,
+    ) -> SimTick {
         let dt = match self.last_ns {
             Some(last) => (now_ns.saturating_sub(last) as f64 * 1e-9).min(MAX_DT),
             None => 0.0,
@@ -109,8 +120,15 @@ impl SimState {
             self.omega,
             dt,
         );
-        self.base_flags = (if cmd.watchdog_braking { BASE_WATCHDOG_BRAKING } else { 0 })
-            | (if cmd.supervisor_stop { BASE_SUPERVISOR_STOP } else { 0 });
+        self.base_flags = (if cmd.watchdog_braking {
+            BASE_WATCHDOG_BRAKING
+        } else {
+            0
+        }) | (if cmd.supervisor_stop {
+            BASE_SUPERVISOR_STOP
+        } else {
+            0
+        });
         self.v = cmd.v;
         self.omega = cmd.omega;
 
@@ -119,7 +137,11 @@ impl SimState {
         }
 
         let stamp = now_ns;
-        let h = Header { seq: 0, stamp_ns: stamp, origin_ns: stamp };
+        let h = Header {
+            seq: 0,
+            stamp_ns: stamp,
+            origin_ns: stamp,
+        };
         let (ox, oy, oth) = self.odom_pose;
         let odom = Odometry {
             header: h,
@@ -131,7 +153,12 @@ impl SimState {
         };
         let t = now_ns.saturating_sub(self.scenario_epoch_ns) as f64 * 1e-9;
         let (roll, pitch, yaw) = self.scenario.head_at(t);
-        let head = HeadOrientation { header: h, roll, pitch, yaw };
+        let head = HeadOrientation {
+            header: h,
+            roll,
+            pitch,
+            yaw,
+        };
         let (x, y, th) = self.pose;
         let truth = SimTruth {
             header: h,
@@ -145,7 +172,10 @@ impl SimState {
             in_collision: self.in_collision as u32,
         };
         let mut scans_due = [false; 2];
-        for (i, s) in [&self.chair.scanners.front, &self.chair.scanners.rear].into_iter().enumerate() {
+        for (i, s) in [&self.chair.scanners.front, &self.chair.scanners.rear]
+            .into_iter()
+            .enumerate()
+        {
             if now_ns >= self.next_scan_ns[i] {
                 scans_due[i] = true;
                 let p = scan_period_ns(s);
@@ -155,7 +185,12 @@ impl SimState {
                 }
             }
         }
-        SimTick { odom, head, truth, scans_due }
+        SimTick {
+            odom,
+            head,
+            truth,
+            scans_due,
+        }
     }
 
     fn advance(&mut self, dt: f64) {
@@ -200,7 +235,11 @@ impl SimState {
 
     /// Ray-casts scanner `which` (0 front, 1 rear) from the true pose into `out`.
     pub fn render_scan(&mut self, which: usize, stamp_ns: u64, out: &mut LaserScan) {
-        let s = if which == 0 { &self.chair.scanners.front } else { &self.chair.scanners.rear };
+        let s = if which == 0 {
+            &self.chair.scanners.front
+        } else {
+            &self.chair.scanners.rear
+        };
         let (x, y, th) = self.pose;
         let [sx, sy, sth] = s.pose;
         let (sin, cos) = th.sin_cos();
@@ -211,7 +250,11 @@ impl SimState {
         let inc = fov / (n - 1) as f64;
         let amin = -fov / 2.0;
         let noise_sd = s.range_noise_m;
-        out.header = Header { seq: 0, stamp_ns, origin_ns: stamp_ns };
+        out.header = Header {
+            seq: 0,
+            stamp_ns,
+            origin_ns: stamp_ns,
+        };
         out.scanner = which as u32;
         out.beam_count = n as u32;
         out.angle_min = amin as f32;
@@ -258,11 +301,27 @@ mod tests {
     }
 
     fn cmd(now: u64, v: f64, w: f64) -> VelocityCommand {
-        VelocityCommand { header: Header { seq: 1, stamp_ns: now, origin_ns: now }, v, omega: w, ..Default::default() }
+        VelocityCommand {
+            header: Header {
+                seq: 1,
+                stamp_ns: now,
+                origin_ns: now,
+            },
+            v,
+            omega: w,
+            ..Default::default()
+        }
     }
 
     fn go(now: u64) -> SupervisorStop {
-        SupervisorStop { header: Header { seq: 1, stamp_ns: now, origin_ns: now }, ..Default::default() }
+        SupervisorStop {
+            header: Header {
+                seq: 1,
+                stamp_ns: now,
+                origin_ns: now,
+            },
+            ..Default::default()
+        }
     }
 
     fn sim(s: &Scenario) -> SimState {
@@ -329,7 +388,9 @@ mod tests {
     fn scans_see_the_corridor_walls() {
         let s = scenario("");
         let mut sim = sim(&s);
-        let mut scan = LaserScan { ..unsafe { core::mem::zeroed() } };
+        let mut scan = LaserScan {
+            ..unsafe { core::mem::zeroed() }
+        };
         sim.render_scan(0, 5, &mut scan);
         assert_eq!(scan.beam_count, 528);
         // Beam at +90° (left; beam 0 is at −95°) sees the corridor's north wall 1 m away.

@@ -96,7 +96,13 @@ impl Supervision {
         stop.stop = 1;
         stop.cause = CAUSE_NOT_STARTED;
         stop.since_ns = now_ns;
-        Self { cfg, procs, stop, healthy_since_ns: None, events: Vec::new() }
+        Self {
+            cfg,
+            procs,
+            stop,
+            healthy_since_ns: None,
+            events: Vec::new(),
+        }
     }
 
     pub fn index_of(&self, name: &str) -> Option<usize> {
@@ -128,7 +134,11 @@ impl Supervision {
     }
 
     fn log(&mut self, t_ns: u64, i: usize, what: String) {
-        self.events.push(Event { t_ns, process: self.procs[i].spec.name.clone(), what });
+        self.events.push(Event {
+            t_ns,
+            process: self.procs[i].spec.name.clone(),
+            what,
+        });
     }
 
     fn latch(&mut self, now_ns: u64, i: usize, cause: u32) {
@@ -136,7 +146,10 @@ impl Supervision {
             return;
         }
         self.healthy_since_ns = None;
-        if self.stop.stop != 0 && self.stop.cause != CAUSE_NOT_STARTED && self.stop.cause != CAUSE_NONE {
+        if self.stop.stop != 0
+            && self.stop.cause != CAUSE_NOT_STARTED
+            && self.stop.cause != CAUSE_NONE
+        {
             return; // keep the first cause
         }
         self.stop.stop = 1;
@@ -166,7 +179,11 @@ impl Supervision {
     /// Heartbeats of an earlier instance (kept as history by iceoryx2) are ignored by pid.
     pub fn on_heartbeat(&mut self, i: usize, hb: &Heartbeat, now_ns: u64) {
         let p = &mut self.procs[i];
-        if hb.pid != p.pid || p.state == PROC_DOWN || p.state == PROC_FAILED || hb.cycles <= p.cycles && p.state != PROC_STARTING {
+        if hb.pid != p.pid
+            || p.state == PROC_DOWN
+            || p.state == PROC_FAILED
+            || hb.cycles <= p.cycles && p.state != PROC_STARTING
+        {
             return;
         }
         p.last_hb_ns = now_ns;
@@ -207,7 +224,11 @@ impl Supervision {
         if !critical && p.restarts >= cfg_limit {
             p.state = PROC_FAILED;
             p.restart_at_ns = None;
-            self.log(now_ns, i, format!("restart limit ({cfg_limit}) reached: left down"));
+            self.log(
+                now_ns,
+                i,
+                format!("restart limit ({cfg_limit}) reached: left down"),
+            );
             return;
         }
         p.restart_at_ns = Some(now_ns + p.backoff_ns);
@@ -216,12 +237,23 @@ impl Supervision {
 
     /// An operator clears the stop; refused while a critical process is not up.
     pub fn clear(&mut self, now_ns: u64) -> Result<(), String> {
-        if let Some(p) = self.procs.iter().find(|p| p.spec.critical && p.state != PROC_UP) {
+        if let Some(p) = self
+            .procs
+            .iter()
+            .find(|p| p.spec.critical && p.state != PROC_UP)
+        {
             return Err(format!("`{}` is not up", p.spec.name));
         }
         if self.stop.stop != 0 {
-            self.stop = SupervisorStop { since_ns: now_ns, ..Default::default() };
-            self.events.push(Event { t_ns: now_ns, process: String::new(), what: "stop cleared".into() });
+            self.stop = SupervisorStop {
+                since_ns: now_ns,
+                ..Default::default()
+            };
+            self.events.push(Event {
+                t_ns: now_ns,
+                process: String::new(),
+                what: "stop cleared".into(),
+            });
         }
         Ok(())
     }
@@ -244,7 +276,9 @@ impl Supervision {
                     }
                 }
                 PROC_STARTING => {
-                    if now_ns.saturating_sub(p.started_ns) > self.cfg.startup_timeout_ns && !p.kill_sent {
+                    if now_ns.saturating_sub(p.started_ns) > self.cfg.startup_timeout_ns
+                        && !p.kill_sent
+                    {
                         self.procs[i].kill_sent = true;
                         self.log(now_ns, i, "no heartbeat after start: killing".into());
                         self.latch(now_ns, i, CAUSE_NOT_STARTED);
@@ -252,7 +286,8 @@ impl Supervision {
                     }
                 }
                 PROC_UP => {
-                    let limit = (p.spec.period_ns * self.cfg.stall_periods as u64).max(self.cfg.stall_min_ns);
+                    let limit = (p.spec.period_ns * self.cfg.stall_periods as u64)
+                        .max(self.cfg.stall_min_ns);
                     if now_ns.saturating_sub(p.last_hb_ns) > limit {
                         self.procs[i].state = PROC_STALLED;
                         self.procs[i].stalled_since_ns = now_ns;
@@ -261,7 +296,9 @@ impl Supervision {
                     }
                 }
                 PROC_STALLED => {
-                    if now_ns.saturating_sub(p.stalled_since_ns) > self.cfg.stall_kill_ns && !p.kill_sent {
+                    if now_ns.saturating_sub(p.stalled_since_ns) > self.cfg.stall_kill_ns
+                        && !p.kill_sent
+                    {
                         self.procs[i].kill_sent = true;
                         self.log(now_ns, i, "stalled too long: killing".into());
                         actions.push(Action::Kill(i));
@@ -270,7 +307,10 @@ impl Supervision {
                 _ => {}
             }
         }
-        let all_critical_up = self.procs.iter().all(|p| !p.spec.critical || p.state == PROC_UP);
+        let all_critical_up = self
+            .procs
+            .iter()
+            .all(|p| !p.spec.critical || p.state == PROC_UP);
         if all_critical_up {
             let since = *self.healthy_since_ns.get_or_insert(now_ns);
             if let Some(a) = self.cfg.auto_clear_ns {
@@ -335,13 +375,26 @@ mod tests {
 
     fn specs() -> Vec<ProcessSpec> {
         vec![
-            ProcessSpec { name: "safety".into(), critical: true, period_ns: 20 * MS },
-            ProcessSpec { name: "hmi".into(), critical: false, period_ns: 20 * MS },
+            ProcessSpec {
+                name: "safety".into(),
+                critical: true,
+                period_ns: 20 * MS,
+            },
+            ProcessSpec {
+                name: "hmi".into(),
+                critical: false,
+                period_ns: 20 * MS,
+            },
         ]
     }
 
     fn hb(pid: u32, cycles: u64, consecutive: u32) -> Heartbeat {
-        Heartbeat { pid, cycles, consecutive_overruns: consecutive, ..Default::default() }
+        Heartbeat {
+            pid,
+            cycles,
+            consecutive_overruns: consecutive,
+            ..Default::default()
+        }
     }
 
     /// Starts both processes and brings them up; returns the time.
@@ -374,7 +427,10 @@ mod tests {
         s.on_exit(0, t + MS);
         assert_eq!((s.stop().stop, s.stop().cause), (1, CAUSE_DIED));
         assert_eq!(s.stop().process.as_str(), "safety");
-        assert!(s.clear(t + 2 * MS).is_err(), "cannot clear while safety is down");
+        assert!(
+            s.clear(t + 2 * MS).is_err(),
+            "cannot clear while safety is down"
+        );
         assert_eq!(s.tick(t + 50 * MS), vec![]);
         assert_eq!(s.tick(t + 102 * MS), vec![Action::Spawn(0)]);
         s.on_spawned(0, 200, t + 102 * MS);
@@ -406,7 +462,10 @@ mod tests {
         assert_eq!(s.stop().stop, 1);
         // A stall that lasts is killed.
         s.tick(t + 600 * MS);
-        assert_eq!(s.tick(t + 2700 * MS), vec![Action::Kill(0), Action::Kill(1)]);
+        assert_eq!(
+            s.tick(t + 2700 * MS),
+            vec![Action::Kill(0), Action::Kill(1)]
+        );
     }
 
     #[test]

@@ -2,7 +2,13 @@
 
 use crate::OccupancyMap;
 
-pub const BUILTIN_WORLDS: &[&str] = &["office", "narrow_door", "narrow_door_2", "narrow_door_3", "narrow_door_4"];
+pub const BUILTIN_WORLDS: &[&str] = &[
+    "office",
+    "narrow_door",
+    "narrow_door_2",
+    "narrow_door_3",
+    "narrow_door_4",
+];
 
 const RES: f64 = 0.025;
 const WALL: f64 = 0.10;
@@ -87,7 +93,10 @@ mod tests {
     use crate::Footprint;
 
     fn chair() -> Footprint {
-        Footprint::new(&rolland_chair::ChairConfig::rolland3().geometry.footprint, 0.0125)
+        Footprint::new(
+            &rolland_chair::ChairConfig::rolland3().geometry.footprint,
+            0.0125,
+        )
     }
 
     #[test]
@@ -95,7 +104,10 @@ mod tests {
         let m = office();
         let fp = chair();
         for x in [1.5, 6.0, 12.0, 18.0, 20.5] {
-            assert!(!m.footprint_collides(&fp, x, 6.0, 0.0), "corridor blocked at x={x}");
+            assert!(
+                !m.footprint_collides(&fp, x, 6.0, 0.0),
+                "corridor blocked at x={x}"
+            );
         }
         // Measure every door opening in the corridor walls by scanning along them.
         for wall_y in [7.0 + WALL / 2.0, 5.0 - WALL / 2.0] {
@@ -126,7 +138,10 @@ mod tests {
         for name in &BUILTIN_WORLDS[1..] {
             let m = builtin_world(name).unwrap();
             assert!(!m.footprint_collides(&fp, 0.0, 0.75, 0.0), "{name}: start");
-            assert!(!m.footprint_collides(&fp, 2.5, -1.0, -std::f64::consts::FRAC_PI_2), "{name}: goal");
+            assert!(
+                !m.footprint_collides(&fp, 2.5, -1.0, -std::f64::consts::FRAC_PI_2),
+                "{name}: goal"
+            );
             // The door is there: straight below the start is wall.
             assert!(m.is_occupied(0.0, -0.05));
             assert!(!m.is_occupied(2.4, -0.05));

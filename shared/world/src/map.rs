@@ -57,7 +57,8 @@ impl OccupancyMap {
 
     /// Computes the distance transform; call once after the map is drawn.
     pub fn finish(mut self) -> Self {
-        self.distance = distance_transform(&self.occupied, self.width, self.height, self.resolution);
+        self.distance =
+            distance_transform(&self.occupied, self.width, self.height, self.resolution);
         self
     }
 
@@ -87,7 +88,10 @@ impl OccupancyMap {
         if c < 0 || r < 0 || c >= self.width as i64 || r >= self.height as i64 {
             return 0.0;
         }
-        self.distance.get(r as usize * self.width + c as usize).copied().unwrap_or(0.0) as f64
+        self.distance
+            .get(r as usize * self.width + c as usize)
+            .copied()
+            .unwrap_or(0.0) as f64
     }
 
     pub fn occupied_cells(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
@@ -111,8 +115,16 @@ impl OccupancyMap {
         }
         let step_c: i64 = if dx > 0.0 { 1 } else { -1 };
         let step_r: i64 = if dy > 0.0 { 1 } else { -1 };
-        let t_delta_c = if dx != 0.0 { (1.0 / dx).abs() } else { f64::INFINITY };
-        let t_delta_r = if dy != 0.0 { (1.0 / dy).abs() } else { f64::INFINITY };
+        let t_delta_c = if dx != 0.0 {
+            (1.0 / dx).abs()
+        } else {
+            f64::INFINITY
+        };
+        let t_delta_r = if dy != 0.0 {
+            (1.0 / dy).abs()
+        } else {
+            f64::INFINITY
+        };
         let mut t_max_c = if dx > 0.0 {
             (c as f64 + 1.0 - gx) * t_delta_c
         } else if dx < 0.0 {
@@ -196,7 +208,10 @@ impl Footprint {
                 samples.push([x0 + t * (x1 - x0), y0 + t * (y1 - y0)]);
             }
         }
-        Self { polygon: polygon.to_vec(), outline_samples: samples }
+        Self {
+            polygon: polygon.to_vec(),
+            outline_samples: samples,
+        }
     }
 }
 
@@ -205,7 +220,12 @@ fn distance_transform(occ: &[bool], w: usize, h: usize, res: f64) -> Vec<f32> {
     const INF: f64 = 1e20;
     let mut grid: Vec<f64> = occ.iter().map(|&o| if o { 0.0 } else { INF }).collect();
     let n = w.max(h);
-    let (mut f, mut d, mut v, mut z) = (vec![0.0; n], vec![0.0; n], vec![0usize; n], vec![0.0; n + 1]);
+    let (mut f, mut d, mut v, mut z) = (
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0usize; n],
+        vec![0.0; n + 1],
+    );
     let mut pass = |grid: &mut Vec<f64>, len: usize, idx: &dyn Fn(usize) -> usize| {
         for q in 0..len {
             f[q] = grid[idx(q)];
@@ -221,7 +241,9 @@ fn distance_transform(occ: &[bool], w: usize, h: usize, res: f64) -> Vec<f32> {
     for y in 0..h {
         pass(&mut grid, w, &|x| y * w + x);
     }
-    grid.iter().map(|&g| (g.sqrt() * res).min(f32::MAX as f64) as f32).collect()
+    grid.iter()
+        .map(|&g| (g.sqrt() * res).min(f32::MAX as f64) as f32)
+        .collect()
 }
 
 fn dt1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
@@ -292,7 +314,9 @@ mod tests {
             for c in 0..40 {
                 let mut best = f64::INFINITY;
                 for (oc, or) in m.occupied_cells() {
-                    let d = (((c as f64 - oc as f64).powi(2) + (r as f64 - or as f64).powi(2)).sqrt()) * 0.1;
+                    let d = (((c as f64 - oc as f64).powi(2) + (r as f64 - or as f64).powi(2))
+                        .sqrt())
+                        * 0.1;
                     best = best.min(d);
                 }
                 let got = m.distance_at(c as f64 * 0.1 + 0.05, r as f64 * 0.1 + 0.05);
@@ -304,7 +328,10 @@ mod tests {
     #[test]
     fn footprint_collides_only_when_touching() {
         let m = box_world();
-        let fp = Footprint::new(&[[0.5, -0.3], [0.5, 0.3], [-0.5, 0.3], [-0.5, -0.3]], 0.0125);
+        let fp = Footprint::new(
+            &[[0.5, -0.3], [0.5, 0.3], [-0.5, 0.3], [-0.5, -0.3]],
+            0.0125,
+        );
         assert!(!m.footprint_collides(&fp, 2.0, 2.0, 0.0));
         let c = m.footprint_clearance(&fp, 2.0, 2.0, 0.0);
         assert!((c - 1.45).abs() < 0.04, "{c}");

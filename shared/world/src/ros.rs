@@ -11,11 +11,18 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum MapError {
     #[error("{path}: cannot read: {source}")]
-    Read { path: String, source: std::io::Error },
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
     #[error("{path}: {message}")]
     Yaml { path: String, message: String },
     #[error("{path}: field `{field}`: {message}")]
-    Field { path: String, field: String, message: String },
+    Field {
+        path: String,
+        field: String,
+        message: String,
+    },
     #[error("{path}: image: {message}")]
     Image { path: String, message: String },
 }
@@ -43,8 +50,14 @@ struct Grey {
 
 pub fn load_ros_map(yaml_path: &Path) -> Result<OccupancyMap, MapError> {
     let ypath = yaml_path.display().to_string();
-    let text = std::fs::read_to_string(yaml_path).map_err(|source| MapError::Read { path: ypath.clone(), source })?;
-    let y: MapYaml = serde_yaml::from_str(&text).map_err(|e| MapError::Yaml { path: ypath.clone(), message: e.to_string() })?;
+    let text = std::fs::read_to_string(yaml_path).map_err(|source| MapError::Read {
+        path: ypath.clone(),
+        source,
+    })?;
+    let y: MapYaml = serde_yaml::from_str(&text).map_err(|e| MapError::Yaml {
+        path: ypath.clone(),
+        message: e.to_string(),
+    })?;
     let field = |field: &str, message: &str| MapError::Field {
         path: ypath.clone(),
         field: field.to_string(),
@@ -62,8 +75,14 @@ pub fn load_ros_map(yaml_path: &Path) -> Result<OccupancyMap, MapError> {
     if y.negate != 0 && y.negate != 1 {
         return Err(field("negate", "must be 0 or 1"));
     }
-    if !(0.0..=1.0).contains(&y.occupied_thresh) || !(0.0..=1.0).contains(&y.free_thresh) || y.free_thresh > y.occupied_thresh {
-        return Err(field("occupied_thresh", "need 0 ≤ free_thresh ≤ occupied_thresh ≤ 1"));
+    if !(0.0..=1.0).contains(&y.occupied_thresh)
+        || !(0.0..=1.0).contains(&y.free_thresh)
+        || y.free_thresh > y.occupied_thresh
+    {
+        return Err(field(
+            "occupied_thresh",
+            "need 0 ≤ free_thresh ≤ occupied_thresh ≤ 1",
+        ));
     }
     if let Some(mode) = &y.mode {
         if mode != "trinary" {
@@ -79,23 +98,42 @@ pub fn load_ros_map(yaml_path: &Path) -> Result<OccupancyMap, MapError> {
         }
     };
     let ipath = image_path.display().to_string();
-    let bytes = std::fs::read(&image_path).map_err(|source| MapError::Read { path: ipath.clone(), source })?;
+    let bytes = std::fs::read(&image_path).map_err(|source| MapError::Read {
+        path: ipath.clone(),
+        source,
+    })?;
     let img = if bytes.starts_with(b"\x89PNG") {
         decode_png(&bytes)
     } else {
         decode_pgm(&bytes)
     }
-    .map_err(|message| MapError::Image { path: ipath.clone(), message })?;
+    .map_err(|message| MapError::Image {
+        path: ipath.clone(),
+        message,
+    })?;
     if img.width == 0 || img.height == 0 || img.width * img.height > 64_000_000 {
-        return Err(MapError::Image { path: ipath, message: format!("unusable size {}×{}", img.width, img.height) });
+        return Err(MapError::Image {
+            path: ipath,
+            message: format!("unusable size {}×{}", img.width, img.height),
+        });
     }
-    let mut map = OccupancyMap::new(img.width, img.height, y.resolution, y.origin[0], y.origin[1]);
+    let mut map = OccupancyMap::new(
+        img.width,
+        img.height,
+        y.resolution,
+        y.origin[0],
+        y.origin[1],
+    );
     for row in 0..img.height {
         for col in 0..img.width {
             let px = img.pixels[row * img.width + col] as f64;
-            let p = if y.negate == 1 { px / 255.0 } else { (255.0 - px) / 255.0 };
+            let p = if y.negate == 1 {
+                px / 255.0
+            } else {
+                (255.0 - px) / 255.0
+            };
             let occupied = p >= y.free_thresh; // occupied or unknown
-            // Image row 0 is the top of the map (largest y).
+                                               // Image row 0 is the top of the map (largest y).
             map.set_occupied(col, img.height - 1 - row, occupied);
         }
     }
@@ -118,7 +156,11 @@ fn decode_png(bytes: &[u8]) -> Result<Grey, String> {
             _ => ((px[0] as u16 + px[1] as u16 + px[2] as u16) / 3) as u8,
         })
         .collect();
-    Ok(Grey { width: w, height: h, pixels })
+    Ok(Grey {
+        width: w,
+        height: h,
+        pixels,
+    })
 }
 
 /// Netpbm grey maps: binary `P5` (as map_saver writes) and plain `P2`.
@@ -163,9 +205,15 @@ fn decode_pgm(bytes: &[u8]) -> Result<Grey, String> {
     if magic == "P5" {
         pos += 1; // the single whitespace after maxval
         let bpp = if maxval < 256 { 1 } else { 2 };
-        let data = bytes.get(pos..pos + n * bpp).ok_or(format!("pixel data truncated: need {} bytes", n * bpp))?;
+        let data = bytes
+            .get(pos..pos + n * bpp)
+            .ok_or(format!("pixel data truncated: need {} bytes", n * bpp))?;
         for i in 0..n {
-            let v = if bpp == 1 { data[i] as usize } else { (data[2 * i] as usize) << 8 | data[2 * i + 1] as usize };
+            let v = if bpp == 1 {
+                data[i] as usize
+            } else {
+                (data[2 * i] as usize) << 8 | data[2 * i + 1] as usize
+            };
             pixels.push(scale(v));
         }
     } else {
@@ -173,7 +221,11 @@ fn decode_pgm(bytes: &[u8]) -> Result<Grey, String> {
             pixels.push(scale(num(token()?, "pixel")?));
         }
     }
-    Ok(Grey { width, height, pixels })
+    Ok(Grey {
+        width,
+        height,
+        pixels,
+    })
 }
 
 #[cfg(test)]
@@ -204,7 +256,10 @@ mod tests {
         assert_eq!((m.width, m.height), (3, 2));
         assert!(m.is_occupied_cell(0, 1), "top-left pixel is the top row");
         assert!(!m.is_occupied_cell(0, 0));
-        assert!(m.is_occupied_cell(2, 0), "205 is unknown, treated as an obstacle");
+        assert!(
+            m.is_occupied_cell(2, 0),
+            "205 is unknown, treated as an obstacle"
+        );
         assert!(!m.is_occupied(-0.75, 2.25));
     }
 
