@@ -1,0 +1,55 @@
+//! Hot paths of the step functions (`cargo bench --bench steps`): the simulator's step and
+//! scan ray casting, laying a scan into the evidence grid, and the safety check.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use rolland_chair::ChairConfig;
+use rolland_messages::*;
+use rolland_steps::mapping::MappingState;
+use rolland_steps::safety::{SafetyInputs, SafetyParams, SafetyState};
+use rolland_steps::scenario::Scenario;
+use rolland_steps::sim::SimState;
+use rolland_world::Footprint;
+use std::path::Path;
+
+fn bench(c: &mut Criterion) {
+    let chair = ChairConfig::rolland3();
+    let scenario = Scenario::parse(
+        "duration_s = 10\n[world]\nbuiltin = \"office\"\n[start]\npose = [3.0, 6.0, 0.3]\n",
+        Path::new("bench.toml"),
+    )
+    .unwrap();
+    let world = scenario.load_world(&Footprint::new(&chair.geometry.footprint, 0.0125)).unwrap();
+    let mut sim = SimState::new(world, &chair, &scenario, 0);
+    let mut scan: Box<LaserScan> = Box::new(unsafe { core::mem::zeroed() });
+    let h = Header { seq: 1, stamp_ns: 0, origin_ns: 0 };
+    let mut t = 0u64;
+    c.bench_function("sim step (100 Hz tick, footprint clearance)", |b| {
+        b.iter(|| {
+            t += 10_000_000;
+            let cmd = VelocityCommand { header: Header { stamp_ns: t, ..h }, v: 0.0, omega: 0.0, ..Default::default() };
+            let stop = SupervisorStop { header: Header { stamp_ns: t, ..h }, ..Default::default() };
+            sim.step(t, Some(&cmd), Some(&stop))
+        })
+    });
+    c.bench_function("sim render scan (528 beams ray-cast)", |b| b.iter(|| sim.render_scan(0, t, &mut scan)));
+    let mut mapping = MappingState::new(&chair);
+    let pose = Pose2::new(0.0, 0.0, 0.3);
+    c.bench_function("mapping integrate scan into evidence grid", |b| b.iter(|| mapping.integrate(&scan, &pose)));
+    let mut grid: Box<EvidenceGrid> = Box::new(unsafe { core::mem::zeroed() });
+    c.bench_function("mapping write grid (90 KB, in place)", |b| b.iter(|| mapping.write_grid(&mut grid)));
+    let mut safety = SafetyState::new(&chair, &SafetyParams::default());
+    let odom = Odometry { header: h, ..Default::default() };
+    let stop = SupervisorStop { header: h, ..Default::default() };
+    let desired = VelocityCommand { header: h, v: 0.5, ..Default::default() };
+    c.bench_function("safety step (limits and staleness)", |b| {
+        b.iter(|| {
+            safety.step(
+                1_000_000,
+                &SafetyInputs { desired: Some(&desired), odom: Some(&odom), grid: Some(&h), stop: Some(&stop) },
+            )
+        })
+    });
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
