@@ -27,19 +27,32 @@ impl Drop for Echo {
 fn fixture() -> std::path::PathBuf {
     let exe = std::env::current_exe().unwrap();
     // target/<profile>/deps/ipc_latency-… → target/<profile>/rolland-fixture
-    exe.parent().unwrap().parent().unwrap().join("rolland-fixture")
+    exe.parent()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .join("rolland-fixture")
 }
 
 fn bench(c: &mut Criterion) {
     let run = RunIdentity::named(&format!("bench{}", std::process::id()));
     let ipc = Ipc::open(&run, "bench").unwrap();
-    let mut ping = ipc.publisher_named::<VelocityCommand>("bench/ping").unwrap();
-    let mut pong = ipc.subscriber_named::<VelocityCommand>("bench/pong").unwrap();
+    let mut ping = ipc
+        .publisher_named::<VelocityCommand>("bench/ping")
+        .unwrap();
+    let mut pong = ipc
+        .subscriber_named::<VelocityCommand>("bench/pong")
+        .unwrap();
     let pong_listener = ipc.listener("bench/pong").unwrap();
     let mut cmd = Command::new(fixture());
     cmd.args(["--mode", "echo"]);
     run.export(&mut cmd);
-    let echo = Echo { child: cmd.spawn().expect("build the fixture first: cargo build --bins --release"), run: run.clone() };
+    let echo = Echo {
+        child: cmd
+            .spawn()
+            .expect("build the fixture first: cargo build --bins --release"),
+        run: run.clone(),
+    };
     std::thread::sleep(Duration::from_millis(300));
 
     let mut one_way = Vec::new();
@@ -70,11 +83,15 @@ fn bench(c: &mut Criterion) {
     // Warm up until the echo answers.
     let start = Instant::now();
     while !round_trip(false, &mut one_way) {
-        assert!(start.elapsed() < Duration::from_secs(5), "echo fixture does not answer");
+        assert!(
+            start.elapsed() < Duration::from_secs(5),
+            "echo fixture does not answer"
+        );
     }
-    c.bench_function("iceoryx2 ping-pong round trip (2 processes, blocking wake-ups)", |b| {
-        b.iter(|| round_trip(false, &mut Vec::new()))
-    });
+    c.bench_function(
+        "iceoryx2 ping-pong round trip (2 processes, blocking wake-ups)",
+        |b| b.iter(|| round_trip(false, &mut Vec::new())),
+    );
     for _ in 0..20_000 {
         round_trip(true, &mut one_way);
         // Paced like a real topic (about 1 kHz), not back-to-back.

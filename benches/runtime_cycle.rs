@@ -12,7 +12,9 @@ fn bench(c: &mut Criterion) {
         let ipc = Ipc::open(&run, "bench").unwrap();
         let mut hb = ipc.publisher_named::<Heartbeat>("bench/heartbeat").unwrap();
         // A subscriber as the supervisor has one, so the send really delivers.
-        let mut sub = ipc.subscriber_named::<Heartbeat>("bench/heartbeat").unwrap();
+        let mut sub = ipc
+            .subscriber_named::<Heartbeat>("bench/heartbeat")
+            .unwrap();
         let mut stats = CycleStats::new(20_000_000, 10_000_000);
         let name = Name::new("bench");
         let mut planned = monotonic_ns();
@@ -21,7 +23,8 @@ fn bench(c: &mut Criterion) {
                 let woke = monotonic_ns();
                 let done = monotonic_ns();
                 stats.record(planned, woke, done);
-                hb.publish_with(done, done, |m| stats.fill_heartbeat(m, &name, 1, 0, done)).unwrap();
+                hb.publish_with(done, done, |m| stats.fill_heartbeat(m, &name, 1, 0, done))
+                    .unwrap();
                 planned += 20_000_000;
             });
             let _ = sub.update();

@@ -18,34 +18,69 @@ fn bench(c: &mut Criterion) {
         Path::new("bench.toml"),
     )
     .unwrap();
-    let world = scenario.load_world(&Footprint::new(&chair.geometry.footprint, 0.0125)).unwrap();
+    let world = scenario
+        .load_world(&Footprint::new(&chair.geometry.footprint, 0.0125))
+        .unwrap();
     let mut sim = SimState::new(world, &chair, &scenario, 0);
     let mut scan: Box<LaserScan> = Box::new(unsafe { core::mem::zeroed() });
-    let h = Header { seq: 1, stamp_ns: 0, origin_ns: 0 };
+    let h = Header {
+        seq: 1,
+        stamp_ns: 0,
+        origin_ns: 0,
+    };
     let mut t = 0u64;
     c.bench_function("sim step (100 Hz tick, footprint clearance)", |b| {
         b.iter(|| {
             t += 10_000_000;
-            let cmd = VelocityCommand { header: Header { stamp_ns: t, ..h }, v: 0.0, omega: 0.0, ..Default::default() };
-            let stop = SupervisorStop { header: Header { stamp_ns: t, ..h }, ..Default::default() };
+            let cmd = VelocityCommand {
+                header: Header { stamp_ns: t, ..h },
+                v: 0.0,
+                omega: 0.0,
+                ..Default::default()
+            };
+            let stop = SupervisorStop {
+                header: Header { stamp_ns: t, ..h },
+                ..Default::default()
+            };
             sim.step(t, Some(&cmd), Some(&stop))
         })
     });
-    c.bench_function("sim render scan (528 beams ray-cast)", |b| b.iter(|| sim.render_scan(0, t, &mut scan)));
+    c.bench_function("sim render scan (528 beams ray-cast)", |b| {
+        b.iter(|| sim.render_scan(0, t, &mut scan))
+    });
     let mut mapping = MappingState::new(&chair);
     let pose = Pose2::new(0.0, 0.0, 0.3);
-    c.bench_function("mapping integrate scan into evidence grid", |b| b.iter(|| mapping.integrate(&scan, &pose)));
+    c.bench_function("mapping integrate scan into evidence grid", |b| {
+        b.iter(|| mapping.integrate(&scan, &pose))
+    });
     let mut grid: Box<EvidenceGrid> = Box::new(unsafe { core::mem::zeroed() });
-    c.bench_function("mapping write grid (90 KB, in place)", |b| b.iter(|| mapping.write_grid(&mut grid)));
+    c.bench_function("mapping write grid (90 KB, in place)", |b| {
+        b.iter(|| mapping.write_grid(&mut grid))
+    });
     let mut safety = SafetyState::new(&chair, &SafetyParams::default());
-    let odom = Odometry { header: h, ..Default::default() };
-    let stop = SupervisorStop { header: h, ..Default::default() };
-    let desired = VelocityCommand { header: h, v: 0.5, ..Default::default() };
+    let odom = Odometry {
+        header: h,
+        ..Default::default()
+    };
+    let stop = SupervisorStop {
+        header: h,
+        ..Default::default()
+    };
+    let desired = VelocityCommand {
+        header: h,
+        v: 0.5,
+        ..Default::default()
+    };
     c.bench_function("safety step (limits and staleness)", |b| {
         b.iter(|| {
             safety.step(
                 1_000_000,
-                &SafetyInputs { desired: Some(&desired), odom: Some(&odom), grid: Some(&h), stop: Some(&stop) },
+                &SafetyInputs {
+                    desired: Some(&desired),
+                    odom: Some(&odom),
+                    grid: Some(&h),
+                    stop: Some(&stop),
+                },
             )
         })
     });

@@ -1,0 +1,159 @@
+//! Bad input gets a clear error naming the file and field, a non-zero exit, and nothing is
+//! started or left behind.
+
+mod common;
+use common::*;
+
+fn good_scenario(dir: &std::path::Path) -> std::path::PathBuf {
+    write(
+        dir,
+        "ok.toml",
+        "duration_s = 3\n[world]\nbuiltin = \"office\"\n[start]\npose = [1.5, 6.0, 0.0]\n",
+    )
+}
+
+fn expect_refused(run: &Run, must_contain: &[&str]) {
+    assert!(!run.output.status.success(), "must fail: {}", run.stderr);
+    assert_eq!(run.output.status.code(), Some(2));
+    for m in must_contain {
+        assert!(
+            run.stderr.contains(m),
+            "error should name `{m}`: {}",
+            run.stderr
+        );
+    }
+    assert!(
+        run.report.is_null(),
+        "no report for a run that never started"
+    );
+    assert_nothing_left(&run.run_id);
+}
+
+#[test]
+fn a_malformed_deployment_names_file_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let scen = good_scenario(dir.path());
+    let dep = sim_deployment(
+        dir.path(),
+        "typo.toml",
+        &[("deadline_ms = 10\ntriggers", "deadlin_ms = 10\ntriggers")],
+    );
+    let r = rolland_run(dir.path(), &dep, &scen, &[]);
+    expect_refused(&r, &["typo.toml", "deadlin_ms", "line"]);
+    let dep = sim_deployment(
+        dir.path(),
+        "neg.toml",
+        &[(
+            "period_ms = 20\ndeadline_ms = 10\ntriggers",
+            "period_ms = -20\ndeadline_ms = 10\ntriggers",
+        )],
+    );
+    let r = rolland_run(dir.path(), &dep, &scen, &[]);
+    expect_refused(&r, &["neg.toml", "processes.safety.period_ms"]);
+    let dep = sim_deployment(
+        dir.path(),
+        "bin.toml",
+        &[("binary = \"rolland-hmi\"", "binary = \"rolland-nothing\"")],
+    );
+    let r = rolland_run(dir.path(), &dep, &scen, &[]);
+    expect_refused(&r, &["bin.toml", "processes.hmi.binary", "rolland-nothing"]);
+    let dep = sim_deployment(
+        dir.path(),
+        "params.toml",
+        &[(
+            "binary = \"rolland-safety\"",
+            "binary = \"rolland-safety\"\nparams = { grid_timeout = 5 }",
+        )],
+    );
+    let r = rolland_run(dir.path(), &dep, &scen, &[]);
+    expect_refused(
+        &r,
+        &["params.toml", "processes.safety.params", "grid_timeout"],
+    );
+}
+
+#[test]
+fn a_malformed_scenario_names_file_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let dep = repo().join("rt_config/sim.toml");
+    let s = write(
+        dir.path(),
+        "s1.toml",
+        "duration_s = 3\n[world]\nbuiltin = \"mars\"\n[start]\npose = [1.5, 6.0, 0.0]\n",
+    );
+    expect_refused(
+        &rolland_run(dir.path(), &dep, &s, &[]),
+        &["s1.toml", "world.builtin", "mars"],
+    );
+    let s = write(
+        dir.path(),
+        "s2.toml",
+        "duration_s = 3\n[world]\nbuiltin = \"office\"\n[start]\npose = [1.5, 6.0, 0.0]\n[[fault]]\nt = 1\naction = \"kill\"\nprocess = \"nobody\"\n",
+    );
+    expect_refused(
+        &rolland_run(dir.path(), &dep, &s, &[]),
+        &["s2.toml", "fault[0].process", "nobody"],
+    );
+    let s = write(
+        dir.path(),
+        "s3.toml",
+        "duration_s = 3\n[world]\nbuiltin = \"office\"\n[start]\npose = [0.0, 0.0, 0.0]\n",
+    );
+    expect_refused(
+        &rolland_run(dir.path(), &dep, &s, &[]),
+        &["s3.toml", "start.pose"],
+    );
+    let s = write(dir.path(), "s4.toml", "duration_s = 3\n[world\n");
+    expect_refused(
+        &rolland_run(dir.path(), &dep, &s, &[]),
+        &["s4.toml", "line 2"],
+    );
+}
+
+#[test]
+fn a_malformed_map_names_its_file_and_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let dep = repo().join("rt_config/sim.toml");
+    write(dir.path(), "floor.yaml", "image: floor.pgm\nresolution: 0.05\norigin: [0.0, 0.0]\noccupied_thresh: 0.65\nfree_thresh: 0.196\n");
+    let s = write(
+        dir.path(),
+        "m.toml",
+        "duration_s = 3\n[world]\nmap = \"floor.yaml\"\n[start]\npose = [1.0, 1.0, 0.0]\n",
+    );
+    expect_refused(
+        &rolland_run(dir.path(), &dep, &s, &[]),
+        &["m.toml", "floor.yaml", "origin"],
+    );
+    write(dir.path(), "floor.yaml", "image: missing.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\noccupied_thresh: 0.65\nfree_thresh: 0.196\n");
+    expect_refused(&rolland_run(dir.path(), &dep, &s, &[]), &["missing.pgm"]);
+}
+
+#[test]
+fn a_ros_map_world_runs_end_to_end_in_lockstep() {
+    // The positive control of the map tests: a real PGM floor plan drives.
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (200usize, 120usize); // 10 m × 6 m at 5 cm
+    let mut pgm = format!("P5\n{w} {h}\n255\n").into_bytes();
+    for row in 0..h {
+        for col in 0..w {
+            let wall = row < 2 || row >= h - 2 || col < 2 || col >= w - 2;
+            pgm.push(if wall { 0 } else { 254 });
+        }
+    }
+    std::fs::write(dir.path().join("floor.pgm"), pgm).unwrap();
+    write(dir.path(), "floor.yaml", "image: floor.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n");
+    let s = write(
+        dir.path(),
+        "m.toml",
+        "duration_s = 6\n[world]\nmap = \"floor.yaml\"\n[start]\npose = [1.0, 3.0, 0.0]\n[[user]]\nt = 1.0\nv = 0.5\nomega = 0.0\n",
+    );
+    let r = rolland_run(
+        dir.path(),
+        &repo().join("rt_config/sim.toml"),
+        &s,
+        &["--lockstep"],
+    );
+    assert!(r.output.status.success(), "{}", r.stderr);
+    assert!(f(&r.report["distance_m"]) > 1.5);
+    assert_eq!(r.report["collisions"], 0);
+}
