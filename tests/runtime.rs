@@ -10,15 +10,16 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn deployment(dir: &std::path::Path, policy: &str) -> std::path::PathBuf {
+    let strict = policy == "fifo-strict";
     let policy = match policy {
-        "fifo" => "policy = \"fifo\"\npriority = 50\n",
+        "fifo" | "fifo-strict" => "policy = \"fifo\"\npriority = 50\n",
         _ => "",
     };
     write(
         dir,
         "fixture.toml",
         &format!(
-            "[deployment]\nname = \"fixture\"\nchair = \"{}\"\n[supervisor]\nperiod_ms = 10\n\
+            "[deployment]\nname = \"fixture\"\nstrict = {strict}\nchair = \"{}\"\n[supervisor]\nperiod_ms = 10\n\
              [processes.fix]\nbinary = \"rolland-fixture\"\ncritical = true\nperiod_ms = 20\ndeadline_ms = 5\n{policy}",
             repo().join("rt_config/chair.toml").display()
         ),
@@ -119,24 +120,42 @@ fn a_slow_step_is_counted_as_an_overrun_and_a_steady_one_is_not() {
     assert_eq!(steady.exit_code, Some(0));
 }
 
+/// Takes the right to real-time scheduling away (root has it otherwise): no CAP_SYS_NICE
+/// after exec; RLIMIT_RTPRIO is 0.
+fn without_rt_privilege() -> Vec<&'static str> {
+    if unsafe { libc::geteuid() } != 0 {
+        return vec![];
+    }
+    assert!(
+        Command::new("setpriv").arg("--version").output().is_ok(),
+        "setpriv (util-linux) is needed to drop CAP_SYS_NICE for this test"
+    );
+    vec![
+        "setpriv",
+        "--bounding-set=-sys_nice",
+        "--inh-caps=-sys_nice",
+        "--",
+    ]
+}
+
+#[test]
+fn a_refused_fifo_request_in_a_strict_deployment_is_fatal() {
+    let _g = serial();
+    let o = observe("steady", "fifo-strict", &without_rt_privilege(), 1.0);
+    assert_ne!(
+        o.exit_code,
+        Some(0),
+        "strict: the refusal ends the process: {}",
+        o.stderr
+    );
+    assert!(o.stderr.contains("strict"), "{}", o.stderr);
+    assert!(o.heartbeats.is_empty(), "no cycle runs");
+}
+
 #[test]
 fn a_refused_fifo_request_is_reported_once_and_not_fatal() {
     let _g = serial();
-    // Take the right to real-time scheduling away (root has it otherwise): no CAP_SYS_NICE
-    // after exec, and RLIMIT_RTPRIO 0.
-    let wrapper: Vec<&str> = if unsafe { libc::geteuid() } == 0 {
-        vec![
-            "setpriv",
-            "--bounding-set=-sys_nice",
-            "--inh-caps=-sys_nice",
-            "--",
-        ]
-    } else {
-        vec![]
-    };
-    if !wrapper.is_empty() && Command::new("setpriv").arg("--version").output().is_err() {
-        panic!("setpriv (util-linux) is needed to drop CAP_SYS_NICE for this test");
-    }
+    let wrapper = without_rt_privilege();
     let o = observe("steady", "fifo", &wrapper, 1.0);
     let refusals = o.stderr.matches("real-time setting refused").count();
     eprintln!("stderr: {}", o.stderr.trim());

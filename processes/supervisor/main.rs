@@ -10,7 +10,7 @@ use rolland_runtime::children::{self, ChildProcess};
 use rolland_runtime::clock::sleep_until_ns;
 use rolland_runtime::ipc::RunIdentity;
 use rolland_runtime::{monotonic_ns, rt, signals, Deployment, Ipc};
-use rolland_steps::supervision::{Action, ProcessSpec, Supervision, SupervisionConfig};
+use rolland_steps::supervision::Action;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -46,31 +46,9 @@ fn run() -> Result<(), String> {
     let ipc = Ipc::open(&run, "supervisor").map_err(|e| e.to_string())?;
 
     let names: Vec<String> = deployment.processes.keys().cloned().collect();
-    let specs = names
-        .iter()
-        .map(|n| {
-            let p = &deployment.processes[n];
-            ProcessSpec {
-                name: n.clone(),
-                critical: p.critical,
-                period_ns: p.period_ns(),
-            }
-        })
-        .collect();
     let s = &deployment.supervisor;
     let ns = |ms: f64| (ms * 1e6) as u64;
-    let cfg = SupervisionConfig {
-        stall_periods: s.stall_periods,
-        stall_min_ns: ns(s.stall_min_ms),
-        overrun_limit: s.overrun_limit,
-        stall_kill_ns: ns(s.stall_kill_s * 1e3),
-        backoff_ns: ns(s.restart_backoff_ms),
-        backoff_max_ns: ns(s.restart_backoff_max_ms),
-        restart_limit: s.restart_limit,
-        startup_timeout_ns: ns(s.startup_timeout_s * 1e3),
-        auto_clear_ns: deployment.deployment.auto_clear_s.map(|a| ns(a * 1e3)),
-    };
-    let mut supervision = Supervision::new(cfg, specs, monotonic_ns());
+    let mut supervision = rolland_run::supervision_for(&deployment, monotonic_ns());
 
     let mut state_pub = ipc
         .publisher(topics::SUPERVISOR_STATE)

@@ -22,7 +22,7 @@ use rolland_steps::params::parse_params;
 use rolland_steps::safety::{SafetyInputs, SafetyParams, SafetyState};
 use rolland_steps::scenario::{FaultAction, Scenario};
 use rolland_steps::sim::SimState;
-use rolland_steps::supervision::{Action, ProcessSpec, Supervision, SupervisionConfig};
+use rolland_steps::supervision::Action;
 use rolland_world::OccupancyMap;
 
 const TICK_NS: u64 = 1_000_000;
@@ -193,28 +193,10 @@ pub fn run_lockstep(
             pid: 0,
         });
     }
-    let specs = procs
-        .iter()
-        .map(|p| ProcessSpec {
-            name: p.name.clone(),
-            critical: deployment.processes[&p.name].critical,
-            period_ns: p.period_ns,
-        })
-        .collect();
     let s = &deployment.supervisor;
     let ms = |v: f64| (v * 1e6) as u64;
-    let cfg = SupervisionConfig {
-        stall_periods: s.stall_periods,
-        stall_min_ns: ms(s.stall_min_ms),
-        overrun_limit: s.overrun_limit,
-        stall_kill_ns: ms(s.stall_kill_s * 1e3),
-        backoff_ns: ms(s.restart_backoff_ms),
-        backoff_max_ns: ms(s.restart_backoff_max_ms),
-        restart_limit: s.restart_limit,
-        startup_timeout_ns: ms(s.startup_timeout_s * 1e3),
-        auto_clear_ns: deployment.deployment.auto_clear_s.map(|a| ms(a * 1e3)),
-    };
-    let mut supervision = Supervision::new(cfg, specs, EPOCH_NS);
+    // Same order as `procs`: both follow the deployment's sorted process names.
+    let mut supervision = crate::supervision_for(deployment, EPOCH_NS);
     let names: Vec<(String, bool)> = procs
         .iter()
         .map(|p| (p.name.clone(), deployment.processes[&p.name].critical))

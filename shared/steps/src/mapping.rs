@@ -93,8 +93,13 @@ impl MappingState {
     /// Lays one scan into the grid, taken at odometry pose `pose`. Rejects scans with
     /// non-finite data or poses instead of corrupting the grid.
     pub fn integrate(&mut self, scan: &LaserScan, pose: &Pose2) -> Result<(), String> {
-        if !pose.is_finite() {
-            return Err("odometry pose is not finite".into());
+        // Beyond a million metres from the odometry origin the cell arithmetic would overflow:
+        // such a pose is a broken odometry, not a place.
+        if !pose.is_finite() || pose.x.abs() > 1e6 || pose.y.abs() > 1e6 {
+            return Err(format!(
+                "odometry pose ({}, {}) is not usable",
+                pose.x, pose.y
+            ));
         }
         let which = match scan.scanner {
             SCANNER_FRONT => 0,

@@ -35,22 +35,20 @@ impl OccupancyMap {
 
     /// Marks the axis-aligned rectangle `[x0, x1] × [y0, y1]` (m) occupied.
     pub fn fill_rect(&mut self, x0: f64, y0: f64, x1: f64, y1: f64) {
-        let (c0, r0) = self.cell_of(x0.min(x1), y0.min(y1));
-        let (c1, r1) = self.cell_of(x0.max(x1) - 1e-9, y0.max(y1) - 1e-9);
-        for r in r0.max(0)..=r1.min(self.height as i64 - 1) {
-            for c in c0.max(0)..=c1.min(self.width as i64 - 1) {
-                self.occupied[r as usize * self.width + c as usize] = true;
-            }
-        }
+        self.set_rect(x0, y0, x1, y1, true);
     }
 
     /// Marks the rectangle free again (doors cut into walls).
     pub fn clear_rect(&mut self, x0: f64, y0: f64, x1: f64, y1: f64) {
+        self.set_rect(x0, y0, x1, y1, false);
+    }
+
+    fn set_rect(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, occupied: bool) {
         let (c0, r0) = self.cell_of(x0.min(x1), y0.min(y1));
         let (c1, r1) = self.cell_of(x0.max(x1) - 1e-9, y0.max(y1) - 1e-9);
         for r in r0.max(0)..=r1.min(self.height as i64 - 1) {
             for c in c0.max(0)..=c1.min(self.width as i64 - 1) {
-                self.occupied[r as usize * self.width + c as usize] = false;
+                self.occupied[r as usize * self.width + c as usize] = occupied;
             }
         }
     }
