@@ -14,9 +14,10 @@ use rolland_chair::{integrate_pose, BaseWatchdog, ChairConfig, ScannerConfig};
 use rolland_messages::*;
 use rolland_world::{Footprint, OccupancyMap};
 
-/// Upper bound of one integration step: after a stall (SIGSTOP of the simulator) the world
-/// does not jump; the chair stood still while nobody simulated it.
-const MAX_DT: f64 = 0.05;
+/// How far the simulated world catches up after the simulator was late.
+const MAX_CATCH_UP_NS: u64 = 250_000_000;
+/// Integration and collision-check step: 10 ms, 1.5 cm at full speed.
+const SUB_STEP_NS: u64 = 10_000_000;
 /// A collision is over once the footprint is this far from the obstacle again, m.
 const COLLISION_RELEASE_M: f64 = 0.02;
 
@@ -107,33 +108,40 @@ impl SimState {
         cmd_safe: Option<&VelocityCommand>,
         stop: Option<&SupervisorStop>,
     ) -> SimTick {
-        let dt = match self.last_ns {
-            Some(last) => (now_ns.saturating_sub(last) as f64 * 1e-9).min(MAX_DT),
-            None => 0.0,
-        };
+        // The world keeps moving while the simulator is late (as a real base keeps running
+        // while the PC freezes): catch up in sub-steps, each with its own watchdog decision
+        // and collision check, up to MAX_CATCH_UP; beyond that (a stopped simulator) the
+        // world waits.
+        let last = self.last_ns.unwrap_or(now_ns);
         self.last_ns = Some(now_ns);
-        let cmd = self.watchdog.command(
-            now_ns,
-            cmd_safe.map(|c| (c.header.stamp_ns, c.v, c.omega)),
-            stop.map(|s| (s.header.stamp_ns, s.stop != 0)),
-            self.v,
-            self.omega,
-            dt,
-        );
-        self.base_flags = (if cmd.watchdog_braking {
-            BASE_WATCHDOG_BRAKING
-        } else {
-            0
-        }) | (if cmd.supervisor_stop {
-            BASE_SUPERVISOR_STOP
-        } else {
-            0
-        });
-        self.v = cmd.v;
-        self.omega = cmd.omega;
-
-        if dt > 0.0 {
-            self.advance(dt);
+        let behind = now_ns.saturating_sub(last).min(MAX_CATCH_UP_NS);
+        let steps = behind.div_ceil(SUB_STEP_NS).max(1);
+        let start = now_ns - behind;
+        for k in 1..=steps {
+            let t = start + behind * k / steps;
+            let dt = (behind / steps) as f64 * 1e-9;
+            let cmd = self.watchdog.command(
+                t,
+                cmd_safe.map(|c| (c.header.stamp_ns, c.v, c.omega)),
+                stop.map(|s| (s.header.stamp_ns, s.stop != 0)),
+                self.v,
+                self.omega,
+                dt,
+            );
+            self.base_flags = (if cmd.watchdog_braking {
+                BASE_WATCHDOG_BRAKING
+            } else {
+                0
+            }) | (if cmd.supervisor_stop {
+                BASE_SUPERVISOR_STOP
+            } else {
+                0
+            });
+            self.v = cmd.v;
+            self.omega = cmd.omega;
+            if dt > 0.0 {
+                self.advance(dt);
+            }
         }
 
         let stamp = now_ns;
