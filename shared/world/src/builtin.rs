@@ -64,7 +64,7 @@ fn office() -> OccupancyMap {
     }
     // A column in the corridor's end bay and a bench against the north wall.
     m.fill_rect(21.8, 5.0, 22.2, 5.3);
-    m.fill_rect(14.0, 6.65, 15.5, 7.0);
+    m.fill_rect(10.0, 6.65, 11.5, 7.0);
     m.finish()
 }
 
