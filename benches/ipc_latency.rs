@@ -13,7 +13,6 @@ use std::time::{Duration, Instant};
 
 struct Echo {
     child: Child,
-    run: RunIdentity,
 }
 
 impl Drop for Echo {
@@ -51,7 +50,6 @@ fn bench(c: &mut Criterion) {
         child: cmd
             .spawn()
             .expect("build the fixture first: cargo build --bins --release"),
-        run: run.clone(),
     };
     std::thread::sleep(Duration::from_millis(300));
 

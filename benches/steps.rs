@@ -4,7 +4,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use rolland_chair::ChairConfig;
 use rolland_messages::*;
-use rolland_steps::mapping::MappingState;
+use rolland_steps::mapping::{MappingParams, MappingState};
 use rolland_steps::safety::{SafetyInputs, SafetyParams, SafetyState};
 use rolland_steps::scenario::Scenario;
 use rolland_steps::sim::SimState;
@@ -48,10 +48,20 @@ fn bench(c: &mut Criterion) {
     c.bench_function("sim render scan (528 beams ray-cast)", |b| {
         b.iter(|| sim.render_scan(0, t, &mut scan))
     });
-    let mut mapping = MappingState::new(&chair);
+    let mut mapping = MappingState::new(&chair, &MappingParams::default());
     let pose = Pose2::new(0.0, 0.0, 0.3);
-    c.bench_function("mapping integrate scan into evidence grid", |b| {
-        b.iter(|| mapping.integrate(&scan, &pose))
+    c.bench_function(
+        "mapping integrate scan into evidence grid + distance grid",
+        |b| b.iter(|| mapping.integrate(&scan, &pose)),
+    );
+    let mut dt = rolland_grids::DistanceTransform::new(GRID_SIDE, GRID_SIDE);
+    let cells = mapping.cells().to_vec();
+    c.bench_function("exact distance grid 300x300 with nearest cells", |b| {
+        b.iter(|| dt.compute(|i| cells[i] >= rolland_steps::mapping::OCCUPIED))
+    });
+    let mut dist: Box<DistanceGrid> = Box::new(unsafe { core::mem::zeroed() });
+    c.bench_function("mapping write distance grid (540 KB, in place)", |b| {
+        b.iter(|| mapping.write_distance(&mut dist))
     });
     let mut grid: Box<EvidenceGrid> = Box::new(unsafe { core::mem::zeroed() });
     c.bench_function("mapping write grid (90 KB, in place)", |b| {

@@ -53,7 +53,7 @@ fn observe(mode: &str, policy: &str, wrapper: &[&str], secs: f64) -> Observed {
         .env("ROLLAND_PROCESS", "fix")
         .stderr(Stdio::piped());
     run.export(&mut cmd);
-    let mut child = cmd.spawn().unwrap();
+    let child = cmd.spawn().unwrap();
     let mut heartbeats = Vec::new();
     let end = Instant::now() + Duration::from_secs_f64(secs);
     while Instant::now() < end {

@@ -1,20 +1,26 @@
-//! `mapping`: lays every laser scan into the evidence grid and publishes it (`grid/evidence`).
-//! Woken by each scan (trigger topics `laser/front`, `laser/rear`).
+//! `mapping`: lays every laser scan into the evidence grid and publishes it (`grid/evidence`)
+//! with its exact distance grid (`grid/distance`). Woken by each scan (trigger topics
+//! `laser/front`, `laser/rear`).
 
 use rolland_messages::topics;
-use rolland_runtime::{process_main, CycleInfo, IpcError};
-use rolland_steps::mapping::MappingState;
+use rolland_runtime::{process_main, CycleInfo, IpcError, ShellError};
+use rolland_steps::mapping::{MappingParams, MappingState};
+use rolland_steps::params::parse_params;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
     process_main("mapping", |ctx| {
-        let mut state = MappingState::new(&ctx.chair);
+        let params: MappingParams =
+            parse_params(&ctx.section.params, &ctx.name).map_err(ShellError::Setup)?;
+        params.validate(&ctx.name).map_err(ShellError::Setup)?;
+        let mut state = MappingState::new(&ctx.chair, &params);
         let mut scans = [
             ctx.ipc.subscriber(topics::LASER_FRONT)?,
             ctx.ipc.subscriber(topics::LASER_REAR)?,
         ];
         let mut odom = ctx.ipc.subscriber(topics::ODOM)?;
         let mut grid = ctx.ipc.publisher(topics::GRID_EVIDENCE)?;
+        let mut distance = ctx.ipc.publisher(topics::GRID_DISTANCE)?;
         let mut seen = [0u64; 2];
         Ok(move |_cycle: &CycleInfo| {
             let e = |e: IpcError| e.to_string();
@@ -44,6 +50,9 @@ fn main() -> ExitCode {
             }
             if let Some((s, o)) = stamp {
                 grid.publish_with(s, o, |g| state.write_grid(g))
+                    .map_err(e)?;
+                distance
+                    .publish_with(s, o, |d| state.write_distance(d))
                     .map_err(e)?;
             }
             if errors.is_empty() {

@@ -12,6 +12,7 @@ use rolland_run::report::Report;
 use rolland_run::{lockstep, svg};
 use rolland_runtime::Deployment;
 use rolland_steps::control::ControlParams;
+use rolland_steps::mapping::MappingParams;
 use rolland_steps::params::parse_params;
 use rolland_steps::safety::SafetyParams;
 use rolland_steps::scenario::Scenario;
@@ -112,6 +113,9 @@ fn prepare(args: &RunArgs) -> Result<Prepared, String> {
         let checked = match p.binary.as_str() {
             "rolland-control" => parse_params::<ControlParams>(&p.params, name).map(|_| ()),
             "rolland-safety" => parse_params::<SafetyParams>(&p.params, name).map(|_| ()),
+            "rolland-mapping" => {
+                parse_params::<MappingParams>(&p.params, name).and_then(|m| m.validate(name))
+            }
             _ => Ok(()),
         };
         checked.map_err(|e| format!("{}: {e}", deployment.path.display()))?;

@@ -216,8 +216,10 @@ pub struct EvidenceGrid {
     pub cells: [u8; GRID_CELLS],
 }
 
-/// The distance grid (`grid/distance`): distance to the nearest occupied cell in millimetres,
-/// same geometry as the evidence grid it was computed from.
+/// The distance grid (`grid/distance`): exact Euclidean distance from each cell to the
+/// nearest occupied cell of the evidence grid it was computed from (same geometry, same
+/// header), in millimetres (saturating at 65.535 m), and the index `row · side + col` of that
+/// nearest cell (`NO_CELL` if the grid has none) — the Voronoi graph's generating points.
 #[derive(Debug, ZeroCopySend)]
 #[repr(C)]
 #[type_name("rolland.v1.DistanceGrid")]
@@ -228,7 +230,11 @@ pub struct DistanceGrid {
     pub resolution: f32,
     pub side: u32,
     pub cells_mm: [u16; GRID_CELLS],
+    pub nearest: [u32; GRID_CELLS],
 }
+
+/// `DistanceGrid::nearest` of a grid without occupied cells.
+pub const NO_CELL: u32 = u32::MAX;
 
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]

@@ -17,7 +17,7 @@ use rolland_messages::*;
 use rolland_runtime::Deployment;
 use rolland_steps::control::{ControlParams, ControlState};
 use rolland_steps::hmi::HmiState;
-use rolland_steps::mapping::MappingState;
+use rolland_steps::mapping::{MappingParams, MappingState};
 use rolland_steps::params::parse_params;
 use rolland_steps::safety::{SafetyInputs, SafetyParams, SafetyState};
 use rolland_steps::scenario::{FaultAction, Scenario};
@@ -118,6 +118,7 @@ struct Setup<'a> {
     world: &'a OccupancyMap,
     control: ControlParams,
     safety: SafetyParams,
+    mapping: MappingParams,
 }
 
 impl Setup<'_> {
@@ -135,7 +136,10 @@ impl Setup<'_> {
                 StepState::Hmi(h)
             }
             Kind::Control => StepState::Control(ControlState::new(&self.control)),
-            Kind::Mapping => StepState::Mapping(Box::new(MappingState::new(self.chair)), [0; 2]),
+            Kind::Mapping => StepState::Mapping(
+                Box::new(MappingState::new(self.chair, &self.mapping)),
+                [0; 2],
+            ),
             Kind::Safety => StepState::Safety(SafetyState::new(self.chair, &self.safety)),
         }
     }
@@ -162,12 +166,17 @@ pub fn run_lockstep(
         Some((n, p)) => parse_params(&p.params, n)?,
         None => SafetyParams::default(),
     };
+    let mapping = match section_of(Kind::Mapping) {
+        Some((n, p)) => parse_params(&p.params, n)?,
+        None => MappingParams::default(),
+    };
     let setup = Setup {
         chair,
         scenario,
         world,
         control,
         safety,
+        mapping,
     };
 
     let mut procs = Vec::new();

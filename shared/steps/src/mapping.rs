@@ -1,18 +1,56 @@
-//! The evidence grid (thesis A.1 §4): 300 × 300 cells of 2.5 cm in the `odom` frame around
-//! the chair, one byte of occupancy evidence per cell (127 = unknown, occupied above).
+//! The evidence grid and the distance grid (thesis A.1 §4, §2.3.1).
 //!
-//! Each scan is laid into the grid from the odometry pose: cells a beam passes through lose
-//! evidence, the cell it ends in gains evidence. The grid window follows the chair, shifting
-//! by whole cells so that evidence stays where it was observed.
+//! The evidence grid has 300 × 300 cells of 2.5 cm in the `odom` frame (odometry
+//! orientation) around the chair, one byte of occupancy evidence per cell: 127 is unknown,
+//! 128 and above occupied. Each scan is laid in from the odometry pose and the scanner's
+//! mounting pose: cells a beam passes lose evidence, the cell it ends in gains evidence; a
+//! beam at maximum range clears but never marks. A beam with an invalid reading (NaN, ≤ 0) is
+//! ignored altogether: clearing along a beam that measured nothing could erase an obstacle
+//! right beside the chair (a dazzled or covered scanner window).
+//!
+//! Evidence relaxes towards "unknown" with time (`fade_s` from certain to unknown), so what
+//! the scanners cannot see any more — their blind zones beside the chair — does not leave
+//! permanent trails of moved obstacles and walking people; what they still see is refreshed by
+//! every scan. The window follows the chair by whole cells so evidence stays where it was seen.
+//!
+//! After every scan the exact distance grid is computed (with nearest occupied cells).
 
 use rolland_chair::ChairConfig;
+use rolland_grids::DistanceTransform;
 use rolland_messages::*;
+use serde::Deserialize;
 
 pub const UNKNOWN: u8 = 127;
+/// Evidence at or above this is an obstacle.
+pub const OCCUPIED: u8 = 128;
 const FREE_STEP: u8 = 6;
 const HIT_STEP: u8 = 48;
 /// Re-centre the window when the chair is this far from its centre, m.
 const RECENTRE_M: f64 = 0.5;
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MappingParams {
+    /// Time for evidence to fade from certain (0 or 255) to unknown, s.
+    pub fade_s: f64,
+}
+
+impl Default for MappingParams {
+    fn default() -> Self {
+        Self { fade_s: 8.0 }
+    }
+}
+
+impl MappingParams {
+    pub fn validate(&self, process: &str) -> Result<(), String> {
+        if !(self.fade_s.is_finite() && self.fade_s > 0.0) {
+            return Err(format!(
+                "processes.{process}.params.fade_s: must be a positive number of seconds"
+            ));
+        }
+        Ok(())
+    }
+}
 
 pub struct MappingState {
     cells: Vec<u8>,
@@ -22,10 +60,13 @@ pub struct MappingState {
     scanner_pose: [[f64; 3]; 2],
     range_max: [f64; 2],
     scans_integrated: u64,
+    fade_step_ns: u64,
+    last_fade_ns: Option<u64>,
+    distance: DistanceTransform,
 }
 
 impl MappingState {
-    pub fn new(chair: &ChairConfig) -> Self {
+    pub fn new(chair: &ChairConfig, params: &MappingParams) -> Self {
         let half = (GRID_SIDE / 2) as i64;
         Self {
             cells: vec![UNKNOWN; GRID_CELLS],
@@ -37,6 +78,10 @@ impl MappingState {
                 chair.scanners.rear.range_max_m,
             ],
             scans_integrated: 0,
+            // 128 steps of 1 from certain to unknown.
+            fade_step_ns: ((params.fade_s / 128.0) * 1e9).max(1.0) as u64,
+            last_fade_ns: None,
+            distance: DistanceTransform::new(GRID_SIDE, GRID_SIDE),
         }
     }
 
@@ -54,6 +99,14 @@ impl MappingState {
             self.origin_cell.0 as f64 * self.res,
             self.origin_cell.1 as f64 * self.res,
         )
+    }
+
+    /// Evidence at an odom-frame point, `None` outside the window.
+    pub fn evidence_at(&self, x: f64, y: f64) -> Option<u8> {
+        let (c, r) = self.cell(x, y);
+        let side = GRID_SIDE as i64;
+        ((0..side).contains(&c) && (0..side).contains(&r))
+            .then(|| self.cells[(r * side + c) as usize])
     }
 
     fn recentre(&mut self, x: f64, y: f64) {
@@ -90,8 +143,26 @@ impl MappingState {
         self.origin_cell = new_origin;
     }
 
-    /// Lays one scan into the grid, taken at odometry pose `pose`. Rejects scans with
-    /// non-finite data or poses instead of corrupting the grid.
+    /// Relaxes all evidence towards unknown for the time since the last fade.
+    fn fade(&mut self, stamp_ns: u64) {
+        let last = *self.last_fade_ns.get_or_insert(stamp_ns);
+        let steps = stamp_ns.saturating_sub(last) / self.fade_step_ns;
+        if steps == 0 {
+            return;
+        }
+        self.last_fade_ns = Some(last + steps * self.fade_step_ns);
+        let s = steps.min(255) as u8;
+        for c in self.cells.iter_mut() {
+            *c = if *c > UNKNOWN {
+                c.saturating_sub(s).max(UNKNOWN)
+            } else {
+                c.saturating_add(s).min(UNKNOWN)
+            };
+        }
+    }
+
+    /// Lays one scan into the grid, taken at odometry pose `pose`, then updates the distance
+    /// grid. Rejects scans with malformed data or unusable poses instead of corrupting the grid.
     pub fn integrate(&mut self, scan: &LaserScan, pose: &Pose2) -> Result<(), String> {
         // Beyond a million metres from the odometry origin the cell arithmetic would overflow:
         // such a pose is a broken odometry, not a place.
@@ -111,9 +182,11 @@ impl MappingState {
             || n > MAX_BEAMS
             || !scan.angle_min.is_finite()
             || !scan.angle_increment.is_finite()
+            || !scan.range_max.is_finite()
         {
             return Err(format!("malformed scan: {n} beams"));
         }
+        self.fade(scan.header.stamp_ns);
         self.recentre(pose.x, pose.y);
         let [sx, sy, sth] = self.scanner_pose[which];
         let (sin, cos) = pose.theta.sin_cos();
@@ -125,7 +198,7 @@ impl MappingState {
         for i in 0..n {
             let r = scan.ranges[i] as f64;
             if !r.is_finite() || r <= 0.0 {
-                continue; // no measurement for this beam
+                continue;
             }
             let hit = r < range_max;
             let r = r.min(max_in_grid);
@@ -135,6 +208,8 @@ impl MappingState {
             self.trace(start, end, hit);
         }
         self.scans_integrated += 1;
+        let cells = &self.cells;
+        self.distance.compute(|i| cells[i] >= OCCUPIED);
         Ok(())
     }
 
@@ -180,7 +255,7 @@ impl MappingState {
         }
     }
 
-    /// Writes the grid into a (loaned, zeroed) payload in place.
+    /// Writes the evidence grid into a (loaned, zeroed) payload in place.
     pub fn write_grid(&self, out: &mut EvidenceGrid) {
         let (ox, oy) = self.origin();
         out.origin_x = ox;
@@ -189,11 +264,28 @@ impl MappingState {
         out.side = GRID_SIDE as u32;
         out.cells.copy_from_slice(&self.cells);
     }
+
+    /// Writes the distance grid of the last scan into a payload in place.
+    pub fn write_distance(&self, out: &mut DistanceGrid) {
+        let (ox, oy) = self.origin();
+        out.origin_x = ox;
+        out.origin_y = oy;
+        out.resolution = GRID_RESOLUTION_M;
+        out.side = GRID_SIDE as u32;
+        let mm_per_cell = self.res * 1000.0;
+        for (o, &d2) in out.cells_mm.iter_mut().zip(self.distance.dist2()) {
+            *o = ((d2 as f64).sqrt() * mm_per_cell).min(u16::MAX as f64) as u16;
+        }
+        out.nearest.copy_from_slice(self.distance.nearest());
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::Scenario;
+    use crate::sim::SimState;
+    use rolland_world::{Footprint, OccupancyMap};
 
     fn scan(ranges: f32) -> Box<LaserScan> {
         let mut s: Box<LaserScan> = Box::new(unsafe { core::mem::zeroed() });
@@ -208,56 +300,180 @@ mod tests {
         s
     }
 
+    fn mapping() -> MappingState {
+        MappingState::new(&ChairConfig::rolland3(), &MappingParams::default())
+    }
+
     #[test]
     fn a_wall_ahead_becomes_occupied_and_the_way_there_free() {
-        let chair = ChairConfig::rolland3();
-        let mut m = MappingState::new(&chair);
+        let mut m = mapping();
         let s = scan(2.0);
         for _ in 0..5 {
             m.integrate(&s, &Pose2::new(0.0, 0.0, 0.0)).unwrap();
         }
-        let (ox, oy) = m.origin();
-        let at = |x: f64, y: f64| {
-            let c = ((x - ox) / 0.025).floor() as usize;
-            let r = ((y - oy) / 0.025).floor() as usize;
-            m.cells()[r * GRID_SIDE + c]
-        };
         // Scanner at x = 0.78: straight-ahead beam ends at 2.78.
-        assert!(at(2.79, 0.01) > UNKNOWN, "{}", at(2.79, 0.01));
-        assert!(at(1.5, 0.01) < UNKNOWN);
+        assert!(m.evidence_at(2.79, 0.01).unwrap() >= OCCUPIED);
+        assert!(m.evidence_at(1.5, 0.01).unwrap() < UNKNOWN);
         assert_eq!(
-            at(-2.0, 2.0),
+            m.evidence_at(-2.0, 2.0).unwrap(),
             UNKNOWN,
             "behind the front scanner nothing was seen"
         );
     }
 
     #[test]
+    fn max_range_clears_but_never_marks_and_invalid_readings_do_nothing() {
+        let mut m = mapping();
+        m.integrate(&scan(50.0), &Pose2::default()).unwrap();
+        assert!(m.cells().iter().all(|&c| c < OCCUPIED));
+        assert!(m.evidence_at(2.0, 0.0).unwrap() < UNKNOWN);
+        let mut m = mapping();
+        m.integrate(&scan(f32::NAN), &Pose2::default()).unwrap();
+        m.integrate(&scan(-1.0), &Pose2::default()).unwrap();
+        assert!(m.cells().iter().all(|&c| c == UNKNOWN));
+    }
+
+    #[test]
     fn the_window_follows_the_chair_and_keeps_evidence() {
-        let chair = ChairConfig::rolland3();
-        let mut m = MappingState::new(&chair);
+        let mut m = mapping();
         m.integrate(&scan(2.0), &Pose2::new(0.0, 0.0, 0.0)).unwrap();
-        let occupied_before = m.cells().iter().filter(|&&c| c > UNKNOWN).count();
-        m.integrate(&scan(50.0), &Pose2::new(1.0, 0.0, 0.0))
+        let before = m.evidence_at(2.79, 0.01).unwrap();
+        m.integrate(&scan(f32::NAN), &Pose2::new(1.0, 0.0, 0.0))
             .unwrap();
         let (ox, _) = m.origin();
         assert!((ox - (1.0 - 3.75)).abs() < 0.03, "{ox}");
-        assert!(occupied_before > 0);
+        assert_eq!(m.evidence_at(2.79, 0.01).unwrap(), before);
     }
 
     #[test]
     fn bad_input_is_refused_not_integrated() {
-        let chair = ChairConfig::rolland3();
-        let mut m = MappingState::new(&chair);
+        let mut m = mapping();
         assert!(m
             .integrate(&scan(2.0), &Pose2::new(f64::NAN, 0.0, 0.0))
+            .is_err());
+        assert!(m
+            .integrate(&scan(2.0), &Pose2::new(1e300, 0.0, 0.0))
             .is_err());
         let mut s = scan(2.0);
         s.beam_count = 9999;
         assert!(m.integrate(&s, &Pose2::default()).is_err());
-        let mut s = scan(f32::NAN);
-        s.ranges[0] = 1.0;
-        m.integrate(&s, &Pose2::default()).unwrap();
-        assert_eq!(m.scans_integrated(), 1);
+        assert_eq!(m.scans_integrated(), 0);
+    }
+
+    #[test]
+    fn a_person_no_longer_seen_fades_within_the_fading_time_and_not_before() {
+        let mut m = mapping();
+        let mut s = scan(2.0);
+        let t0 = 1_000_000_000u64;
+        for k in 0..10 {
+            s.header.stamp_ns = t0 + k * 40_000_000;
+            m.integrate(&s, &Pose2::default()).unwrap();
+        }
+        assert_eq!(m.evidence_at(2.79, 0.01).unwrap(), 255);
+        // From now on the scanner no longer sees that place (blind zone: no valid reading).
+        let mut blind = scan(f32::NAN);
+        let fade = MappingParams::default().fade_s;
+        let mut t = t0 + 400_000_000;
+        while t < t0 + 400_000_000 + (fade * 0.5 * 1e9) as u64 {
+            blind.header.stamp_ns = t;
+            m.integrate(&blind, &Pose2::default()).unwrap();
+            t += 40_000_000;
+        }
+        assert!(
+            m.evidence_at(2.79, 0.01).unwrap() >= OCCUPIED,
+            "still there at half the fading time"
+        );
+        while t < t0 + 400_000_000 + (fade * 1e9) as u64 + 100_000_000 {
+            blind.header.stamp_ns = t;
+            m.integrate(&blind, &Pose2::default()).unwrap();
+            t += 40_000_000;
+        }
+        assert!(
+            m.evidence_at(2.79, 0.01).unwrap() < OCCUPIED,
+            "no trail after the fading time"
+        );
+    }
+
+    #[test]
+    fn scans_of_a_known_world_reconstruct_it_within_one_neighbouring_cell() {
+        let chair = ChairConfig::rolland3();
+        let scenario = Scenario::parse(
+            "duration_s = 5\n[world]\nbuiltin = \"office\"\n[start]\npose = [5.0, 6.0, 0.4]\n",
+            std::path::Path::new("t.toml"),
+        )
+        .unwrap();
+        let world: OccupancyMap = scenario
+            .load_world(&Footprint::new(&chair.geometry.footprint, 0.0125))
+            .unwrap();
+        let mut sim = SimState::new(world.clone(), &chair, &scenario, 0);
+        let mut m = mapping();
+        let mut s: Box<LaserScan> = Box::new(unsafe { core::mem::zeroed() });
+        // Odometry starts at (0, 0, 0) while the chair stands at the scenario's start.
+        let [wx, wy, wth] = scenario.start;
+        for k in 0..10u64 {
+            for which in 0..2 {
+                sim.render_scan(which, k * 20_000_000, &mut s);
+                m.integrate(&s, &Pose2::default()).unwrap();
+            }
+        }
+        let (ox, oy) = m.origin();
+        let (sn, cs) = wth.sin_cos();
+        let mut occupied = 0;
+        for (i, &e) in m.cells().iter().enumerate() {
+            if e < OCCUPIED {
+                continue;
+            }
+            occupied += 1;
+            let (c, r) = ((i % GRID_SIDE) as f64, (i / GRID_SIDE) as f64);
+            let (px, py) = (ox + (c + 0.5) * 0.025, oy + (r + 0.5) * 0.025);
+            // odom → world
+            let (x, y) = (wx + cs * px - sn * py, wy + sn * px + cs * py);
+            // Centre-to-centre distance to the nearest wall cell of the world; the two lattices
+            // are rotated against each other, so a neighbouring cell is up to 2 pitches away.
+            let near = world.distance_at(x, y);
+            assert!(
+                near <= 2.0 * 0.025 + 1e-6,
+                "evidence cell at ({x:.3}, {y:.3}) is {near:.3} m from any wall"
+            );
+        }
+        assert!(
+            occupied > 300,
+            "the walls around the chair are seen: {occupied} cells"
+        );
+    }
+
+    #[test]
+    fn the_distance_grid_is_written_with_nearest_cells() {
+        let mut m = mapping();
+        for _ in 0..3 {
+            m.integrate(&scan(2.0), &Pose2::default()).unwrap();
+        }
+        let mut d: Box<DistanceGrid> = Box::new(unsafe { core::mem::zeroed() });
+        m.write_distance(&mut d);
+        let (ox, oy) = m.origin();
+        let c = ((0.0 - ox) / 0.025) as usize;
+        let r = ((0.0 - oy) / 0.025) as usize;
+        let i = r * GRID_SIDE + c;
+        let n = d.nearest[i] as usize;
+        assert!(m.cells()[n] >= OCCUPIED);
+        // Against brute force over the occupied cells.
+        let best = (0..GRID_CELLS)
+            .filter(|&k| m.cells()[k] >= OCCUPIED)
+            .map(|k| {
+                ((((k % GRID_SIDE) as f64 - c as f64).powi(2)
+                    + ((k / GRID_SIDE) as f64 - r as f64).powi(2))
+                .sqrt())
+                    * 25.0
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            (d.cells_mm[i] as f64 - best).abs() <= 1.0,
+            "{} vs {best}",
+            d.cells_mm[i]
+        );
+        assert!(
+            best > 2000.0 && best < 2200.0,
+            "the 2 m ring seen from base_link: {best}"
+        );
     }
 }

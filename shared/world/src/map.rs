@@ -213,66 +213,14 @@ impl Footprint {
     }
 }
 
-/// Exact Euclidean distance transform (Felzenszwalb & Huttenlocher), in metres.
+/// Exact Euclidean distance from every cell to the nearest occupied one, in metres.
 fn distance_transform(occ: &[bool], w: usize, h: usize, res: f64) -> Vec<f32> {
-    const INF: f64 = 1e20;
-    let mut grid: Vec<f64> = occ.iter().map(|&o| if o { 0.0 } else { INF }).collect();
-    let n = w.max(h);
-    let (mut f, mut d, mut v, mut z) = (
-        vec![0.0; n],
-        vec![0.0; n],
-        vec![0usize; n],
-        vec![0.0; n + 1],
-    );
-    let mut pass = |grid: &mut Vec<f64>, len: usize, idx: &dyn Fn(usize) -> usize| {
-        for q in 0..len {
-            f[q] = grid[idx(q)];
-        }
-        dt1d(&f[..len], &mut d[..len], &mut v, &mut z);
-        for q in 0..len {
-            grid[idx(q)] = d[q];
-        }
-    };
-    for x in 0..w {
-        pass(&mut grid, h, &|y| y * w + x);
-    }
-    for y in 0..h {
-        pass(&mut grid, w, &|x| y * w + x);
-    }
-    grid.iter()
-        .map(|&g| (g.sqrt() * res).min(f32::MAX as f64) as f32)
+    let mut dt = rolland_grids::DistanceTransform::new(w, h);
+    dt.compute(|i| occ[i]);
+    dt.dist2()
+        .iter()
+        .map(|&d2| ((d2 as f64).sqrt() * res).min(f32::MAX as f64) as f32)
         .collect()
-}
-
-fn dt1d(f: &[f64], d: &mut [f64], v: &mut [usize], z: &mut [f64]) {
-    let n = f.len();
-    let parabola_cut = |q: usize, p: usize| {
-        ((f[q] + (q * q) as f64) - (f[p] + (p * p) as f64)) / (2.0 * q as f64 - 2.0 * p as f64)
-    };
-    let mut k = 0usize;
-    v[0] = 0;
-    z[0] = f64::NEG_INFINITY;
-    z[1] = f64::INFINITY;
-    for q in 1..n {
-        let mut s = parabola_cut(q, v[k]);
-        // z[0] is −∞, so this never steps below k = 0.
-        while s <= z[k] {
-            k -= 1;
-            s = parabola_cut(q, v[k]);
-        }
-        k += 1;
-        v[k] = q;
-        z[k] = s;
-        z[k + 1] = f64::INFINITY;
-    }
-    k = 0;
-    for q in 0..n {
-        while z[k + 1] < q as f64 {
-            k += 1;
-        }
-        let p = v[k];
-        d[q] = (q as f64 - p as f64).powi(2) + f[p];
-    }
 }
 
 #[cfg(test)]

@@ -1,0 +1,201 @@
+//! Exact Euclidean distance transforms in linear time (Felzenszwalb & Huttenlocher, "Distance
+//! Transforms of Sampled Functions", 2012), with the index of the nearest occupied cell for
+//! every cell — the generating points the Voronoi graph is built from (thesis §2.3.1).
+//!
+//! Written here rather than taken from a crate: it must run on a fixed 300 × 300 grid every
+//! scan without allocating, and return nearest-cell indices, which the crates we found do not.
+
+/// Reusable buffers for transforms of one grid size; no allocation after construction.
+pub struct DistanceTransform {
+    width: usize,
+    height: usize,
+    /// Squared distance to the nearest occupied cell, in cells².
+    dist2: Vec<f32>,
+    /// Index (row · width + col) of the nearest occupied cell; `u32::MAX` if none exists.
+    nearest: Vec<u32>,
+    col_nearest_row: Vec<u32>,
+    f: Vec<f32>,
+    d: Vec<f32>,
+    arg: Vec<u32>,
+    v: Vec<usize>,
+    z: Vec<f32>,
+}
+
+/// No occupied cell anywhere.
+pub const NO_CELL: u32 = u32::MAX;
+const INF: f32 = 1e20;
+
+impl DistanceTransform {
+    pub fn new(width: usize, height: usize) -> Self {
+        let n = width.max(height);
+        Self {
+            width,
+            height,
+            dist2: vec![0.0; width * height],
+            nearest: vec![NO_CELL; width * height],
+            col_nearest_row: vec![0; width * height],
+            f: vec![0.0; n],
+            d: vec![0.0; n],
+            arg: vec![0; n],
+            v: vec![0; n],
+            z: vec![0.0; n + 1],
+        }
+    }
+
+    pub fn width(&self) -> usize {
+        self.width
+    }
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Squared distances (cells²) of the last [`DistanceTransform::compute`].
+    pub fn dist2(&self) -> &[f32] {
+        &self.dist2
+    }
+
+    /// Nearest occupied cell of every cell of the last transform ([`NO_CELL`] if none).
+    pub fn nearest(&self) -> &[u32] {
+        &self.nearest
+    }
+
+    /// Distance in cells at `(col, row)`.
+    pub fn distance(&self, col: usize, row: usize) -> f32 {
+        self.dist2[row * self.width + col].sqrt()
+    }
+
+    /// Computes the transform of the cells for which `occupied(index)` holds.
+    pub fn compute(&mut self, occupied: impl Fn(usize) -> bool) {
+        let (w, h) = (self.width, self.height);
+        // Columns: distance along y to the nearest occupied cell of the same column.
+        for x in 0..w {
+            for y in 0..h {
+                self.f[y] = if occupied(y * w + x) { 0.0 } else { INF };
+            }
+            lower_envelope(
+                &self.f[..h],
+                &mut self.d[..h],
+                &mut self.arg[..h],
+                &mut self.v,
+                &mut self.z,
+            );
+            for y in 0..h {
+                self.dist2[y * w + x] = self.d[y];
+                self.col_nearest_row[y * w + x] = self.arg[y];
+            }
+        }
+        // Rows: combine the column results along x.
+        for y in 0..h {
+            let row = y * w;
+            self.f[..w].copy_from_slice(&self.dist2[row..row + w]);
+            lower_envelope(
+                &self.f[..w],
+                &mut self.d[..w],
+                &mut self.arg[..w],
+                &mut self.v,
+                &mut self.z,
+            );
+            for x in 0..w {
+                let d = self.d[x];
+                self.dist2[row + x] = d;
+                self.nearest[row + x] = if d >= INF * 0.5 {
+                    NO_CELL
+                } else {
+                    let nx = self.arg[x] as usize;
+                    self.col_nearest_row[row + nx] * w as u32 + nx as u32
+                };
+            }
+        }
+    }
+}
+
+/// 1-D squared-distance transform: `d[q] = min_p (q − p)² + f[p]`, `arg[q]` the minimising p.
+fn lower_envelope(f: &[f32], d: &mut [f32], arg: &mut [u32], v: &mut [usize], z: &mut [f32]) {
+    let n = f.len();
+    if n == 0 {
+        return;
+    }
+    let cut = |q: usize, p: usize| {
+        ((f[q] + (q * q) as f32) - (f[p] + (p * p) as f32)) / (2.0 * (q as f32 - p as f32))
+    };
+    let mut k = 0usize;
+    v[0] = 0;
+    z[0] = f32::NEG_INFINITY;
+    z[1] = f32::INFINITY;
+    for q in 1..n {
+        let mut s = cut(q, v[k]);
+        // z[0] is −∞, so k never steps below 0.
+        while s <= z[k] {
+            k -= 1;
+            s = cut(q, v[k]);
+        }
+        k += 1;
+        v[k] = q;
+        z[k] = s;
+        z[k + 1] = f32::INFINITY;
+    }
+    k = 0;
+    for q in 0..n {
+        while z[k + 1] < q as f32 {
+            k += 1;
+        }
+        let p = v[k];
+        let dq = q as f32 - p as f32;
+        d[q] = dq * dq + f[p];
+        arg[q] = p as u32;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn equals_brute_force_on_random_grids_nearest_cells_included() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
+        for (w, h, density) in [
+            (37, 23, 0.02),
+            (64, 64, 0.2),
+            (50, 30, 0.5),
+            (1, 9, 0.3),
+            (9, 1, 0.3),
+        ] {
+            let occ: Vec<bool> = (0..w * h).map(|_| rng.gen_bool(density)).collect();
+            let mut dt = DistanceTransform::new(w, h);
+            dt.compute(|i| occ[i]);
+            let cells: Vec<usize> = (0..w * h).filter(|&i| occ[i]).collect();
+            for i in 0..w * h {
+                let (x, y) = ((i % w) as f32, (i / w) as f32);
+                let best = cells
+                    .iter()
+                    .map(|&c| ((c % w) as f32 - x).powi(2) + ((c / w) as f32 - y).powi(2))
+                    .fold(f32::INFINITY, f32::min);
+                if cells.is_empty() {
+                    assert_eq!(dt.nearest()[i], NO_CELL);
+                    continue;
+                }
+                assert!(
+                    (dt.dist2()[i] - best).abs() < 1e-3,
+                    "{w}×{h} cell {i}: {} vs {best}",
+                    dt.dist2()[i]
+                );
+                // The nearest index is a nearest cell (ties may pick any of them).
+                let n = dt.nearest()[i] as usize;
+                assert!(occ[n], "nearest of {i} is not occupied");
+                let dn = ((n % w) as f32 - x).powi(2) + ((n / w) as f32 - y).powi(2);
+                assert!(
+                    (dn - best).abs() < 1e-3,
+                    "cell {i}: nearest {n} at {dn}, best {best}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn an_empty_grid_has_no_nearest_cell() {
+        let mut dt = DistanceTransform::new(5, 4);
+        dt.compute(|_| false);
+        assert!(dt.nearest().iter().all(|&n| n == NO_CELL));
+    }
+}
