@@ -67,7 +67,7 @@ fn bench(c: &mut Criterion) {
     c.bench_function("mapping write grid (90 KB, in place)", |b| {
         b.iter(|| mapping.write_grid(&mut grid))
     });
-    let mut safety = SafetyState::new(&chair, &SafetyParams::default());
+    let mut safety = SafetyState::new(&chair, &SafetyParams::default()).unwrap();
     let odom = Odometry {
         header: h,
         ..Default::default()
@@ -81,19 +81,23 @@ fn bench(c: &mut Criterion) {
         v: 0.5,
         ..Default::default()
     };
-    c.bench_function("safety step (limits and staleness)", |b| {
-        b.iter(|| {
-            safety.step(
-                1_000_000,
-                &SafetyInputs {
-                    desired: Some(&desired),
-                    odom: Some(&odom),
-                    grid: Some(&h),
-                    stop: Some(&stop),
-                },
-            )
-        })
-    });
+    grid.header = h;
+    c.bench_function(
+        "safety step (limits, staleness, virtual-sensor check)",
+        |b| {
+            b.iter(|| {
+                safety.step(
+                    1_000_000,
+                    &SafetyInputs {
+                        desired: Some(&desired),
+                        odom: Some(&odom),
+                        grid: Some(&grid),
+                        stop: Some(&stop),
+                    },
+                )
+            })
+        },
+    );
 }
 
 criterion_group!(benches, bench);

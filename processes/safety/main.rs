@@ -1,6 +1,7 @@
-//! `safety`: checks every desired command and publishes the only command the base obeys,
-//! `cmd/safe`, with the record of the check on `safety/check`. Woken by each new evidence
-//! grid and each desired command.
+//! `safety`: checks every desired command against the newest evidence grid with its virtual
+//! sensor and publishes the only command the base obeys, `cmd/safe`, with the record of the
+//! check on `safety/check`. Woken by each new evidence grid and each desired command; the grid
+//! is read in place in shared memory.
 
 use rolland_messages::topics;
 use rolland_runtime::{process_main, CycleInfo, IpcError, ShellError};
@@ -12,7 +13,9 @@ fn main() -> ExitCode {
     process_main("safety", |ctx| {
         let params: SafetyParams =
             parse_params(&ctx.section.params, &ctx.name).map_err(ShellError::Setup)?;
-        let mut state = SafetyState::new(&ctx.chair, &params);
+        // The virtual-sensor table is built before the first heartbeat (about 1.5 s).
+        let mut state = SafetyState::new(&ctx.chair, &params)
+            .map_err(|e| ShellError::Setup(format!("processes.{}.{e}", ctx.name)))?;
         let mut desired = ctx.ipc.subscriber(topics::CMD_DESIRED)?;
         let mut odom = ctx.ipc.subscriber(topics::ODOM)?;
         let mut grid = ctx.ipc.subscriber(topics::GRID_EVIDENCE)?;
@@ -28,7 +31,7 @@ fn main() -> ExitCode {
             let inputs = SafetyInputs {
                 desired: desired.get(),
                 odom: odom.get(),
-                grid: grid.get().map(|g| &g.header),
+                grid: grid.get(),
                 stop: stop.get(),
             };
             let (cmd, record) = state.step(cycle.now_ns, &inputs);

@@ -88,6 +88,8 @@ pub struct Prepared {
     pub chair: rolland_chair::ChairConfig,
     pub scenario: Scenario,
     pub world: OccupancyMap,
+    /// `brake`, `assist` or `off`, from the safety process's parameters.
+    pub safety_mode: String,
 }
 
 fn prepare(args: &RunArgs) -> Result<Prepared, String> {
@@ -122,11 +124,25 @@ fn prepare(args: &RunArgs) -> Result<Prepared, String> {
     }
     let footprint = Footprint::new(&chair.geometry.footprint, 0.0125);
     let world = scenario.load_world(&footprint).map_err(|e| e.to_string())?;
+    let safety_mode = deployment
+        .processes
+        .iter()
+        .find(|(_, p)| p.binary == "rolland-safety")
+        .and_then(|(n, p)| parse_params::<SafetyParams>(&p.params, n).ok())
+        .map(|s| {
+            if s.obstacle_check {
+                s.mode.name().to_string()
+            } else {
+                "off".to_string()
+            }
+        })
+        .unwrap_or_else(|| "none".into());
     Ok(Prepared {
         deployment,
         chair,
         scenario,
         world,
+        safety_mode,
     })
 }
 

@@ -113,6 +113,7 @@ fn record(
     let mut recorder = Recorder::new(epoch, &names);
     let mut truth = ipc.subscriber(topics::SIM_TRUTH).map_err(e)?;
     let mut cmd_safe = ipc.subscriber(topics::CMD_SAFE).map_err(e)?;
+    let mut checks = ipc.subscriber(topics::SAFETY_CHECK).map_err(e)?;
     let mut lasers = [
         ipc.subscriber(topics::LASER_FRONT).map_err(e)?,
         ipc.subscriber(topics::LASER_REAR).map_err(e)?,
@@ -142,6 +143,7 @@ fn record(
         }
         truth.drain(|t| recorder.on_truth(t)).map_err(e)?;
         cmd_safe.drain(|c| recorder.on_cmd_safe(c)).map_err(e)?;
+        checks.drain(|c| recorder.on_safety_check(c)).map_err(e)?;
         stop.drain(|s| recorder.on_stop(s)).map_err(e)?;
         state
             .drain(|s| recorder.on_supervisor_state(s))
@@ -185,13 +187,15 @@ fn record(
     if tty && !args.quiet {
         eprintln!();
     }
-    Ok(recorder.finish(
+    let (mut report, trace) = recorder.finish(
         &p.scenario.name,
         &p.deployment.deployment.name,
         "realtime",
         p.scenario.seed,
         p.scenario.duration_s,
-    ))
+    );
+    report.safety.mode = p.safety_mode.clone();
+    Ok((report, trace))
 }
 
 fn inject(

@@ -331,13 +331,39 @@ pub struct RouteSet {
 #[type_name("rolland.v1.SafetyCheck")]
 pub struct SafetyCheck {
     pub header: Header,
+    /// The desired command as received.
     pub requested_v: f64,
     pub requested_omega: f64,
+    /// What was granted and published on `cmd/safe`.
     pub permitted_v: f64,
     pub permitted_omega: f64,
     pub limited_by: u32,
-    pub _pad: u32,
+    /// `VERDICT_*`.
+    pub verdict: u32,
+    /// Occupied cells inside the checked command's virtual sensor.
+    pub cells_hit: u32,
+    /// `STALE_*` bits of the inputs that were missing, stale or invalid.
+    pub stale_inputs: u32,
+    /// Distance from the chair to the nearest hit cell, m (∞ if none).
+    pub nearest_hit_m: f64,
+    /// Time and distance of a full stop from the granted command, s and m.
+    pub stop_time_s: f64,
+    pub stop_distance_m: f64,
 }
+
+/// The virtual sensor of the requested command is clear: forwarded (within the limits).
+pub const VERDICT_CLEAR: u32 = 0;
+/// Not clear: the braking manoeuvre is commanded (`brake` mode, or nothing clear in `assist`).
+pub const VERDICT_BRAKE: u32 = 1;
+/// Not clear: slowed along the same curvature to the largest clear speed (`assist` mode).
+pub const VERDICT_ASSIST: u32 = 2;
+/// An input is missing, stale, not finite or invalid: stop.
+pub const VERDICT_INPUT_FAULT: u32 = 3;
+
+pub const STALE_DESIRED: u32 = 1 << 0;
+pub const STALE_ODOM: u32 = 1 << 1;
+pub const STALE_GRID: u32 = 1 << 2;
+pub const STALE_SUPERVISOR: u32 = 1 << 3;
 
 /// Ground truth of the simulated world (`sim/truth`), for reports and tests only: no process
 /// of the navigation chain may read it.

@@ -118,6 +118,8 @@ struct Setup<'a> {
     world: &'a OccupancyMap,
     control: ControlParams,
     safety: SafetyParams,
+    /// Built once: a restarted safety process gets the same table.
+    safety_table: Option<std::sync::Arc<rolland_safety_layer::VirtualSensorTable>>,
     mapping: MappingParams,
 }
 
@@ -140,7 +142,11 @@ impl Setup<'_> {
                 Box::new(MappingState::new(self.chair, &self.mapping)),
                 [0; 2],
             ),
-            Kind::Safety => StepState::Safety(SafetyState::new(self.chair, &self.safety)),
+            Kind::Safety => StepState::Safety(SafetyState::with_table(
+                self.chair,
+                &self.safety,
+                self.safety_table.clone(),
+            )),
         }
     }
 }
@@ -170,12 +176,19 @@ pub fn run_lockstep(
         Some((n, p)) => parse_params(&p.params, n)?,
         None => MappingParams::default(),
     };
+    let safety_table = safety.build_table(chair)?;
+    let safety_mode = if safety.obstacle_check {
+        safety.mode.name()
+    } else {
+        "off"
+    };
     let setup = Setup {
         chair,
         scenario,
         world,
         control,
         safety,
+        safety_table,
         mapping,
     };
 
@@ -326,13 +339,15 @@ pub fn run_lockstep(
         }
         now += TICK_NS;
     }
-    Ok(recorder.finish(
+    let (mut report, trace) = recorder.finish(
         &scenario.name,
         &deployment.deployment.name,
         "lockstep",
         scenario.seed,
         scenario.duration_s,
-    ))
+    );
+    report.safety.mode = safety_mode.into();
+    Ok((report, trace))
 }
 
 fn run_step(
@@ -400,12 +415,13 @@ fn run_step(
             let inputs = SafetyInputs {
                 desired: bus.cmd_desired.as_ref(),
                 odom: bus.odom.as_ref(),
-                grid: bus.grid.as_ref().map(|g| &g.header),
+                grid: bus.grid.as_deref(),
                 stop: bus.stop.as_ref(),
             };
-            let (mut cmd, _) = sf.step(now, &inputs);
+            let (mut cmd, check) = sf.step(now, &inputs);
             cmd.header.seq = bus.count("cmd/safe");
             recorder.on_cmd_safe(&cmd);
+            recorder.on_safety_check(&check);
             bus.cmd_safe = Some(cmd);
         }
     }

@@ -52,6 +52,8 @@ pub struct Recorder {
     stops: Vec<(StopReport, [f64; 3])>,
     scans: BTreeSet<u64>,
     faults: Vec<FaultReport>,
+    last_check: Option<(u64, u32)>,
+    safety: SafetyReport,
     latencies_ns: Vec<u64>,
     procs: BTreeMap<String, ProcRecord>,
 }
@@ -83,6 +85,8 @@ impl Recorder {
             stops: Vec::new(),
             scans: BTreeSet::new(),
             faults: Vec::new(),
+            last_check: None,
+            safety: SafetyReport::default(),
             latencies_ns: Vec::new(),
             procs,
         }
@@ -202,6 +206,26 @@ impl Recorder {
         }
     }
 
+    /// Accumulates the time each verdict held, from one check to the next (gaps capped at
+    /// 100 ms so a dead safety process does not count as an intervention).
+    pub fn on_safety_check(&mut self, c: &SafetyCheck) {
+        let t = c.header.stamp_ns;
+        if let Some((last_t, last_verdict)) = self.last_check {
+            let dt_ms = (t.saturating_sub(last_t).min(100_000_000)) as f64 * 1e-6;
+            match last_verdict {
+                VERDICT_BRAKE => {
+                    self.safety.interventions_ms += dt_ms;
+                    self.safety.braking_ms += dt_ms;
+                }
+                VERDICT_ASSIST => self.safety.interventions_ms += dt_ms,
+                VERDICT_INPUT_FAULT => self.safety.input_fault_ms += dt_ms,
+                _ => {}
+            }
+        }
+        self.last_check = Some((t, c.verdict));
+        self.safety.checks += 1;
+    }
+
     pub fn on_heartbeat(&mut self, process: &str, hb: &Heartbeat) {
         if let Some(p) = self.procs.get_mut(process) {
             let first = !p.instances.contains_key(&hb.pid);
@@ -304,6 +328,7 @@ impl Recorder {
             latency_ms: LatencyReport {
                 scan_to_cmd_safe: Percentiles::of(&self.latencies_ns, 1e-6),
             },
+            safety: self.safety,
             svg: None,
         };
         let trace = RunTrace {

@@ -70,6 +70,20 @@ pub struct ProcessReport {
     pub rt_refused: Vec<String>,
 }
 
+/// What the safety layer did (thesis A.6 Table 1: time of safety-layer interventions).
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct SafetyReport {
+    /// `brake`, `assist`, or `off` (no obstacle check: negative controls only).
+    pub mode: String,
+    /// Total time the virtual-sensor check overrode the requested command, ms.
+    pub interventions_ms: f64,
+    /// Of that, time spent braking (not merely slowed), ms.
+    pub braking_ms: f64,
+    /// Total time an input fault (missing, stale, invalid) held the chair, ms.
+    pub input_fault_ms: f64,
+    pub checks: u64,
+}
+
 #[derive(Debug, Clone, Serialize, PartialEq, Default)]
 pub struct LatencyReport {
     pub scan_to_cmd_safe: Percentiles,
@@ -91,6 +105,7 @@ pub struct Report {
     pub faults: Vec<FaultReport>,
     pub processes: BTreeMap<String, ProcessReport>,
     pub latency_ms: LatencyReport,
+    pub safety: SafetyReport,
     /// The SVG of the run, if one was written.
     pub svg: Option<String>,
 }

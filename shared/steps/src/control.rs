@@ -7,7 +7,7 @@ use rolland_messages::*;
 use serde::Deserialize;
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct ControlParams {
     /// `cmd/user` older than this is ignored, ms.
     pub user_timeout_ms: f64,

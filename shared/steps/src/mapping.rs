@@ -29,7 +29,7 @@ const HIT_STEP: u8 = 48;
 const RECENTRE_M: f64 = 0.5;
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct MappingParams {
     /// Time for evidence to fade from certain (0 or 255) to unknown, s.
     pub fade_s: f64,

@@ -1,32 +1,115 @@
-//! The safety layer's check of every command before it reaches the motors.
+//! The safety layer's check of every command before it reaches the motors (thesis A.1 §7,
+//! A.5 §3.2, A.6 §3).
 //!
-//! Until the virtual-sensor check of the evidence grid lands, this enforces what needs no map:
-//! speed and acceleration limits, non-finite values, and staleness — a desired command,
-//! odometry, evidence grid or supervisor order that is missing or stale brings the chair to
-//! rest at the braking deceleration. Only this step's output is published on `cmd/safe`.
+//! Every desired command is limited in speed and acceleration and checked against the newest
+//! evidence grid with its virtual sensor (the cells a full stop from that command would sweep):
+//! clear → forwarded; not clear → in `brake` mode (the thesis) the braking manoeuvre is
+//! commanded, in `assist` mode the largest speed along the same curvature whose virtual sensor
+//! is clear (the thesis's "Drive Assistant"). An unsafe verdict is released only after
+//! `release_cycles` clear checks in a row, so the chair does not flicker between the two.
+//! A desired command, odometry, evidence grid or supervisor order that is missing, stale, not
+//! finite or invalid brings the chair to rest. Only this step's output is published on `cmd/safe`.
 
 use crate::age_ns;
+use crate::mapping::OCCUPIED;
 use rolland_chair::{ramp_towards, ChairConfig, Limits};
 use rolland_messages::*;
+use rolland_safety_layer::{SensorConfig, VirtualSensorTable};
 use serde::Deserialize;
+use std::sync::Arc;
+
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum SafetyMode {
+    /// The thesis: an unsafe command is replaced by the braking manoeuvre.
+    #[default]
+    Brake,
+    /// The Drive Assistant: an unsafe command is slowed along its curvature until it is safe.
+    Assist,
+}
+
+impl SafetyMode {
+    pub fn name(&self) -> &'static str {
+        match self {
+            SafetyMode::Brake => "brake",
+            SafetyMode::Assist => "assist",
+        }
+    }
+}
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct SafetyParams {
     pub desired_timeout_ms: f64,
     pub odom_timeout_ms: f64,
     pub grid_timeout_ms: f64,
     pub stop_timeout_ms: f64,
+    pub mode: SafetyMode,
+    /// The virtual-sensor check; `false` only for negative controls in tests.
+    pub obstacle_check: bool,
+    /// Time from a verdict to the brakes acting, s.
+    pub reaction_time_s: f64,
+    /// Extra clearance around the chair, m.
+    pub margin_m: f64,
+    /// Clear checks in a row before an unsafe verdict is released.
+    pub release_cycles: u32,
+    pub theta_buckets: usize,
+    pub v_step: f64,
+    pub omega_step: f64,
 }
 
 impl Default for SafetyParams {
     fn default() -> Self {
+        let s = SensorConfig::default();
         Self {
             desired_timeout_ms: 100.0,
             odom_timeout_ms: 100.0,
             grid_timeout_ms: 200.0,
             stop_timeout_ms: 200.0,
+            mode: SafetyMode::Brake,
+            obstacle_check: true,
+            reaction_time_s: s.reaction_time_s,
+            margin_m: s.margin_m,
+            release_cycles: 5,
+            theta_buckets: s.theta_buckets,
+            v_step: s.v_step,
+            omega_step: s.omega_step,
         }
+    }
+}
+
+impl SafetyParams {
+    pub fn sensor_config(&self) -> SensorConfig {
+        SensorConfig {
+            reaction_time_s: self.reaction_time_s,
+            margin_m: self.margin_m,
+            theta_buckets: self.theta_buckets,
+            v_step: self.v_step,
+            omega_step: self.omega_step,
+        }
+    }
+
+    /// The virtual-sensor table these parameters ask for (`None` without the obstacle check).
+    pub fn build_table(
+        &self,
+        chair: &ChairConfig,
+    ) -> Result<Option<Arc<VirtualSensorTable>>, String> {
+        for (f, v) in [
+            ("desired_timeout_ms", self.desired_timeout_ms),
+            ("odom_timeout_ms", self.odom_timeout_ms),
+            ("grid_timeout_ms", self.grid_timeout_ms),
+            ("stop_timeout_ms", self.stop_timeout_ms),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("params.{f}: must be a positive number"));
+            }
+        }
+        if !self.obstacle_check {
+            return Ok(None);
+        }
+        VirtualSensorTable::build(chair, &self.sensor_config(), GRID_RESOLUTION_M as f64)
+            .map(|t| Some(Arc::new(t)))
+            .map_err(|e| format!("params: {e}"))
     }
 }
 
@@ -35,21 +118,39 @@ impl Default for SafetyParams {
 pub struct SafetyInputs<'a> {
     pub desired: Option<&'a VelocityCommand>,
     pub odom: Option<&'a Odometry>,
-    pub grid: Option<&'a Header>,
+    pub grid: Option<&'a EvidenceGrid>,
     pub stop: Option<&'a SupervisorStop>,
 }
 
 pub struct SafetyState {
     limits: Limits,
     timeouts_ns: [u64; 4],
+    mode: SafetyMode,
+    table: Option<Arc<VirtualSensorTable>>,
+    release_cycles: u32,
+    clear_streak: u32,
+    hold_scale: f64,
     v: f64,
     omega: f64,
     last_ns: Option<u64>,
     seen: [u64; 3],
 }
 
+/// Scales tried along the requested curvature in `assist` mode, largest first.
+const ASSIST_SCALES: [f64; 11] = [1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.15, 0.1];
+
 impl SafetyState {
-    pub fn new(chair: &ChairConfig, params: &SafetyParams) -> Self {
+    /// Builds the state and its virtual-sensor table (about 1.5 s on one core).
+    pub fn new(chair: &ChairConfig, params: &SafetyParams) -> Result<Self, String> {
+        Ok(Self::with_table(chair, params, params.build_table(chair)?))
+    }
+
+    /// With a table built before (the lockstep runner shares one across restarts).
+    pub fn with_table(
+        chair: &ChairConfig,
+        params: &SafetyParams,
+        table: Option<Arc<VirtualSensorTable>>,
+    ) -> Self {
         let ms = |v: f64| (v * 1e6) as u64;
         Self {
             limits: chair.limits.clone(),
@@ -59,6 +160,11 @@ impl SafetyState {
                 ms(params.grid_timeout_ms),
                 ms(params.stop_timeout_ms),
             ],
+            mode: params.mode,
+            table,
+            release_cycles: params.release_cycles,
+            clear_streak: 0,
+            hold_scale: 1.0,
             v: 0.0,
             omega: 0.0,
             last_ns: None,
@@ -66,35 +172,54 @@ impl SafetyState {
         }
     }
 
+    pub fn mode(&self) -> SafetyMode {
+        self.mode
+    }
+
     /// The permitted command at `now_ns` and the record of the check.
     pub fn step(&mut self, now_ns: u64, input: &SafetyInputs) -> (VelocityCommand, SafetyCheck) {
         let mut limited = 0u32;
-        let stale = |stamp: u64, i: usize| age_ns(now_ns, stamp) > self.timeouts_ns[i];
+        let mut stale = 0u32;
+        let old = |stamp: u64, i: usize| age_ns(now_ns, stamp) > self.timeouts_ns[i];
         let (mut tv, mut tw) = (0.0, 0.0);
         let (req_v, req_w) = input.desired.map(|d| (d.v, d.omega)).unwrap_or((0.0, 0.0));
         match input.desired {
-            None => limited |= LIMIT_STALE_INPUT,
-            Some(d) if stale(d.header.stamp_ns, 0) => limited |= LIMIT_STALE_INPUT,
+            Some(d) if old(d.header.stamp_ns, 0) => stale |= STALE_DESIRED,
             Some(d) if !(d.v.is_finite() && d.omega.is_finite()) => limited |= LIMIT_NOT_FINITE,
             Some(d) => (tv, tw) = (d.v, d.omega),
+            None => stale |= STALE_DESIRED,
         }
         match input.odom {
-            None => limited |= LIMIT_STALE_INPUT,
-            Some(o) if stale(o.header.stamp_ns, 1) => limited |= LIMIT_STALE_INPUT,
+            Some(o) if old(o.header.stamp_ns, 1) => stale |= STALE_ODOM,
             Some(o) if !(o.pose.is_finite() && o.v.is_finite() && o.omega.is_finite()) => {
-                limited |= LIMIT_NOT_FINITE
+                stale |= STALE_ODOM;
+                limited |= LIMIT_NOT_FINITE;
             }
             Some(_) => {}
+            None => stale |= STALE_ODOM,
         }
         match input.grid {
-            Some(g) if !stale(g.stamp_ns, 2) => {}
-            _ => limited |= LIMIT_STALE_INPUT,
+            Some(g) if old(g.header.stamp_ns, 2) => stale |= STALE_GRID,
+            Some(g) if !grid_is_valid(g) => {
+                stale |= STALE_GRID;
+                limited |= LIMIT_NOT_FINITE;
+            }
+            Some(_) => {}
+            None => stale |= STALE_GRID,
         }
         match input.stop {
-            Some(s) if s.stop == 0 && !stale(s.header.stamp_ns, 3) => {}
+            Some(s) if s.stop == 0 && !old(s.header.stamp_ns, 3) => {}
+            Some(s) if s.stop == 0 => stale |= STALE_SUPERVISOR,
             _ => limited |= LIMIT_SUPERVISOR_STOP,
         }
-        if limited != 0 {
+        if stale & !STALE_SUPERVISOR != 0 {
+            limited |= LIMIT_STALE_INPUT;
+        }
+        if stale & STALE_SUPERVISOR != 0 {
+            limited |= LIMIT_SUPERVISOR_STOP;
+        }
+        let input_fault = limited != 0;
+        if input_fault {
             (tv, tw) = (0.0, 0.0);
         }
         let l = &self.limits;
@@ -110,11 +235,113 @@ impl SafetyState {
             None => 0.0,
         };
         self.last_ns = Some(now_ns);
-        let slowing = cv.abs() < self.v.abs() || cv * self.v < 0.0;
-        let dv = if slowing { l.decel_max } else { l.accel_max } * dt;
-        let v = ramp_towards(self.v, cv, dv);
-        let w = ramp_towards(self.omega, cw, l.alpha_max * dt);
-        if (v, w) != (cv, cw) {
+
+        let mut verdict = if input_fault {
+            VERDICT_INPUT_FAULT
+        } else {
+            VERDICT_CLEAR
+        };
+        let (mut cells_hit, mut nearest, mut stop_fig) = (0u32, f64::INFINITY, Default::default());
+        let (mut gv, mut gw) = (cv, cw);
+        if let (false, Some(table), Some(grid), Some(odom)) =
+            (input_fault, &self.table, input.grid, input.odom)
+        {
+            if (cv, cw) != (0.0, 0.0) {
+                let res = grid.resolution as f64;
+                let col = ((odom.pose.x - grid.origin_x) / res).floor() as i64;
+                let row = ((odom.pose.y - grid.origin_y) / res).floor() as i64;
+                let side = grid.side as i64;
+                if !(0..side).contains(&col) || !(0..side).contains(&row) {
+                    // The grid does not contain the chair: it cannot vouch for anything.
+                    verdict = VERDICT_INPUT_FAULT;
+                    limited |= LIMIT_STALE_INPUT;
+                    stale |= STALE_GRID;
+                    (gv, gw) = (0.0, 0.0);
+                } else {
+                    let from = (self.v, self.omega);
+                    let limits = &self.limits;
+                    let check = |v: f64, w: f64| {
+                        let (rv, rw) = ramp(limits, from, (v, w), dt);
+                        (
+                            table.check(
+                                &grid.cells,
+                                grid.side as usize,
+                                col,
+                                row,
+                                odom.pose.theta,
+                                rv,
+                                rw,
+                                OCCUPIED,
+                            ),
+                            rv,
+                            rw,
+                        )
+                    };
+                    let (full, _, _) = check(cv, cw);
+                    cells_hit = full.cells_hit;
+                    nearest = full.nearest_hit_m;
+                    let scales: &[f64] = match self.mode {
+                        SafetyMode::Brake => &ASSIST_SCALES[..1],
+                        SafetyMode::Assist => &ASSIST_SCALES,
+                    };
+                    // The largest clear scale now (0: only the braking manoeuvre is safe).
+                    let mut best = (0.0, None);
+                    for &sc in scales {
+                        let (c, _, _) = if sc == 1.0 {
+                            (full, 0.0, 0.0)
+                        } else {
+                            check(cv * sc, cw * sc)
+                        };
+                        if c.clear {
+                            best = (sc, Some(c));
+                            break;
+                        }
+                    }
+                    // Hysteresis: tighten at once, loosen only after `release_cycles` cycles in
+                    // which the larger scale was clear.
+                    let granted = if best.0 < self.hold_scale {
+                        self.clear_streak = 0;
+                        self.hold_scale = best.0;
+                        best
+                    } else if best.0 > self.hold_scale {
+                        self.clear_streak += 1;
+                        if self.clear_streak >= self.release_cycles {
+                            self.clear_streak = 0;
+                            self.hold_scale = best.0;
+                            best
+                        } else {
+                            let held = self.hold_scale;
+                            let c = (held > 0.0)
+                                .then(|| check(cv * held, cw * held).0)
+                                .filter(|c| c.clear);
+                            if c.is_none() {
+                                self.hold_scale = 0.0;
+                            }
+                            (self.hold_scale, c)
+                        }
+                    } else {
+                        self.clear_streak = 0;
+                        best
+                    };
+                    if let Some(c) = granted.1 {
+                        stop_fig = c.stop;
+                    }
+                    if granted.0 >= 1.0 {
+                        verdict = VERDICT_CLEAR;
+                    } else if granted.0 > 0.0 {
+                        verdict = VERDICT_ASSIST;
+                        limited |= LIMIT_OBSTACLE;
+                        (gv, gw) = (cv * granted.0, cw * granted.0);
+                    } else {
+                        verdict = VERDICT_BRAKE;
+                        limited |= LIMIT_OBSTACLE;
+                        (gv, gw) = (0.0, 0.0);
+                    }
+                }
+            }
+        }
+        let (v, w) = ramp(&self.limits, (self.v, self.omega), (gv, gw), dt);
+        if (v, w) != (gv, gw) {
             limited |= LIMIT_ACCELERATION;
         }
         self.v = v;
@@ -125,7 +352,7 @@ impl SafetyState {
         let seqs = [
             input.desired.map(|d| (d.header.seq, d.header.origin_ns)),
             input.odom.map(|o| (o.header.seq, o.header.origin_ns)),
-            input.grid.map(|g| (g.seq, g.origin_ns)),
+            input.grid.map(|g| (g.header.seq, g.header.origin_ns)),
         ];
         let mut origin = u64::MAX;
         for (i, s) in seqs.iter().enumerate() {
@@ -158,23 +385,71 @@ impl SafetyState {
             permitted_v: v,
             permitted_omega: w,
             limited_by: limited,
-            _pad: 0,
+            verdict,
+            cells_hit,
+            stale_inputs: stale,
+            nearest_hit_m: nearest,
+            stop_time_s: stop_fig.time_s,
+            stop_distance_m: stop_fig.distance_m,
         };
         (cmd, check)
     }
 }
 
+/// The command `to` after one cycle's acceleration limits, from `from` (what was sent last).
+fn ramp(l: &Limits, from: (f64, f64), to: (f64, f64), dt: f64) -> (f64, f64) {
+    let slowing = to.0.abs() < from.0.abs() || to.0 * from.0 < 0.0;
+    let dv = if slowing { l.decel_max } else { l.accel_max } * dt;
+    (
+        ramp_towards(from.0, to.0, dv),
+        ramp_towards(from.1, to.1, l.alpha_max * dt),
+    )
+}
+
+/// A grid the safety layer can use: the geometry it expects, finite numbers.
+fn grid_is_valid(g: &EvidenceGrid) -> bool {
+    g.origin_x.is_finite()
+        && g.origin_y.is_finite()
+        && g.side as usize == GRID_SIDE
+        && (g.resolution - GRID_RESOLUTION_M).abs() < 1e-6
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::sync::OnceLock;
 
     const MS: u64 = 1_000_000;
+
+    fn table() -> Option<Arc<VirtualSensorTable>> {
+        static T: OnceLock<Option<Arc<VirtualSensorTable>>> = OnceLock::new();
+        T.get_or_init(|| {
+            SafetyParams::default()
+                .build_table(&ChairConfig::rolland3())
+                .unwrap()
+        })
+        .clone()
+    }
 
     struct Fixture {
         desired: VelocityCommand,
         odom: Odometry,
-        grid: Header,
+        grid: Box<EvidenceGrid>,
         stop: SupervisorStop,
+    }
+
+    fn empty_grid(now: u64) -> Box<EvidenceGrid> {
+        let mut g: Box<EvidenceGrid> = Box::new(unsafe { core::mem::zeroed() });
+        g.header = Header {
+            seq: now,
+            stamp_ns: now,
+            origin_ns: now,
+        };
+        g.origin_x = -3.75;
+        g.origin_y = -3.75;
+        g.resolution = GRID_RESOLUTION_M;
+        g.side = GRID_SIDE as u32;
+        g
     }
 
     fn fresh(now: u64, v: f64, w: f64) -> Fixture {
@@ -194,7 +469,7 @@ mod tests {
                 header: h(now),
                 ..Default::default()
             },
-            grid: h(now),
+            grid: empty_grid(now),
             stop: SupervisorStop {
                 header: h(now),
                 ..Default::default()
@@ -202,7 +477,7 @@ mod tests {
         }
     }
 
-    fn run(s: &mut SafetyState, now: u64, f: &Fixture) -> VelocityCommand {
+    fn run(s: &mut SafetyState, now: u64, f: &Fixture) -> (VelocityCommand, SafetyCheck) {
         s.step(
             now,
             &SafetyInputs {
@@ -212,20 +487,45 @@ mod tests {
                 stop: Some(&f.stop),
             },
         )
-        .0
     }
 
-    fn state() -> SafetyState {
-        SafetyState::new(&ChairConfig::rolland3(), &SafetyParams::default())
+    fn state(mode: SafetyMode) -> SafetyState {
+        let p = SafetyParams {
+            mode,
+            ..Default::default()
+        };
+        SafetyState::with_table(&ChairConfig::rolland3(), &p, table())
+    }
+
+    /// Drives at `v` towards a wall `gap` m ahead of base_link until the output settles.
+    fn towards_wall(mode: SafetyMode, v: f64, gap: f64) -> Vec<(VelocityCommand, SafetyCheck)> {
+        let mut s = state(mode);
+        let mut out = Vec::new();
+        let mut now = 0;
+        // Get up to speed in open space first.
+        for _ in 0..200 {
+            now += 20 * MS;
+            run(&mut s, now, &fresh(now, v, 0.0));
+        }
+        for _ in 0..100 {
+            now += 20 * MS;
+            let mut f = fresh(now, v, 0.0);
+            let col = 150 + (gap / 0.025) as usize;
+            for r in 0..GRID_SIDE {
+                f.grid.cells[r * GRID_SIDE + col] = 255;
+            }
+            out.push(run(&mut s, now, &f));
+        }
+        out
     }
 
     #[test]
     fn limits_speed_and_acceleration() {
-        let mut s = state();
+        let mut s = state(SafetyMode::Brake);
         let mut v = 0.0;
         for k in 1..=400 {
             let now = k * 20 * MS;
-            let out = run(&mut s, now, &fresh(now, 5.0, 0.0));
+            let (out, _) = run(&mut s, now, &fresh(now, 5.0, 0.0));
             assert!(
                 out.v >= v - 1e-12 && out.v - v <= 0.8 * 0.02 + 1e-9,
                 "acceleration bound"
@@ -236,23 +536,86 @@ mod tests {
     }
 
     #[test]
+    fn brake_mode_brakes_for_a_wall_ahead_and_assist_mode_slows_to_a_safe_speed() {
+        let brake = towards_wall(SafetyMode::Brake, 1.5, 1.2);
+        assert_eq!(brake[0].1.verdict, VERDICT_BRAKE);
+        assert!(brake[0].1.cells_hit > 0 && brake[0].1.nearest_hit_m < 1.3);
+        // The chair does not move in this test, so braking lasts until the (shorter) sensor
+        // of the lower speed clears: it must brake at the deceleration limit till then.
+        for k in 1..5 {
+            assert!(
+                brake[k].0.v < brake[k - 1].0.v,
+                "braking: {:?}",
+                brake.iter().take(6).map(|b| b.0.v).collect::<Vec<_>>()
+            );
+        }
+        assert!(brake.iter().map(|b| b.0.v).fold(f64::MAX, f64::min) < 1.0);
+        // Assist: a user pushing full speed at the wall from rest is slowed, not stopped dead.
+        let mut s = state(SafetyMode::Assist);
+        let mut last = (VelocityCommand::default(), SafetyCheck::default());
+        for k in 1..=150u64 {
+            let now = k * 20 * MS;
+            let mut f = fresh(now, 1.5, 0.0);
+            for r in 0..GRID_SIDE {
+                f.grid.cells[r * GRID_SIDE + 150 + 48] = 255;
+            }
+            last = run(&mut s, now, &f);
+        }
+        assert_eq!(last.1.verdict, VERDICT_ASSIST);
+        assert!(
+            last.0.v > 0.3 && last.0.v < 1.2,
+            "slowed to a safe speed: {}",
+            last.0.v
+        );
+        // Negative control: the same drive without the wall is never limited by obstacles.
+        let mut s = state(SafetyMode::Brake);
+        for k in 1..=300u64 {
+            let (_, c) = run(&mut s, k * 20 * MS, &fresh(k * 20 * MS, 1.5, 0.0));
+            assert_eq!(c.verdict, VERDICT_CLEAR);
+        }
+    }
+
+    #[test]
+    fn an_unsafe_verdict_is_released_only_after_several_clear_cycles() {
+        let mut s = state(SafetyMode::Brake);
+        let mut now = 0;
+        for _ in 0..100 {
+            now += 20 * MS;
+            run(&mut s, now, &fresh(now, 0.5, 0.0));
+        }
+        now += 20 * MS;
+        let mut f = fresh(now, 0.5, 0.0);
+        for r in 0..GRID_SIDE {
+            f.grid.cells[r * GRID_SIDE + 150 + 40] = 255; // 1 m ahead
+        }
+        assert_eq!(run(&mut s, now, &f).1.verdict, VERDICT_BRAKE);
+        let mut verdicts = Vec::new();
+        for _ in 0..8 {
+            now += 20 * MS;
+            verdicts.push(run(&mut s, now, &fresh(now, 0.5, 0.0)).1.verdict);
+        }
+        assert_eq!(&verdicts[..4], &[VERDICT_BRAKE; 4], "held: {verdicts:?}");
+        assert_eq!(verdicts[7], VERDICT_CLEAR, "released: {verdicts:?}");
+    }
+
+    #[test]
     fn stale_or_missing_inputs_bring_the_chair_to_rest() {
         for broken in 0..5 {
-            let mut s = state();
+            let mut s = state(SafetyMode::Brake);
             let mut now = 0;
             for _ in 0..200 {
                 now += 20 * MS;
                 run(&mut s, now, &fresh(now, 1.0, 0.0));
             }
             let good = fresh(now, 1.0, 0.0);
-            let mut out = VelocityCommand::default();
+            let mut out = (VelocityCommand::default(), SafetyCheck::default());
             for _ in 0..100 {
                 now += 20 * MS;
                 let mut f = fresh(now, 1.0, 0.0);
                 match broken {
                     0 => f.desired = good.desired,
                     1 => f.odom = good.odom,
-                    2 => f.grid = good.grid,
+                    2 => f.grid.header = good.grid.header,
                     3 => f.stop = good.stop,
                     // Negative control: everything fresh, the chair keeps driving.
                     _ => {}
@@ -260,31 +623,34 @@ mod tests {
                 out = run(&mut s, now, &f);
             }
             if broken < 4 {
-                assert_eq!(out.v, 0.0, "input {broken} stale must stop the chair");
-                assert_ne!(
-                    out.limited_by & (LIMIT_STALE_INPUT | LIMIT_SUPERVISOR_STOP),
-                    0
-                );
+                assert_eq!(out.0.v, 0.0, "input {broken} stale must stop the chair");
+                assert_eq!(out.1.verdict, VERDICT_INPUT_FAULT);
+                assert_ne!(out.1.stale_inputs & (1 << broken), 0, "the cause is named");
             } else {
-                assert_eq!(out.v, 1.0, "negative control");
+                assert_eq!(out.0.v, 1.0, "negative control");
             }
         }
     }
 
     #[test]
-    fn not_finite_commands_and_missing_inputs_stop() {
-        let mut s = state();
-        let out = run(&mut s, 20 * MS, &fresh(20 * MS, f64::NAN, 0.0));
+    fn not_finite_commands_grids_and_missing_inputs_stop() {
+        let mut s = state(SafetyMode::Brake);
+        let (out, _) = run(&mut s, 20 * MS, &fresh(20 * MS, f64::NAN, 0.0));
         assert_eq!((out.v, out.omega), (0.0, 0.0));
         assert_ne!(out.limited_by & LIMIT_NOT_FINITE, 0);
-        let (out, _) = s.step(40 * MS, &SafetyInputs::default());
+        let mut f = fresh(40 * MS, 0.5, 0.0);
+        f.grid.origin_x = f64::NAN;
+        let (out, c) = run(&mut s, 40 * MS, &f);
+        assert_eq!(out.v, 0.0);
+        assert_ne!(c.stale_inputs & STALE_GRID, 0);
+        let (out, _) = s.step(60 * MS, &SafetyInputs::default());
         assert_eq!(out.v, 0.0);
         assert_ne!(out.limited_by & LIMIT_STALE_INPUT, 0);
     }
 
     #[test]
     fn supervisor_stop_stops() {
-        let mut s = state();
+        let mut s = state(SafetyMode::Brake);
         let mut now = 0;
         for _ in 0..200 {
             now += 20 * MS;
@@ -295,7 +661,7 @@ mod tests {
             now += 20 * MS;
             let mut f = fresh(now, 1.0, 0.0);
             f.stop.stop = 1;
-            out = run(&mut s, now, &f);
+            out = run(&mut s, now, &f).0;
         }
         assert_eq!(out.v, 0.0);
         assert_ne!(out.limited_by & LIMIT_SUPERVISOR_STOP, 0);
@@ -303,18 +669,18 @@ mod tests {
 
     #[test]
     fn origin_is_the_oldest_fresh_input() {
-        let mut s = state();
+        let mut s = state(SafetyMode::Brake);
         let mut f = fresh(100 * MS, 0.5, 0.0);
-        f.grid.origin_ns = 95 * MS;
-        let out = run(&mut s, 100 * MS, &f);
+        f.grid.header.origin_ns = 95 * MS;
+        let (out, _) = run(&mut s, 100 * MS, &f);
         assert_eq!(out.header.origin_ns, 95 * MS);
         // Next cycle only the grid is new.
-        f.grid = Header {
+        f.grid.header = Header {
             seq: 2,
             stamp_ns: 118 * MS,
             origin_ns: 117 * MS,
         };
-        let out = run(&mut s, 120 * MS, &f);
+        let (out, _) = run(&mut s, 120 * MS, &f);
         assert_eq!(out.header.origin_ns, 117 * MS);
     }
 }
