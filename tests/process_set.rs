@@ -6,11 +6,12 @@ mod common;
 use common::*;
 use std::f64::consts::FRAC_PI_2;
 
-/// Drives east along the corridor at `v` from t = 1.5 s, with `faults` (TOML) appended.
+/// Drives east along the corridor at `v` from t = 3.5 s (once the safety process has built
+/// its virtual-sensor table), with `faults` (TOML) appended.
 fn corridor_scenario(v: f64, duration: f64, faults: &str) -> String {
     format!(
         "duration_s = {duration}\nseed = 7\n[world]\nbuiltin = \"office\"\n[start]\npose = [1.5, 6.0, 0.0]\n\
-         [[user]]\nt = 1.5\nv = {v}\nomega = 0.0\n{faults}"
+         [[user]]\nt = 3.5\nv = {v}\nomega = 0.0\n{faults}"
     )
 }
 
@@ -41,6 +42,9 @@ fn the_default_demo_drives_the_office_with_no_collision_every_process_healthy_an
         "no safe stop in the demo: {:#}",
         r["stops"]
     );
+    assert_eq!(r["safety"]["mode"], "assist");
+    assert!(r["safety"]["checks"].as_u64().unwrap() > 500, "every command is checked");
+    eprintln!("demo safety: {}", r["safety"]);
     for (name, p) in r["processes"].as_object().unwrap() {
         assert_eq!(p["state"], "up", "{name}");
         assert_eq!(p["restarts"], 0, "{name}");
@@ -76,28 +80,67 @@ fn the_default_demo_drives_the_office_with_no_collision_every_process_healthy_an
     assert_eq!(a.report["collisions"], 0);
 }
 
-#[test]
-fn negative_control_full_speed_into_a_wall_is_a_collision_with_limits_only() {
-    let _g = serial();
-    let dir = tempfile::tempdir().unwrap();
-    let dep = repo().join("rt_config/sim.toml");
-    // Facing the corridor's north wall, 0.46 m from it, asking for full speed.
-    let scen = write(
-        dir.path(),
+/// Facing the corridor's north wall, 0.46 m from it, asking for full speed.
+fn wall_scenario(dir: &std::path::Path) -> std::path::PathBuf {
+    write(
+        dir,
         "wall.toml",
         &format!(
-            "duration_s = 5\n[world]\nbuiltin = \"office\"\n[start]\npose = [4.5, 5.7, {FRAC_PI_2}]\n\
-             [[user]]\nt = 1.5\nv = 1.5\nomega = 0.0\n"
+            "duration_s = 6\n[world]\nbuiltin = \"office\"\n[start]\npose = [4.5, 5.7, {FRAC_PI_2}]\n\
+             [[user]]\nt = 2.5\nv = 1.5\nomega = 0.0\n"
         ),
-    );
-    let run = rolland_run(dir.path(), &dep, &scen, &[]);
+    )
+}
+
+#[test]
+fn driving_at_a_wall_at_full_speed_stops_before_it() {
+    let _g = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let run = rolland_run(dir.path(), &repo().join("rt_config/sim.toml"), &wall_scenario(dir.path()), &[]);
     assert!(run.output.status.success(), "{}", run.stderr);
-    assert!(
-        run.report["collisions"].as_u64().unwrap() >= 1,
-        "the simulator counts the collision: {:#}",
-        run.report
-    );
+    let r = &run.report;
+    assert_eq!(r["collisions"], 0, "{r:#}");
+    eprintln!("stopped {:.3} m before the wall; interventions {} ms", f(&r["min_clearance_m"]), r["safety"]["interventions_ms"]);
+    assert!(f(&r["min_clearance_m"]) > 0.0);
+    assert!(f(&r["distance_m"]) > 0.1, "it did drive towards the wall");
+    assert!(f(&r["safety"]["interventions_ms"]) > 500.0, "the safety layer held the chair back");
+    assert_eq!(r["safety"]["mode"], "assist");
+}
+
+#[test]
+fn negative_control_without_the_obstacle_check_the_same_drive_is_a_collision() {
+    let _g = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let dep = sim_deployment(dir.path(), "off.toml", &[("mode = \"assist\"", "mode = \"assist\"\nobstacle_check = false")]);
+    let run = rolland_run(dir.path(), &dep, &wall_scenario(dir.path()), &[]);
+    assert!(run.output.status.success(), "{}", run.stderr);
+    assert!(run.report["collisions"].as_u64().unwrap() >= 1, "the simulator counts the collision: {:#}", run.report);
     assert_eq!(f(&run.report["min_clearance_m"]), 0.0);
+    assert_eq!(run.report["safety"]["mode"], "off");
+}
+
+#[test]
+fn when_the_scan_stream_stops_the_chair_stops_within_two_scan_periods() {
+    let _g = serial();
+    let dir = tempfile::tempdir().unwrap();
+    // Mapping frozen: no evidence grid from any scan after t = 5 s.
+    let faults = "[[fault]]\nt = 5.0\naction = \"stop\"\nprocess = \"mapping\"\n";
+    let scen = write(dir.path(), "mute.toml", &corridor_scenario(0.8, 7.0, faults));
+    let run = rolland_run(dir.path(), &repo().join("rt_config/sim.toml"), &scen, &[]);
+    assert!(run.output.status.success(), "{}", run.stderr);
+    let r = &run.report;
+    let fault_t = f(&r["faults"][0]["t_s"]);
+    let faults = r["safety"]["input_faults"].as_array().unwrap();
+    let grid = faults
+        .iter()
+        .find(|x| f(&x["t_s"]) >= fault_t && x["inputs"].as_array().unwrap().iter().any(|i| i == "grid"))
+        .unwrap_or_else(|| panic!("no grid fault after the freeze: {:#}", r["safety"]));
+    let after_ms = (f(&grid["t_s"]) - fault_t) * 1e3;
+    eprintln!("grid stale → stop {after_ms:.1} ms after the scan stream stopped (2 scan periods = 80 ms)");
+    // 2 scan periods (80 ms), one safety period, and this VM's stall allowance.
+    assert!(after_ms <= 80.0 + 20.0 + 150.0, "{after_ms} ms");
+    assert!(after_ms >= 20.0, "not before the grid could be stale: {after_ms} ms");
+    assert_eq!(r["collisions"], 0);
 }
 
 #[test]
@@ -185,7 +228,7 @@ fn a_stalled_control_stops_the_chair_which_resumes_only_after_cont_and_clear() {
     let _g = serial();
     let dir = tempfile::tempdir().unwrap();
     // No auto-clear: the attendant's clear (a scenario `clear`) is needed, also at start-up.
-    let dep = sim_deployment(dir.path(), "manual.toml", &[("auto_clear_s = 0.5", "")]);
+    let dep = sim_deployment(dir.path(), "manual.toml", &[("auto_clear_s = 1.0", "")]);
     let faults = "[[fault]]\nt = 1.0\naction = \"clear\"\n\
                   [[fault]]\nt = 4.0\naction = \"stop\"\nprocess = \"control\"\n\
                   [[fault]]\nt = 5.0\naction = \"cont\"\nprocess = \"control\"\n\

@@ -82,6 +82,15 @@ pub struct SafetyReport {
     /// Total time an input fault (missing, stale, invalid) held the chair, ms.
     pub input_fault_ms: f64,
     pub checks: u64,
+    /// Each time an input fault began (after the start-up): when, and which inputs.
+    pub input_faults: Vec<InputFaultReport>,
+}
+
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct InputFaultReport {
+    pub t_s: f64,
+    /// Of `desired`, `odom`, `grid`, `supervisor`, `not_finite`.
+    pub inputs: Vec<String>,
 }
 
 #[derive(Debug, Clone, Serialize, PartialEq, Default)]

@@ -64,7 +64,8 @@ impl Default for SafetyParams {
         Self {
             desired_timeout_ms: 100.0,
             odom_timeout_ms: 100.0,
-            grid_timeout_ms: 200.0,
+            // Two scan periods of one scanner (scans alternate front/rear every 20 ms).
+            grid_timeout_ms: 80.0,
             stop_timeout_ms: 200.0,
             mode: SafetyMode::Brake,
             obstacle_check: true,
