@@ -150,6 +150,10 @@ impl Recorder {
             {
                 r.cleared_t_s.get_or_insert(t);
             }
+            // A stop cleared before the chair came to rest never brought it to rest.
+            for p in std::mem::take(&mut self.pending) {
+                self.stops.push((p.report, p.pose));
+            }
             return;
         }
         // The start-up stop (until every process is first up) is not an event of the run.
