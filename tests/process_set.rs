@@ -43,7 +43,10 @@ fn the_default_demo_drives_the_office_with_no_collision_every_process_healthy_an
         r["stops"]
     );
     assert_eq!(r["safety"]["mode"], "assist");
-    assert!(r["safety"]["checks"].as_u64().unwrap() > 500, "every command is checked");
+    assert!(
+        r["safety"]["checks"].as_u64().unwrap() > 500,
+        "every command is checked"
+    );
     eprintln!("demo safety: {}", r["safety"]);
     for (name, p) in r["processes"].as_object().unwrap() {
         assert_eq!(p["state"], "up", "{name}");
@@ -96,14 +99,26 @@ fn wall_scenario(dir: &std::path::Path) -> std::path::PathBuf {
 fn driving_at_a_wall_at_full_speed_stops_before_it() {
     let _g = serial();
     let dir = tempfile::tempdir().unwrap();
-    let run = rolland_run(dir.path(), &repo().join("rt_config/sim.toml"), &wall_scenario(dir.path()), &[]);
+    let run = rolland_run(
+        dir.path(),
+        &repo().join("rt_config/sim.toml"),
+        &wall_scenario(dir.path()),
+        &[],
+    );
     assert!(run.output.status.success(), "{}", run.stderr);
     let r = &run.report;
     assert_eq!(r["collisions"], 0, "{r:#}");
-    eprintln!("stopped {:.3} m before the wall; interventions {} ms", f(&r["min_clearance_m"]), r["safety"]["interventions_ms"]);
+    eprintln!(
+        "stopped {:.3} m before the wall; interventions {} ms",
+        f(&r["min_clearance_m"]),
+        r["safety"]["interventions_ms"]
+    );
     assert!(f(&r["min_clearance_m"]) > 0.0);
     assert!(f(&r["distance_m"]) > 0.1, "it did drive towards the wall");
-    assert!(f(&r["safety"]["interventions_ms"]) > 500.0, "the safety layer held the chair back");
+    assert!(
+        f(&r["safety"]["interventions_ms"]) > 500.0,
+        "the safety layer held the chair back"
+    );
     assert_eq!(r["safety"]["mode"], "assist");
 }
 
@@ -111,10 +126,21 @@ fn driving_at_a_wall_at_full_speed_stops_before_it() {
 fn negative_control_without_the_obstacle_check_the_same_drive_is_a_collision() {
     let _g = serial();
     let dir = tempfile::tempdir().unwrap();
-    let dep = sim_deployment(dir.path(), "off.toml", &[("mode = \"assist\"", "mode = \"assist\"\nobstacle_check = false")]);
+    let dep = sim_deployment(
+        dir.path(),
+        "off.toml",
+        &[(
+            "mode = \"assist\"",
+            "mode = \"assist\"\nobstacle_check = false",
+        )],
+    );
     let run = rolland_run(dir.path(), &dep, &wall_scenario(dir.path()), &[]);
     assert!(run.output.status.success(), "{}", run.stderr);
-    assert!(run.report["collisions"].as_u64().unwrap() >= 1, "the simulator counts the collision: {:#}", run.report);
+    assert!(
+        run.report["collisions"].as_u64().unwrap() >= 1,
+        "the simulator counts the collision: {:#}",
+        run.report
+    );
     assert_eq!(f(&run.report["min_clearance_m"]), 0.0);
     assert_eq!(run.report["safety"]["mode"], "off");
 }
@@ -125,7 +151,11 @@ fn when_the_scan_stream_stops_the_chair_stops_within_two_scan_periods() {
     let dir = tempfile::tempdir().unwrap();
     // Mapping frozen: no evidence grid from any scan after t = 5 s.
     let faults = "[[fault]]\nt = 5.0\naction = \"stop\"\nprocess = \"mapping\"\n";
-    let scen = write(dir.path(), "mute.toml", &corridor_scenario(0.8, 7.0, faults));
+    let scen = write(
+        dir.path(),
+        "mute.toml",
+        &corridor_scenario(0.8, 7.0, faults),
+    );
     let run = rolland_run(dir.path(), &repo().join("rt_config/sim.toml"), &scen, &[]);
     assert!(run.output.status.success(), "{}", run.stderr);
     let r = &run.report;
@@ -133,13 +163,20 @@ fn when_the_scan_stream_stops_the_chair_stops_within_two_scan_periods() {
     let faults = r["safety"]["input_faults"].as_array().unwrap();
     let grid = faults
         .iter()
-        .find(|x| f(&x["t_s"]) >= fault_t && x["inputs"].as_array().unwrap().iter().any(|i| i == "grid"))
+        .find(|x| {
+            f(&x["t_s"]) >= fault_t && x["inputs"].as_array().unwrap().iter().any(|i| i == "grid")
+        })
         .unwrap_or_else(|| panic!("no grid fault after the freeze: {:#}", r["safety"]));
     let after_ms = (f(&grid["t_s"]) - fault_t) * 1e3;
-    eprintln!("grid stale → stop {after_ms:.1} ms after the scan stream stopped (2 scan periods = 80 ms)");
+    eprintln!(
+        "grid stale → stop {after_ms:.1} ms after the scan stream stopped (2 scan periods = 80 ms)"
+    );
     // 2 scan periods (80 ms), one safety period, and this VM's stall allowance.
     assert!(after_ms <= 80.0 + 20.0 + 150.0, "{after_ms} ms");
-    assert!(after_ms >= 20.0, "not before the grid could be stale: {after_ms} ms");
+    assert!(
+        after_ms >= 20.0,
+        "not before the grid could be stale: {after_ms} ms"
+    );
     assert_eq!(r["collisions"], 0);
 }
 

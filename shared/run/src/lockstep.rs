@@ -158,6 +158,18 @@ pub fn run_lockstep(
     scenario: &Scenario,
     world: &OccupancyMap,
 ) -> Result<(Report, RunTrace), String> {
+    run_lockstep_with(deployment, chair, scenario, world, None)
+}
+
+/// As [`run_lockstep`], with a virtual-sensor table built before (many runs, one table); it
+/// must have been built from the deployment's safety parameters.
+pub fn run_lockstep_with(
+    deployment: &Deployment,
+    chair: &ChairConfig,
+    scenario: &Scenario,
+    world: &OccupancyMap,
+    table: Option<std::sync::Arc<rolland_safety_layer::VirtualSensorTable>>,
+) -> Result<(Report, RunTrace), String> {
     let section_of = |kind: Kind| {
         deployment
             .processes
@@ -176,7 +188,10 @@ pub fn run_lockstep(
         Some((n, p)) => parse_params(&p.params, n)?,
         None => MappingParams::default(),
     };
-    let safety_table = safety.build_table(chair)?;
+    let safety_table = match table {
+        Some(t) if safety.obstacle_check => Some(t),
+        _ => safety.build_table(chair)?,
+    };
     let safety_mode = if safety.obstacle_check {
         safety.mode.name()
     } else {

@@ -226,20 +226,31 @@ impl Recorder {
                 _ => {}
             }
         }
-        let was_fault = self.last_check.map(|(_, v)| v == VERDICT_INPUT_FAULT).unwrap_or(true);
+        let was_fault = self
+            .last_check
+            .map(|(_, v)| v == VERDICT_INPUT_FAULT)
+            .unwrap_or(true);
         if c.verdict == VERDICT_INPUT_FAULT && !was_fault && self.cleared_once {
-            let mut inputs: Vec<String> = [(STALE_DESIRED, "desired"), (STALE_ODOM, "odom"), (STALE_GRID, "grid"), (STALE_SUPERVISOR, "supervisor")]
-                .iter()
-                .filter(|(b, _)| c.stale_inputs & b != 0)
-                .map(|(_, n)| n.to_string())
-                .collect();
+            let mut inputs: Vec<String> = [
+                (STALE_DESIRED, "desired"),
+                (STALE_ODOM, "odom"),
+                (STALE_GRID, "grid"),
+                (STALE_SUPERVISOR, "supervisor"),
+            ]
+            .iter()
+            .filter(|(b, _)| c.stale_inputs & b != 0)
+            .map(|(_, n)| n.to_string())
+            .collect();
             if c.limited_by & LIMIT_NOT_FINITE != 0 {
                 inputs.push("not_finite".into());
             }
             if c.limited_by & LIMIT_SUPERVISOR_STOP != 0 && c.stale_inputs & STALE_SUPERVISOR == 0 {
                 inputs.push("supervisor_stop".into());
             }
-            self.safety.input_faults.push(InputFaultReport { t_s: self.t_s(t), inputs });
+            self.safety.input_faults.push(InputFaultReport {
+                t_s: self.t_s(t),
+                inputs,
+            });
         }
         self.last_check = Some((t, c.verdict));
         self.safety.checks += 1;

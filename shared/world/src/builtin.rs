@@ -4,6 +4,7 @@ use crate::OccupancyMap;
 
 pub const BUILTIN_WORLDS: &[&str] = &[
     "office",
+    "clutter",
     "narrow_door",
     "narrow_door_2",
     "narrow_door_3",
@@ -17,6 +18,7 @@ const WALL: f64 = 0.10;
 pub fn builtin_world(name: &str) -> Option<OccupancyMap> {
     match name {
         "office" => Some(office()),
+        "clutter" => Some(clutter()),
         // Thesis Table 4.1, runs 1–4: (door width env_2, corridor width env_3).
         "narrow_door" => Some(narrow_door(1.0, 1.5)),
         "narrow_door_2" => Some(narrow_door(1.5, 1.5)),
@@ -65,6 +67,43 @@ fn office() -> OccupancyMap {
     // A column in the corridor's end bay and a bench against the north wall.
     m.fill_rect(21.8, 5.0, 22.2, 5.3);
     m.fill_rect(10.0, 6.65, 11.5, 7.0);
+    m.finish()
+}
+
+/// A cluttered room, 10 m × 8 m: boxes, columns and thin table legs scattered on a fixed
+/// pattern, with a free area around (2, 4) to start from.
+fn clutter() -> OccupancyMap {
+    let (w, h) = (10.0, 8.0);
+    let mut m = OccupancyMap::new((w / RES) as usize, (h / RES) as usize, RES, 0.0, 0.0);
+    m.fill_rect(0.0, 0.0, w, WALL);
+    m.fill_rect(0.0, h - WALL, w, h);
+    m.fill_rect(0.0, 0.0, WALL, h);
+    m.fill_rect(w - WALL, 0.0, w, h);
+    // A fixed pseudo-random layout (no RNG crate: the world must never change between builds).
+    let mut s: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut next = || {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut placed = 0;
+    while placed < 22 {
+        let (x, y) = (0.5 + next() * 9.0, 0.5 + next() * 7.0);
+        if (x - 2.0).abs() < 1.5 && (y - 4.0).abs() < 1.2 {
+            continue; // keep the start area free
+        }
+        let kind = next();
+        if kind < 0.5 {
+            let (bw, bh) = (0.3 + next() * 0.9, 0.3 + next() * 0.9);
+            m.fill_rect(x, y, (x + bw).min(w), (y + bh).min(h));
+        } else if kind < 0.8 {
+            m.fill_rect(x, y, x + 0.2, y + 0.2); // column
+        } else {
+            m.fill_rect(x, y, x + 0.05, y + 0.05); // table leg
+        }
+        placed += 1;
+    }
     m.finish()
 }
 
@@ -135,7 +174,7 @@ mod tests {
     #[test]
     fn narrow_door_scene_has_the_thesis_start_and_goal_free() {
         let fp = chair();
-        for name in &BUILTIN_WORLDS[1..] {
+        for name in &BUILTIN_WORLDS[2..] {
             let m = builtin_world(name).unwrap();
             assert!(!m.footprint_collides(&fp, 0.0, 0.75, 0.0), "{name}: start");
             assert!(
