@@ -14,6 +14,8 @@ pub struct DistanceTransform {
     /// Index (row · width + col) of the nearest occupied cell; `u32::MAX` if none exists.
     nearest: Vec<u32>,
     col_nearest_row: Vec<u32>,
+    /// Scratch: the column-major intermediate.
+    transposed: Vec<f32>,
     f: Vec<f32>,
     d: Vec<f32>,
     arg: Vec<u32>,
@@ -34,9 +36,10 @@ impl DistanceTransform {
             dist2: vec![0.0; width * height],
             nearest: vec![NO_CELL; width * height],
             col_nearest_row: vec![0; width * height],
+            transposed: vec![0.0; width * height],
             f: vec![0.0; n],
-            d: vec![0.0; n],
-            arg: vec![0; n],
+            d: vec![0.0; 16 * n],
+            arg: vec![0; 16 * n],
             v: vec![0; n],
             z: vec![0.0; n + 1],
         }
@@ -65,46 +68,79 @@ impl DistanceTransform {
     }
 
     /// Computes the transform of the cells for which `occupied(index)` holds.
+    ///
+    /// Phase 1 runs along the rows (contiguous): for a binary input the 1-D distance is two
+    /// sweeps, no parabolas. Its result is stored transposed, so phase 2 — the lower envelope
+    /// of parabolas along the columns — also reads contiguous memory.
     pub fn compute(&mut self, occupied: impl Fn(usize) -> bool) {
         let (w, h) = (self.width, self.height);
-        // Columns: distance along y to the nearest occupied cell of the same column.
-        for x in 0..w {
-            for y in 0..h {
-                self.f[y] = if occupied(y * w + x) { 0.0 } else { INF };
-            }
-            lower_envelope(
-                &self.f[..h],
-                &mut self.d[..h],
-                &mut self.arg[..h],
-                &mut self.v,
-                &mut self.z,
-            );
-            for y in 0..h {
-                self.dist2[y * w + x] = self.d[y];
-                self.col_nearest_row[y * w + x] = self.arg[y];
-            }
-        }
-        // Rows: combine the column results along x.
+        const FAR: u32 = u32::MAX;
+        let gt = &mut self.transposed; // g², column-major: [x · h + y]
+        let near_col = &mut self.col_nearest_row; // nearest occupied column of each row, [y · w + x]
         for y in 0..h {
             let row = y * w;
-            self.f[..w].copy_from_slice(&self.dist2[row..row + w]);
-            lower_envelope(
-                &self.f[..w],
-                &mut self.d[..w],
-                &mut self.arg[..w],
-                &mut self.v,
-                &mut self.z,
-            );
+            let mut last = FAR;
             for x in 0..w {
-                let d = self.d[x];
-                self.dist2[row + x] = d;
-                self.nearest[row + x] = if d >= INF * 0.5 {
-                    NO_CELL
+                if occupied(row + x) {
+                    last = x as u32;
+                }
+                near_col[row + x] = last;
+            }
+            let mut next = FAR;
+            for x in (0..w).rev() {
+                let left = near_col[row + x];
+                if left == x as u32 {
+                    next = x as u32;
+                }
+                let dl = if left == FAR {
+                    u32::MAX
                 } else {
-                    let nx = self.arg[x] as usize;
-                    self.col_nearest_row[row + nx] * w as u32 + nx as u32
+                    x as u32 - left
+                };
+                let dr = if next == FAR {
+                    u32::MAX
+                } else {
+                    next - x as u32
+                };
+                let (d, c) = if dl <= dr { (dl, left) } else { (dr, next) };
+                near_col[row + x] = c;
+                gt[x * h + y] = if d == u32::MAX {
+                    INF
+                } else {
+                    (d as f32) * (d as f32)
                 };
             }
+        }
+        // Columns in blocks, so that the row-major results are written a cache line at a time.
+        const BLOCK: usize = 16;
+        let mut x0 = 0;
+        while x0 < w {
+            let bw = BLOCK.min(w - x0);
+            for b in 0..bw {
+                let x = x0 + b;
+                lower_envelope(
+                    &gt[x * h..x * h + h],
+                    &mut self.d[b * h..(b + 1) * h],
+                    &mut self.arg[b * h..(b + 1) * h],
+                    &mut self.v,
+                    &mut self.z,
+                );
+            }
+            for y in 0..h {
+                let row = y * w;
+                for b in 0..bw {
+                    let x = x0 + b;
+                    let d = self.d[b * h + y];
+                    self.dist2[row + x] = d;
+                    self.nearest[row + x] = if d >= INF * 0.5 {
+                        NO_CELL
+                    } else {
+                        let ny = self.arg[b * h + y] as usize;
+                        (ny * w) as u32 + near_col[ny * w + x]
+                    };
+                }
+            }
+            x0 += bw;
         }
     }
 }
