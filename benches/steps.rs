@@ -52,8 +52,17 @@ fn bench(c: &mut Criterion) {
     let pose = Pose2::new(0.0, 0.0, 0.3);
     c.bench_function(
         "mapping integrate scan into evidence grid + distance grid",
-        |b| b.iter(|| mapping.integrate(&scan, &pose)),
+        |b| {
+            b.iter(|| {
+                let r = mapping.integrate(&scan, &pose);
+                mapping.update_distance();
+                r
+            })
+        },
     );
+    c.bench_function("mapping integrate scan into evidence grid", |b| {
+        b.iter(|| mapping.integrate(&scan, &pose))
+    });
     let mut dt = rolland_grids::DistanceTransform::new(GRID_SIDE, GRID_SIDE);
     let cells = mapping.cells().to_vec();
     c.bench_function("exact distance grid 300x300 with nearest cells", |b| {

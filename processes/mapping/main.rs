@@ -51,6 +51,8 @@ fn main() -> ExitCode {
             if let Some((s, o)) = stamp {
                 grid.publish_with(s, o, |g| state.write_grid(g))
                     .map_err(e)?;
+                // After the evidence grid: the safety layer is not kept waiting.
+                state.update_distance();
                 distance
                     .publish_with(s, o, |d| state.write_distance(d))
                     .map_err(e)?;

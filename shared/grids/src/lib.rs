@@ -16,7 +16,8 @@ pub struct DistanceTransform {
     col_nearest_row: Vec<u32>,
     /// Scratch: the column-major intermediate.
     transposed: Vec<f32>,
-    f: Vec<f32>,
+    /// 1 / (2·d) for d = 0..max(width, height).
+    inv: Vec<f32>,
     d: Vec<f32>,
     arg: Vec<u32>,
     v: Vec<usize>,
@@ -37,7 +38,9 @@ impl DistanceTransform {
             nearest: vec![NO_CELL; width * height],
             col_nearest_row: vec![0; width * height],
             transposed: vec![0.0; width * height],
-            f: vec![0.0; n],
+            inv: (0..=n)
+                .map(|d| if d == 0 { 0.0 } else { 1.0 / (2.0 * d as f32) })
+                .collect(),
             d: vec![0.0; 16 * n],
             arg: vec![0; 16 * n],
             v: vec![0; n],
@@ -124,6 +127,7 @@ impl DistanceTransform {
                     &mut self.arg[b * h..(b + 1) * h],
                     &mut self.v,
                     &mut self.z,
+                    &self.inv,
                 );
             }
             for y in 0..h {
@@ -146,19 +150,34 @@ impl DistanceTransform {
 }
 
 /// 1-D squared-distance transform: `d[q] = min_p (q − p)² + f[p]`, `arg[q]` the minimising p.
-fn lower_envelope(f: &[f32], d: &mut [f32], arg: &mut [u32], v: &mut [usize], z: &mut [f32]) {
+/// Parabolas whose apex is infinite (no occupied cell) are skipped; divisions are replaced by
+/// a table of reciprocals `1 / (2·(q − p))`.
+fn lower_envelope(
+    f: &[f32],
+    d: &mut [f32],
+    arg: &mut [u32],
+    v: &mut [usize],
+    z: &mut [f32],
+    inv: &[f32],
+) {
     let n = f.len();
-    if n == 0 {
-        return;
-    }
-    let cut = |q: usize, p: usize| {
-        ((f[q] + (q * q) as f32) - (f[p] + (p * p) as f32)) / (2.0 * (q as f32 - p as f32))
+    let first = match f.iter().position(|&x| x < INF * 0.5) {
+        Some(p) => p,
+        None => {
+            d[..n].fill(INF);
+            arg[..n].fill(0);
+            return;
+        }
     };
+    let cut = |q: usize, p: usize| ((f[q] + (q * q) as f32) - (f[p] + (p * p) as f32)) * inv[q - p];
     let mut k = 0usize;
-    v[0] = 0;
+    v[0] = first;
     z[0] = f32::NEG_INFINITY;
     z[1] = f32::INFINITY;
-    for q in 1..n {
+    for q in first + 1..n {
+        if f[q] >= INF * 0.5 {
+            continue;
+        }
         let mut s = cut(q, v[k]);
         // z[0] is −∞, so k never steps below 0.
         while s <= z[k] {

@@ -63,6 +63,7 @@ pub struct MappingState {
     fade_step_ns: u64,
     last_fade_ns: Option<u64>,
     distance: DistanceTransform,
+    distance_current: bool,
 }
 
 impl MappingState {
@@ -82,6 +83,7 @@ impl MappingState {
             fade_step_ns: ((params.fade_s / 128.0) * 1e9).max(1.0) as u64,
             last_fade_ns: None,
             distance: DistanceTransform::new(GRID_SIDE, GRID_SIDE),
+            distance_current: true,
         }
     }
 
@@ -161,8 +163,8 @@ impl MappingState {
         }
     }
 
-    /// Lays one scan into the grid, taken at odometry pose `pose`, then updates the distance
-    /// grid. Rejects scans with malformed data or unusable poses instead of corrupting the grid.
+    /// Lays one scan into the grid, taken at odometry pose `pose`. Rejects scans with malformed
+    /// data or unusable poses instead of corrupting the grid.
     pub fn integrate(&mut self, scan: &LaserScan, pose: &Pose2) -> Result<(), String> {
         // Beyond a million metres from the odometry origin the cell arithmetic would overflow:
         // such a pose is a broken odometry, not a place.
@@ -208,9 +210,18 @@ impl MappingState {
             self.trace(start, end, hit);
         }
         self.scans_integrated += 1;
-        let cells = &self.cells;
-        self.distance.compute(|i| cells[i] >= OCCUPIED);
+        self.distance_current = false;
         Ok(())
+    }
+
+    /// Brings the distance grid up to date with the evidence grid (after the evidence grid was
+    /// published: the safety layer should not wait for it).
+    pub fn update_distance(&mut self) {
+        if !self.distance_current {
+            let cells = &self.cells;
+            self.distance.compute(|i| cells[i] >= OCCUPIED);
+            self.distance_current = true;
+        }
     }
 
     fn cell(&self, x: f64, y: f64) -> (i64, i64) {
@@ -265,7 +276,8 @@ impl MappingState {
         out.cells.copy_from_slice(&self.cells);
     }
 
-    /// Writes the distance grid of the last scan into a payload in place.
+    /// Writes the distance grid into a payload in place (call [`MappingState::update_distance`]
+    /// first).
     pub fn write_distance(&self, out: &mut DistanceGrid) {
         let (ox, oy) = self.origin();
         out.origin_x = ox;
@@ -449,6 +461,7 @@ mod tests {
             m.integrate(&scan(2.0), &Pose2::default()).unwrap();
         }
         let mut d: Box<DistanceGrid> = Box::new(unsafe { core::mem::zeroed() });
+        m.update_distance();
         m.write_distance(&mut d);
         let (ox, oy) = m.origin();
         let c = ((0.0 - ox) / 0.025) as usize;
