@@ -28,16 +28,22 @@ pub fn builtin_world(name: &str) -> Option<OccupancyMap> {
     }
 }
 
+/// A `w` × `h` map at (x0, y0) with walls all round.
+fn walled_room(x0: f64, y0: f64, w: f64, h: f64) -> OccupancyMap {
+    let mut m = OccupancyMap::new((w / RES) as usize, (h / RES) as usize, RES, x0, y0);
+    let (x1, y1) = (x0 + w, y0 + h);
+    m.fill_rect(x0, y0, x1, y0 + WALL);
+    m.fill_rect(x0, y1 - WALL, x1, y1);
+    m.fill_rect(x0, y0, x0 + WALL, y1);
+    m.fill_rect(x1 - WALL, y0, x1, y1);
+    m
+}
+
 /// An office floor, 24 m × 12 m: a 2 m corridor along x at y ∈ [5, 7], four rooms to the
 /// north and three to the south, doors 0.80–1.00 m wide, desks, cabinets and a column.
 fn office() -> OccupancyMap {
     let (w, h) = (24.0, 12.0);
-    let mut m = OccupancyMap::new((w / RES) as usize, (h / RES) as usize, RES, 0.0, 0.0);
-    // Outer walls.
-    m.fill_rect(0.0, 0.0, w, WALL);
-    m.fill_rect(0.0, h - WALL, w, h);
-    m.fill_rect(0.0, 0.0, WALL, h);
-    m.fill_rect(w - WALL, 0.0, w, h);
+    let mut m = walled_room(0.0, 0.0, w, h);
     // Corridor walls.
     m.fill_rect(0.0, 5.0 - WALL, w, 5.0);
     m.fill_rect(0.0, 7.0, w, 7.0 + WALL);
@@ -74,11 +80,7 @@ fn office() -> OccupancyMap {
 /// pattern, with a free area around (2, 4) to start from.
 fn clutter() -> OccupancyMap {
     let (w, h) = (10.0, 8.0);
-    let mut m = OccupancyMap::new((w / RES) as usize, (h / RES) as usize, RES, 0.0, 0.0);
-    m.fill_rect(0.0, 0.0, w, WALL);
-    m.fill_rect(0.0, h - WALL, w, h);
-    m.fill_rect(0.0, 0.0, WALL, h);
-    m.fill_rect(w - WALL, 0.0, w, h);
+    let mut m = walled_room(0.0, 0.0, w, h);
     // A fixed pseudo-random layout (no RNG crate: the world must never change between builds).
     let mut s: u64 = 0x9e37_79b9_7f4a_7c15;
     let mut next = || {
@@ -113,12 +115,8 @@ fn clutter() -> OccupancyMap {
 fn narrow_door(door: f64, corridor: f64) -> OccupancyMap {
     let (x_min, y_min) = (-2.0, -3.5);
     let (w, h) = (9.0, corridor + 4.5);
-    let mut m = OccupancyMap::new((w / RES) as usize, (h / RES) as usize, RES, x_min, y_min);
-    let (x_max, y_max) = (x_min + w, y_min + h);
-    m.fill_rect(x_min, y_min, x_max, y_min + WALL);
-    m.fill_rect(x_min, y_max - WALL, x_max, y_max);
-    m.fill_rect(x_min, y_min, x_min + WALL, y_max);
-    m.fill_rect(x_max - WALL, y_min, x_max, y_max);
+    let mut m = walled_room(x_min, y_min, w, h);
+    let x_max = x_min + w;
     // The corridor's north wall and the south wall with the door.
     m.fill_rect(x_min, corridor, x_max, corridor + WALL);
     m.fill_rect(x_min, -WALL, x_max, 0.0);
