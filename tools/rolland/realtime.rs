@@ -18,7 +18,7 @@ pub fn run(args: &RunArgs, p: &Prepared) -> Result<(Report, RunTrace), String> {
         let bin = bin_dir.join(&proc_.binary);
         if !bin.exists() {
             return Err(format!(
-                "{}: field `processes.{name}.binary`: no executable `{}` in {}",
+                "{}: field `processes.{name}.binary`: no executable `{}` in {} (build the process binaries: cargo build --bins)",
                 p.deployment.path.display(),
                 proc_.binary,
                 bin_dir.display()
