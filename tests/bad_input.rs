@@ -60,10 +60,7 @@ fn a_malformed_deployment_names_file_and_field() {
     let dep = sim_deployment(
         dir.path(),
         "params.toml",
-        &[(
-            "binary = \"rolland-safety\"",
-            "binary = \"rolland-safety\"\nparams = { grid_timeout = 5 }",
-        )],
+        &[("mode = \"assist\"", "mode = \"assist\"\ngrid_timeout = 5")],
     );
     let r = rolland_run(dir.path(), &dep, &scen, &[]);
     expect_refused(
