@@ -120,6 +120,19 @@ fn pose_on(curve: &CubicBezier, dir: Direction, l: f64) -> (f64, f64, f64) {
     (p[0], p[1], th)
 }
 
+/// The first sample index i (λ = i / samples) whose pose satisfies `hits`.
+fn first_pose(
+    curve: &CubicBezier,
+    dir: Direction,
+    samples: usize,
+    hits: impl Fn(f64, f64, f64) -> bool,
+) -> Option<usize> {
+    (0..=samples).find(|&i| {
+        let (x, y, th) = pose_on(curve, dir, i as f64 / samples as f64);
+        hits(x, y, th)
+    })
+}
+
 /// First of `samples + 1` parameters λ = i / samples at which the footprint touches an
 /// obstacle, as its index; `None` if the curve is free.
 pub fn first_collision(
@@ -129,8 +142,7 @@ pub fn first_collision(
     checker: &ContourChecker,
     field: &impl DistanceField,
 ) -> Option<usize> {
-    (0..=samples).find(|&i| {
-        let (x, y, th) = pose_on(curve, dir, i as f64 / samples as f64);
+    first_pose(curve, dir, samples, |x, y, th| {
         checker.collides(field, x, y, th)
     })
 }
@@ -143,8 +155,7 @@ pub fn first_collision_naive(
     checker: &ContourChecker,
     field: &impl DistanceField,
 ) -> Option<usize> {
-    (0..=samples).find(|&i| {
-        let (x, y, th) = pose_on(curve, dir, i as f64 / samples as f64);
+    first_pose(curve, dir, samples, |x, y, th| {
         checker.collides_naive(field, x, y, th)
     })
 }
