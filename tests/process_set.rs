@@ -188,11 +188,13 @@ fn killing_any_critical_process_while_driving_stops_the_chair_and_names_the_caus
     // 1 m/s along the corridor; each critical process is killed in turn, the set restarts it
     // and (simulation deployment) clears the stop once all is up again. The simulator goes
     // last: a restarted simulator restarts its world.
+    // Spaced so that the set is back up, cleared and driving again before the next kill (a
+    // restarted safety process first builds its virtual-sensor table, ~2 s).
     let kills = [
-        ("safety", 3.0),
-        ("mapping", 6.0),
-        ("control", 9.0),
-        ("sim", 12.0),
+        ("safety", 5.0),
+        ("mapping", 10.0),
+        ("control", 14.0),
+        ("sim", 17.5),
     ];
     let faults: String = kills
         .iter()
@@ -201,7 +203,7 @@ fn killing_any_critical_process_while_driving_stops_the_chair_and_names_the_caus
     let scen = write(
         dir.path(),
         "kills.toml",
-        &corridor_scenario(1.0, 14.0, &faults),
+        &corridor_scenario(1.0, 19.0, &faults),
     );
     let run = rolland_run(dir.path(), &dep, &scen, &[]);
     assert!(run.output.status.success(), "{}", run.stderr);
@@ -266,14 +268,15 @@ fn a_stalled_control_stops_the_chair_which_resumes_only_after_cont_and_clear() {
     let dir = tempfile::tempdir().unwrap();
     // No auto-clear: the attendant's clear (a scenario `clear`) is needed, also at start-up.
     let dep = sim_deployment(dir.path(), "manual.toml", &[("auto_clear_s = 1.0", "")]);
-    let faults = "[[fault]]\nt = 1.0\naction = \"clear\"\n\
-                  [[fault]]\nt = 4.0\naction = \"stop\"\nprocess = \"control\"\n\
-                  [[fault]]\nt = 5.0\naction = \"cont\"\nprocess = \"control\"\n\
-                  [[fault]]\nt = 6.5\naction = \"clear\"\n";
+    // The first clear once everything is up (the safety process builds its table first).
+    let faults = "[[fault]]\nt = 3.5\naction = \"clear\"\n\
+                  [[fault]]\nt = 6.0\naction = \"stop\"\nprocess = \"control\"\n\
+                  [[fault]]\nt = 7.0\naction = \"cont\"\nprocess = \"control\"\n\
+                  [[fault]]\nt = 8.5\naction = \"clear\"\n";
     let scen = write(
         dir.path(),
         "stall.toml",
-        &corridor_scenario(0.8, 9.5, faults),
+        &corridor_scenario(0.8, 11.5, faults),
     );
     let run = rolland_run(dir.path(), &dep, &scen, &[]);
     assert!(run.output.status.success(), "{}", run.stderr);
@@ -284,14 +287,14 @@ fn a_stalled_control_stops_the_chair_which_resumes_only_after_cont_and_clear() {
     assert_eq!(s["cause"], "control: stalled");
     let t = f(&s["t_s"]);
     eprintln!(
-        "control stall detected at {t:.3} s (SIGSTOP at 4.0 s), at rest after {} ms",
+        "control stall detected at {t:.3} s (SIGSTOP at 6.0 s), at rest after {} ms",
         s["stopped_after_ms"]
     );
-    assert!(t > 4.0 && t < 4.6, "{t}");
+    assert!(t > 6.0 && t < 6.6, "{t}");
     assert!(s["stopped_after_ms"].is_number());
-    // Latched through SIGCONT: cleared only by the clear at 6.5 s.
+    // Latched through SIGCONT: cleared only by the clear at 8.5 s.
     let cleared = f(&s["cleared_t_s"]);
-    assert!(cleared >= 6.5 && cleared < 7.0, "cleared at {cleared}");
+    assert!(cleared >= 8.5 && cleared < 9.0, "cleared at {cleared}");
     // Driving resumed after the clear: ~2.5 s at up to 0.8 m/s.
     let after = f(&r["distance_m"]) - f(&s["odometer_at_rest_m"]);
     assert!(after > 1.0, "drove {after} m after the clear");
@@ -306,8 +309,8 @@ fn a_killed_non_critical_process_is_restarted_and_the_rest_untouched() {
     let _g = serial();
     let dir = tempfile::tempdir().unwrap();
     let dep = repo().join("rt_config/sim.toml");
-    let faults = "[[fault]]\nt = 3.0\naction = \"kill\"\nprocess = \"hmi\"\n";
-    let scen = write(dir.path(), "hmi.toml", &corridor_scenario(0.5, 6.0, faults));
+    let faults = "[[fault]]\nt = 5.0\naction = \"kill\"\nprocess = \"hmi\"\n";
+    let scen = write(dir.path(), "hmi.toml", &corridor_scenario(0.5, 9.0, faults));
     let run = rolland_run(dir.path(), &dep, &scen, &[]);
     assert!(run.output.status.success(), "{}", run.stderr);
     let r = &run.report;
