@@ -111,32 +111,8 @@ impl OccupancyMap {
         if self.is_occupied_cell(c, r) {
             return 0.0;
         }
-        let step_c: i64 = if dx > 0.0 { 1 } else { -1 };
-        let step_r: i64 = if dy > 0.0 { 1 } else { -1 };
-        let t_delta_c = if dx != 0.0 {
-            (1.0 / dx).abs()
-        } else {
-            f64::INFINITY
-        };
-        let t_delta_r = if dy != 0.0 {
-            (1.0 / dy).abs()
-        } else {
-            f64::INFINITY
-        };
-        let mut t_max_c = if dx > 0.0 {
-            (c as f64 + 1.0 - gx) * t_delta_c
-        } else if dx < 0.0 {
-            (gx - c as f64) * t_delta_c
-        } else {
-            f64::INFINITY
-        };
-        let mut t_max_r = if dy > 0.0 {
-            (r as f64 + 1.0 - gy) * t_delta_r
-        } else if dy < 0.0 {
-            (gy - r as f64) * t_delta_r
-        } else {
-            f64::INFINITY
-        };
+        let (step_c, t_delta_c, mut t_max_c) = dda_axis(gx, c, dx);
+        let (step_r, t_delta_r, mut t_max_r) = dda_axis(gy, r, dy);
         let max_cells = max / res;
         loop {
             let t = if t_max_c < t_max_r {
@@ -184,6 +160,23 @@ impl OccupancyMap {
     pub fn pose_is_free(&self, footprint: &Footprint, x: f64, y: f64, theta: f64) -> bool {
         !self.footprint_collides(footprint, x, y, normalize_angle(theta))
     }
+}
+
+/// Grid-traversal set-up along one axis for a ray at grid coordinate `g` (in cell `cell`)
+/// with direction component `d`: the cell step, the ray length per cell, and the ray length
+/// to the first cell boundary (∞ when the ray runs parallel to this axis).
+fn dda_axis(g: f64, cell: i64, d: f64) -> (i64, f64, f64) {
+    let step = if d > 0.0 { 1 } else { -1 };
+    if d == 0.0 {
+        return (step, f64::INFINITY, f64::INFINITY);
+    }
+    let t_delta = (1.0 / d).abs();
+    let to_boundary = if d > 0.0 {
+        cell as f64 + 1.0 - g
+    } else {
+        g - cell as f64
+    };
+    (step, t_delta, to_boundary * t_delta)
 }
 
 /// The chair outline, sampled densely enough (≤ half a world cell) for collision checks.
