@@ -1,67 +1,78 @@
-//! The CBCPP's collision search in the narrow-door scene of thesis Fig. 4.1 / Table 4.1, run 1
-//! (`cargo bench --bench planning`): every curve of the default search space (l1, l2 ≤ 5 m,
-//! δ = 75 mm, 66 × 66 curves, 100 points each) tested with the footprint on the distance grid,
-//! with the shortcuts (enclosing circle, clearance skip) and, as the reference, without them.
+//! One CBCPP planning cycle in the narrow-door scene of thesis Fig. 4.1 / Table 4.1, run 1
+//! (`cargo bench --bench planning`): the planner (cost-ordered search, free-margin skipping
+//! along each curve) with the default search space (l1, l2 ≤ 5 m, δ = 75 mm, forwards and
+//! backwards) and a 4× denser one (δ = 37.5 mm), beside the thesis's own method (every curve
+//! tested at all 100 points with the enclosing-circle prefilter and the contour skip rule,
+//! every free curve costed).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rolland_chair::ChairConfig;
-use rolland_planning::{
-    candidate_curves, first_collision, first_collision_naive, ContourChecker, Direction,
-    DistanceField, SearchSpace,
-};
+use rolland_planning::{MillimetreGrid, Planner, PlannerConfig, SearchSpace};
 use rolland_world::{builtin_world, OccupancyMap};
 
-struct World(OccupancyMap);
-
-impl DistanceField for World {
-    fn resolution(&self) -> f64 {
-        self.0.resolution
-    }
-    fn distance(&self, x: f64, y: f64) -> f64 {
-        // The world is walled all round, so its distances never exceed the way out.
-        self.0.distance_at(x, y)
-    }
+/// The world's exact distances as the mapping would publish them (mm per cell).
+fn distance_grid(m: &OccupancyMap) -> Vec<u16> {
+    (0..m.height)
+        .flat_map(|r| (0..m.width).map(move |c| (r, c)))
+        .map(|(r, c)| {
+            let x = m.origin_x + (c as f64 + 0.5) * m.resolution;
+            let y = m.origin_y + (r as f64 + 0.5) * m.resolution;
+            (m.distance_at(x, y) * 1000.0).round().min(65535.0) as u16
+        })
+        .collect()
 }
 
 fn bench(c: &mut Criterion) {
     let chair = ChairConfig::rolland3();
-    let world = World(builtin_world("narrow_door").unwrap());
-    let checker = ContourChecker::new(&chair.geometry.footprint, 0.025);
-    let space = SearchSpace::default();
+    let map = builtin_world("narrow_door").unwrap();
+    let cells = distance_grid(&map);
+    let world = MillimetreGrid::new(
+        &cells,
+        map.width,
+        map.height,
+        [map.origin_x, map.origin_y],
+        map.resolution,
+    )
+    .unwrap();
     let start = [0.0, 0.75, 0.0];
     let goal = [2.5, -1.0, -std::f64::consts::FRAC_PI_2];
-    let curves: Vec<_> = candidate_curves(start, goal, Direction::Forward, &space)
-        .map(|(_, _, c)| c)
-        .collect();
-    let free = curves
-        .iter()
-        .filter(|c| first_collision(c, Direction::Forward, 100, &checker, &world).is_none())
-        .count();
-    println!("{} curves, {} free of collision", curves.len(), free);
+    let planner = |delta: f64| {
+        let config = PlannerConfig {
+            space: SearchSpace {
+                delta,
+                ..SearchSpace::default()
+            },
+            ..PlannerConfig::default()
+        };
+        Planner::new(config, &chair.geometry.footprint, 0.025)
+    };
+    let mut default = planner(0.075);
+    let mut dense = planner(0.0375);
+    for (name, p) in [("default", &mut default), ("dense", &mut dense)] {
+        let (plan, fast) = p.plan(&world, start, goal);
+        let (reference, slow) = p.plan_exhaustive(&world, start, goal);
+        println!(
+            "{name}: {} curves; planner tested {}, thesis method {} ({} free); time of travel {:.3} s vs {:.3} s",
+            fast.curves,
+            fast.collision_tests,
+            slow.collision_tests,
+            slow.free,
+            plan.map_or(f64::NAN, |p| p.cost),
+            reference.map_or(f64::NAN, |p| p.cost),
+        );
+    }
     let mut g = c.benchmark_group("cbcpp door scene");
-    g.sample_size(10);
-    g.bench_function("collision search, all curves, with shortcuts", |b| {
-        b.iter(|| {
-            curves
-                .iter()
-                .filter(|c| first_collision(c, Direction::Forward, 100, &checker, &world).is_none())
-                .count()
-        })
+    g.sample_size(20);
+    g.bench_function("planning cycle, default search (δ 75 mm)", |b| {
+        b.iter(|| default.plan(&world, start, goal).0.is_some())
     });
-    g.bench_function(
-        "collision search, all curves, every contour point (reference)",
-        |b| {
-            b.iter(|| {
-                curves
-                    .iter()
-                    .filter(|c| {
-                        first_collision_naive(c, Direction::Forward, 100, &checker, &world)
-                            .is_none()
-                    })
-                    .count()
-            })
-        },
-    );
+    g.bench_function("planning cycle, dense search (δ 37.5 mm)", |b| {
+        b.iter(|| dense.plan(&world, start, goal).0.is_some())
+    });
+    g.sample_size(10);
+    g.bench_function("thesis method, default search (reference)", |b| {
+        b.iter(|| default.plan_exhaustive(&world, start, goal).0.is_some())
+    });
     g.finish();
 }
 

@@ -57,11 +57,29 @@ impl CubicBezier {
     pub fn curvature(&self, l: f64) -> f64 {
         let t = self.tangent(l);
         let s = self.second(l);
-        let n = (t[0] * t[0] + t[1] * t[1]).powf(1.5);
+        let m2 = t[0] * t[0] + t[1] * t[1];
+        let n = m2 * m2.sqrt();
         if n < 1e-12 {
             return f64::INFINITY;
         }
         (t[0] * s[1] - t[1] * s[0]) / n
+    }
+
+    /// Whether the direction of travel turns back (a cusp: the tangent vanishes or reverses)
+    /// between two of `n + 1` samples. A chair cannot follow that facing along the tangent.
+    pub fn has_cusp(&self, n: usize) -> bool {
+        let mut prev = self.tangent(0.0);
+        if prev == [0.0, 0.0] {
+            return true;
+        }
+        for i in 1..=n {
+            let t = self.tangent(i as f64 / n as f64);
+            if t[0] * prev[0] + t[1] * prev[1] <= 0.0 {
+                return true;
+            }
+            prev = t;
+        }
+        false
     }
 
     /// Length by sampling `n` segments, m.
@@ -111,6 +129,10 @@ mod tests {
         // The cusp: coinciding inner control points on a line back and forth.
         let cusp = CubicBezier::new([0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [0.0, 0.0]);
         assert!(cusp.curvature(0.5).is_infinite() || cusp.curvature(0.5).abs() > 1e6);
+        assert!(cusp.has_cusp(100) && !c.has_cusp(100));
+        // Forwards on a line, then back along it past the start.
+        let back = CubicBezier::new([2.0, 0.0], [2.15, 0.0], [0.35, 0.0], [0.5, 0.0]);
+        assert!(back.has_cusp(100));
     }
 
     #[test]

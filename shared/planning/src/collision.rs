@@ -17,6 +17,8 @@ pub trait DistanceField {
     fn distance(&self, x: f64, y: f64) -> f64;
 }
 
+const COVER_CIRCLES: usize = 6;
+
 /// The footprint outline, sampled in order, and its enclosing circle.
 #[derive(Debug, Clone)]
 pub struct ContourChecker {
@@ -27,6 +29,68 @@ pub struct ContourChecker {
     perimeter: f64,
     centre: [f64; 2],
     radius: f64,
+    /// A circle inside the footprint: an obstacle in it is a collision without further test.
+    inner_centre: [f64; 2],
+    inner_radius: f64,
+    /// Largest distance of a contour point from the reference point (bounds how far any
+    /// contour point moves when the chair turns).
+    reach: f64,
+    /// Circles along the footprint's length that together cover it: centre, radius.
+    cover: Vec<([f64; 2], f64)>,
+}
+
+/// Circles covering the footprint: it is cut into `n` slabs across its length, each covered by
+/// the smallest circle about the slab's centre line point that holds the slab's part.
+fn circle_cover(footprint: &[[f64; 2]], n: usize) -> Vec<([f64; 2], f64)> {
+    let x0 = footprint.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
+    let x1 = footprint
+        .iter()
+        .map(|p| p[0])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let y0 = footprint.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
+    let y1 = footprint
+        .iter()
+        .map(|p| p[1])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let w = (x1 - x0) / n as f64;
+    (0..n)
+        .map(|k| {
+            let (a, b) = (x0 + k as f64 * w, x0 + (k + 1) as f64 * w);
+            let part = clip_slab(footprint, a, b);
+            let centre = [(a + b) / 2.0, (y0 + y1) / 2.0];
+            let r = part
+                .iter()
+                .map(|p| ((p[0] - centre[0]).powi(2) + (p[1] - centre[1]).powi(2)).sqrt())
+                .fold(0.0, f64::max);
+            (centre, r)
+        })
+        .collect()
+}
+
+/// The part of a polygon with a ≤ x ≤ b (Sutherland–Hodgman against the two lines).
+fn clip_slab(poly: &[[f64; 2]], a: f64, b: f64) -> Vec<[f64; 2]> {
+    let clip = |poly: &[[f64; 2]], inside: &dyn Fn([f64; 2]) -> bool, x: f64| {
+        let mut out = Vec::new();
+        for i in 0..poly.len() {
+            let (p, q) = (poly[i], poly[(i + 1) % poly.len()]);
+            let cross = || {
+                let t = (x - p[0]) / (q[0] - p[0]);
+                [x, p[1] + t * (q[1] - p[1])]
+            };
+            match (inside(p), inside(q)) {
+                (true, true) => out.push(q),
+                (true, false) => out.push(cross()),
+                (false, true) => {
+                    out.push(cross());
+                    out.push(q)
+                }
+                (false, false) => {}
+            }
+        }
+        out
+    };
+    let left = clip(poly, &|p: [f64; 2]| p[0] >= a, a);
+    clip(&left, &|p: [f64; 2]| p[0] <= b, b)
 }
 
 impl ContourChecker {
@@ -59,13 +123,146 @@ impl ContourChecker {
             .iter()
             .map(|[x, y]| ((x - centre[0]).powi(2) + (y - centre[1]).powi(2)).sqrt())
             .fold(0.0, f64::max);
+        // The inscribed circle about the box centre: its distance to the nearest edge (the
+        // footprint is convex about that centre for every chair outline we know; if the centre
+        // were outside, the radius is 0 and the test never fires).
+        let inner_radius = if point_in_polygon(footprint, centre) {
+            (0..footprint.len())
+                .map(|i| {
+                    segment_distance(centre, footprint[i], footprint[(i + 1) % footprint.len()])
+                })
+                .fold(f64::INFINITY, f64::min)
+        } else {
+            0.0
+        };
+        let reach = contour
+            .iter()
+            .map(|[x, y]| (x * x + y * y).sqrt())
+            .fold(0.0, f64::max);
         Self {
             contour,
             arc,
             perimeter: s,
             centre,
             radius,
+            inner_centre: centre,
+            inner_radius,
+            reach,
+            cover: circle_cover(footprint, COVER_CIRCLES),
         }
+    }
+
+    /// The clearance of the circle cover at a pose, m: a lower bound of the footprint's own
+    /// (by at most the circles' overhang, a few cm on this chair), from a handful of lookups.
+    pub fn cover_clearance(
+        &self,
+        field: &impl DistanceField,
+        x: f64,
+        y: f64,
+        c: f64,
+        s: f64,
+    ) -> f64 {
+        self.cover
+            .iter()
+            .map(|&(p, r)| field.distance(x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]) - r)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Largest distance of a contour point from the reference point, m.
+    pub fn reach(&self) -> f64 {
+        self.reach
+    }
+
+    /// Radius of the circle enclosing the footprint, m.
+    pub fn enclosing_radius(&self) -> f64 {
+        self.radius
+    }
+
+    /// `None` if the footprint at the pose with heading (cos θ, sin θ) = `(c, s)` touches an
+    /// occupied cell; otherwise a distance every contour point may move and still be free, m.
+    /// Inscribed circle first (a sure hit), then the enclosing circle (a sure miss), then
+    /// the contour with the skip rule.
+    pub fn free_margin(
+        &self,
+        field: &impl DistanceField,
+        x: f64,
+        y: f64,
+        c: f64,
+        s: f64,
+    ) -> Option<f64> {
+        let slack = field.resolution() * std::f64::consts::SQRT_2 + 1e-9;
+        let world = |p: [f64; 2]| (x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]);
+        let (cx, cy) = world(self.centre);
+        let dc = field.distance(cx, cy);
+        if dc > self.radius + slack {
+            return Some(dc - self.radius - slack);
+        }
+        if dc + slack < self.inner_radius {
+            return None; // an occupied cell inside the footprint
+        }
+        let cover = self.cover_clearance(field, x, y, c, s) - slack;
+        if cover > 0.0 {
+            return Some(cover);
+        }
+        let n = self.contour.len();
+        let mut margin = f64::INFINITY;
+        let mut k = 0;
+        while k < n {
+            let (px, py) = world(self.contour[k]);
+            let d = field.distance(px, py);
+            if d <= 0.0 {
+                return None;
+            }
+            let reach = d - slack;
+            let mut j = k + 1;
+            // Cover the following points while they keep at least half of this point's
+            // clearance: the margin stays useful for skipping along the curve.
+            while j < n && self.arc_between(k, j) < reach / 2.0 {
+                j += 1;
+            }
+            margin = margin.min(reach - self.arc_between(k, j - 1));
+            k = j.max(k + 1);
+        }
+        Some(margin.max(0.0))
+    }
+
+    /// The distance from the footprint's contour points to the nearest occupied cell, up to
+    /// `cap`, m: `min(cap, the minimum over the contour points)`, exactly; points (and, by the
+    /// enclosing circle, whole poses) that cannot lower it are skipped.
+    pub fn clearance(
+        &self,
+        field: &impl DistanceField,
+        x: f64,
+        y: f64,
+        c: f64,
+        s: f64,
+        cap: f64,
+    ) -> f64 {
+        let slack = field.resolution() * std::f64::consts::SQRT_2 + 1e-9;
+        let world = |p: [f64; 2]| (x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]);
+        let (cx, cy) = world(self.centre);
+        if field.distance(cx, cy) - self.radius - slack >= cap {
+            return cap;
+        }
+        let n = self.contour.len();
+        let mut best = cap;
+        let mut k = 0;
+        while k < n {
+            let (px, py) = world(self.contour[k]);
+            let d = field.distance(px, py);
+            best = best.min(d);
+            if best <= 0.0 {
+                return 0.0;
+            }
+            // Points j with d_k − |p_j − p_k| − slack ≥ best cannot be nearer than best (the
+            // slack covers the cell-centre quantisation of the distances).
+            let mut j = k + 1;
+            while j < n && d - slack - self.arc_between(k, j) >= best {
+                j += 1;
+            }
+            k = j.max(k + 1);
+        }
+        best
     }
 
     /// Whether the footprint at pose (x, y, θ) touches an occupied cell.
@@ -74,8 +271,12 @@ impl ContourChecker {
         let (s, c) = theta.sin_cos();
         let world = |p: [f64; 2]| (x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]);
         let (cx, cy) = world(self.centre);
-        if field.distance(cx, cy) > self.radius + slack {
+        let dc = field.distance(cx, cy);
+        if dc > self.radius + slack {
             return false; // nothing within the enclosing circle
+        }
+        if dc + slack < self.inner_radius {
+            return true;
         }
         let n = self.contour.len();
         let mut k = 0;
@@ -101,13 +302,96 @@ impl ContourChecker {
         a.min(self.perimeter - a)
     }
 
-    /// The reference: every contour point's cell tested.
+    /// The reference: every contour point's cell tested (and the inscribed circle, which
+    /// belongs to what a collision is: an obstacle inside the footprint).
     pub fn collides_naive(&self, field: &impl DistanceField, x: f64, y: f64, theta: f64) -> bool {
         let (s, c) = theta.sin_cos();
-        self.contour
-            .iter()
-            .any(|p| field.distance(x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]) <= 0.0)
+        let world = |p: [f64; 2]| (x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]);
+        let slack = field.resolution() * std::f64::consts::SQRT_2 + 1e-9;
+        let (cx, cy) = world(self.inner_centre);
+        field.distance(cx, cy) + slack < self.inner_radius
+            || self.contour.iter().any(|&p| {
+                let (px, py) = world(p);
+                field.distance(px, py) <= 0.0
+            })
     }
+}
+
+fn point_in_polygon(poly: &[[f64; 2]], p: [f64; 2]) -> bool {
+    let mut inside = false;
+    for i in 0..poly.len() {
+        let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+        if (a[1] > p[1]) != (b[1] > p[1])
+            && p[0] < a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
+        {
+            inside = !inside;
+        }
+    }
+    inside
+}
+
+fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    ((a[0] + t * dx - p[0]).powi(2) + (a[1] + t * dy - p[1]).powi(2)).sqrt()
+}
+
+/// The heading (cos θ, sin θ) of the chair at λ: along the tangent forwards, against it
+/// backwards; `None` where the tangent vanishes.
+pub(crate) fn heading_on(curve: &CubicBezier, dir: Direction, l: f64) -> Option<(f64, f64)> {
+    let t = curve.tangent(l);
+    let n = (t[0] * t[0] + t[1] * t[1]).sqrt();
+    if n < 1e-12 {
+        return None;
+    }
+    let sign = match dir {
+        Direction::Forward => 1.0,
+        Direction::Backward => -1.0,
+    };
+    Some((sign * t[0] / n, sign * t[1] / n))
+}
+
+/// Whether the footprint placed tangentially at λ = i / samples, i = 0..=samples, is free
+/// everywhere — the same answer as `first_collision(..).is_none()`, found faster: a pose is
+/// only tested once the contour may have moved by more than the last tested pose's free
+/// margin (the motion of any contour point between samples is bounded by the reference
+/// point's displacement plus `reach` times the heading change).
+pub fn curve_is_free(
+    curve: &CubicBezier,
+    dir: Direction,
+    samples: usize,
+    checker: &ContourChecker,
+    field: &impl DistanceField,
+) -> bool {
+    let mut budget = -1.0; // test the first pose
+    let mut prev: Option<([f64; 2], (f64, f64))> = None;
+    for i in 0..=samples {
+        let l = i as f64 / samples as f64;
+        let p = curve.point(l);
+        let Some(h) = heading_on(curve, dir, l).or(prev.map(|q| q.1)) else {
+            return false; // a degenerate curve is not a path
+        };
+        if let Some((q, g)) = prev {
+            let du = ((h.0 - g.0).powi(2) + (h.1 - g.1).powi(2)).sqrt();
+            // Angle between unit vectors ≤ π/2 · chord.
+            let moved = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt()
+                + checker.reach * du * std::f64::consts::FRAC_PI_2;
+            budget -= moved;
+        }
+        prev = Some((p, h));
+        if budget <= 0.0 {
+            match checker.free_margin(field, p[0], p[1], h.0, h.1) {
+                None => return false,
+                Some(m) => budget = m,
+            }
+        }
+    }
+    true
 }
 
 fn pose_on(curve: &CubicBezier, dir: Direction, l: f64) -> (f64, f64, f64) {
@@ -227,6 +511,41 @@ mod tests {
     }
 
     #[test]
+    fn the_circle_cover_holds_the_footprint_and_overhangs_it_by_little() {
+        let checker = ContourChecker::new(&footprint(), 0.0125);
+        for p in &checker.contour {
+            assert!(checker
+                .cover
+                .iter()
+                .any(|(c, r)| ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2)).sqrt() <= r + 1e-9));
+        }
+        let widest = checker.cover.iter().map(|c| c.1).fold(0.0, f64::max);
+        assert!(widest < 0.36, "{:?}", checker.cover);
+    }
+
+    #[test]
+    fn the_pruned_clearance_is_the_minimum_over_all_contour_points() {
+        let checker = ContourChecker::new(&footprint(), 0.0125);
+        let g = random_grid(7, 0.003);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for _ in 0..500 {
+            let (x, y, th) = (
+                rng.gen_range(1.0..6.5),
+                rng.gen_range(1.0..6.5),
+                rng.gen_range(-3.2..3.2f64),
+            );
+            let (s, c) = th.sin_cos();
+            let brute = checker
+                .contour
+                .iter()
+                .map(|p| g.distance(x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]))
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(checker.clearance(&g, x, y, c, s, f64::INFINITY), brute);
+            assert_eq!(checker.clearance(&g, x, y, c, s, 0.1), brute.min(0.1));
+        }
+    }
+
+    #[test]
     fn the_fast_collision_parameter_equals_the_exhaustive_one_on_random_grids() {
         let checker = ContourChecker::new(&footprint(), 0.0125);
         let space = SearchSpace {
@@ -246,6 +565,11 @@ mod tests {
                     let fast = first_collision(&c, dir, 100, &checker, &g);
                     let naive = first_collision_naive(&c, dir, 100, &checker, &g);
                     assert_eq!(fast, naive, "seed {seed} {dir:?} l1 {l1} l2 {l2}");
+                    assert_eq!(
+                        curve_is_free(&c, dir, 100, &checker, &g),
+                        naive.is_none(),
+                        "along-curve skipping: seed {seed} {dir:?} l1 {l1} l2 {l2}"
+                    );
                     if fast.is_some() {
                         hit += 1
                     } else {

@@ -2,15 +2,21 @@
 //! are cubic Bezier curves from the chair's pose to the goal pose (eq. 4.1), with the free
 //! control points on the start and goal heading lines (eq. 4.2); the first parameter λ at which
 //! the footprint, placed tangentially on a curve, meets an obstacle is found on the distance
-//! grid (§4.2.3); the chosen curve gets its speed profile (eq. 4.3). Work in progress towards
-//! issue 4: the extended search space, cost-ordered search and the planning process are to come.
+//! grid (§4.2.3); the chosen curve gets its speed profile (eq. 4.3). [`Planner`] runs one
+//! planning cycle: basic and extended search space (A.5 eq. 7), cost-ordered search.
 
 mod bezier;
 mod collision;
+mod field;
+mod planner;
 mod profile;
 mod search;
 
 pub use bezier::CubicBezier;
-pub use collision::{first_collision, first_collision_naive, ContourChecker, DistanceField};
-pub use profile::{speed_profile, ProfileLimits, TrajectorySample};
+pub use collision::{
+    curve_is_free, first_collision, first_collision_naive, ContourChecker, DistanceField,
+};
+pub use field::MillimetreGrid;
+pub use planner::{ExtendedSpace, Plan, PlanStats, Planner, PlannerConfig};
+pub use profile::{speed_profile, travel_time, ProfileLimits, TrajectorySample};
 pub use search::{candidate_curves, Direction, SearchSpace};

@@ -36,47 +36,17 @@ pub fn speed_profile(
     clearance: &[f64],
     l: &ProfileLimits,
 ) -> Vec<TrajectorySample> {
-    let n = clearance.len().saturating_sub(1).max(1);
-    let pts: Vec<[f64; 2]> = (0..=n).map(|i| curve.point(i as f64 / n as f64)).collect();
-    let kappa: Vec<f64> = (0..=n)
-        .map(|i| curve.curvature(i as f64 / n as f64))
-        .collect();
-    let ds: Vec<f64> = (0..n)
-        .map(|i| ((pts[i + 1][0] - pts[i][0]).powi(2) + (pts[i + 1][1] - pts[i][1]).powi(2)).sqrt())
-        .collect();
-    // Upper bound: speed limit, clearance, and ω = v·κ within ω_max.
-    let mut v: Vec<f64> = (0..=n)
-        .map(|i| {
-            let c = clearance.get(i).copied().unwrap_or(0.0).max(0.0);
-            let by_turn = if kappa[i].abs() > 1e-9 {
-                l.omega_max / kappa[i].abs()
-            } else {
-                f64::INFINITY
-            };
-            l.v_max.min(l.clearance_gain * c).min(by_turn)
-        })
-        .collect();
-    v[0] = 0.0;
-    v[n] = 0.0;
-    // Forward: accelerate within accel_max and (through κ) alpha_max; backward: decelerate.
-    for i in 0..n {
-        let a = rot_limited(l.accel_max, l.alpha_max, kappa[i]);
-        v[i + 1] = v[i + 1].min((v[i] * v[i] + 2.0 * a * ds[i]).sqrt());
-    }
-    for i in (0..n).rev() {
-        let a = rot_limited(l.decel_max, l.alpha_max, kappa[i + 1]);
-        v[i] = v[i].min((v[i + 1] * v[i + 1] + 2.0 * a * ds[i]).sqrt());
-    }
+    let p = Speeds::of(curve, clearance, l);
     let sign = match dir {
         Direction::Forward => 1.0,
         Direction::Backward => -1.0,
     };
+    let n = p.v.len() - 1;
     let mut t = 0.0;
     (0..=n)
         .map(|i| {
             if i > 0 {
-                let avg = (v[i] + v[i - 1]) / 2.0;
-                t += if avg > 1e-9 { ds[i - 1] / avg } else { 0.0 };
+                t += p.segment_time(i - 1);
             }
             let h = curve.heading(i as f64 / n as f64);
             let theta = if sign > 0.0 {
@@ -85,17 +55,205 @@ pub fn speed_profile(
                 h + std::f64::consts::PI
             };
             // Heading changes at κ per metre of travel in either direction.
-            let omega = v[i] * kappa[i].clamp(-1e6, 1e6);
+            let omega = p.v[i] * p.kappa[i].clamp(-1e6, 1e6);
             TrajectorySample {
-                x: pts[i][0],
-                y: pts[i][1],
+                x: p.pts[i][0],
+                y: p.pts[i][1],
                 theta: normalize_angle(theta),
-                v: sign * v[i],
+                v: sign * p.v[i],
                 omega,
                 t,
             }
         })
         .collect()
+}
+
+/// The time of travel of [`speed_profile`]'s trajectory (the planner's cost), s.
+pub fn travel_time(curve: &CubicBezier, clearance: &[f64], l: &ProfileLimits) -> f64 {
+    Speeds::default().travel_time(curve, clearance, l)
+}
+
+/// The speed along the curve at each sample, with what it was derived from; kept between
+/// calls so that costing a curve allocates nothing.
+#[derive(Debug, Default)]
+pub(crate) struct Speeds {
+    pts: Vec<[f64; 2]>,
+    kappa: Vec<f64>,
+    ds: Vec<f64>,
+    v: Vec<f64>,
+    used_clearance: Vec<f64>,
+}
+
+impl Speeds {
+    /// The clearance per sample that the last [`Speeds::travel_time_bounded`] used.
+    pub(crate) fn used_clearance(&self) -> &[f64] {
+        &self.used_clearance
+    }
+
+    fn of(curve: &CubicBezier, clearance: &[f64], l: &ProfileLimits) -> Self {
+        let mut s = Self::default();
+        s.compute(curve, clearance, l);
+        s
+    }
+
+    pub(crate) fn travel_time(
+        &mut self,
+        curve: &CubicBezier,
+        clearance: &[f64],
+        l: &ProfileLimits,
+    ) -> f64 {
+        self.compute(curve, clearance, l);
+        (0..self.ds.len()).map(|i| self.segment_time(i)).sum()
+    }
+
+    /// [`Speeds::travel_time`] with the clearance looked up as it goes — `clearance(λ, point)`
+    /// at every `stride`-th sample, the samples between taking the smaller of their two
+    /// neighbours' — or ∞ for a curve with a cusp, or as soon as it cannot beat `give_up`.
+    ///
+    /// The curve is walked from its end, where every curve of a search shares the slow
+    /// approach to the goal, with the braking pass alone: its speeds are never below the
+    /// final profile's, so the time so far is a lower bound of the time of that tail.
+    pub(crate) fn travel_time_bounded(
+        &mut self,
+        curve: &CubicBezier,
+        n: usize,
+        stride: usize,
+        mut clearance: impl FnMut(f64, [f64; 2]) -> f64,
+        l: &ProfileLimits,
+        give_up: f64,
+    ) -> f64 {
+        let stride = stride.max(1);
+        for b in [
+            &mut self.kappa,
+            &mut self.ds,
+            &mut self.v,
+            &mut self.used_clearance,
+        ] {
+            b.clear();
+            b.resize(n + 1, 0.0);
+        }
+        self.pts.clear();
+        self.pts.resize(n + 1, [0.0; 2]);
+        let cap = |k: f64, c: f64| {
+            let by_turn = if k.abs() > 1e-9 {
+                l.omega_max / k.abs()
+            } else {
+                f64::INFINITY
+            };
+            l.v_max.min(l.clearance_gain * c).min(by_turn)
+        };
+        let (pts, kappa, ds, v, used) = (
+            &mut self.pts,
+            &mut self.kappa,
+            &mut self.ds,
+            &mut self.v,
+            &mut self.used_clearance,
+        );
+        // The end of the curve.
+        let t = curve.tangent(1.0);
+        if t == [0.0, 0.0] {
+            return f64::INFINITY;
+        }
+        let mut tangent_after = t;
+        pts[n] = curve.point(1.0);
+        kappa[n] = curve.curvature(1.0);
+        let mut c_hi = clearance(1.0, pts[n]).max(0.0);
+        used[n] = c_hi;
+        v[n] = 0.0;
+        let mut tail = 0.0;
+        let mut hi = n;
+        while hi > 0 {
+            // The chunk [lo, hi): lo is the stride point below hi, where the clearance is
+            // looked up; the samples between take the smaller of lo's and hi's.
+            let lo = ((hi - 1) / stride) * stride;
+            for j in (lo..hi).rev() {
+                let lam = j as f64 / n as f64;
+                let t = curve.tangent(lam);
+                if t[0] * tangent_after[0] + t[1] * tangent_after[1] <= 0.0 {
+                    return f64::INFINITY; // a cusp: the tangent vanishes or turns back
+                }
+                tangent_after = t;
+                let p = curve.point(lam);
+                ds[j] = ((pts[j + 1][0] - p[0]).powi(2) + (pts[j + 1][1] - p[1]).powi(2)).sqrt();
+                pts[j] = p;
+                kappa[j] = curve.curvature(lam);
+            }
+            let c_lo = clearance(lo as f64 / n as f64, pts[lo]).max(0.0);
+            let between = c_lo.min(c_hi);
+            for j in (lo..hi).rev() {
+                let c = if j == lo { c_lo } else { between };
+                used[j] = c;
+                let a = rot_limited(l.decel_max, l.alpha_max, kappa[j + 1]);
+                v[j] = cap(kappa[j], c).min((v[j + 1] * v[j + 1] + 2.0 * a * ds[j]).sqrt());
+                tail += segment_time(ds[j], v[j], v[j + 1]);
+            }
+            if tail >= give_up {
+                return f64::INFINITY;
+            }
+            c_hi = c_lo;
+            hi = lo;
+        }
+        v[0] = 0.0;
+        for j in 0..n {
+            let a = rot_limited(l.accel_max, l.alpha_max, kappa[j]);
+            v[j + 1] = v[j + 1].min((v[j] * v[j] + 2.0 * a * ds[j]).sqrt());
+        }
+        (0..n).map(|j| self.segment_time(j)).sum()
+    }
+
+    fn compute(&mut self, curve: &CubicBezier, clearance: &[f64], l: &ProfileLimits) {
+        let n = clearance.len().saturating_sub(1).max(1);
+        let (pts, kappa, ds, v) = (&mut self.pts, &mut self.kappa, &mut self.ds, &mut self.v);
+        pts.clear();
+        kappa.clear();
+        ds.clear();
+        v.clear();
+        for i in 0..=n {
+            let lam = i as f64 / n as f64;
+            let p = curve.point(lam);
+            if let Some(q) = pts.last() {
+                ds.push(((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt());
+            }
+            pts.push(p);
+            let k = curve.curvature(lam);
+            kappa.push(k);
+            // Upper bound: speed limit, clearance, and ω = v·κ within ω_max.
+            let c = clearance.get(i).copied().unwrap_or(0.0).max(0.0);
+            let by_turn = if k.abs() > 1e-9 {
+                l.omega_max / k.abs()
+            } else {
+                f64::INFINITY
+            };
+            v.push(l.v_max.min(l.clearance_gain * c).min(by_turn));
+        }
+        v[0] = 0.0;
+        v[n] = 0.0;
+        // Forward: accelerate within accel_max and (through κ) alpha_max; backward: decelerate.
+        for i in 0..n {
+            let a = rot_limited(l.accel_max, l.alpha_max, kappa[i]);
+            v[i + 1] = v[i + 1].min((v[i] * v[i] + 2.0 * a * ds[i]).sqrt());
+        }
+        for i in (0..n).rev() {
+            let a = rot_limited(l.decel_max, l.alpha_max, kappa[i + 1]);
+            v[i] = v[i].min((v[i + 1] * v[i + 1] + 2.0 * a * ds[i]).sqrt());
+        }
+    }
+
+    /// Time over segment i; a segment the profile cannot move on (no clearance) takes forever.
+    fn segment_time(&self, i: usize) -> f64 {
+        segment_time(self.ds[i], self.v[i], self.v[i + 1])
+    }
+}
+
+fn segment_time(ds: f64, v0: f64, v1: f64) -> f64 {
+    let avg = (v0 + v1) / 2.0;
+    if avg > 1e-9 {
+        ds / avg
+    } else if ds > 1e-9 {
+        f64::INFINITY
+    } else {
+        0.0
+    }
 }
 
 /// The translational acceleration that keeps ω̇ = κ·v̇ within α_max.
