@@ -3,8 +3,10 @@
 //! ```text
 //! rolland run [DEPLOYMENT] [--scenario FILE] [--report FILE] [--duration S] [--lockstep]
 //! rolland clear [--run-id ID]
+//! rolland experiment door [--planner cbcpp|dwa|nd|all] [--report FILE] [--realtime]
 //! ```
 
+mod experiment;
 mod realtime;
 
 use clap::{Parser, Subcommand};
@@ -14,6 +16,7 @@ use rolland_runtime::Deployment;
 use rolland_steps::control::ControlParams;
 use rolland_steps::mapping::MappingParams;
 use rolland_steps::params::parse_params;
+use rolland_steps::planning::PlanningParams;
 use rolland_steps::safety::SafetyParams;
 use rolland_steps::scenario::Scenario;
 use rolland_world::{Footprint, OccupancyMap};
@@ -35,11 +38,20 @@ enum Command {
     /// Start the supervisor with a deployment and a scenario; write the report and an SVG.
     Run(RunArgs),
     /// Clear a latched safe stop (refused while a critical process is not up).
+    /// Reproducible experiments from the thesis.
+    #[command(subcommand)]
+    Experiment(Experiment),
     Clear {
         /// The run to clear (printed by `rolland run`; default: the deployment name `sim`).
         #[arg(long, default_value = "sim")]
         run_id: String,
     },
+}
+
+#[derive(Subcommand)]
+enum Experiment {
+    /// Thesis Table 4.1: entering a narrow door from a corridor, four configurations.
+    Door(experiment::DoorArgs),
 }
 
 #[derive(clap::Args, Clone)]
@@ -72,6 +84,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => run(&args),
         Command::Clear { run_id } => realtime::clear(&run_id),
+        Command::Experiment(Experiment::Door(args)) => experiment::door(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -92,7 +105,7 @@ pub struct Prepared {
     pub safety_mode: String,
 }
 
-fn prepare(args: &RunArgs) -> Result<Prepared, String> {
+pub fn prepare(args: &RunArgs) -> Result<Prepared, String> {
     let deployment = Deployment::load(&args.deployment).map_err(|e| e.to_string())?;
     let chair =
         rolland_chair::load_chair_file(&deployment.chair_path).map_err(|e| e.to_string())?;
@@ -118,6 +131,9 @@ fn prepare(args: &RunArgs) -> Result<Prepared, String> {
             "rolland-mapping" => {
                 parse_params::<MappingParams>(&p.params, name).and_then(|m| m.validate(name))
             }
+            "rolland-planning" => parse_params::<PlanningParams>(&p.params, name)
+                .and_then(|m| m.config(&chair, name))
+                .map(|_| ()),
             _ => Ok(()),
         };
         checked.map_err(|e| format!("{}: {e}", deployment.path.display()))?;
@@ -185,7 +201,7 @@ fn run(args: &RunArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn write_file(path: &Path, text: &str) -> Result<(), String> {
+pub fn write_file(path: &Path, text: &str) -> Result<(), String> {
     if let Some(dir) = path.parent() {
         if !dir.as_os_str().is_empty() {
             std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;

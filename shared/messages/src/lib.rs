@@ -293,16 +293,32 @@ pub struct TrajectoryPoint {
     pub omega: f64,
 }
 
-/// A timed path (`nav/trajectory`): poses with speeds.
+/// A timed path (`nav/trajectory`): poses with speeds, in the odometry frame. Published every
+/// planning cycle; only `status == TRAJ_FOLLOW` carries points to drive (`count` > 0).
 #[derive(Debug, ZeroCopySend)]
 #[repr(C)]
 #[type_name("rolland.v1.Trajectory")]
 pub struct Trajectory {
     pub header: Header,
     pub goal_id: u32,
+    /// `TRAJ_*`.
+    pub status: u32,
     pub count: u32,
+    /// Planned time of travel, s.
+    pub duration_s: f32,
     pub points: [TrajectoryPoint; MAX_TRAJECTORY_POINTS],
 }
+
+/// No goal (none given, or cancelled): nothing to drive.
+pub const TRAJ_IDLE: u32 = 0;
+/// Drive along `points`.
+pub const TRAJ_FOLLOW: u32 = 1;
+/// The goal is reached within the tolerances: stand still.
+pub const TRAJ_REACHED: u32 = 2;
+/// No free curve to the goal: stand still.
+pub const TRAJ_NO_PATH: u32 = 3;
+/// An input of planning (odometry, distance grid) is missing, stale or invalid: stand still.
+pub const TRAJ_INPUT_FAULT: u32 = 4;
 
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]

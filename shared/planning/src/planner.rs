@@ -60,6 +60,7 @@ impl Default for PlannerConfig {
             decel_max: 0.8,
             alpha_max: 1.0,
             clearance_gain: 1.5,
+            v_start: 0.0,
         };
         Self {
             space: SearchSpace::default(),
@@ -164,6 +165,27 @@ impl Planner {
         goal: [f64; 3],
     ) -> (Option<Plan>, PlanStats) {
         self.staged(field, start, goal, Self::search)
+    }
+
+    /// [`Planner::plan`] for a chair moving at `v` (m/s, negative backwards): curves in the
+    /// direction of motion start at that speed, the others from rest.
+    pub fn plan_moving(
+        &mut self,
+        field: &impl DistanceField,
+        start: [f64; 3],
+        v: f64,
+        goal: [f64; 3],
+    ) -> (Option<Plan>, PlanStats) {
+        self.config.forward.v_start = v.max(0.0);
+        if let Some(b) = self.config.backward.as_mut() {
+            b.v_start = (-v).max(0.0);
+        }
+        let out = self.staged(field, start, goal, Self::search);
+        self.config.forward.v_start = 0.0;
+        if let Some(b) = self.config.backward.as_mut() {
+            b.v_start = 0.0;
+        }
+        out
     }
 
     /// The thesis's method: every curve of each stage tested with the footprint at all its
@@ -446,6 +468,9 @@ fn polyline_length(c: &CubicBezier, n: usize) -> f64 {
 /// limits: a lower bound of any profile's time over that length.
 fn min_time(len: f64, l: &ProfileLimits) -> f64 {
     let (a, d, v) = (l.accel_max, l.decel_max, l.v_max);
+    if l.v_start > 0.0 {
+        return len / v; // on the move: no ramp up to count
+    }
     let ramp = v * v / (2.0 * a) + v * v / (2.0 * d);
     if len >= ramp {
         v / a + v / d + (len - ramp) / v

@@ -15,6 +15,9 @@ pub struct ProfileLimits {
     pub alpha_max: f64,
     /// Speed allowed per metre of clearance (vb ≤ clearance_gain · clearance), 1/s.
     pub clearance_gain: f64,
+    /// Speed at the first point, m/s: 0 from rest; the chair's speed when replanning on
+    /// the move, so that a new trajectory does not begin by stopping.
+    pub v_start: f64,
 }
 
 /// One sample of a trajectory: pose, speeds, and the time it is reached.
@@ -193,7 +196,7 @@ impl Speeds {
             c_hi = c_lo;
             hi = lo;
         }
-        v[0] = 0.0;
+        v[0] = v[0].min(l.v_start.max(0.0));
         for j in 0..n {
             let a = rot_limited(l.accel_max, l.alpha_max, kappa[j]);
             v[j + 1] = v[j + 1].min((v[j] * v[j] + 2.0 * a * ds[j]).sqrt());
@@ -226,7 +229,7 @@ impl Speeds {
             };
             v.push(l.v_max.min(l.clearance_gain * c).min(by_turn));
         }
-        v[0] = 0.0;
+        v[0] = v[0].min(l.v_start.max(0.0));
         v[n] = 0.0;
         // Forward: accelerate within accel_max and (through κ) alpha_max; backward: decelerate.
         for i in 0..n {
@@ -277,6 +280,7 @@ mod tests {
             decel_max: 1.5,
             alpha_max: 2.0,
             clearance_gain: 2.0,
+            v_start: 0.0,
         }
     }
 

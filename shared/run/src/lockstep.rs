@@ -4,8 +4,8 @@
 //!
 //! Time advances in 1 ms ticks. Each process runs at its period, and a process with trigger
 //! topics also runs in the tick in which one of them was published; within a tick processes
-//! run in data-flow order (sim, hmi, control, mapping, safety), so a scan reaches `cmd/safe`
-//! in the tick it was taken. Faults act on the simulated processes: `kill` drops a process's
+//! run in data-flow order (sim, hmi, mapping, planning, control, safety), so a scan reaches
+//! `cmd/safe` in the tick it was taken. Faults act on the simulated processes: `kill` drops a process's
 //! state (the supervision restarts it from scratch), `stop`/`cont` suspend and resume it.
 //! There is no real timing here: execution times are reported as 0 and latencies are those
 //! of the simulated chain.
@@ -15,10 +15,11 @@ use crate::report::Report;
 use rolland_chair::ChairConfig;
 use rolland_messages::*;
 use rolland_runtime::Deployment;
-use rolland_steps::control::{ControlParams, ControlState};
+use rolland_steps::control::{ControlInputs, ControlParams, ControlState};
 use rolland_steps::hmi::HmiState;
 use rolland_steps::mapping::{MappingParams, MappingState};
 use rolland_steps::params::parse_params;
+use rolland_steps::planning::{PlanningInputs, PlanningParams, PlanningState};
 use rolland_steps::safety::{SafetyInputs, SafetyParams, SafetyState};
 use rolland_steps::scenario::{FaultAction, Scenario};
 use rolland_steps::sim::SimState;
@@ -35,8 +36,9 @@ pub const EPOCH_NS: u64 = 1_000_000_000;
 enum Kind {
     Sim,
     Hmi,
-    Control,
     Mapping,
+    Planning,
+    Control,
     Safety,
 }
 
@@ -47,6 +49,7 @@ impl Kind {
             "rolland-hmi" => Kind::Hmi,
             "rolland-control" => Kind::Control,
             "rolland-mapping" => Kind::Mapping,
+            "rolland-planning" => Kind::Planning,
             "rolland-safety" => Kind::Safety,
             _ => return None,
         })
@@ -58,6 +61,7 @@ enum StepState {
     Hmi(HmiState),
     Control(ControlState),
     Mapping(Box<MappingState>, [u64; 2]),
+    Planning(Box<PlanningState>),
     Safety(SafetyState),
 }
 
@@ -83,6 +87,11 @@ struct Bus {
     odom: Option<Odometry>,
     scans: [Option<Box<LaserScan>>; 2],
     grid: Option<Box<EvidenceGrid>>,
+    /// Computed only when a planning process reads it.
+    distance: Option<Box<DistanceGrid>>,
+    wants_distance: bool,
+    goal: Option<NavGoal>,
+    trajectory: Option<Box<Trajectory>>,
     cmd_user: Option<VelocityCommand>,
     cmd_desired: Option<VelocityCommand>,
     published: std::collections::BTreeMap<&'static str, u64>,
@@ -121,6 +130,8 @@ struct Setup<'a> {
     /// Built once: a restarted safety process gets the same table.
     safety_table: Option<std::sync::Arc<rolland_safety_layer::VirtualSensorTable>>,
     mapping: MappingParams,
+    planning: PlanningParams,
+    planner: Option<rolland_planning::PlannerConfig>,
 }
 
 impl Setup<'_> {
@@ -142,6 +153,11 @@ impl Setup<'_> {
                 Box::new(MappingState::new(self.chair, &self.mapping)),
                 [0; 2],
             ),
+            Kind::Planning => StepState::Planning(Box::new(PlanningState::new(
+                self.chair,
+                &self.planning,
+                self.planner.clone().unwrap_or_default(),
+            ))),
             Kind::Safety => StepState::Safety(SafetyState::with_table(
                 self.chair,
                 &self.safety,
@@ -188,6 +204,14 @@ pub fn run_lockstep_with(
         Some((n, p)) => parse_params(&p.params, n)?,
         None => MappingParams::default(),
     };
+    let (planning, planner) = match section_of(Kind::Planning) {
+        Some((n, p)) => {
+            let params: PlanningParams = parse_params(&p.params, n)?;
+            let config = params.config(chair, n)?;
+            (params, Some(config))
+        }
+        None => (PlanningParams::default(), None),
+    };
     let safety_table = match table {
         Some(t) if safety.obstacle_check => Some(t),
         _ => safety.build_table(chair)?,
@@ -205,6 +229,8 @@ pub fn run_lockstep_with(
         safety,
         safety_table,
         mapping,
+        planning,
+        planner,
     };
 
     let mut procs = Vec::new();
@@ -246,7 +272,10 @@ pub fn run_lockstep_with(
     let sup_period = ms(s.period_ms).max(TICK_NS);
     let mut next_sup = EPOCH_NS;
     let mut faults = scenario.faults.iter().peekable();
-    let mut bus = Bus::default();
+    let mut bus = Bus {
+        wants_distance: setup.planner.is_some(),
+        ..Bus::default()
+    };
     let mut next_pid = 1000u32;
     let end = EPOCH_NS + (scenario.duration_s * 1e9) as u64;
     let mut now = EPOCH_NS;
@@ -392,9 +421,30 @@ fn run_step(
             let mut out = h.step(now);
             out.cmd_user.header.seq = bus.count("cmd/user");
             bus.cmd_user = Some(out.cmd_user);
+            if let Some(mut g) = out.goal {
+                g.header.seq = bus.count("nav/goal");
+                bus.goal = Some(g);
+            }
+        }
+        StepState::Planning(p) => {
+            let mut t = bus.trajectory.take().unwrap_or_else(zeroed_box);
+            let inputs = PlanningInputs {
+                goal: bus.goal.as_ref(),
+                odom: bus.odom.as_ref(),
+                grid: bus.distance.as_deref(),
+            };
+            p.step(now, &inputs, &mut t);
+            t.header.seq = bus.count("nav/trajectory");
+            recorder.on_trajectory(&t);
+            bus.trajectory = Some(t);
         }
         StepState::Control(c) => {
-            let (mut d, _) = c.step(now, bus.cmd_user.as_ref());
+            let inputs = ControlInputs {
+                user: bus.cmd_user.as_ref(),
+                trajectory: bus.trajectory.as_deref(),
+                odom: bus.odom.as_ref(),
+            };
+            let (mut d, _) = c.step(now, &inputs);
             d.header.seq = bus.count("cmd/desired");
             bus.cmd_desired = Some(d);
         }
@@ -424,6 +474,17 @@ fn run_step(
                     origin_ns: o,
                 };
                 bus.grid = Some(grid);
+                if bus.wants_distance {
+                    m.update_distance();
+                    let mut d = bus.distance.take().unwrap_or_else(zeroed_box);
+                    m.write_distance(&mut d);
+                    d.header = Header {
+                        seq: bus.count("grid/distance"),
+                        stamp_ns: s,
+                        origin_ns: o,
+                    };
+                    bus.distance = Some(d);
+                }
             }
         }
         StepState::Safety(sf) => {

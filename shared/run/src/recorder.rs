@@ -18,6 +18,7 @@ pub struct TrailPoint {
     pub x: f64,
     pub y: f64,
     pub theta: f64,
+    pub v: f64,
 }
 
 #[derive(Debug, Clone)]
@@ -56,6 +57,8 @@ pub struct Recorder {
     safety: SafetyReport,
     latencies_ns: Vec<u64>,
     procs: BTreeMap<String, ProcRecord>,
+    navigation: NavigationReport,
+    moving_forward: Option<bool>,
 }
 
 impl Recorder {
@@ -89,6 +92,26 @@ impl Recorder {
             safety: SafetyReport::default(),
             latencies_ns: Vec::new(),
             procs,
+            navigation: NavigationReport::default(),
+            moving_forward: None,
+        }
+    }
+
+    pub fn on_trajectory(&mut self, t: &Trajectory) {
+        let n = &mut self.navigation;
+        if t.goal_id != n.goal_id {
+            n.goal_id = t.goal_id;
+            n.reached_t_s = None;
+        }
+        match t.status {
+            TRAJ_FOLLOW => n.follow_cycles += 1,
+            TRAJ_NO_PATH => n.no_path_cycles += 1,
+            TRAJ_INPUT_FAULT => n.input_fault_cycles += 1,
+            TRAJ_REACHED if n.reached_t_s.is_none() => {
+                let t_s = t.header.stamp_ns.saturating_sub(self.epoch_ns) as f64 * 1e-9;
+                self.navigation.reached_t_s = Some(t_s);
+            }
+            _ => {}
         }
     }
 
@@ -104,8 +127,16 @@ impl Recorder {
                 x: t.pose.x,
                 y: t.pose.y,
                 theta: t.pose.theta,
+                v: t.v,
             });
             self.last_trail_ns = now;
+        }
+        if t.v.abs() > 0.02 {
+            let sign = t.v > 0.0;
+            if self.moving_forward.is_some_and(|s| s != sign) {
+                self.navigation.reversals += 1;
+            }
+            self.moving_forward = Some(sign);
         }
         if t.in_collision != 0 && !self.was_in_collision {
             self.collision_points.push([t.pose.x, t.pose.y]);
@@ -359,6 +390,7 @@ impl Recorder {
                 scan_to_cmd_safe: Percentiles::of(&self.latencies_ns, 1e-6),
             },
             safety: self.safety,
+            navigation: self.navigation,
             svg: None,
         };
         let trace = RunTrace {

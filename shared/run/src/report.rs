@@ -70,6 +70,21 @@ pub struct ProcessReport {
     pub rt_refused: Vec<String>,
 }
 
+/// What autonomous navigation did (`nav/trajectory`, and the chair's motion).
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct NavigationReport {
+    /// Planning cycles by outcome.
+    pub follow_cycles: u64,
+    pub no_path_cycles: u64,
+    pub input_fault_cycles: u64,
+    /// When planning first reported the newest goal reached, s since the run's start.
+    pub reached_t_s: Option<f64>,
+    /// The newest goal's id (0: none).
+    pub goal_id: u32,
+    /// Changes of the direction of travel (forwards ↔ backwards, above 2 cm/s).
+    pub reversals: u32,
+}
+
 /// What the safety layer did (thesis A.6 Table 1: time of safety-layer interventions).
 #[derive(Debug, Clone, Serialize, PartialEq, Default)]
 pub struct SafetyReport {
@@ -115,6 +130,7 @@ pub struct Report {
     pub processes: BTreeMap<String, ProcessReport>,
     pub latency_ms: LatencyReport,
     pub safety: SafetyReport,
+    pub navigation: NavigationReport,
     /// The SVG of the run, if one was written.
     pub svg: Option<String>,
 }

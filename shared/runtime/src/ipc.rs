@@ -13,7 +13,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
-use rolland_messages::{Header, Message, Topic};
+use rolland_messages::{Message, Topic};
 use std::path::PathBuf;
 
 #[derive(Debug, thiserror::Error)]
@@ -312,6 +312,20 @@ impl<T: Message> Pub<T> {
         origin_ns: u64,
         fill: impl FnOnce(&mut T),
     ) -> Result<(), IpcError> {
+        self.send(Some((stamp_ns, origin_ns)), fill)
+    }
+
+    /// As [`Pub::publish_with`], but the stamps are those `fill` writes into the header
+    /// (for steps that know them only once they have run); only `seq` is set here.
+    pub fn publish_filled(&mut self, fill: impl FnOnce(&mut T)) -> Result<(), IpcError> {
+        self.send(None, fill)
+    }
+
+    fn send(
+        &mut self,
+        stamps: Option<(u64, u64)>,
+        fill: impl FnOnce(&mut T),
+    ) -> Result<(), IpcError> {
         let mut sample = self
             .publisher
             .loan_uninit()
@@ -324,11 +338,12 @@ impl<T: Message> Pub<T> {
         let payload = sample.payload_mut();
         fill(payload);
         self.seq += 1;
-        *payload.header_mut() = Header {
-            seq: self.seq,
-            stamp_ns,
-            origin_ns,
-        };
+        let h = payload.header_mut();
+        h.seq = self.seq;
+        if let Some((stamp_ns, origin_ns)) = stamps {
+            h.stamp_ns = stamp_ns;
+            h.origin_ns = origin_ns;
+        }
         sample
             .send()
             .map_err(|e| err(format!("send on `{}`", self.name), e))?;

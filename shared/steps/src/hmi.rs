@@ -1,5 +1,5 @@
 //! The user interface. For now one input kind: the scenario's scripted user, who asks for
-//! `(v, ω)` at given times (and names navigation targets). Head joystick, gaze target, route
+//! `(v, ω)` at given times and names navigation targets. Head joystick, gaze target, route
 //! sets, route descriptions and BCI commands arrive as further input kinds of this step.
 
 use crate::scenario::Scenario;
@@ -14,7 +14,8 @@ pub struct HmiState {
 #[derive(Debug, Clone, Copy)]
 pub struct HmiOutput {
     pub cmd_user: VelocityCommand,
-    /// A navigation target whose time has come (each is sent once).
+    /// The current navigation target, republished every cycle (so a restarted planning
+    /// process learns it), in the odometry frame; `None` before the first one.
     pub goal: Option<NavGoal>,
 }
 
@@ -27,7 +28,7 @@ impl HmiState {
         }
     }
 
-    /// A restarted hmi must not resend old goals: it resumes at the scenario time `now_ns`.
+    /// A restarted hmi resumes at the scenario time `now_ns`, with the goal of that time.
     pub fn resume_at(&mut self, now_ns: u64) {
         let t = self.t(now_ns);
         self.goals_sent = self.scenario.goals.iter().take_while(|g| g.t < t).count();
@@ -52,20 +53,38 @@ impl HmiState {
             omega,
             ..Default::default()
         };
-        let goal = match self.scenario.goals.get(self.goals_sent) {
-            Some(g) if g.t <= t => {
-                self.goals_sent += 1;
-                Some(NavGoal {
-                    header,
-                    pose: Pose2::new(g.pose[0], g.pose[1], g.pose[2]),
-                    goal_id: self.goals_sent as u32,
-                    active: 1,
-                })
+        while self
+            .scenario
+            .goals
+            .get(self.goals_sent)
+            .is_some_and(|g| g.t <= t)
+        {
+            self.goals_sent += 1;
+        }
+        let goal = self.goals_sent.checked_sub(1).map(|i| {
+            let g = &self.scenario.goals[i];
+            let [x, y, theta] = world_to_odom(self.scenario.start, g.pose);
+            NavGoal {
+                header,
+                pose: Pose2::new(x, y, theta),
+                goal_id: i as u32 + 1,
+                active: 1,
             }
-            _ => None,
-        };
+        });
         HmiOutput { cmd_user, goal }
     }
+}
+
+/// Scenario goals are given in the world frame; odometry starts at the origin of its own
+/// frame at the start pose (as a localiser would, the scripted user knows where that was).
+pub fn world_to_odom(start: [f64; 3], p: [f64; 3]) -> [f64; 3] {
+    let (s, c) = start[2].sin_cos();
+    let (dx, dy) = (p[0] - start[0], p[1] - start[1]);
+    [
+        c * dx + s * dy,
+        -s * dx + c * dy,
+        rolland_chair::normalize_angle(p[2] - start[2]),
+    ]
 }
 
 #[cfg(test)]
@@ -74,7 +93,7 @@ mod tests {
     use std::path::Path;
 
     #[test]
-    fn plays_the_script_and_sends_each_goal_once() {
+    fn plays_the_script_and_holds_the_current_goal_in_the_odometry_frame() {
         let s = Scenario::parse(
             "duration_s = 5\n[world]\nbuiltin = \"office\"\n[start]\npose = [2, 6, 0]\n[[user]]\nt = 1\nv = 0.5\nomega = 0\n[[goal]]\nt = 2\npose = [5, 6, 0]\n",
             Path::new("s.toml"),
@@ -84,10 +103,18 @@ mod tests {
         assert_eq!(h.step(1_000 + 500_000_000).cmd_user.v, 0.0);
         assert_eq!(h.step(1_000 + 1_500_000_000).cmd_user.v, 0.5);
         assert!(h.step(1_000 + 1_900_000_000).goal.is_none());
-        assert!(h.step(1_000 + 2_000_000_000).goal.is_some());
-        assert!(h.step(1_000 + 2_100_000_000).goal.is_none());
+        let g = h.step(1_000 + 2_000_000_000).goal.expect("the goal");
+        // In the odometry frame: 3 m ahead of the start.
+        assert_eq!((g.pose.x, g.pose.y, g.goal_id), (3.0, 0.0, 1));
+        assert_eq!(
+            h.step(1_000 + 2_100_000_000).goal.map(|g| g.goal_id),
+            Some(1)
+        );
         let mut h2 = HmiState::new(&s, 1_000);
         h2.resume_at(1_000 + 3_000_000_000);
-        assert!(h2.step(1_000 + 3_000_000_000).goal.is_none());
+        assert_eq!(
+            h2.step(1_000 + 3_000_000_000).goal.map(|g| g.goal_id),
+            Some(1)
+        );
     }
 }

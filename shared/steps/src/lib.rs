@@ -9,6 +9,7 @@ pub mod control;
 pub mod hmi;
 pub mod mapping;
 pub mod params;
+pub mod planning;
 pub mod safety;
 pub mod scenario;
 pub mod sim;

@@ -1,0 +1,304 @@
+//! `planning`: every cycle, a trajectory from the chair's pose to the goal on the newest
+//! distance grid (CBCPP, thesis chapter 4), in the odometry frame in which the goal is held.
+//! What it publishes always says what to do: follow these points, or stand still because the
+//! goal is reached, there is no path, there is no goal, or an input is missing or stale — a
+//! trajectory is never left standing for control to drive on.
+
+use crate::age_ns;
+use rolland_chair::{normalize_angle, ChairConfig};
+use rolland_messages::*;
+use rolland_planning::{
+    ExtendedSpace, MillimetreGrid, PlanStats, Planner, PlannerConfig, ProfileLimits, SearchSpace,
+};
+use serde::Deserialize;
+
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlanningParams {
+    /// Search space (eq. 4.2), m.
+    pub l1_max: f64,
+    pub l2_max: f64,
+    pub delta: f64,
+    /// Extended search space (A.5 eq. 7), m.
+    pub l3_max: f64,
+    pub l3_step: f64,
+    pub extended_delta: f64,
+    /// Points per curve.
+    pub samples: usize,
+    /// Autonomous speed limits (within the chair's).
+    pub v_max: f64,
+    pub v_reverse_max: f64,
+    pub omega_max: f64,
+    pub accel_max: f64,
+    pub decel_max: f64,
+    pub alpha_max: f64,
+    /// Speed per metre of clearance, 1/s.
+    pub clearance_gain: f64,
+    /// Whether curves backwards are searched.
+    pub backward: bool,
+    /// Arrival: position within this, m, and heading within `heading_tolerance_deg`.
+    pub position_tolerance_m: f64,
+    pub heading_tolerance_deg: f64,
+    /// A distance grid older than this is stale, ms (the grid arrives every 20 ms).
+    pub grid_timeout_ms: f64,
+    pub odom_timeout_ms: f64,
+}
+
+impl Default for PlanningParams {
+    fn default() -> Self {
+        let p = PlannerConfig::default();
+        let b = p.backward.clone().unwrap_or(p.forward.clone());
+        Self {
+            l1_max: p.space.l1_max,
+            l2_max: p.space.l2_max,
+            delta: p.space.delta,
+            l3_max: p.extended.l3_max,
+            l3_step: p.extended.l3_step,
+            extended_delta: p.extended.delta,
+            samples: p.samples,
+            v_max: p.forward.v_max,
+            v_reverse_max: b.v_max,
+            omega_max: p.forward.omega_max,
+            accel_max: p.forward.accel_max,
+            decel_max: p.forward.decel_max,
+            alpha_max: p.forward.alpha_max,
+            clearance_gain: p.forward.clearance_gain,
+            backward: true,
+            position_tolerance_m: 0.08,
+            heading_tolerance_deg: 4.0,
+            grid_timeout_ms: 200.0,
+            odom_timeout_ms: 100.0,
+        }
+    }
+}
+
+impl PlanningParams {
+    /// Checks the values, naming the field; the speeds are capped at the chair's limits.
+    pub fn config(&self, chair: &ChairConfig, process: &str) -> Result<PlannerConfig, String> {
+        let positive = [
+            ("l1_max", self.l1_max),
+            ("l2_max", self.l2_max),
+            ("delta", self.delta),
+            ("extended_delta", self.extended_delta),
+            ("v_max", self.v_max),
+            ("v_reverse_max", self.v_reverse_max),
+            ("omega_max", self.omega_max),
+            ("accel_max", self.accel_max),
+            ("decel_max", self.decel_max),
+            ("alpha_max", self.alpha_max),
+            ("clearance_gain", self.clearance_gain),
+            ("position_tolerance_m", self.position_tolerance_m),
+            ("heading_tolerance_deg", self.heading_tolerance_deg),
+            ("grid_timeout_ms", self.grid_timeout_ms),
+            ("odom_timeout_ms", self.odom_timeout_ms),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!(
+                    "processes.{process}.params.{name}: must be a positive number, not {v}"
+                ));
+            }
+        }
+        for (name, v) in [("l3_max", self.l3_max), ("l3_step", self.l3_step)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!(
+                    "processes.{process}.params.{name}: must be ≥ 0, not {v}"
+                ));
+            }
+        }
+        let curves = (self.l1_max / self.delta) * (self.l2_max / self.delta);
+        if curves > 200_000.0 {
+            return Err(format!(
+                "processes.{process}.params.delta: {} m gives {curves:.0} curves per direction; at most 200000",
+                self.delta
+            ));
+        }
+        if !(2..=MAX_TRAJECTORY_POINTS - 1).contains(&self.samples) {
+            return Err(format!(
+                "processes.{process}.params.samples: {} outside 2..={}",
+                self.samples,
+                MAX_TRAJECTORY_POINTS - 1
+            ));
+        }
+        let l = &chair.limits;
+        let forward = ProfileLimits {
+            v_max: self.v_max.min(l.v_max),
+            omega_max: self.omega_max.min(l.omega_max),
+            accel_max: self.accel_max.min(l.accel_max),
+            decel_max: self.decel_max.min(l.decel_max),
+            alpha_max: self.alpha_max.min(l.alpha_max),
+            clearance_gain: self.clearance_gain,
+            v_start: 0.0,
+        };
+        Ok(PlannerConfig {
+            space: SearchSpace {
+                l1_max: self.l1_max,
+                l2_max: self.l2_max,
+                delta: self.delta,
+            },
+            extended: ExtendedSpace {
+                l3_max: self.l3_max,
+                l3_step: self.l3_step,
+                delta: self.extended_delta,
+            },
+            samples: self.samples,
+            backward: self.backward.then(|| ProfileLimits {
+                v_max: self.v_reverse_max.min(l.v_reverse_max),
+                ..forward.clone()
+            }),
+            forward,
+        })
+    }
+}
+
+/// The newest message of each input, or `None`.
+pub struct PlanningInputs<'a> {
+    pub goal: Option<&'a NavGoal>,
+    pub odom: Option<&'a Odometry>,
+    pub grid: Option<&'a DistanceGrid>,
+}
+
+/// What one cycle decided, for logs and tests.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanningOutcome {
+    pub status: u32,
+    pub stats: PlanStats,
+    /// Distance and heading error to the goal, m and rad (when there is one).
+    pub position_error: f64,
+    pub heading_error: f64,
+}
+
+pub struct PlanningState {
+    planner: Planner,
+    position_tolerance: f64,
+    heading_tolerance: f64,
+    grid_timeout_ns: u64,
+    odom_timeout_ns: u64,
+    /// The goal being driven to (id, pose), and whether it has been reached.
+    goal: Option<(u32, Pose2)>,
+    reached: bool,
+}
+
+impl PlanningState {
+    pub fn new(chair: &ChairConfig, params: &PlanningParams, config: PlannerConfig) -> Self {
+        Self {
+            // The contour at the grid's cell size (thesis: 132 points at 2.5 cm).
+            planner: Planner::new(config, &chair.geometry.footprint, GRID_RESOLUTION_M as f64),
+            position_tolerance: params.position_tolerance_m,
+            heading_tolerance: params.heading_tolerance_deg.to_radians(),
+            grid_timeout_ns: (params.grid_timeout_ms * 1e6) as u64,
+            odom_timeout_ns: (params.odom_timeout_ms * 1e6) as u64,
+            goal: None,
+            reached: false,
+        }
+    }
+
+    /// One cycle at `now_ns`: writes `nav/trajectory` into `out` (header stamped `now_ns`).
+    pub fn step(
+        &mut self,
+        now_ns: u64,
+        inputs: &PlanningInputs,
+        out: &mut Trajectory,
+    ) -> PlanningOutcome {
+        out.header = Header {
+            seq: 0,
+            stamp_ns: now_ns,
+            origin_ns: now_ns,
+        };
+        out.count = 0;
+        out.duration_s = 0.0;
+        let mut outcome = PlanningOutcome {
+            status: TRAJ_IDLE,
+            stats: PlanStats::default(),
+            position_error: f64::NAN,
+            heading_error: f64::NAN,
+        };
+        if let Some(g) = inputs.goal {
+            let known = self.goal.map(|(id, _)| id);
+            if g.active == 0 {
+                self.goal = None;
+            } else if known != Some(g.goal_id) && pose_finite(&g.pose) {
+                self.goal = Some((g.goal_id, g.pose));
+                self.reached = false;
+            }
+        }
+        let Some((goal_id, goal)) = self.goal else {
+            out.goal_id = 0;
+            out.status = TRAJ_IDLE;
+            return outcome;
+        };
+        out.goal_id = goal_id;
+        let status = |out: &mut Trajectory, outcome: &mut PlanningOutcome, s: u32| {
+            out.status = s;
+            outcome.status = s;
+        };
+        let Some(odom) = inputs
+            .odom
+            .filter(|o| age_ns(now_ns, o.header.stamp_ns) <= self.odom_timeout_ns)
+            .filter(|o| pose_finite(&o.pose) && o.v.is_finite())
+        else {
+            status(out, &mut outcome, TRAJ_INPUT_FAULT);
+            return outcome;
+        };
+        let pose = odom.pose;
+        let (dx, dy) = (goal.x - pose.x, goal.y - pose.y);
+        outcome.position_error = (dx * dx + dy * dy).sqrt();
+        outcome.heading_error = normalize_angle(goal.theta - pose.theta);
+        if self.reached
+            || (outcome.position_error <= self.position_tolerance
+                && outcome.heading_error.abs() <= self.heading_tolerance)
+        {
+            self.reached = true;
+            status(out, &mut outcome, TRAJ_REACHED);
+            return outcome;
+        }
+        let field = inputs
+            .grid
+            .filter(|g| age_ns(now_ns, g.header.stamp_ns) <= self.grid_timeout_ns)
+            .and_then(|g| {
+                MillimetreGrid::new(
+                    &g.cells_mm,
+                    g.side as usize,
+                    g.side as usize,
+                    [g.origin_x, g.origin_y],
+                    g.resolution as f64,
+                )
+                .filter(|_| g.side as usize == GRID_SIDE)
+                .map(|f| (f, g.header.origin_ns))
+            });
+        let Some((field, grid_origin)) = field else {
+            status(out, &mut outcome, TRAJ_INPUT_FAULT);
+            return outcome;
+        };
+        let (plan, stats) = self.planner.plan_moving(
+            &field,
+            [pose.x, pose.y, pose.theta],
+            odom.v,
+            [goal.x, goal.y, goal.theta],
+        );
+        outcome.stats = stats;
+        out.header.origin_ns = grid_origin.min(odom.header.origin_ns);
+        let Some(plan) = plan else {
+            status(out, &mut outcome, TRAJ_NO_PATH);
+            return outcome;
+        };
+        let n = plan.trajectory.len().min(MAX_TRAJECTORY_POINTS);
+        for (dst, s) in out.points.iter_mut().zip(&plan.trajectory[..n]) {
+            *dst = TrajectoryPoint {
+                x: s.x,
+                y: s.y,
+                theta: s.theta,
+                v: s.v,
+                omega: s.omega,
+            };
+        }
+        out.count = n as u32;
+        out.duration_s = plan.cost as f32;
+        status(out, &mut outcome, TRAJ_FOLLOW);
+        outcome
+    }
+}
+
+fn pose_finite(p: &Pose2) -> bool {
+    p.x.is_finite() && p.y.is_finite() && p.theta.is_finite()
+}

@@ -1,0 +1,272 @@
+//! `rolland experiment door`: the four configurations of thesis Table 4.1 (a chair in a
+//! corridor entering a narrow door on its right), run with each planner in the simulator and
+//! tabulated like the thesis's comparison: reached, collisions, final position and heading
+//! error, minimum clearance, path length, time, direction reversals.
+
+use crate::{prepare, realtime, write_file, RunArgs};
+use rolland_run::{lockstep, svg};
+use rolland_runtime::Deployment;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args, Clone)]
+pub struct DoorArgs {
+    /// Planner: cbcpp, or all built so far (DWA and ND are not built yet).
+    #[arg(long, default_value = "cbcpp")]
+    pub planner: String,
+    /// Table file (JSON); the text table and one SVG per run are written beside it.
+    #[arg(long, default_value = "door-experiment.json")]
+    pub report: PathBuf,
+    /// Deployment whose `planning` process is configured per run.
+    #[arg(long, default_value = "rt_config/sim.toml")]
+    pub deployment: PathBuf,
+    /// Run the real-time process set instead of the lockstep runner.
+    #[arg(long)]
+    pub realtime: bool,
+}
+
+/// Thesis Table 4.1: goal (x, y in m, θ in deg), door env2 and corridor env3 widths (m),
+/// CBCPP l1max = l2max (m) and δ (m). env1 = 2 m (start to the near door jamb).
+const TABLE_4_1: [([f64; 3], f64, f64, f64, f64); 4] = [
+    ([2.50, -1.0, -90.0], 1.0, 1.5, 4.5, 0.05),
+    ([2.75, -1.0, -90.0], 1.5, 1.5, 4.5, 0.075),
+    ([2.50, -1.0, -90.0], 1.0, 2.3, 4.5, 0.05),
+    ([2.50, -1.0, -90.0], 1.5, 2.3, 4.5, 0.075),
+];
+const WORLDS: [&str; 4] = [
+    "narrow_door",
+    "narrow_door_2",
+    "narrow_door_3",
+    "narrow_door_4",
+];
+const START: [f64; 3] = [0.0, 0.75, 0.0];
+const GOAL_AT_S: f64 = 0.5;
+const DURATION_S: f64 = 45.0;
+/// Reached: planning reported arrival, and the ground truth agrees within these.
+const REACHED_POSITION_M: f64 = 0.10;
+const REACHED_HEADING_DEG: f64 = 5.0;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct DoorRow {
+    pub run: usize,
+    pub planner: String,
+    pub door_m: f64,
+    pub corridor_m: f64,
+    pub goal: [f64; 3],
+    pub reached: bool,
+    pub collisions: u32,
+    pub position_error_m: f64,
+    pub heading_error_deg: f64,
+    pub min_clearance_m: f64,
+    pub path_length_m: f64,
+    /// From the goal to planning's arrival (or the end of the run), s.
+    pub time_s: f64,
+    pub reversals: u32,
+    pub safety_interventions_ms: f64,
+    pub svg: String,
+}
+
+pub fn door(args: &DoorArgs) -> Result<(), String> {
+    let planners: Vec<&str> = match args.planner.as_str() {
+        "cbcpp" | "all" => vec!["cbcpp"],
+        "dwa" | "nd" => {
+            return Err(format!(
+                "--planner {}: not built yet (issue 4 goes on with the DWA and ND baselines); \
+                 `cbcpp` and `all` (= cbcpp) run",
+                args.planner
+            ))
+        }
+        other => return Err(format!("--planner {other}: expected cbcpp, dwa, nd or all")),
+    };
+    let base = Deployment::load(&args.deployment).map_err(|e| e.to_string())?;
+    let mut base_table: toml::Table = std::fs::read_to_string(&args.deployment)
+        .map_err(|e| format!("{}: {e}", args.deployment.display()))?
+        .parse()
+        .map_err(|e| format!("{}: {e}", args.deployment.display()))?;
+    // The chair file, which the deployment names relative to itself, by its full path.
+    let chair = std::fs::canonicalize(&base.chair_path)
+        .map_err(|e| format!("{}: {e}", base.chair_path.display()))?;
+    if let Some(toml::Value::Table(d)) = base_table.get_mut("deployment") {
+        d.insert("chair".into(), chair.display().to_string().into());
+    }
+    let planning = base
+        .processes
+        .iter()
+        .find(|(_, p)| p.binary == "rolland-planning")
+        .map(|(n, _)| n.clone())
+        .ok_or_else(|| {
+            format!(
+                "{}: no process runs `rolland-planning`",
+                args.deployment.display()
+            )
+        })?;
+    let dir = args
+        .report
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    let stem = args
+        .report
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "door-experiment".into());
+    let mut rows = Vec::new();
+    let total = planners.len() * TABLE_4_1.len();
+    for planner in &planners {
+        for (i, &(goal, door_w, corridor, l_max, delta)) in TABLE_4_1.iter().enumerate() {
+            let run = i + 1;
+            eprintln!(
+                "[{}/{total}] {planner}, run {run}: door {door_w:.2} m, corridor {corridor:.2} m …",
+                rows.len() + 1
+            );
+            // The deployment with this run's search space, written beside the table (the
+            // real-time set reads its deployment from a file).
+            let mut table = base_table.clone();
+            set_params(
+                &mut table,
+                &planning,
+                &[("l1_max", l_max), ("l2_max", l_max), ("delta", delta)],
+            );
+            let deployment_path = dir.join(format!("{stem}-{planner}-{run}.deployment.toml"));
+            write_file(
+                &deployment_path,
+                &toml::to_string(&table).map_err(|e| e.to_string())?,
+            )?;
+            let goal_rad = [goal[0], goal[1], goal[2].to_radians()];
+            let scenario_text = format!(
+                "name = \"door {run} ({planner})\"\nduration_s = {DURATION_S}\nseed = {run}\n\
+                 [world]\nbuiltin = \"{}\"\n[start]\npose = [{}, {}, {}]\n\
+                 [[goal]]\nt = {GOAL_AT_S}\npose = [{}, {}, {}]\n",
+                WORLDS[i], START[0], START[1], START[2], goal_rad[0], goal_rad[1], goal_rad[2]
+            );
+            let scenario_path = dir.join(format!("{stem}-{planner}-{run}.scenario.toml"));
+            write_file(&scenario_path, &scenario_text)?;
+            let run_args = RunArgs {
+                deployment: deployment_path,
+                scenario: scenario_path.clone(),
+                report: dir.join(format!("{stem}-{planner}-{run}.json")),
+                duration: None,
+                lockstep: !args.realtime,
+                run_id: Some(format!("door-{planner}-{run}-{}", std::process::id())),
+                quiet: true,
+            };
+            let prepared = prepare(&run_args)?;
+            let (report, trace) = if args.realtime {
+                realtime::run(&run_args, &prepared)?
+            } else {
+                lockstep::run_lockstep(
+                    &prepared.deployment,
+                    &prepared.chair,
+                    &prepared.scenario,
+                    &prepared.world,
+                )?
+            };
+            let [x, y, th] = report.final_pose;
+            let position_error_m = ((x - goal_rad[0]).powi(2) + (y - goal_rad[1]).powi(2)).sqrt();
+            let heading_error_deg = rolland_chair::normalize_angle(th - goal_rad[2])
+                .to_degrees()
+                .abs();
+            let arrived = report.navigation.reached_t_s;
+            let reached = arrived.is_some()
+                && position_error_m <= REACHED_POSITION_M
+                && heading_error_deg <= REACHED_HEADING_DEG;
+            let svg_path = dir.join(format!("{stem}-{planner}-{run}.svg"));
+            let title = format!(
+                "Table 4.1 run {run}, {planner}: door {door_w} m, corridor {corridor} m — {}",
+                if reached { "reached" } else { "NOT reached" }
+            );
+            write_file(
+                &svg_path,
+                &svg::render(
+                    &prepared.world,
+                    &prepared.chair.geometry.footprint,
+                    &trace,
+                    &title,
+                ),
+            )?;
+            let row = DoorRow {
+                run,
+                planner: planner.to_string(),
+                door_m: door_w,
+                corridor_m: corridor,
+                goal,
+                reached,
+                collisions: report.collisions,
+                position_error_m,
+                heading_error_deg,
+                min_clearance_m: report.min_clearance_m,
+                path_length_m: report.distance_m,
+                time_s: arrived.unwrap_or(report.duration_s) - GOAL_AT_S,
+                reversals: report.navigation.reversals,
+                safety_interventions_ms: report.safety.interventions_ms,
+                svg: svg_path.display().to_string(),
+            };
+            eprintln!(
+                "    {}: {:.3} m, {:.1}°, {:.1} s",
+                if row.reached {
+                    "reached"
+                } else {
+                    "NOT reached"
+                },
+                row.position_error_m,
+                row.heading_error_deg,
+                row.time_s
+            );
+            rows.push(row);
+        }
+    }
+    let table = text_table(&rows);
+    print!("{table}");
+    write_file(&args.report.with_extension("txt"), &table)?;
+    let json = serde_json::to_string_pretty(&rows).map_err(|e| e.to_string())?;
+    write_file(&args.report, &(json + "\n"))?;
+    println!("table: {}", args.report.display());
+    Ok(())
+}
+
+fn set_params(table: &mut toml::Table, process: &str, values: &[(&str, f64)]) {
+    let processes = table
+        .entry("processes")
+        .or_insert_with(|| toml::Value::Table(Default::default()));
+    let Some(processes) = processes.as_table_mut() else {
+        return;
+    };
+    let section = processes
+        .entry(process)
+        .or_insert_with(|| toml::Value::Table(Default::default()));
+    let Some(section) = section.as_table_mut() else {
+        return;
+    };
+    let params = section
+        .entry("params")
+        .or_insert_with(|| toml::Value::Table(Default::default()));
+    if let Some(params) = params.as_table_mut() {
+        for (k, v) in values {
+            params.insert(k.to_string(), (*v).into());
+        }
+    }
+}
+
+fn text_table(rows: &[DoorRow]) -> String {
+    let mut s = String::from(
+        "run planner door corridor reached collisions pos_err_m head_err_deg min_clear_m length_m time_s reversals\n",
+    );
+    for r in rows {
+        s += &format!(
+            "{:>3} {:<7} {:>4.2} {:>8.2} {:>7} {:>10} {:>9.3} {:>12.1} {:>11.3} {:>8.2} {:>6.1} {:>9}\n",
+            r.run,
+            r.planner,
+            r.door_m,
+            r.corridor_m,
+            if r.reached { "yes" } else { "no" },
+            r.collisions,
+            r.position_error_m,
+            r.heading_error_deg,
+            r.min_clearance_m,
+            r.path_length_m,
+            r.time_s,
+            r.reversals
+        );
+    }
+    s
+}
