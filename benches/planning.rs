@@ -61,6 +61,34 @@ fn bench(c: &mut Criterion) {
             reference.map_or(f64::NAN, |p| p.cost),
         );
     }
+    // Criterion reports means; the target is on the tail, so time single cycles too.
+    let mut pct = |name: &str, n: usize, f: &mut dyn FnMut() -> bool| {
+        let mut t: Vec<f64> = (0..n)
+            .map(|_| {
+                let s = std::time::Instant::now();
+                assert!(f());
+                s.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        t.sort_by(f64::total_cmp);
+        let q = |p: f64| t[((p * n as f64).ceil() as usize).clamp(1, n) - 1];
+        println!(
+            "{name}: p50 {:.2} ms, p99 {:.2} ms over {n} cycles",
+            q(0.5),
+            q(0.99)
+        );
+        q(0.5)
+    };
+    let fast = pct("planner, default", 300, &mut || {
+        default.plan(&world, start, goal).0.is_some()
+    });
+    pct("planner, dense", 100, &mut || {
+        dense.plan(&world, start, goal).0.is_some()
+    });
+    let slow = pct("thesis method, default", 40, &mut || {
+        default.plan_exhaustive(&world, start, goal).0.is_some()
+    });
+    println!("thesis method / planner (medians): {:.1}×", slow / fast);
     let mut g = c.benchmark_group("cbcpp door scene");
     g.sample_size(20);
     g.bench_function("planning cycle, default search (δ 75 mm)", |b| {

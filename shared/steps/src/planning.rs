@@ -302,3 +302,154 @@ impl PlanningState {
 fn pose_finite(p: &Pose2) -> bool {
     p.x.is_finite() && p.y.is_finite() && p.theta.is_finite()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn zeroed<T: Zeroable>() -> Box<T> {
+        let layout = std::alloc::Layout::new::<T>();
+        // SAFETY: T is Zeroable (all-zero is valid) and the layout is T's own.
+        unsafe { Box::from_raw(std::alloc::alloc_zeroed(layout) as *mut T) }
+    }
+
+    /// An empty 7.5 m square around the chair, stamped `stamp`.
+    fn open_grid(stamp: u64) -> Box<DistanceGrid> {
+        let mut g: Box<DistanceGrid> = zeroed();
+        g.header.stamp_ns = stamp;
+        g.header.origin_ns = stamp;
+        g.side = GRID_SIDE as u32;
+        g.resolution = GRID_RESOLUTION_M;
+        g.origin_x = -3.75;
+        g.origin_y = -3.75;
+        g.cells_mm.fill(5000);
+        g.nearest.fill(NO_CELL);
+        g
+    }
+
+    fn odom(stamp: u64) -> Odometry {
+        Odometry {
+            header: Header {
+                seq: 1,
+                stamp_ns: stamp,
+                origin_ns: stamp,
+            },
+            ..Default::default()
+        }
+    }
+
+    fn goal(id: u32, x: f64) -> NavGoal {
+        NavGoal {
+            pose: Pose2::new(x, 0.5, 0.0),
+            goal_id: id,
+            active: 1,
+            ..Default::default()
+        }
+    }
+
+    fn state() -> PlanningState {
+        let chair = ChairConfig::rolland3();
+        let params = PlanningParams {
+            delta: 0.25,
+            ..PlanningParams::default()
+        };
+        let config = params.config(&chair, "planning").unwrap();
+        PlanningState::new(&chair, &params, config)
+    }
+
+    #[test]
+    fn a_stale_grid_or_odometry_gives_no_trajectory_and_says_why() {
+        let mut s = state();
+        let mut out: Box<Trajectory> = zeroed();
+        let now = 1_000_000_000;
+        let g = goal(1, 2.0);
+        let fresh = open_grid(now - 20_000_000);
+        let o = odom(now - 5_000_000);
+        let inputs = PlanningInputs {
+            goal: Some(&g),
+            odom: Some(&o),
+            grid: Some(&fresh),
+        };
+        // Negative control: fresh inputs give a trajectory to the goal.
+        assert_eq!(s.step(now, &inputs, &mut out).status, TRAJ_FOLLOW);
+        assert!(out.count > 2 && out.status == TRAJ_FOLLOW && out.goal_id == 1);
+        let last = out.points[out.count as usize - 1];
+        assert!((last.x - 2.0).abs() < 1e-9 && (last.y - 0.5).abs() < 1e-9);
+        let stale = open_grid(now - 300_000_000);
+        for inputs in [
+            PlanningInputs {
+                grid: Some(&stale),
+                ..inputs
+            },
+            PlanningInputs {
+                grid: None,
+                ..inputs
+            },
+            PlanningInputs {
+                odom: None,
+                ..inputs
+            },
+        ] {
+            let outcome = s.step(now, &inputs, &mut out);
+            assert_eq!(
+                (outcome.status, out.status, out.count),
+                (TRAJ_INPUT_FAULT, TRAJ_INPUT_FAULT, 0)
+            );
+        }
+        let mut bad = open_grid(now);
+        bad.resolution = f32::NAN;
+        let outcome = s.step(
+            now,
+            &PlanningInputs {
+                grid: Some(&bad),
+                ..inputs
+            },
+            &mut out,
+        );
+        assert_eq!(outcome.status, TRAJ_INPUT_FAULT);
+    }
+
+    #[test]
+    fn no_goal_is_idle_a_reached_goal_holds_and_a_cancel_ends_it() {
+        let mut s = state();
+        let mut out: Box<Trajectory> = zeroed();
+        let now = 1_000_000_000;
+        let grid = open_grid(now);
+        let o = odom(now);
+        let mut inputs = PlanningInputs {
+            goal: None,
+            odom: Some(&o),
+            grid: Some(&grid),
+        };
+        assert_eq!(s.step(now, &inputs, &mut out).status, TRAJ_IDLE);
+        let here = NavGoal {
+            pose: Pose2::new(0.03, 0.0, 0.02),
+            ..goal(2, 0.0)
+        };
+        inputs.goal = Some(&here);
+        assert_eq!(s.step(now, &inputs, &mut out).status, TRAJ_REACHED);
+        let cancel = NavGoal { active: 0, ..here };
+        inputs.goal = Some(&cancel);
+        assert_eq!(s.step(now, &inputs, &mut out).status, TRAJ_IDLE);
+        assert_eq!(out.count, 0);
+    }
+
+    #[test]
+    fn bad_parameters_name_their_field() {
+        let chair = ChairConfig::rolland3();
+        let e = PlanningParams {
+            delta: 0.0,
+            ..PlanningParams::default()
+        }
+        .config(&chair, "planning")
+        .unwrap_err();
+        assert!(e.contains("processes.planning.params.delta"), "{e}");
+        let e = PlanningParams {
+            samples: 1000,
+            ..PlanningParams::default()
+        }
+        .config(&chair, "planning")
+        .unwrap_err();
+        assert!(e.contains("samples"), "{e}");
+    }
+}

@@ -1,0 +1,189 @@
+//! Autonomous navigation end to end: the door experiment of thesis Table 4.1 through the
+//! `rolland` tool (lockstep), and trajectory tracking against the simulator's slip.
+
+mod common;
+use common::*;
+use rolland_chair::ChairConfig;
+use rolland_messages::*;
+use rolland_planning::{speed_profile, CubicBezier, Direction, ProfileLimits};
+use rolland_steps::control::{ControlInputs, ControlParams, ControlState};
+use rolland_steps::scenario::Scenario;
+use rolland_steps::sim::SimState;
+use rolland_world::Footprint;
+use std::path::Path;
+use std::process::Command;
+
+#[test]
+fn the_cbcpp_passes_all_four_table_4_1_configurations() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = dir.path().join("door.json");
+    let out = Command::new(bin("rolland"))
+        .current_dir(repo())
+        .args(["experiment", "door", "--planner", "all", "--report"])
+        .arg(&report)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    println!("{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success());
+    let rows: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    for r in rows {
+        assert_eq!(r["reached"], true, "{r}");
+        assert_eq!(r["collisions"], 0, "{r}");
+        assert!(f(&r["heading_error_deg"]) <= 5.0, "{r}");
+        assert!(f(&r["position_error_m"]) <= 0.10, "{r}");
+        assert!(Path::new(r["svg"].as_str().unwrap()).exists());
+    }
+    assert!(dir.path().join("door.txt").exists());
+    // The planners not built yet are refused by name, not run as something else.
+    let out = Command::new(bin("rolland"))
+        .current_dir(repo())
+        .args(["experiment", "door", "--planner", "dwa", "--report"])
+        .arg(dir.path().join("dwa.json"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("dwa"));
+}
+
+/// A trajectory east from (0, y0) to (3, y0 + rise), an S-bend unless `rise` is 0, as
+/// planning would send it.
+fn path(y0: f64, rise: f64) -> Box<Trajectory> {
+    let curve = CubicBezier::new([0.0, y0], [1.5, y0], [1.5, y0 + rise], [3.0, y0 + rise]);
+    let limits = ProfileLimits {
+        v_max: 0.8,
+        omega_max: 0.8,
+        accel_max: 0.5,
+        decel_max: 0.8,
+        alpha_max: 1.0,
+        clearance_gain: 1.5,
+        v_start: 0.0,
+    };
+    let samples = speed_profile(&curve, Direction::Forward, &[1.0; 101], &limits);
+    // SAFETY: a Trajectory is plain data; all-zero is a valid value.
+    let mut t: Box<Trajectory> = Box::new(unsafe { std::mem::zeroed() });
+    t.goal_id = 1;
+    t.status = TRAJ_FOLLOW;
+    t.count = samples.len() as u32;
+    for (p, s) in t.points.iter_mut().zip(&samples) {
+        *p = TrajectoryPoint {
+            x: s.x,
+            y: s.y,
+            theta: s.theta,
+            v: s.v,
+            omega: s.omega,
+        };
+    }
+    t
+}
+
+/// Drives the simulator (slip and encoder noise as configured for the chair) with control
+/// tracking `traj` for 12 s; returns the largest and the final distance of the true pose
+/// from the path, over the second half of the run.
+fn track(params: &ControlParams, traj: &mut Trajectory) -> (f64, f64) {
+    let s = Scenario::parse(
+        "duration_s = 20\nseed = 3\n[world]\nbuiltin = \"office\"\n[start]\npose = [0.0, 0.0, 0.0]\n",
+        Path::new("tracking.toml"),
+    )
+    .unwrap();
+    let chair = ChairConfig::rolland3();
+    let mut world = rolland_world::OccupancyMap::new(400, 400, 0.025, -5.0, -5.0);
+    world.fill_rect(-5.0, -5.0, 5.0, -4.9);
+    let _ = Footprint::new(&chair.geometry.footprint, 0.0125);
+    let mut sim = SimState::new(world.finish(), &chair, &s, 0);
+    let mut control = ControlState::new(params);
+    let go = SupervisorStop::default();
+    let mut cmd = VelocityCommand::default();
+    let mut odom: Option<Odometry>;
+    let path: Vec<[f64; 2]> = traj.points[..traj.count as usize]
+        .iter()
+        .map(|p| [p.x, p.y])
+        .collect();
+    let off_path = |x: f64, y: f64| {
+        path.windows(2)
+            .map(|w| {
+                let (a, b) = (w[0], w[1]);
+                let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+                let t = (((x - a[0]) * dx + (y - a[1]) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+                ((a[0] + t * dx - x).powi(2) + (a[1] + t * dy - y).powi(2)).sqrt()
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let (mut worst, mut last) = (0.0f64, 0.0);
+    for k in 0..1200u64 {
+        let now = k * 10_000_000;
+        let stop = SupervisorStop {
+            header: Header {
+                seq: k + 1,
+                stamp_ns: now,
+                origin_ns: now,
+            },
+            ..go
+        };
+        let tick = sim.step(now, Some(&cmd), Some(&stop));
+        odom = Some(tick.odom);
+        if k % 2 == 0 {
+            traj.header.stamp_ns = now; // planning would resend it every 100 ms
+            let user = VelocityCommand {
+                header: Header {
+                    seq: k + 1,
+                    stamp_ns: now,
+                    origin_ns: now,
+                },
+                ..Default::default()
+            };
+            let inputs = ControlInputs {
+                user: Some(&user),
+                trajectory: Some(traj),
+                odom: odom.as_ref(),
+            };
+            cmd = control.step(now, &inputs).0;
+            cmd.header.stamp_ns = now;
+        }
+        if k % 100 == 0 && std::env::var("TRACK_DEBUG").is_ok() {
+            println!(
+                "{k} truth {:.3} {:.3} {:.3} cmd {:.3} {:.3}",
+                tick.truth.pose.x, tick.truth.pose.y, tick.truth.pose.theta, cmd.v, cmd.omega
+            );
+        }
+        if k >= 600 {
+            last = off_path(tick.truth.pose.x, tick.truth.pose.y);
+            worst = worst.max(last);
+        }
+    }
+    (worst, last)
+}
+
+#[test]
+fn tracking_holds_the_chair_on_an_s_bend_under_slip() {
+    let (worst, last) = track(&ControlParams::default(), &mut path(0.0, 1.0));
+    println!("S-bend: worst {worst:.3} m, final {last:.3} m off the path in the second half");
+    assert!(worst < 0.05, "worst {worst}");
+}
+
+#[test]
+fn tracking_brings_a_chair_beside_its_path_onto_it() {
+    // The path runs 25 cm to the chair's left.
+    let (worst, last) = track(&ControlParams::default(), &mut path(0.25, 0.0));
+    println!("offset start: worst {worst:.3} m, final {last:.3} m in the second half");
+    assert!(worst < 0.05 && last < 0.03, "worst {worst}, final {last}");
+    // Negative control: without feedback (eq. 4.4's gains and the PID at 0) it stays off.
+    let open_loop = ControlParams {
+        c2: 0.0,
+        c3: 0.0,
+        kp_v: 0.0,
+        ki_v: 0.0,
+        kp_w: 0.0,
+        ki_w: 0.0,
+        ..ControlParams::default()
+    };
+    let (worst, _) = track(&open_loop, &mut path(0.25, 0.0));
+    println!("open loop: worst {worst:.3} m");
+    assert!(
+        worst >= 0.2,
+        "without feedback the chair should stay off: {worst}"
+    );
+}
