@@ -7,7 +7,10 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rolland_chair::ChairConfig;
-use rolland_planning::{MillimetreGrid, Planner, PlannerConfig, SearchSpace};
+use rolland_planning::{
+    dwa_command, nd_command, ContourChecker, DwaConfig, MillimetreGrid, NdConfig, Planner,
+    PlannerConfig, SearchSpace,
+};
 use rolland_world::{builtin_world, OccupancyMap};
 
 /// The world's exact distances as the mapping would publish them (mm per cell).
@@ -89,6 +92,17 @@ fn bench(c: &mut Criterion) {
         default.plan_exhaustive(&world, start, goal).0.is_some()
     });
     println!("thesis method / planner (medians): {:.1}×", slow / fast);
+    // The baselines, one cycle each at the start of the same scene, the chair at 0.4 m/s.
+    let dwa = DwaConfig::default();
+    let checker = ContourChecker::new(&chair.geometry.footprint, 0.025);
+    let nd = NdConfig::default();
+    let goal2 = [goal[0], goal[1]];
+    pct("DWA cycle", 300, &mut || {
+        dwa_command(&dwa, &checker, &world, start, (0.4, 0.0), goal2).is_some()
+    });
+    pct("ND cycle", 300, &mut || {
+        nd_command(&nd, &world, start, goal2).is_some()
+    });
     let mut g = c.benchmark_group("cbcpp door scene");
     g.sample_size(20);
     g.bench_function("planning cycle, default search (δ 75 mm)", |b| {
@@ -100,6 +114,12 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("thesis method, default search (reference)", |b| {
         b.iter(|| default.plan_exhaustive(&world, start, goal).0.is_some())
+    });
+    g.bench_function("DWA cycle (baseline)", |b| {
+        b.iter(|| dwa_command(&dwa, &checker, &world, start, (0.4, 0.0), goal2))
+    });
+    g.bench_function("ND cycle (baseline)", |b| {
+        b.iter(|| nd_command(&nd, &world, start, goal2))
     });
     g.finish();
 }

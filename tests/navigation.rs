@@ -14,7 +14,7 @@ use std::path::Path;
 use std::process::Command;
 
 #[test]
-fn the_cbcpp_passes_all_four_table_4_1_configurations() {
+fn the_door_experiment_runs_the_three_planners_and_the_cbcpp_passes_all_four() {
     let dir = tempfile::tempdir().unwrap();
     let report = dir.path().join("door.json");
     let out = Command::new(bin("rolland"))
@@ -29,24 +29,29 @@ fn the_cbcpp_passes_all_four_table_4_1_configurations() {
     let rows: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
     let rows = rows.as_array().unwrap();
-    assert_eq!(rows.len(), 4);
+    assert_eq!(rows.len(), 12, "4 configurations × 3 planners");
     for r in rows {
-        assert_eq!(r["reached"], true, "{r}");
+        // Whatever a planner does, the safety layer keeps the chair off the walls.
         assert_eq!(r["collisions"], 0, "{r}");
-        assert!(f(&r["heading_error_deg"]) <= 5.0, "{r}");
-        assert!(f(&r["position_error_m"]) <= 0.10, "{r}");
         assert!(Path::new(r["svg"].as_str().unwrap()).exists());
+        if r["planner"] == "cbcpp" {
+            assert_eq!(r["reached"], true, "{r}");
+            assert!(f(&r["heading_error_deg"]) <= 5.0, "{r}");
+            assert!(f(&r["position_error_m"]) <= 0.10, "{r}");
+        }
+    }
+    for p in ["cbcpp", "dwa", "nd"] {
+        assert_eq!(rows.iter().filter(|r| r["planner"] == p).count(), 4, "{p}");
     }
     assert!(dir.path().join("door.txt").exists());
-    // The planners not built yet are refused by name, not run as something else.
     let out = Command::new(bin("rolland"))
         .current_dir(repo())
-        .args(["experiment", "door", "--planner", "dwa", "--report"])
-        .arg(dir.path().join("dwa.json"))
+        .args(["experiment", "door", "--planner", "astar", "--report"])
+        .arg(dir.path().join("x.json"))
         .output()
         .unwrap();
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("dwa"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("astar"));
 }
 
 /// A trajectory east from (0, y0) to (3, y0 + rise), an S-bend unless `rise` is 0, as

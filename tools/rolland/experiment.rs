@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Clone)]
 pub struct DoorArgs {
-    /// Planner: cbcpp, or all built so far (DWA and ND are not built yet).
+    /// Planner: cbcpp, dwa, nd, or all three side by side.
     #[arg(long, default_value = "cbcpp")]
     pub planner: String,
     /// Table file (JSON); the text table and one SVG per run are written beside it.
@@ -68,14 +68,8 @@ pub struct DoorRow {
 
 pub fn door(args: &DoorArgs) -> Result<(), String> {
     let planners: Vec<&str> = match args.planner.as_str() {
-        "cbcpp" | "all" => vec!["cbcpp"],
-        "dwa" | "nd" => {
-            return Err(format!(
-                "--planner {}: not built yet (issue 4 goes on with the DWA and ND baselines); \
-                 `cbcpp` and `all` (= cbcpp) run",
-                args.planner
-            ))
-        }
+        "all" => vec!["cbcpp", "dwa", "nd"],
+        p @ ("cbcpp" | "dwa" | "nd") => vec![p],
         other => return Err(format!("--planner {other}: expected cbcpp, dwa, nd or all")),
     };
     let base = Deployment::load(&args.deployment).map_err(|e| e.to_string())?;
@@ -127,6 +121,9 @@ pub fn door(args: &DoorArgs) -> Result<(), String> {
                 &planning,
                 &[("l1_max", l_max), ("l2_max", l_max), ("delta", delta)],
             );
+            if let Some(params) = params_of(&mut table, &planning) {
+                params.insert("planner".into(), planner.to_string().into());
+            }
             let deployment_path = dir.join(format!("{stem}-{planner}-{run}.deployment.toml"));
             write_file(
                 &deployment_path,
@@ -224,23 +221,19 @@ pub fn door(args: &DoorArgs) -> Result<(), String> {
     Ok(())
 }
 
+fn params_of<'t>(table: &'t mut toml::Table, process: &str) -> Option<&'t mut toml::Table> {
+    let mut t = table;
+    for key in ["processes", process, "params"] {
+        t = t
+            .entry(key)
+            .or_insert_with(|| toml::Value::Table(Default::default()))
+            .as_table_mut()?;
+    }
+    Some(t)
+}
+
 fn set_params(table: &mut toml::Table, process: &str, values: &[(&str, f64)]) {
-    let processes = table
-        .entry("processes")
-        .or_insert_with(|| toml::Value::Table(Default::default()));
-    let Some(processes) = processes.as_table_mut() else {
-        return;
-    };
-    let section = processes
-        .entry(process)
-        .or_insert_with(|| toml::Value::Table(Default::default()));
-    let Some(section) = section.as_table_mut() else {
-        return;
-    };
-    let params = section
-        .entry("params")
-        .or_insert_with(|| toml::Value::Table(Default::default()));
-    if let Some(params) = params.as_table_mut() {
+    if let Some(params) = params_of(table, process) {
         for (k, v) in values {
             params.insert(k.to_string(), (*v).into());
         }

@@ -55,7 +55,12 @@ impl CubicBezier {
 
     /// Signed curvature at λ, 1/m (counter-clockwise positive); infinite where the tangent vanishes.
     pub fn curvature(&self, l: f64) -> f64 {
-        let t = self.tangent(l);
+        self.curvature_at(l, self.tangent(l))
+    }
+
+    /// [`CubicBezier::curvature`] with the tangent at λ already known.
+    #[inline]
+    pub fn curvature_at(&self, l: f64, t: [f64; 2]) -> f64 {
         let s = self.second(l);
         let m2 = t[0] * t[0] + t[1] * t[1];
         let n = m2 * m2.sqrt();

@@ -7,7 +7,9 @@
 
 mod bezier;
 mod collision;
+mod dwa;
 mod field;
+mod nd;
 mod planner;
 mod profile;
 mod search;
@@ -16,7 +18,9 @@ pub use bezier::CubicBezier;
 pub use collision::{
     curve_is_free, first_collision, first_collision_naive, ContourChecker, DistanceField,
 };
+pub use dwa::{arc_pose, dwa_command, DwaConfig};
 pub use field::MillimetreGrid;
+pub use nd::{nd_command, NdConfig, NdSituation};
 pub use planner::{ExtendedSpace, Plan, PlanStats, Planner, PlannerConfig};
 pub use profile::{speed_profile, travel_time, ProfileLimits, TrajectorySample};
 pub use search::{candidate_curves, Direction, SearchSpace};

@@ -132,10 +132,9 @@ impl Speeds {
             &mut self.v,
             &mut self.used_clearance,
         ] {
-            b.clear();
+            // Every entry is written before it is read: only the length matters.
             b.resize(n + 1, 0.0);
         }
-        self.pts.clear();
         self.pts.resize(n + 1, [0.0; 2]);
         let cap = |k: f64, c: f64| {
             let by_turn = if k.abs() > 1e-9 {
@@ -152,6 +151,7 @@ impl Speeds {
             &mut self.v,
             &mut self.used_clearance,
         );
+        let p0 = curve.point(0.0);
         // The end of the curve.
         let t = curve.tangent(1.0);
         if t == [0.0, 0.0] {
@@ -179,7 +179,7 @@ impl Speeds {
                 let p = curve.point(lam);
                 ds[j] = ((pts[j + 1][0] - p[0]).powi(2) + (pts[j + 1][1] - p[1]).powi(2)).sqrt();
                 pts[j] = p;
-                kappa[j] = curve.curvature(lam);
+                kappa[j] = curve.curvature_at(lam, t);
             }
             let c_lo = clearance(lo as f64 / n as f64, pts[lo]).max(0.0);
             let between = c_lo.min(c_hi);
@@ -190,7 +190,10 @@ impl Speeds {
                 v[j] = cap(kappa[j], c).min((v[j + 1] * v[j + 1] + 2.0 * a * ds[j]).sqrt());
                 tail += segment_time(ds[j], v[j], v[j + 1]);
             }
-            if tail >= give_up {
+            // The way from the start to here is at least the chord, covered from the start
+            // speed at most at the acceleration and speed limits.
+            let chord = ((pts[lo][0] - p0[0]).powi(2) + (pts[lo][1] - p0[1]).powi(2)).sqrt();
+            if tail + head_time(chord, l) >= give_up {
                 return f64::INFINITY;
             }
             c_hi = c_lo;
@@ -245,6 +248,22 @@ impl Speeds {
     /// Time over segment i; a segment the profile cannot move on (no clearance) takes forever.
     fn segment_time(&self, i: usize) -> f64 {
         segment_time(self.ds[i], self.v[i], self.v[i + 1])
+    }
+}
+
+/// A lower bound of the time to cover `d` from the profile's start speed within v_max and
+/// accel_max (ignoring everything that can only slow it).
+fn head_time(d: f64, l: &ProfileLimits) -> f64 {
+    let (v0, a, vm) = (l.v_start.clamp(0.0, l.v_max), l.accel_max, l.v_max);
+    if a <= 0.0 || vm <= 0.0 {
+        return 0.0;
+    }
+    // Accelerating from v0 to vm takes (vm − v0)/a over (vm² − v0²)/2a.
+    let ramp = (vm * vm - v0 * v0) / (2.0 * a);
+    if d >= ramp {
+        (vm - v0) / a + (d - ramp) / vm
+    } else {
+        ((v0 * v0 + 2.0 * a * d).sqrt() - v0) / a
     }
 }
 

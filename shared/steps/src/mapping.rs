@@ -33,11 +33,18 @@ const RECENTRE_M: f64 = 0.5;
 pub struct MappingParams {
     /// Time for evidence to fade from certain (0 or 255) to unknown, s.
     pub fade_s: f64,
+    /// Obstacle evidence this close to the chair's enclosing circle never fades, m: the
+    /// blind zones beside the chair are right there, and a door jamb that the chair stands
+    /// next to for longer than `fade_s` must not vanish from under the safety layer.
+    pub hold_m: f64,
 }
 
 impl Default for MappingParams {
     fn default() -> Self {
-        Self { fade_s: 8.0 }
+        Self {
+            fade_s: 8.0,
+            hold_m: 0.3,
+        }
     }
 }
 
@@ -46,6 +53,11 @@ impl MappingParams {
         if !(self.fade_s.is_finite() && self.fade_s > 0.0) {
             return Err(format!(
                 "processes.{process}.params.fade_s: must be a positive number of seconds"
+            ));
+        }
+        if !(self.hold_m.is_finite() && self.hold_m >= 0.0) {
+            return Err(format!(
+                "processes.{process}.params.hold_m: must be a distance ≥ 0 m"
             ));
         }
         Ok(())
@@ -62,6 +74,10 @@ pub struct MappingState {
     scans_integrated: u64,
     fade_step_ns: u64,
     last_fade_ns: Option<u64>,
+    /// The chair's enclosing circle (centre in the chair frame, radius) grown by `hold_m`:
+    /// obstacle evidence inside it does not fade.
+    hold_centre: [f64; 2],
+    hold_radius: f64,
     distance: DistanceTransform,
     distance_current: bool,
 }
@@ -69,6 +85,16 @@ pub struct MappingState {
 impl MappingState {
     pub fn new(chair: &ChairConfig, params: &MappingParams) -> Self {
         let half = (GRID_SIDE / 2) as i64;
+        let fp = &chair.geometry.footprint;
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for [x, y] in fp {
+            (x0, x1, y0, y1) = (x0.min(*x), x1.max(*x), y0.min(*y), y1.max(*y));
+        }
+        let hold_centre = [(x0 + x1) / 2.0, (y0 + y1) / 2.0];
+        let hold_radius = fp
+            .iter()
+            .map(|p| ((p[0] - hold_centre[0]).powi(2) + (p[1] - hold_centre[1]).powi(2)).sqrt())
+            .fold(0.0, f64::max);
         Self {
             cells: vec![UNKNOWN; GRID_CELLS],
             origin_cell: (-half, -half),
@@ -82,6 +108,8 @@ impl MappingState {
             // 128 steps of 1 from certain to unknown.
             fade_step_ns: ((params.fade_s / 128.0) * 1e9).max(1.0) as u64,
             last_fade_ns: None,
+            hold_centre,
+            hold_radius: hold_radius + params.hold_m,
             distance: DistanceTransform::new(GRID_SIDE, GRID_SIDE),
             distance_current: true,
         }
@@ -145,8 +173,9 @@ impl MappingState {
         self.origin_cell = new_origin;
     }
 
-    /// Relaxes all evidence towards unknown for the time since the last fade.
-    fn fade(&mut self, stamp_ns: u64) {
+    /// Relaxes all evidence towards unknown for the time since the last fade, except obstacle
+    /// evidence near the chair at `pose` (only a beam seeing through it clears that).
+    fn fade(&mut self, stamp_ns: u64, pose: &Pose2) {
         let last = *self.last_fade_ns.get_or_insert(stamp_ns);
         let steps = stamp_ns.saturating_sub(last) / self.fade_step_ns;
         if steps == 0 {
@@ -154,12 +183,25 @@ impl MappingState {
         }
         self.last_fade_ns = Some(last + steps * self.fade_step_ns);
         let s = steps.min(255) as u8;
-        for c in self.cells.iter_mut() {
-            *c = if *c > UNKNOWN {
-                c.saturating_sub(s).max(UNKNOWN)
+        let (sin, cos) = pose.theta.sin_cos();
+        let [hx, hy] = self.hold_centre;
+        let (cx, cy) = (pose.x + cos * hx - sin * hy, pose.y + sin * hx + cos * hy);
+        let (col, row) = self.cell(cx, cy);
+        let r_cells = self.hold_radius / self.res + 1.0;
+        let side = GRID_SIDE as i64;
+        for (i, c) in self.cells.iter_mut().enumerate() {
+            if *c > UNKNOWN {
+                let (dc, dr) = (
+                    (i as i64 % side - col) as f64,
+                    (i as i64 / side - row) as f64,
+                );
+                if dc * dc + dr * dr <= r_cells * r_cells {
+                    continue; // held: beside the chair
+                }
+                *c = c.saturating_sub(s).max(UNKNOWN);
             } else {
-                c.saturating_add(s).min(UNKNOWN)
-            };
+                *c = c.saturating_add(s).min(UNKNOWN);
+            }
         }
     }
 
@@ -188,8 +230,8 @@ impl MappingState {
         {
             return Err(format!("malformed scan: {n} beams"));
         }
-        self.fade(scan.header.stamp_ns);
         self.recentre(pose.x, pose.y);
+        self.fade(scan.header.stamp_ns, pose);
         let [sx, sy, sth] = self.scanner_pose[which];
         let (sin, cos) = pose.theta.sin_cos();
         let ox = pose.x + cos * sx - sin * sy;
@@ -403,6 +445,43 @@ mod tests {
         assert!(
             m.evidence_at(2.79, 0.01).unwrap() < OCCUPIED,
             "no trail after the fading time"
+        );
+    }
+
+    #[test]
+    fn an_obstacle_beside_the_chair_is_held_while_a_far_one_fades() {
+        let mut m = mapping();
+        let t0 = 1_000_000_000u64;
+        // A wall 0.2 m before the front scanner (beside the body, inside the hold circle),
+        // then seen no more for twice the fading time.
+        let mut near = scan(0.2);
+        for k in 0..10 {
+            near.header.stamp_ns = t0 + k * 40_000_000;
+            m.integrate(&near, &Pose2::default()).unwrap();
+        }
+        assert!(m.evidence_at(0.99, 0.01).unwrap() >= OCCUPIED);
+        let mut blind = scan(f32::NAN);
+        let fade = MappingParams::default().fade_s;
+        let mut t = t0 + 400_000_000;
+        while t < t0 + 400_000_000 + (2.0 * fade * 1e9) as u64 {
+            blind.header.stamp_ns = t;
+            m.integrate(&blind, &Pose2::default()).unwrap();
+            t += 40_000_000;
+        }
+        assert!(
+            m.evidence_at(0.99, 0.01).unwrap() >= OCCUPIED,
+            "held beside the chair"
+        );
+        // Negative control: once the chair has moved away it fades like anything else.
+        let away = Pose2::new(-2.0, 0.0, 0.0);
+        while t < t0 + 400_000_000 + (3.2 * fade * 1e9) as u64 {
+            blind.header.stamp_ns = t;
+            m.integrate(&blind, &away).unwrap();
+            t += 40_000_000;
+        }
+        assert!(
+            m.evidence_at(0.99, 0.01).unwrap() < OCCUPIED,
+            "faded once left behind"
         );
     }
 

@@ -8,13 +8,40 @@ use crate::age_ns;
 use rolland_chair::{normalize_angle, ChairConfig};
 use rolland_messages::*;
 use rolland_planning::{
-    ExtendedSpace, MillimetreGrid, PlanStats, Planner, PlannerConfig, ProfileLimits, SearchSpace,
+    arc_pose, dwa_command, nd_command, ContourChecker, DwaConfig, ExtendedSpace, MillimetreGrid,
+    NdConfig, PlanStats, Planner, PlannerConfig, ProfileLimits, SearchSpace,
 };
 use serde::Deserialize;
+
+/// Which planner a deployment runs: the CBCPP, or one of the baselines it is compared with.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum PlannerKind {
+    #[default]
+    Cbcpp,
+    /// Dynamic Window Approach (Fox, Burgard, Thrun 1997).
+    Dwa,
+    /// Nearness-Diagram navigation (Minguez & Montano 2004).
+    Nd,
+}
+
+impl PlannerKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            PlannerKind::Cbcpp => "cbcpp",
+            PlannerKind::Dwa => "dwa",
+            PlannerKind::Nd => "nd",
+        }
+    }
+}
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlanningParams {
+    pub planner: PlannerKind,
+    /// ND: robot circle radius about the footprint centre and security distance D_s, m.
+    pub nd_radius_m: f64,
+    pub nd_security_m: f64,
     /// Search space (eq. 4.2), m.
     pub l1_max: f64,
     pub l2_max: f64,
@@ -48,7 +75,11 @@ impl Default for PlanningParams {
     fn default() -> Self {
         let p = PlannerConfig::default();
         let b = p.backward.clone().unwrap_or(p.forward.clone());
+        let nd = NdConfig::default();
         Self {
+            planner: PlannerKind::Cbcpp,
+            nd_radius_m: nd.radius,
+            nd_security_m: nd.security,
             l1_max: p.space.l1_max,
             l2_max: p.space.l2_max,
             delta: p.space.delta,
@@ -91,6 +122,8 @@ impl PlanningParams {
             ("heading_tolerance_deg", self.heading_tolerance_deg),
             ("grid_timeout_ms", self.grid_timeout_ms),
             ("odom_timeout_ms", self.odom_timeout_ms),
+            ("nd_radius_m", self.nd_radius_m),
+            ("nd_security_m", self.nd_security_m),
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -168,8 +201,21 @@ pub struct PlanningOutcome {
     pub heading_error: f64,
 }
 
+/// How the trajectory is found.
+enum Method {
+    Cbcpp(Box<Planner>),
+    /// Reactive baselines: one (v, ω) per cycle, sent as the arc it drives for `ARC_S`.
+    Dwa(DwaConfig, Box<ContourChecker>),
+    Nd(NdConfig),
+}
+
+/// A reactive planner's command is sent as its arc over this long (it is replaced after
+/// 100 ms and goes stale in control after 300 ms).
+const ARC_S: f64 = 1.0;
+const ARC_POINTS: usize = 26;
+
 pub struct PlanningState {
-    planner: Planner,
+    method: Method,
     position_tolerance: f64,
     heading_tolerance: f64,
     grid_timeout_ns: u64,
@@ -181,9 +227,42 @@ pub struct PlanningState {
 
 impl PlanningState {
     pub fn new(chair: &ChairConfig, params: &PlanningParams, config: PlannerConfig) -> Self {
+        // The contour at the grid's cell size (thesis: 132 points at 2.5 cm).
+        let res = GRID_RESOLUTION_M as f64;
+        let f = &config.forward;
+        let method = match params.planner {
+            PlannerKind::Cbcpp => Method::Cbcpp(Box::new(Planner::new(
+                config.clone(),
+                &chair.geometry.footprint,
+                res,
+            ))),
+            PlannerKind::Dwa => Method::Dwa(
+                DwaConfig {
+                    v_max: f.v_max,
+                    omega_max: f.omega_max,
+                    accel: f.accel_max,
+                    alpha: f.alpha_max,
+                    brake_v: f.decel_max,
+                    brake_omega: f.alpha_max,
+                    ..DwaConfig::default()
+                },
+                Box::new(ContourChecker::new(&chair.geometry.footprint, res)),
+            ),
+            PlannerKind::Nd => {
+                let xs = chair.geometry.footprint.iter().map(|p| p[0]);
+                let (x0, x1) = xs.fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
+                Method::Nd(NdConfig {
+                    radius: params.nd_radius_m,
+                    security: params.nd_security_m,
+                    centre_x: (x0 + x1) / 2.0,
+                    v_max: f.v_max,
+                    omega_max: f.omega_max,
+                    ..NdConfig::default()
+                })
+            }
+        };
         Self {
-            // The contour at the grid's cell size (thesis: 132 points at 2.5 cm).
-            planner: Planner::new(config, &chair.geometry.footprint, GRID_RESOLUTION_M as f64),
+            method,
             position_tolerance: params.position_tolerance_m,
             heading_tolerance: params.heading_tolerance_deg.to_radians(),
             grid_timeout_ns: (params.grid_timeout_ms * 1e6) as u64,
@@ -244,10 +323,12 @@ impl PlanningState {
         let (dx, dy) = (goal.x - pose.x, goal.y - pose.y);
         outcome.position_error = (dx * dx + dy * dy).sqrt();
         outcome.heading_error = normalize_angle(goal.theta - pose.theta);
-        if self.reached
-            || (outcome.position_error <= self.position_tolerance
-                && outcome.heading_error.abs() <= self.heading_tolerance)
-        {
+        // The reactive baselines do not steer the heading: for them arrival is the position.
+        let heading_ok = match self.method {
+            Method::Cbcpp(_) => outcome.heading_error.abs() <= self.heading_tolerance,
+            _ => true,
+        };
+        if self.reached || (outcome.position_error <= self.position_tolerance && heading_ok) {
             self.reached = true;
             status(out, &mut outcome, TRAJ_REACHED);
             return outcome;
@@ -270,14 +351,47 @@ impl PlanningState {
             status(out, &mut outcome, TRAJ_INPUT_FAULT);
             return outcome;
         };
-        let (plan, stats) = self.planner.plan_moving(
-            &field,
-            [pose.x, pose.y, pose.theta],
-            odom.v,
-            [goal.x, goal.y, goal.theta],
-        );
-        outcome.stats = stats;
         out.header.origin_ns = grid_origin.min(odom.header.origin_ns);
+        let start = [pose.x, pose.y, pose.theta];
+        let command = match &mut self.method {
+            Method::Cbcpp(_) => None,
+            Method::Dwa(cfg, checker) => Some(dwa_command(
+                cfg,
+                checker,
+                &field,
+                start,
+                (odom.v, odom.omega),
+                [goal.x, goal.y],
+            )),
+            Method::Nd(cfg) => Some(nd_command(cfg, &field, start, [goal.x, goal.y]).map(|c| c.0)),
+        };
+        if let Some(command) = command {
+            let Some((v, w)) = command.filter(|(v, w)| v.is_finite() && w.is_finite()) else {
+                status(out, &mut outcome, TRAJ_NO_PATH);
+                return outcome;
+            };
+            for (k, p) in out.points.iter_mut().take(ARC_POINTS).enumerate() {
+                let t = ARC_S * k as f64 / (ARC_POINTS - 1) as f64;
+                let [x, y, theta] = arc_pose(start, v, w, t);
+                *p = TrajectoryPoint {
+                    x,
+                    y,
+                    theta: normalize_angle(theta),
+                    v,
+                    omega: w,
+                };
+            }
+            out.count = ARC_POINTS as u32;
+            out.duration_s = ARC_S as f32;
+            status(out, &mut outcome, TRAJ_FOLLOW);
+            return outcome;
+        }
+        let Method::Cbcpp(planner) = &mut self.method else {
+            return outcome;
+        };
+        let (plan, stats) =
+            planner.plan_moving(&field, start, odom.v, [goal.x, goal.y, goal.theta]);
+        outcome.stats = stats;
         let Some(plan) = plan else {
             status(out, &mut outcome, TRAJ_NO_PATH);
             return outcome;
