@@ -192,3 +192,52 @@ fn tracking_brings_a_chair_beside_its_path_onto_it() {
         "without feedback the chair should stay off: {worst}"
     );
 }
+
+#[test]
+fn a_stale_distance_grid_stops_autonomous_driving() {
+    let dir = tempfile::tempdir().unwrap();
+    let deployment = repo().join("rt_config/sim.toml");
+    let scenario = |fault: bool| {
+        let mut text = String::from(
+            "name = \"door, mapping frozen\"\nduration_s = 8\nseed = 2\n[world]\nbuiltin = \"narrow_door\"\n\
+             [start]\npose = [0.0, 0.75, 0.0]\n[[goal]]\nt = 0.5\npose = [2.5, -1.0, -1.5707963267948966]\n",
+        );
+        if fault {
+            // Mapping freezes mid-way: no new evidence grid, no new distance grid.
+            text += "[[fault]]\nt = 4.0\naction = \"stop\"\nprocess = \"mapping\"\n";
+        }
+        write(dir.path(), &format!("s{fault}.toml"), &text)
+    };
+    let run = |fault: bool, duration: &str| {
+        let r = rolland_run(
+            dir.path(),
+            &deployment,
+            &scenario(fault),
+            &["--lockstep", "--duration", duration],
+        );
+        assert!(r.output.status.success(), "{}", r.stderr);
+        r.report
+    };
+    // Mapping stops at 4 s; the supervisor kills and restarts it 2 s after it stalls, so
+    // the chair must be at rest from about 4.5 s until then.
+    let frozen_5 = run(true, "5");
+    let frozen_6 = run(true, "6");
+    let normal_6 = run(false, "6");
+    let (d5, d6, dn) = (
+        f(&frozen_5["distance_m"]),
+        f(&frozen_6["distance_m"]),
+        f(&normal_6["distance_m"]),
+    );
+    println!("frozen: {d5:.3} m at 5 s, {d6:.3} m at 6 s; normal: {dn:.3} m at 6 s");
+    assert!((d6 - d5).abs() < 0.005, "still moving: {d5} → {d6}");
+    assert!(d6 < dn - 0.3, "frozen {d6} vs normal {dn}");
+    // Planning said why (its input went stale); without the fault it never does.
+    assert!(
+        frozen_6["navigation"]["input_fault_cycles"]
+            .as_u64()
+            .unwrap()
+            > 0
+    );
+    assert_eq!(normal_6["navigation"]["input_fault_cycles"], 0);
+    assert_eq!(frozen_6["collisions"], 0);
+}

@@ -42,7 +42,7 @@ const WORLDS: [&str; 4] = [
 const START: [f64; 3] = [0.0, 0.75, 0.0];
 const GOAL_AT_S: f64 = 0.5;
 const DURATION_S: f64 = 45.0;
-/// Reached: planning reported arrival, and the ground truth agrees within these.
+/// Reached: planning reported arrival, and the final odometry pose is within these.
 const REACHED_POSITION_M: f64 = 0.10;
 const REACHED_HEADING_DEG: f64 = 5.0;
 
@@ -55,8 +55,12 @@ pub struct DoorRow {
     pub goal: [f64; 3],
     pub reached: bool,
     pub collisions: u32,
+    /// Final odometry pose against the goal (odometry frame), m and degrees.
     pub position_error_m: f64,
     pub heading_error_deg: f64,
+    /// Final true pose against the goal (the simulator's ground truth: odometry drift too).
+    pub truth_position_error_m: f64,
+    pub truth_heading_error_deg: f64,
     pub min_clearance_m: f64,
     pub path_length_m: f64,
     /// From the goal to planning's arrival (or the end of the run), s.
@@ -158,11 +162,23 @@ pub fn door(args: &DoorArgs) -> Result<(), String> {
                     &prepared.world,
                 )?
             };
-            let [x, y, th] = report.final_pose;
-            let position_error_m = ((x - goal_rad[0]).powi(2) + (y - goal_rad[1]).powi(2)).sqrt();
-            let heading_error_deg = rolland_chair::normalize_angle(th - goal_rad[2])
-                .to_degrees()
-                .abs();
+            // Errors as the thesis measures them (Fig. 4.2 plots odometry): the final odometry
+            // pose against the goal in the odometry frame; and against the ground truth.
+            let error = |pose: [f64; 3], goal: [f64; 3]| {
+                (
+                    ((pose[0] - goal[0]).powi(2) + (pose[1] - goal[1]).powi(2)).sqrt(),
+                    rolland_chair::normalize_angle(pose[2] - goal[2])
+                        .to_degrees()
+                        .abs(),
+                )
+            };
+            let goal_odom = rolland_steps::hmi::world_to_odom(START, goal_rad);
+            let (position_error_m, heading_error_deg) = report
+                .navigation
+                .final_odom_pose
+                .map_or((f64::NAN, f64::NAN), |p| error(p, goal_odom));
+            let (truth_position_error_m, truth_heading_error_deg) =
+                error(report.final_pose, goal_rad);
             let arrived = report.navigation.reached_t_s;
             let reached = arrived.is_some()
                 && position_error_m <= REACHED_POSITION_M
@@ -191,6 +207,8 @@ pub fn door(args: &DoorArgs) -> Result<(), String> {
                 collisions: report.collisions,
                 position_error_m,
                 heading_error_deg,
+                truth_position_error_m,
+                truth_heading_error_deg,
                 min_clearance_m: report.min_clearance_m,
                 path_length_m: report.distance_m,
                 time_s: arrived.unwrap_or(report.duration_s) - GOAL_AT_S,
@@ -242,11 +260,11 @@ fn set_params(table: &mut toml::Table, process: &str, values: &[(&str, f64)]) {
 
 fn text_table(rows: &[DoorRow]) -> String {
     let mut s = String::from(
-        "run planner door corridor reached collisions pos_err_m head_err_deg min_clear_m length_m time_s reversals\n",
+        "run planner door corridor reached collisions pos_err_m head_err_deg true_pos_m true_head_deg min_clear_m length_m time_s reversals\n",
     );
     for r in rows {
         s += &format!(
-            "{:>3} {:<7} {:>4.2} {:>8.2} {:>7} {:>10} {:>9.3} {:>12.1} {:>11.3} {:>8.2} {:>6.1} {:>9}\n",
+            "{:>3} {:<7} {:>4.2} {:>8.2} {:>7} {:>10} {:>9.3} {:>12.1} {:>10.3} {:>13.1} {:>11.3} {:>8.2} {:>6.1} {:>9}\n",
             r.run,
             r.planner,
             r.door_m,
@@ -255,6 +273,8 @@ fn text_table(rows: &[DoorRow]) -> String {
             r.collisions,
             r.position_error_m,
             r.heading_error_deg,
+            r.truth_position_error_m,
+            r.truth_heading_error_deg,
             r.min_clearance_m,
             r.path_length_m,
             r.time_s,

@@ -114,6 +114,8 @@ fn record(
     let mut truth = ipc.subscriber(topics::SIM_TRUTH).map_err(e)?;
     let mut cmd_safe = ipc.subscriber(topics::CMD_SAFE).map_err(e)?;
     let mut checks = ipc.subscriber(topics::SAFETY_CHECK).map_err(e)?;
+    let mut trajectory = ipc.subscriber(topics::NAV_TRAJECTORY).map_err(e)?;
+    let mut odom = ipc.subscriber(topics::ODOM).map_err(e)?;
     let mut lasers = [
         ipc.subscriber(topics::LASER_FRONT).map_err(e)?,
         ipc.subscriber(topics::LASER_REAR).map_err(e)?,
@@ -142,6 +144,8 @@ fn record(
                 .map_err(e)?;
         }
         truth.drain(|t| recorder.on_truth(t)).map_err(e)?;
+        trajectory.drain(|t| recorder.on_trajectory(t)).map_err(e)?;
+        odom.drain(|o| recorder.on_odometry(o)).map_err(e)?;
         cmd_safe.drain(|c| recorder.on_cmd_safe(c)).map_err(e)?;
         checks.drain(|c| recorder.on_safety_check(c)).map_err(e)?;
         stop.drain(|s| recorder.on_stop(s)).map_err(e)?;

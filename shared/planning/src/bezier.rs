@@ -58,6 +58,24 @@ impl CubicBezier {
         self.curvature_at(l, self.tangent(l))
     }
 
+    /// The radius of curvature 1/|κ| at λ with the tangent there known: ∞ where |κ| ≤ 1e-9
+    /// (straight), 0 where the tangent vanishes.
+    #[inline]
+    pub fn radius_at(&self, l: f64, t: [f64; 2]) -> f64 {
+        let s = self.second(l);
+        let m2 = t[0] * t[0] + t[1] * t[1];
+        let n = m2 * m2.sqrt();
+        if n < 1e-12 {
+            return 0.0;
+        }
+        let cross = (t[0] * s[1] - t[1] * s[0]).abs();
+        if cross <= 1e-9 * n {
+            f64::INFINITY
+        } else {
+            n / cross
+        }
+    }
+
     /// [`CubicBezier::curvature`] with the tangent at λ already known.
     #[inline]
     pub fn curvature_at(&self, l: f64, t: [f64; 2]) -> f64 {

@@ -17,7 +17,7 @@ pub trait DistanceField {
     fn distance(&self, x: f64, y: f64) -> f64;
 }
 
-const COVER_CIRCLES: usize = 6;
+const COVER_CIRCLES: usize = 4;
 
 /// The footprint outline, sampled in order, and its enclosing circle.
 #[derive(Debug, Clone)]

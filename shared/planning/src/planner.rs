@@ -252,12 +252,12 @@ impl Planner {
         let limits = self.limits(dir).clone();
         {
             let limits = &limits;
+            let ends = Ends::new(start, goal);
             for &l3 in shifts {
-                let g = shifted(goal, l3);
                 for i in 1..=n1 {
                     for j in 1..=n2 {
                         let (l1, l2) = (i as f64 * space.delta, j as f64 * space.delta);
-                        let c = curve(start, g, dir, l1, l2);
+                        let c = ends.curve(dir, l1, l2, l3);
                         out.push(Candidate {
                             bound: min_time(polyline_length(&c, 8), limits),
                             probe: i % PROBE_STRIDE == PROBE_STRIDE / 2
@@ -286,6 +286,7 @@ impl Planner {
         let mut best: Option<Plan> = None;
         let candidates = std::mem::take(&mut self.candidates);
         stats.curves += candidates.len();
+        let ends = Ends::new(start, goal);
         for k in &candidates {
             if best.as_ref().is_some_and(|b| k.bound >= b.cost) {
                 if k.probe {
@@ -293,7 +294,7 @@ impl Planner {
                 }
                 break; // no later curve can be faster
             }
-            let c = curve(start, shifted(goal, k.l3), k.dir, k.l1, k.l2);
+            let c = ends.curve(k.dir, k.l1, k.l2, k.l3);
             // The cost (∞ for a curve with a cusp) is cheaper than the collision test: only a curve that would be the new
             // best is tested.
             let cost = self.cost(
@@ -326,8 +327,9 @@ impl Planner {
         let mut best: Option<Plan> = None;
         let candidates = std::mem::take(&mut self.candidates);
         stats.curves += candidates.len();
+        let ends = Ends::new(start, goal);
         for k in &candidates {
-            let c = curve(start, shifted(goal, k.l3), k.dir, k.l1, k.l2);
+            let c = ends.curve(k.dir, k.l1, k.l2, k.l3);
             if c.has_cusp(self.config.samples) {
                 continue;
             }
@@ -427,29 +429,40 @@ fn shifts(e: &ExtendedSpace) -> Vec<f64> {
         .collect()
 }
 
-/// The goal moved by `l3` along its left normal (A.5 eq. 7).
-fn shifted(goal: [f64; 3], l3: f64) -> [f64; 3] {
-    let a = goal[2] + std::f64::consts::FRAC_PI_2;
-    [goal[0] + l3 * a.cos(), goal[1] + l3 * a.sin(), goal[2]]
+/// Start and goal of a search with their heading vectors, computed once per search so that
+/// each of its thousands of curves is built without trigonometry.
+#[derive(Debug, Clone, Copy)]
+struct Ends {
+    p0: [f64; 2],
+    u0: [f64; 2],
+    p3: [f64; 2],
+    u3: [f64; 2],
 }
 
-/// Eq. 4.2 for one (l1, l2).
-fn curve(start: [f64; 3], goal: [f64; 3], dir: Direction, l1: f64, l2: f64) -> CubicBezier {
-    let sign = match dir {
-        Direction::Forward => 1.0,
-        Direction::Backward => -1.0,
-    };
-    let cp0 = [start[0], start[1]];
-    let cp3 = [goal[0], goal[1]];
-    let cp1 = [
-        cp0[0] + sign * l1 * start[2].cos(),
-        cp0[1] + sign * l1 * start[2].sin(),
-    ];
-    let cp2 = [
-        cp3[0] - sign * l2 * goal[2].cos(),
-        cp3[1] - sign * l2 * goal[2].sin(),
-    ];
-    CubicBezier::new(cp0, cp1, cp2, cp3)
+impl Ends {
+    fn new(start: [f64; 3], goal: [f64; 3]) -> Self {
+        let (s0, c0) = start[2].sin_cos();
+        let (s3, c3) = goal[2].sin_cos();
+        Self {
+            p0: [start[0], start[1]],
+            u0: [c0, s0],
+            p3: [goal[0], goal[1]],
+            u3: [c3, s3],
+        }
+    }
+
+    /// Eq. 4.2 for one (l1, l2), to the goal moved by `l3` along its left normal (A.5 eq. 7).
+    fn curve(&self, dir: Direction, l1: f64, l2: f64, l3: f64) -> CubicBezier {
+        let sign = match dir {
+            Direction::Forward => 1.0,
+            Direction::Backward => -1.0,
+        };
+        let (p0, u0, u3) = (self.p0, self.u0, self.u3);
+        let p3 = [self.p3[0] - l3 * u3[1], self.p3[1] + l3 * u3[0]];
+        let cp1 = [p0[0] + sign * l1 * u0[0], p0[1] + sign * l1 * u0[1]];
+        let cp2 = [p3[0] - sign * l2 * u3[0], p3[1] - sign * l2 * u3[1]];
+        CubicBezier::new(p0, cp1, cp2, p3)
+    }
 }
 
 /// Length of the polyline through `n + 1` points of the curve: never more than its length.

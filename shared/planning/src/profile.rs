@@ -111,7 +111,8 @@ impl Speeds {
 
     /// [`Speeds::travel_time`] with the clearance looked up as it goes — `clearance(λ, point)`
     /// at every `stride`-th sample, the samples between taking the smaller of their two
-    /// neighbours' — or ∞ for a curve with a cusp, or as soon as it cannot beat `give_up`.
+    /// neighbours' — or ∞ for a curve with a cusp, or as soon as it cannot beat `give_up`
+    /// (a curve whose time is found ≥ `give_up` may also return that time).
     ///
     /// The curve is walked from its end, where every curve of a search shares the slow
     /// approach to the goal, with the braking pass alone: its speeds are never below the
@@ -136,15 +137,12 @@ impl Speeds {
             b.resize(n + 1, 0.0);
         }
         self.pts.resize(n + 1, [0.0; 2]);
-        let cap = |k: f64, c: f64| {
-            let by_turn = if k.abs() > 1e-9 {
-                l.omega_max / k.abs()
-            } else {
-                f64::INFINITY
-            };
-            l.v_max.min(l.clearance_gain * c).min(by_turn)
-        };
-        let (pts, kappa, ds, v, used) = (
+        // Here the curvature is kept as the radius of curvature r = 1/|κ| (∞ on a straight),
+        // which turns the turn and acceleration bounds into products: this is the
+        // planner's innermost loop.
+        let cap = |r: f64, c: f64| l.v_max.min(l.clearance_gain * c).min(l.omega_max * r);
+        let rot = |a: f64, r: f64| a.min(l.alpha_max * r);
+        let (pts, radius, ds, v, used) = (
             &mut self.pts,
             &mut self.kappa,
             &mut self.ds,
@@ -159,7 +157,7 @@ impl Speeds {
         }
         let mut tangent_after = t;
         pts[n] = curve.point(1.0);
-        kappa[n] = curve.curvature(1.0);
+        radius[n] = curve.radius_at(1.0, t);
         let mut c_hi = clearance(1.0, pts[n]).max(0.0);
         used[n] = c_hi;
         v[n] = 0.0;
@@ -179,15 +177,15 @@ impl Speeds {
                 let p = curve.point(lam);
                 ds[j] = ((pts[j + 1][0] - p[0]).powi(2) + (pts[j + 1][1] - p[1]).powi(2)).sqrt();
                 pts[j] = p;
-                kappa[j] = curve.curvature_at(lam, t);
+                radius[j] = curve.radius_at(lam, t);
             }
             let c_lo = clearance(lo as f64 / n as f64, pts[lo]).max(0.0);
             let between = c_lo.min(c_hi);
             for j in (lo..hi).rev() {
                 let c = if j == lo { c_lo } else { between };
                 used[j] = c;
-                let a = rot_limited(l.decel_max, l.alpha_max, kappa[j + 1]);
-                v[j] = cap(kappa[j], c).min((v[j + 1] * v[j + 1] + 2.0 * a * ds[j]).sqrt());
+                let a = rot(l.decel_max, radius[j + 1]);
+                v[j] = cap(radius[j], c).min((v[j + 1] * v[j + 1] + 2.0 * a * ds[j]).sqrt());
                 tail += segment_time(ds[j], v[j], v[j + 1]);
             }
             // The way from the start to here is at least the chord, covered from the start
@@ -201,7 +199,7 @@ impl Speeds {
         }
         v[0] = v[0].min(l.v_start.max(0.0));
         for j in 0..n {
-            let a = rot_limited(l.accel_max, l.alpha_max, kappa[j]);
+            let a = rot(l.accel_max, radius[j]);
             v[j + 1] = v[j + 1].min((v[j] * v[j] + 2.0 * a * ds[j]).sqrt());
         }
         (0..n).map(|j| self.segment_time(j)).sum()
@@ -336,6 +334,47 @@ mod tests {
             traj[100].t
         );
         assert!((traj[100].theta + std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_bounded_walk_gives_the_two_pass_profiles_time() {
+        let mut speeds = Speeds::default();
+        let mut k = 0;
+        for (cp1, cp2) in [
+            ([1.5, 0.75], [2.5, 0.5]),
+            ([0.3, 0.0], [2.9, -0.4]),
+            ([3.0, 1.0], [0.5, -2.0]),
+            ([0.05, 0.0], [2.45, -0.95]),
+        ] {
+            for v_start in [0.0, 0.4] {
+                for stride in [1, 4, 7] {
+                    k += 1;
+                    let c = CubicBezier::new([0.0, 0.0], cp1, cp2, [2.5, -1.0]);
+                    let l = ProfileLimits {
+                        v_start,
+                        ..limits()
+                    };
+                    // A clearance that varies along the way (a door near the end).
+                    let clearance = |_: f64, p: [f64; 2]| 0.1 + 0.2 * (p[0] - 1.0).abs().min(1.0);
+                    let t =
+                        speeds.travel_time_bounded(&c, 100, stride, clearance, &l, f64::INFINITY);
+                    let reference = travel_time(&c, speeds.used_clearance(), &l);
+                    assert!(
+                        (t - reference).abs() <= 1e-9 * reference.max(1.0),
+                        "case {k}: {t} vs {reference}"
+                    );
+                    // Below its time it cannot win (∞, or its time if the bound came late);
+                    // above it, it is costed exactly.
+                    assert!(
+                        speeds.travel_time_bounded(&c, 100, stride, clearance, &l, t * 0.999)
+                            >= t * 0.999
+                    );
+                    let again =
+                        speeds.travel_time_bounded(&c, 100, stride, clearance, &l, t * 1.001);
+                    assert!((again - t).abs() <= 1e-9 * t, "case {k}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -414,6 +414,7 @@ fn run_step(
             }
             let mut odom = tick.odom;
             odom.header.seq = bus.count("odom");
+            recorder.on_odometry(&odom);
             bus.odom = Some(odom);
             recorder.on_truth(&tick.truth);
         }

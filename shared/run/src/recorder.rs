@@ -59,6 +59,7 @@ pub struct Recorder {
     procs: BTreeMap<String, ProcRecord>,
     navigation: NavigationReport,
     moving_forward: Option<bool>,
+    odom_pose: Option<[f64; 3]>,
 }
 
 impl Recorder {
@@ -94,7 +95,12 @@ impl Recorder {
             procs,
             navigation: NavigationReport::default(),
             moving_forward: None,
+            odom_pose: None,
         }
+    }
+
+    pub fn on_odometry(&mut self, o: &Odometry) {
+        self.odom_pose = Some([o.pose.x, o.pose.y, o.pose.theta]);
     }
 
     pub fn on_trajectory(&mut self, t: &Trajectory) {
@@ -390,7 +396,10 @@ impl Recorder {
                 scan_to_cmd_safe: Percentiles::of(&self.latencies_ns, 1e-6),
             },
             safety: self.safety,
-            navigation: self.navigation,
+            navigation: NavigationReport {
+                final_odom_pose: self.odom_pose,
+                ..self.navigation
+            },
             svg: None,
         };
         let trace = RunTrace {

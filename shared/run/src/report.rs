@@ -83,6 +83,9 @@ pub struct NavigationReport {
     pub goal_id: u32,
     /// Changes of the direction of travel (forwards ↔ backwards, above 2 cm/s).
     pub reversals: u32,
+    /// The last odometry pose [x, y, θ] (the frame goals are driven in; the thesis's
+    /// Fig. 4.2 plots odometry).
+    pub final_odom_pose: Option<[f64; 3]>,
 }
 
 /// What the safety layer did (thesis A.6 Table 1: time of safety-layer interventions).

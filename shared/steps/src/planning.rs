@@ -328,9 +328,27 @@ impl PlanningState {
             Method::Cbcpp(_) => outcome.heading_error.abs() <= self.heading_tolerance,
             _ => true,
         };
-        if self.reached || (outcome.position_error <= self.position_tolerance && heading_ok) {
+        // Arrived: within the tolerances and at rest. A chair that enters the tolerances still
+        // moving is given the goal itself, at standstill, to settle on (a new curve from a
+        // few centimetres away would be all loops; a bare stop would overshoot).
+        let within = outcome.position_error <= self.position_tolerance && heading_ok;
+        let at_rest = odom.v.abs() <= 0.02 && odom.omega.abs() <= 0.05;
+        if self.reached || (within && at_rest) {
             self.reached = true;
             status(out, &mut outcome, TRAJ_REACHED);
+            return outcome;
+        }
+        if within {
+            out.points[0] = TrajectoryPoint {
+                x: goal.x,
+                y: goal.y,
+                theta: goal.theta,
+                v: 0.0,
+                omega: 0.0,
+            };
+            out.count = 1;
+            out.header.origin_ns = odom.header.origin_ns;
+            status(out, &mut outcome, TRAJ_FOLLOW);
             return outcome;
         }
         let field = inputs
