@@ -185,7 +185,7 @@ pub fn door(args: &DoorArgs) -> Result<(), String> {
                 && heading_error_deg <= REACHED_HEADING_DEG;
             let svg_path = dir.join(format!("{stem}-{planner}-{run}.svg"));
             let title = format!(
-                "Table 4.1 run {run}, {planner}: door {door_w} m, corridor {corridor} m — {}",
+                "run {run} {planner}: door {door_w} m, corridor {corridor} m, {}",
                 if reached { "reached" } else { "NOT reached" }
             );
             write_file(

@@ -94,8 +94,11 @@ pub fn nd_command(
     let dist: Vec<f64> = (0..n)
         .map(|k| trace(field, cx, cy, pose[2] + bearing(k), cfg.range))
         .collect();
-    let goal_bearing = rolland_chair::normalize_angle((goal[1] - cy).atan2(goal[0] - cx) - pose[2]);
-    let goal_dist = ((goal[0] - cx).powi(2) + (goal[1] - cy).powi(2)).sqrt();
+    // The goal is for the chair's reference point (the rear axle), which is what arrives;
+    // the obstacles are seen from the circle's centre.
+    let goal_bearing =
+        rolland_chair::normalize_angle((goal[1] - pose[1]).atan2(goal[0] - pose[0]) - pose[2]);
+    let goal_dist = ((goal[0] - pose[0]).powi(2) + (goal[1] - pose[1]).powi(2)).sqrt();
     let s_goal = sector_of(goal_bearing);
 
     // Discontinuities: between k and k+1 where the distances jump by more than 2R; the
