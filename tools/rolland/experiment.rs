@@ -152,7 +152,7 @@ pub fn door(args: &DoorArgs) -> Result<(), String> {
                 quiet: true,
             };
             let prepared = prepare(&run_args)?;
-            let (report, trace) = if args.realtime {
+            let (report, mut trace) = if args.realtime {
                 realtime::run(&run_args, &prepared)?
             } else {
                 lockstep::run_lockstep(
@@ -183,6 +183,7 @@ pub fn door(args: &DoorArgs) -> Result<(), String> {
             let reached = arrived.is_some()
                 && position_error_m <= REACHED_POSITION_M
                 && heading_error_deg <= REACHED_HEADING_DEG;
+            trace.goals = vec![goal_rad];
             let svg_path = dir.join(format!("{stem}-{planner}-{run}.svg"));
             let title = format!(
                 "run {run} {planner}: door {door_w} m, corridor {corridor} m, {}",

@@ -164,7 +164,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared, String> {
 
 fn run(args: &RunArgs) -> Result<(), String> {
     let prepared = prepare(args)?;
-    let (mut report, trace) = if args.lockstep {
+    let (mut report, mut trace) = if args.lockstep {
         lockstep::run_lockstep(
             &prepared.deployment,
             &prepared.chair,
@@ -174,6 +174,7 @@ fn run(args: &RunArgs) -> Result<(), String> {
     } else {
         realtime::run(args, &prepared)?
     };
+    trace.goals = prepared.scenario.goals.iter().map(|g| g.pose).collect();
     let svg_path = args.report.with_extension("svg");
     let title = format!(
         "{} — {} ({}), {:.1} s, {:.2} m, {} collision(s), {} stop(s)",

@@ -173,8 +173,8 @@ pub fn nd_command(
         // Obstacles within D_s on either side of the gap's direction.
         let mut left = None::<(usize, f64)>;
         let mut right = None::<(usize, f64)>;
-        for k in 0..n {
-            let d = dist[k] - cfg.radius;
+        for (k, &dk) in dist.iter().enumerate() {
+            let d = dk - cfg.radius;
             if d >= cfg.security {
                 continue;
             }

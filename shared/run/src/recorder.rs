@@ -404,6 +404,7 @@ impl Recorder {
         };
         let trace = RunTrace {
             trail: self.trail,
+            goals: Vec::new(),
             collisions: self.collision_points,
             stops: self
                 .stops
@@ -419,6 +420,8 @@ impl Recorder {
 #[derive(Debug, Clone, Default)]
 pub struct RunTrace {
     pub trail: Vec<TrailPoint>,
+    /// Navigation goals to draw, world frame [x, y, θ].
+    pub goals: Vec<[f64; 3]>,
     pub collisions: Vec<[f64; 2]>,
     pub stops: Vec<(String, [f64; 3])>,
 }

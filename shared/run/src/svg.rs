@@ -94,6 +94,33 @@ pub fn render(
             sy(p.y)
         );
     }
+    // Goals: the footprint at the goal pose, dashed, and an arrow along its heading.
+    for &[gx, gy, gth] in &trace.goals {
+        let (sn, cs) = gth.sin_cos();
+        let pts: Vec<String> = footprint
+            .iter()
+            .map(|[fx, fy]| {
+                format!(
+                    "{:.1},{:.1}",
+                    sx(gx + cs * fx - sn * fy),
+                    sy(gy + sn * fx + cs * fy)
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            r##"<polygon points="{}" fill="none" stroke="#2e9e44" stroke-width="1.5" stroke-dasharray="4 3"><title>goal</title></polygon>"##,
+            pts.join(" ")
+        );
+        let _ = writeln!(
+            s,
+            r##"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="#2e9e44" stroke-width="2"/>"##,
+            sx(gx),
+            sy(gy),
+            sx(gx + 0.4 * cs),
+            sy(gy + 0.4 * sn)
+        );
+    }
     for [x, y] in &trace.collisions {
         let (cx, cy) = (sx(*x), sy(*y));
         let _ = writeln!(
