@@ -65,7 +65,7 @@ fn bench(c: &mut Criterion) {
         );
     }
     // Criterion reports means; the target is on the tail, so time single cycles too.
-    let mut pct = |name: &str, n: usize, f: &mut dyn FnMut() -> bool| {
+    let pct = |name: &str, n: usize, f: &mut dyn FnMut() -> bool| {
         let mut t: Vec<f64> = (0..n)
             .map(|_| {
                 let s = std::time::Instant::now();

@@ -68,8 +68,7 @@ fn path(y0: f64, rise: f64) -> Box<Trajectory> {
         v_start: 0.0,
     };
     let samples = speed_profile(&curve, Direction::Forward, &[1.0; 101], &limits);
-    // SAFETY: a Trajectory is plain data; all-zero is a valid value.
-    let mut t: Box<Trajectory> = Box::new(unsafe { std::mem::zeroed() });
+    let mut t = Trajectory::boxed();
     t.goal_id = 1;
     t.status = TRAJ_FOLLOW;
     t.count = samples.len() as u32;

@@ -39,6 +39,21 @@ pub unsafe trait Zeroable: Sized {
         // SAFETY: guaranteed by the implementor.
         unsafe { core::mem::zeroed() }
     }
+
+    /// A zero-filled value built on the heap: a grid by value would be a 90 KB (or larger)
+    /// stack temporary.
+    fn boxed() -> Box<Self> {
+        let layout = std::alloc::Layout::new::<Self>();
+        // SAFETY: all-zero is a valid value (guaranteed by the implementor) and the layout is
+        // Self's own.
+        unsafe {
+            let p = std::alloc::alloc_zeroed(layout) as *mut Self;
+            if p.is_null() {
+                std::alloc::handle_alloc_error(layout);
+            }
+            Box::from_raw(p)
+        }
+    }
 }
 
 /// Common header of every payload.

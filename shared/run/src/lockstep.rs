@@ -108,19 +108,6 @@ impl Bus {
     }
 }
 
-fn zeroed_box<T: Zeroable>() -> Box<T> {
-    // Built on the heap: a grid by value would be a 90 KB stack temporary.
-    let layout = std::alloc::Layout::new::<T>();
-    // SAFETY: T is Zeroable (all-zero is valid) and the layout is T's own.
-    unsafe {
-        let p = std::alloc::alloc_zeroed(layout) as *mut T;
-        if p.is_null() {
-            std::alloc::handle_alloc_error(layout);
-        }
-        Box::from_raw(p)
-    }
-}
-
 struct Setup<'a> {
     chair: &'a ChairConfig,
     scenario: &'a Scenario,
@@ -375,7 +362,7 @@ pub fn run_lockstep_with(
                 origin_ns: now,
             };
             bus.stop = Some(stop);
-            let mut state: Box<SupervisorState> = zeroed_box();
+            let mut state = SupervisorState::boxed();
             supervision.fill_state(&mut state);
             state.header = stop.header;
             recorder.on_stop(&stop);
@@ -405,7 +392,7 @@ fn run_step(
             let tick = sim.step(now, bus.cmd_safe.as_ref(), bus.stop.as_ref());
             for (i, topic) in ["laser/front", "laser/rear"].into_iter().enumerate() {
                 if tick.scans_due[i] {
-                    let mut scan: Box<LaserScan> = zeroed_box();
+                    let mut scan = LaserScan::boxed();
                     sim.render_scan(i, now, &mut scan);
                     scan.header.seq = bus.count(topic);
                     recorder.on_scan(scan.header.stamp_ns);
@@ -428,7 +415,7 @@ fn run_step(
             }
         }
         StepState::Planning(p) => {
-            let mut t = bus.trajectory.take().unwrap_or_else(zeroed_box);
+            let mut t = bus.trajectory.take().unwrap_or_else(Zeroable::boxed);
             let inputs = PlanningInputs {
                 goal: bus.goal.as_ref(),
                 odom: bus.odom.as_ref(),
@@ -467,7 +454,7 @@ fn run_step(
                 }
             }
             if let Some((s, o)) = stamp {
-                let mut grid = bus.grid.take().unwrap_or_else(zeroed_box);
+                let mut grid = bus.grid.take().unwrap_or_else(Zeroable::boxed);
                 m.write_grid(&mut grid);
                 grid.header = Header {
                     seq: bus.count("grid/evidence"),
@@ -477,7 +464,7 @@ fn run_step(
                 bus.grid = Some(grid);
                 if bus.wants_distance {
                     m.update_distance();
-                    let mut d = bus.distance.take().unwrap_or_else(zeroed_box);
+                    let mut d = bus.distance.take().unwrap_or_else(Zeroable::boxed);
                     m.write_distance(&mut d);
                     d.header = Header {
                         seq: bus.count("grid/distance"),

@@ -291,7 +291,7 @@ mod tests {
     }
 
     fn straight_trajectory(stamp: u64, goal_id: u32) -> Box<Trajectory> {
-        let mut t: Box<Trajectory> = Box::new(unsafe { std::mem::zeroed() });
+        let mut t = Trajectory::boxed();
         t.header.stamp_ns = stamp;
         t.goal_id = goal_id;
         t.status = TRAJ_FOLLOW;

@@ -342,7 +342,7 @@ mod tests {
     use rolland_world::{Footprint, OccupancyMap};
 
     fn scan(ranges: f32) -> Box<LaserScan> {
-        let mut s: Box<LaserScan> = Box::new(unsafe { core::mem::zeroed() });
+        let mut s = LaserScan::boxed();
         s.scanner = SCANNER_FRONT;
         s.beam_count = 528;
         s.angle_min = -(95f32.to_radians());
@@ -498,7 +498,7 @@ mod tests {
             .unwrap();
         let mut sim = SimState::new(world.clone(), &chair, &scenario, 0);
         let mut m = mapping();
-        let mut s: Box<LaserScan> = Box::new(unsafe { core::mem::zeroed() });
+        let mut s = LaserScan::boxed();
         // Odometry starts at (0, 0, 0) while the chair stands at the scenario's start.
         let [wx, wy, wth] = scenario.start;
         for k in 0..10u64 {
@@ -539,7 +539,7 @@ mod tests {
         for _ in 0..3 {
             m.integrate(&scan(2.0), &Pose2::default()).unwrap();
         }
-        let mut d: Box<DistanceGrid> = Box::new(unsafe { core::mem::zeroed() });
+        let mut d = DistanceGrid::boxed();
         m.update_distance();
         m.write_distance(&mut d);
         let (ox, oy) = m.origin();

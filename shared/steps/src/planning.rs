@@ -439,15 +439,9 @@ fn pose_finite(p: &Pose2) -> bool {
 mod tests {
     use super::*;
 
-    fn zeroed<T: Zeroable>() -> Box<T> {
-        let layout = std::alloc::Layout::new::<T>();
-        // SAFETY: T is Zeroable (all-zero is valid) and the layout is T's own.
-        unsafe { Box::from_raw(std::alloc::alloc_zeroed(layout) as *mut T) }
-    }
-
     /// An empty 7.5 m square around the chair, stamped `stamp`.
     fn open_grid(stamp: u64) -> Box<DistanceGrid> {
-        let mut g: Box<DistanceGrid> = zeroed();
+        let mut g = DistanceGrid::boxed();
         g.header.stamp_ns = stamp;
         g.header.origin_ns = stamp;
         g.side = GRID_SIDE as u32;
@@ -492,7 +486,7 @@ mod tests {
     #[test]
     fn a_stale_grid_or_odometry_gives_no_trajectory_and_says_why() {
         let mut s = state();
-        let mut out: Box<Trajectory> = zeroed();
+        let mut out = Trajectory::boxed();
         let now = 1_000_000_000;
         let g = goal(1, 2.0);
         let fresh = open_grid(now - 20_000_000);
@@ -544,7 +538,7 @@ mod tests {
     #[test]
     fn no_goal_is_idle_a_reached_goal_holds_and_a_cancel_ends_it() {
         let mut s = state();
-        let mut out: Box<Trajectory> = zeroed();
+        let mut out = Trajectory::boxed();
         let now = 1_000_000_000;
         let grid = open_grid(now);
         let o = odom(now);

@@ -440,7 +440,7 @@ mod tests {
     }
 
     fn empty_grid(now: u64) -> Box<EvidenceGrid> {
-        let mut g: Box<EvidenceGrid> = Box::new(unsafe { core::mem::zeroed() });
+        let mut g = EvidenceGrid::boxed();
         g.header = Header {
             seq: now,
             stamp_ns: now,
