@@ -5,7 +5,7 @@ mod common;
 use common::*;
 use rolland_chair::ChairConfig;
 use rolland_messages::*;
-use rolland_planning::{speed_profile, CubicBezier, Direction, ProfileLimits};
+use rolland_planning::{speed_profile, CubicBezier, Direction, PlannerConfig};
 use rolland_steps::control::{ControlInputs, ControlParams, ControlState};
 use rolland_steps::scenario::Scenario;
 use rolland_steps::sim::SimState;
@@ -58,15 +58,8 @@ fn the_door_experiment_runs_the_three_planners_and_the_cbcpp_passes_all_four() {
 /// planning would send it.
 fn path(y0: f64, rise: f64) -> Box<Trajectory> {
     let curve = CubicBezier::new([0.0, y0], [1.5, y0], [1.5, y0 + rise], [3.0, y0 + rise]);
-    let limits = ProfileLimits {
-        v_max: 0.8,
-        omega_max: 0.8,
-        accel_max: 0.5,
-        decel_max: 0.8,
-        alpha_max: 1.0,
-        clearance_gain: 1.5,
-        v_start: 0.0,
-    };
+    // Planning's own autonomy limits.
+    let limits = PlannerConfig::default().forward;
     let samples = speed_profile(&curve, Direction::Forward, &[1.0; 101], &limits);
     let mut t = Trajectory::boxed();
     t.goal_id = 1;

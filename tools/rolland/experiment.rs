@@ -3,8 +3,8 @@
 //! tabulated like the thesis's comparison: reached, collisions, final position and heading
 //! error, minimum clearance, path length, time, direction reversals.
 
-use crate::{prepare, realtime, write_file, RunArgs};
-use rolland_run::{lockstep, svg};
+use crate::{prepare, realtime, write_file, write_svg, RunArgs};
+use rolland_run::lockstep;
 use rolland_runtime::Deployment;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -189,15 +189,7 @@ pub fn door(args: &DoorArgs) -> Result<(), String> {
                 "run {run} {planner}: door {door_w} m, corridor {corridor} m, {}",
                 if reached { "reached" } else { "NOT reached" }
             );
-            write_file(
-                &svg_path,
-                &svg::render(
-                    &prepared.world,
-                    &prepared.chair.geometry.footprint,
-                    &trace,
-                    &title,
-                ),
-            )?;
+            write_svg(&svg_path, &prepared, &trace, &title)?;
             let row = DoorRow {
                 run,
                 planner: planner.to_string(),

@@ -186,20 +186,23 @@ fn run(args: &RunArgs) -> Result<(), String> {
         report.collisions,
         report.stops.len()
     );
-    write_file(
-        &svg_path,
-        &svg::render(
-            &prepared.world,
-            &prepared.chair.geometry.footprint,
-            &trace,
-            &title,
-        ),
-    )?;
+    write_svg(&svg_path, &prepared, &trace, &title)?;
     report.svg = Some(svg_path.display().to_string());
     let json = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
     write_file(&args.report, &(json + "\n"))?;
     print_summary(&report, &args.report);
     Ok(())
+}
+
+/// The SVG of a run in its world.
+pub fn write_svg(
+    path: &Path,
+    prepared: &Prepared,
+    trace: &rolland_run::recorder::RunTrace,
+    title: &str,
+) -> Result<(), String> {
+    let footprint = &prepared.chair.geometry.footprint;
+    write_file(path, &svg::render(&prepared.world, footprint, trace, title))
 }
 
 pub fn write_file(path: &Path, text: &str) -> Result<(), String> {

@@ -183,6 +183,12 @@ impl ChairConfig {
 
     /// Footprint length along x and width along y, m.
     pub fn footprint_extent(&self) -> (f64, f64) {
+        let [x0, x1, y0, y1] = self.footprint_bounds();
+        (x1 - x0, y1 - y0)
+    }
+
+    /// The footprint's bounding box in the chair frame: [x_min, x_max, y_min, y_max], m.
+    pub fn footprint_bounds(&self) -> [f64; 4] {
         let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
         for [x, y] in &self.geometry.footprint {
             x0 = x0.min(*x);
@@ -190,7 +196,7 @@ impl ChairConfig {
             y0 = y0.min(*y);
             y1 = y1.max(*y);
         }
-        (x1 - x0, y1 - y0)
+        [x0, x1, y0, y1]
     }
 
     /// Rolland III defaults (`rt_config/chair.toml`, embedded for tests and benches).

@@ -201,15 +201,7 @@ mod tests {
     use super::*;
     use rolland_world::OccupancyMap;
 
-    struct World(OccupancyMap);
-    impl DistanceField for World {
-        fn resolution(&self) -> f64 {
-            self.0.resolution
-        }
-        fn distance(&self, x: f64, y: f64) -> f64 {
-            self.0.distance_at(x, y)
-        }
-    }
+    use crate::test_world::World;
 
     fn room(wall_x: f64) -> World {
         let mut m = OccupancyMap::new(320, 160, 0.025, -2.0, -2.0);

@@ -14,6 +14,21 @@ mod planner;
 mod profile;
 mod search;
 
+/// A world map as a distance field, for the tests of the planners.
+#[cfg(test)]
+mod test_world {
+    pub struct World(pub rolland_world::OccupancyMap);
+
+    impl crate::DistanceField for World {
+        fn resolution(&self) -> f64 {
+            self.0.resolution
+        }
+        fn distance(&self, x: f64, y: f64) -> f64 {
+            self.0.distance_at(x, y)
+        }
+    }
+}
+
 pub use bezier::CubicBezier;
 pub use collision::{
     curve_is_free, first_collision, first_collision_naive, ContourChecker, DistanceField,

@@ -254,15 +254,7 @@ mod tests {
     use super::*;
     use rolland_world::OccupancyMap;
 
-    struct World(OccupancyMap);
-    impl DistanceField for World {
-        fn resolution(&self) -> f64 {
-            self.0.resolution
-        }
-        fn distance(&self, x: f64, y: f64) -> f64 {
-            self.0.distance_at(x, y)
-        }
-    }
+    use crate::test_world::World;
 
     fn room(block: bool) -> World {
         let mut m = OccupancyMap::new(400, 240, 0.025, -2.0, -3.0);

@@ -12,6 +12,7 @@
 
 use crate::collision::heading_on;
 use crate::profile::{speed_profile, Speeds};
+use crate::search::Ends;
 use crate::{
     curve_is_free, first_collision, ContourChecker, CubicBezier, Direction, DistanceField,
     ProfileLimits, SearchSpace, TrajectorySample,
@@ -429,42 +430,6 @@ fn shifts(e: &ExtendedSpace) -> Vec<f64> {
         .collect()
 }
 
-/// Start and goal of a search with their heading vectors, computed once per search so that
-/// each of its thousands of curves is built without trigonometry.
-#[derive(Debug, Clone, Copy)]
-struct Ends {
-    p0: [f64; 2],
-    u0: [f64; 2],
-    p3: [f64; 2],
-    u3: [f64; 2],
-}
-
-impl Ends {
-    fn new(start: [f64; 3], goal: [f64; 3]) -> Self {
-        let (s0, c0) = start[2].sin_cos();
-        let (s3, c3) = goal[2].sin_cos();
-        Self {
-            p0: [start[0], start[1]],
-            u0: [c0, s0],
-            p3: [goal[0], goal[1]],
-            u3: [c3, s3],
-        }
-    }
-
-    /// Eq. 4.2 for one (l1, l2), to the goal moved by `l3` along its left normal (A.5 eq. 7).
-    fn curve(&self, dir: Direction, l1: f64, l2: f64, l3: f64) -> CubicBezier {
-        let sign = match dir {
-            Direction::Forward => 1.0,
-            Direction::Backward => -1.0,
-        };
-        let (p0, u0, u3) = (self.p0, self.u0, self.u3);
-        let p3 = [self.p3[0] - l3 * u3[1], self.p3[1] + l3 * u3[0]];
-        let cp1 = [p0[0] + sign * l1 * u0[0], p0[1] + sign * l1 * u0[1]];
-        let cp2 = [p3[0] - sign * l2 * u3[0], p3[1] - sign * l2 * u3[1]];
-        CubicBezier::new(p0, cp1, cp2, p3)
-    }
-}
-
 /// Length of the polyline through `n + 1` points of the curve: never more than its length.
 fn polyline_length(c: &CubicBezier, n: usize) -> f64 {
     let mut prev = c.point(0.0);
@@ -500,16 +465,7 @@ mod tests {
     use rolland_chair::ChairConfig;
     use rolland_world::{builtin_world, OccupancyMap};
 
-    struct World(OccupancyMap);
-
-    impl DistanceField for World {
-        fn resolution(&self) -> f64 {
-            self.0.resolution
-        }
-        fn distance(&self, x: f64, y: f64) -> f64 {
-            self.0.distance_at(x, y)
-        }
-    }
+    use crate::test_world::World;
 
     fn planner(space: SearchSpace) -> Planner {
         let chair = ChairConfig::rolland3();

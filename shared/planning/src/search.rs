@@ -34,24 +34,51 @@ pub fn candidate_curves(
     dir: Direction,
     space: &SearchSpace,
 ) -> impl Iterator<Item = (f64, f64, CubicBezier)> + '_ {
-    let sign = match dir {
-        Direction::Forward => 1.0,
-        Direction::Backward => -1.0,
-    };
     let n1 = (space.l1_max / space.delta).floor() as usize;
     let n2 = (space.l2_max / space.delta).floor() as usize;
-    let (cs, ss) = (start[2].cos(), start[2].sin());
-    let (cg, sg) = (goal[2].cos(), goal[2].sin());
+    let ends = Ends::new(start, goal);
     (1..=n1).flat_map(move |i| {
         (1..=n2).map(move |j| {
             let (l1, l2) = (i as f64 * space.delta, j as f64 * space.delta);
-            let cp0 = [start[0], start[1]];
-            let cp3 = [goal[0], goal[1]];
-            let cp1 = [cp0[0] + sign * l1 * cs, cp0[1] + sign * l1 * ss];
-            let cp2 = [cp3[0] - sign * l2 * cg, cp3[1] - sign * l2 * sg];
-            (l1, l2, CubicBezier::new(cp0, cp1, cp2, cp3))
+            (l1, l2, ends.curve(dir, l1, l2, 0.0))
         })
     })
+}
+
+/// Start and goal of a search with their heading vectors, computed once per search so that
+/// each of its thousands of curves is built without trigonometry.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Ends {
+    p0: [f64; 2],
+    u0: [f64; 2],
+    p3: [f64; 2],
+    u3: [f64; 2],
+}
+
+impl Ends {
+    pub(crate) fn new(start: [f64; 3], goal: [f64; 3]) -> Self {
+        let (s0, c0) = start[2].sin_cos();
+        let (s3, c3) = goal[2].sin_cos();
+        Self {
+            p0: [start[0], start[1]],
+            u0: [c0, s0],
+            p3: [goal[0], goal[1]],
+            u3: [c3, s3],
+        }
+    }
+
+    /// Eq. 4.2 for one (l1, l2), to the goal moved by `l3` along its left normal (A.5 eq. 7).
+    pub(crate) fn curve(&self, dir: Direction, l1: f64, l2: f64, l3: f64) -> CubicBezier {
+        let sign = match dir {
+            Direction::Forward => 1.0,
+            Direction::Backward => -1.0,
+        };
+        let (p0, u0, u3) = (self.p0, self.u0, self.u3);
+        let p3 = [self.p3[0] - l3 * u3[1], self.p3[1] + l3 * u3[0]];
+        let cp1 = [p0[0] + sign * l1 * u0[0], p0[1] + sign * l1 * u0[1]];
+        let cp2 = [p3[0] - sign * l2 * u3[0], p3[1] - sign * l2 * u3[1]];
+        CubicBezier::new(p0, cp1, cp2, p3)
+    }
 }
 
 #[cfg(test)]

@@ -86,10 +86,7 @@ impl MappingState {
     pub fn new(chair: &ChairConfig, params: &MappingParams) -> Self {
         let half = (GRID_SIDE / 2) as i64;
         let fp = &chair.geometry.footprint;
-        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-        for [x, y] in fp {
-            (x0, x1, y0, y1) = (x0.min(*x), x1.max(*x), y0.min(*y), y1.max(*y));
-        }
+        let [x0, x1, y0, y1] = chair.footprint_bounds();
         let hold_centre = [(x0 + x1) / 2.0, (y0 + y1) / 2.0];
         let hold_radius = fp
             .iter()

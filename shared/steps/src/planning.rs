@@ -249,8 +249,7 @@ impl PlanningState {
                 Box::new(ContourChecker::new(&chair.geometry.footprint, res)),
             ),
             PlannerKind::Nd => {
-                let xs = chair.geometry.footprint.iter().map(|p| p[0]);
-                let (x0, x1) = xs.fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
+                let [x0, x1, _, _] = chair.footprint_bounds();
                 Method::Nd(NdConfig {
                     radius: params.nd_radius_m,
                     security: params.nd_security_m,
