@@ -190,7 +190,7 @@ impl ContourChecker {
         c: f64,
         s: f64,
     ) -> Option<f64> {
-        let slack = field.resolution() * std::f64::consts::SQRT_2 + 1e-9;
+        let slack = cell_slack(field);
         let world = |p: [f64; 2]| (x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]);
         let (cx, cy) = world(self.centre);
         let dc = field.distance(cx, cy);
@@ -238,7 +238,7 @@ impl ContourChecker {
         s: f64,
         cap: f64,
     ) -> f64 {
-        let slack = field.resolution() * std::f64::consts::SQRT_2 + 1e-9;
+        let slack = cell_slack(field);
         let world = |p: [f64; 2]| (x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]);
         let (cx, cy) = world(self.centre);
         if field.distance(cx, cy) - self.radius - slack >= cap {
@@ -267,7 +267,7 @@ impl ContourChecker {
 
     /// Whether the footprint at pose (x, y, θ) touches an occupied cell.
     pub fn collides(&self, field: &impl DistanceField, x: f64, y: f64, theta: f64) -> bool {
-        let slack = field.resolution() * std::f64::consts::SQRT_2 + 1e-9;
+        let slack = cell_slack(field);
         let (s, c) = theta.sin_cos();
         let world = |p: [f64; 2]| (x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]);
         let (cx, cy) = world(self.centre);
@@ -307,7 +307,7 @@ impl ContourChecker {
     pub fn collides_naive(&self, field: &impl DistanceField, x: f64, y: f64, theta: f64) -> bool {
         let (s, c) = theta.sin_cos();
         let world = |p: [f64; 2]| (x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]);
-        let slack = field.resolution() * std::f64::consts::SQRT_2 + 1e-9;
+        let slack = cell_slack(field);
         let (cx, cy) = world(self.inner_centre);
         field.distance(cx, cy) + slack < self.inner_radius
             || self.contour.iter().any(|&p| {
@@ -315,6 +315,13 @@ impl ContourChecker {
                 field.distance(px, py) <= 0.0
             })
     }
+}
+
+/// How far the distance between two points can differ from the distance between the centres
+/// of their cells (half a cell diagonal each), m: what every test that reasons from cell
+/// distances to points must allow for.
+pub(crate) fn cell_slack(field: &impl DistanceField) -> f64 {
+    field.resolution() * std::f64::consts::SQRT_2 + 1e-9
 }
 
 fn point_in_polygon(poly: &[[f64; 2]], p: [f64; 2]) -> bool {

@@ -77,7 +77,7 @@ pub(crate) fn time_to_collision(
         };
     }
     let dt = field.resolution() / speed;
-    let slack = field.resolution() * std::f64::consts::SQRT_2;
+    let slack = crate::collision::cell_slack(field);
     let mut t = 0.0;
     let mut budget = -1.0;
     while t <= horizon {
