@@ -21,34 +21,14 @@ fn main() -> ExitCode {
         let mut odom = ctx.ipc.subscriber(topics::ODOM)?;
         let mut grid = ctx.ipc.publisher(topics::GRID_EVIDENCE)?;
         let mut distance = ctx.ipc.publisher(topics::GRID_DISTANCE)?;
-        let mut seen = [0u64; 2];
-        Ok(move |_cycle: &CycleInfo| {
+        Ok(move |cycle: &CycleInfo| {
             let e = |e: IpcError| e.to_string();
             odom.update().map_err(e)?;
-            let Some(pose) = odom.get().map(|o| o.pose) else {
-                return Ok(()); // no odometry yet: nothing can be placed
-            };
-            let mut stamp = None::<(u64, u64)>;
-            let mut errors = Vec::new();
-            for (i, sub) in scans.iter_mut().enumerate() {
+            for sub in scans.iter_mut() {
                 sub.update().map_err(e)?;
-                if let Some(scan) = sub.get() {
-                    if scan.header.seq != seen[i] {
-                        seen[i] = scan.header.seq;
-                        match state.integrate(scan, &pose) {
-                            Ok(()) => {
-                                let (s, o) = stamp.unwrap_or((0, u64::MAX));
-                                stamp = Some((
-                                    s.max(scan.header.stamp_ns),
-                                    o.min(scan.header.origin_ns),
-                                ));
-                            }
-                            Err(err) => errors.push(err),
-                        }
-                    }
-                }
             }
-            if let Some((s, o)) = stamp {
+            let out = state.step(cycle.now_ns, [scans[0].get(), scans[1].get()], odom.get());
+            if let Some((s, o)) = out.publish {
                 grid.publish_with(s, o, |g| state.write_grid(g))
                     .map_err(e)?;
                 // After the evidence grid: the safety layer is not kept waiting.
@@ -57,10 +37,10 @@ fn main() -> ExitCode {
                     .publish_with(s, o, |d| state.write_distance(d))
                     .map_err(e)?;
             }
-            if errors.is_empty() {
+            if out.errors.is_empty() {
                 Ok(())
             } else {
-                Err(format!("scan refused: {}", errors.join("; ")))
+                Err(out.errors.join("; "))
             }
         })
     })

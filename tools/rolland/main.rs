@@ -3,10 +3,12 @@
 //! ```text
 //! rolland run [DEPLOYMENT] [--scenario FILE] [--report FILE] [--duration S] [--lockstep]
 //! rolland clear [--run-id ID]
+//! rolland fault ACTION [--run-id ID] [--process P] [--topic T] [--fraction F] [--delay-ms D] [--duration S]
 //! rolland experiment door [--planner cbcpp|dwa|nd|all] [--report FILE] [--realtime]
 //! ```
 
 mod experiment;
+mod fault;
 mod realtime;
 
 use clap::{Parser, Subcommand};
@@ -41,6 +43,8 @@ enum Command {
     /// Reproducible experiments from the thesis.
     #[command(subcommand)]
     Experiment(Experiment),
+    /// Inject a fault into a running deployment (see the README's fault table).
+    Fault(fault::FaultArgs),
     Clear {
         /// The run to clear (printed by `rolland run`; default: the deployment name `sim`).
         #[arg(long, default_value = "sim")]
@@ -84,6 +88,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => run(&args),
         Command::Clear { run_id } => realtime::clear(&run_id),
+        Command::Fault(args) => fault::command(&args),
         Command::Experiment(Experiment::Door(args)) => experiment::door(&args),
     };
     match result {

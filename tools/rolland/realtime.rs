@@ -1,6 +1,7 @@
 //! A real-time run: the supervisor and its processes as OS processes over iceoryx2, watched
 //! by a recorder node; faults of the scenario injected by signal at their times.
 
+use crate::fault::Injector;
 use crate::{Prepared, RunArgs};
 use rolland_messages::*;
 use rolland_run::recorder::{Recorder, RunTrace};
@@ -8,7 +9,6 @@ use rolland_run::report::Report;
 use rolland_runtime::children::{self, ChildProcess};
 use rolland_runtime::ipc::{cleanup_run, leftover_shm_files, RunIdentity};
 use rolland_runtime::{monotonic_ns, shell_env, signals, Ipc, RtSettings};
-use rolland_steps::scenario::FaultAction;
 use std::io::{IsTerminal, Write};
 use std::time::Duration;
 
@@ -110,7 +110,7 @@ fn record(
         .iter()
         .map(|(n, s)| (n.clone(), s.critical))
         .collect();
-    let mut recorder = Recorder::new(epoch, &names);
+    let mut recorder = Recorder::new(epoch, &names).with_decel_max(p.chair.limits.decel_max);
     let mut truth = ipc.subscriber(topics::SIM_TRUTH).map_err(e)?;
     let mut cmd_safe = ipc.subscriber(topics::CMD_SAFE).map_err(e)?;
     let mut checks = ipc.subscriber(topics::SAFETY_CHECK).map_err(e)?;
@@ -122,7 +122,12 @@ fn record(
     ];
     let mut state = ipc.subscriber(topics::SUPERVISOR_STATE).map_err(e)?;
     let mut stop = ipc.subscriber(topics::SUPERVISOR_STOP).map_err(e)?;
-    let mut clear = ipc.publisher(topics::SUPERVISOR_CLEAR).map_err(e)?;
+    let mut injector = Injector::new(
+        ipc,
+        &p.deployment,
+        Some(supervisor.child.id()),
+        p.scenario.seed,
+    )?;
     let mut heartbeats = names
         .iter()
         .map(|(n, _)| {
@@ -160,19 +165,16 @@ fn record(
             if epoch + (f.t * 1e9) as u64 > now {
                 break;
             }
-            let pid = inject(
-                f.action,
-                f.process.as_deref(),
-                state.get(),
-                &mut clear,
-                now,
-                args.quiet,
-            )?;
+            let done = injector.inject(f, state.get(), now, end)?;
+            if !args.quiet {
+                eprintln!("rolland: fault injection: {}", done.detail);
+            }
             recorder.on_fault(
                 now,
-                &format!("{:?}", f.action).to_lowercase(),
+                f.action.name(),
                 f.process.as_deref(),
-                pid,
+                f.topic.as_deref(),
+                done.pid,
             );
             faults.next();
         }
@@ -200,51 +202,6 @@ fn record(
     );
     report.safety.mode = p.safety_mode.clone();
     Ok((report, trace))
-}
-
-fn inject(
-    action: FaultAction,
-    process: Option<&str>,
-    state: Option<&SupervisorState>,
-    clear: &mut rolland_runtime::Pub<ClearRequest>,
-    now: u64,
-    quiet: bool,
-) -> Result<Option<u32>, String> {
-    if action == FaultAction::Clear {
-        if !quiet {
-            eprintln!("rolland: fault injection: clear");
-        }
-        return clear
-            .publish_with(now, now, |c| c.requester_pid = std::process::id())
-            .map(|_| None)
-            .map_err(|e| e.to_string());
-    }
-    let name = process.unwrap_or_default();
-    let pid = state
-        .and_then(|s| {
-            s.processes
-                .iter()
-                .take(s.count as usize)
-                .find(|h| h.name.as_str() == name)
-        })
-        .map(|h| h.pid)
-        .filter(|&pid| pid != 0);
-    let Some(pid) = pid else {
-        eprintln!("rolland: fault injection: `{name}` has no running process; {action:?} skipped");
-        return Ok(None);
-    };
-    let sig = match action {
-        FaultAction::Kill => libc::SIGKILL,
-        FaultAction::Stop => libc::SIGSTOP,
-        FaultAction::Cont => libc::SIGCONT,
-        FaultAction::Clear => unreachable!("handled above"),
-    };
-    if !quiet {
-        eprintln!("rolland: fault injection: {action:?} {name} (pid {pid})");
-    }
-    // SAFETY: kill(2) with a pid taken from the supervisor's state of this run.
-    unsafe { libc::kill(pid as libc::pid_t, sig) };
-    Ok(Some(pid))
 }
 
 fn status_line(t_ns: u64, truth: Option<&SimTruth>, state: Option<&SupervisorState>) -> String {

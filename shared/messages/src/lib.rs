@@ -74,6 +74,12 @@ pub struct Header {
 pub trait Message: Zeroable + ZeroCopySend + core::fmt::Debug + 'static {
     fn header(&self) -> &Header;
     fn header_mut(&mut self) -> &mut Header;
+    /// Corrupts the payload as fault `kind` (`FAULT_NON_FINITE`, `FAULT_ODOM_JUMP`) does to
+    /// this message type; false if the kind means nothing for it.
+    fn corrupt(&mut self, kind: u32, magnitude: f64) -> bool {
+        let _ = (kind, magnitude);
+        false
+    }
 }
 
 macro_rules! message {
@@ -82,6 +88,21 @@ macro_rules! message {
         impl Message for $t {
             fn header(&self) -> &Header { &self.header }
             fn header_mut(&mut self) -> &mut Header { &mut self.header }
+        }
+    )*};
+}
+
+/// Messages a sensor or a command fault can corrupt.
+macro_rules! corruptible_message {
+    ($($t:ty => $corrupt:expr),* $(,)?) => {$(
+        unsafe impl Zeroable for $t {}
+        impl Message for $t {
+            fn header(&self) -> &Header { &self.header }
+            fn header_mut(&mut self) -> &mut Header { &mut self.header }
+            fn corrupt(&mut self, kind: u32, magnitude: f64) -> bool {
+                let f: fn(&mut $t, u32, f64) -> bool = $corrupt;
+                f(self, kind, magnitude)
+            }
         }
     )*};
 }
@@ -529,11 +550,89 @@ pub struct ClearRequest {
     pub _pad: u32,
 }
 
+/// A fault order (`fault/inject`), sent by `rolland fault` to the processes of a deployment
+/// with `fault_injection = true`: the publisher of `topic` in `process` drops, duplicates,
+/// delays or corrupts a `fraction` of its messages until `until_ns`. The chair's own
+/// deployment leaves fault injection off, so no process there even listens.
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.FaultOrder")]
+pub struct FaultOrder {
+    pub header: Header,
+    /// `FAULT_*`; `FAULT_NONE` cancels every order for `process`/`topic`.
+    pub kind: u32,
+    pub _pad: u32,
+    pub process: Name,
+    pub topic: Name,
+    /// Share of the topic's messages affected, 0..=1 (drawn per message).
+    pub fraction: f64,
+    /// For `FAULT_DELAY`: how long each affected message is held back.
+    pub delay_ns: u64,
+    /// For `FAULT_ODOM_JUMP`: how far the pose jumps, m.
+    pub magnitude: f64,
+    /// The order ends at this CLOCK_MONOTONIC time.
+    pub until_ns: u64,
+    /// Seed of the per-message draws, so a fault run can be repeated.
+    pub seed: u64,
+}
+
+pub const FAULT_NONE: u32 = 0;
+/// The message is not sent (its sequence number is used up: subscribers see a gap).
+pub const FAULT_DROP: u32 = 1;
+/// The message is sent twice.
+pub const FAULT_DUPLICATE: u32 = 2;
+/// The message is sent `delay_ns` late, stamps unchanged.
+pub const FAULT_DELAY: u32 = 3;
+/// Laser ranges, odometry pose and speeds, command speeds become NaN.
+pub const FAULT_NON_FINITE: u32 = 4;
+/// The payload stays what it was when the fault began (a frozen device), stamps fresh.
+pub const FAULT_FROZEN_DATA: u32 = 5;
+/// The odometry pose jumps by `magnitude` metres ahead (once, and stays offset).
+pub const FAULT_ODOM_JUMP: u32 = 6;
+/// The header stamps stay what they were when the fault began (a stalled clock source).
+pub const FAULT_STALLED_CLOCK: u32 = 7;
+
+pub fn fault_kind_name(kind: u32) -> &'static str {
+    match kind {
+        FAULT_NONE => "none",
+        FAULT_DROP => "drop",
+        FAULT_DUPLICATE => "duplicate",
+        FAULT_DELAY => "delay",
+        FAULT_NON_FINITE => "non_finite",
+        FAULT_FROZEN_DATA => "frozen",
+        FAULT_ODOM_JUMP => "odom_jump",
+        FAULT_STALLED_CLOCK => "stalled_clock",
+        _ => "unknown",
+    }
+}
+
+corruptible_message!(
+    LaserScan => |s, kind, _| {
+        let n = (s.beam_count as usize).min(MAX_BEAMS);
+        (kind == FAULT_NON_FINITE).then(|| s.ranges[..n].fill(f32::NAN)).is_some()
+    },
+    Odometry => |o, kind, magnitude| match kind {
+        FAULT_NON_FINITE => {
+            (o.pose.x, o.pose.y, o.v) = (f64::NAN, f64::NAN, f64::NAN);
+            true
+        }
+        FAULT_ODOM_JUMP => {
+            o.pose.x += magnitude * o.pose.theta.cos();
+            o.pose.y += magnitude * o.pose.theta.sin();
+            true
+        }
+        _ => false,
+    },
+    VelocityCommand => |c, kind, _| {
+        (kind == FAULT_NON_FINITE).then(|| (c.v, c.omega) = (f64::NAN, f64::NAN)).is_some()
+    },
+    HeadOrientation => |h, kind, _| {
+        (kind == FAULT_NON_FINITE).then(|| h.pitch = f64::NAN).is_some()
+    },
+);
+
 message!(
-    LaserScan,
-    Odometry,
-    HeadOrientation,
-    VelocityCommand,
+    FaultOrder,
     EvidenceGrid,
     DistanceGrid,
     VoronoiGraph,
@@ -592,6 +691,30 @@ pub mod topics {
     pub const SUPERVISOR_STATE: Topic<SupervisorState> = Topic::new("supervisor/state");
     pub const SUPERVISOR_STOP: Topic<SupervisorStop> = Topic::new("supervisor/stop");
     pub const SUPERVISOR_CLEAR: Topic<ClearRequest> = Topic::new("supervisor/clear");
+    pub const FAULT_INJECT: Topic<FaultOrder> = Topic::new("fault/inject");
+
+    /// Every topic's name (heartbeats aside: `<process>/heartbeat`).
+    pub const NAMES: [&str; 19] = [
+        LASER_FRONT.name,
+        LASER_REAR.name,
+        ODOM.name,
+        IMU_HEAD.name,
+        GRID_EVIDENCE.name,
+        GRID_DISTANCE.name,
+        GRAPH_VORONOI.name,
+        CMD_USER.name,
+        CMD_DESIRED.name,
+        CMD_SAFE.name,
+        NAV_GOAL.name,
+        NAV_TRAJECTORY.name,
+        HMI_ROUTES.name,
+        SAFETY_CHECK.name,
+        SIM_TRUTH.name,
+        SUPERVISOR_STATE.name,
+        SUPERVISOR_STOP.name,
+        SUPERVISOR_CLEAR.name,
+        FAULT_INJECT.name,
+    ];
 
     /// `<process>/heartbeat`: one service per process so a dead publisher's leftovers only
     /// touch its own service.

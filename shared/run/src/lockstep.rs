@@ -60,7 +60,7 @@ enum StepState {
     Sim(Box<SimState>),
     Hmi(HmiState),
     Control(ControlState),
-    Mapping(Box<MappingState>, [u64; 2]),
+    Mapping(Box<MappingState>),
     Planning(Box<PlanningState>),
     Safety(SafetyState),
 }
@@ -136,10 +136,9 @@ impl Setup<'_> {
                 StepState::Hmi(h)
             }
             Kind::Control => StepState::Control(ControlState::new(&self.control)),
-            Kind::Mapping => StepState::Mapping(
-                Box::new(MappingState::new(self.chair, &self.mapping)),
-                [0; 2],
-            ),
+            Kind::Mapping => {
+                StepState::Mapping(Box::new(MappingState::new(self.chair, &self.mapping)))
+            }
             Kind::Planning => StepState::Planning(Box::new(PlanningState::new(
                 self.chair,
                 &self.planning,
@@ -251,7 +250,7 @@ pub fn run_lockstep_with(
         .iter()
         .map(|p| (p.name.clone(), deployment.processes[&p.name].critical))
         .collect();
-    let mut recorder = Recorder::new(EPOCH_NS, &names);
+    let mut recorder = Recorder::new(EPOCH_NS, &names).with_decel_max(chair.limits.decel_max);
     // Data-flow order within a tick; the supervision's indices stay those of `procs`.
     let mut order: Vec<usize> = (0..procs.len()).collect();
     order.sort_by_key(|&i| (procs[i].kind, procs[i].name.clone()));
@@ -276,8 +275,9 @@ pub fn run_lockstep_with(
             let pid = idx.map(|i| procs[i].pid).filter(|&p| p != 0);
             recorder.on_fault(
                 now,
-                &format!("{:?}", f.action).to_lowercase(),
+                f.action.name(),
                 f.process.as_deref(),
+                f.topic.as_deref(),
                 pid,
             );
             match (f.action, idx) {
@@ -436,24 +436,13 @@ fn run_step(
             d.header.seq = bus.count("cmd/desired");
             bus.cmd_desired = Some(d);
         }
-        StepState::Mapping(m, seen) => {
-            let Some(pose) = bus.odom.map(|o| o.pose) else {
-                return Ok(());
-            };
-            let mut stamp = None::<(u64, u64)>;
-            for i in 0..2 {
-                if let Some(scan) = &bus.scans[i] {
-                    if scan.header.seq != seen[i] {
-                        seen[i] = scan.header.seq;
-                        if m.integrate(scan, &pose).is_ok() {
-                            let (s, o) = stamp.unwrap_or((0, u64::MAX));
-                            stamp =
-                                Some((s.max(scan.header.stamp_ns), o.min(scan.header.origin_ns)));
-                        }
-                    }
-                }
-            }
-            if let Some((s, o)) = stamp {
+        StepState::Mapping(m) => {
+            let out = m.step(
+                now,
+                [bus.scans[0].as_deref(), bus.scans[1].as_deref()],
+                bus.odom.as_ref(),
+            );
+            if let Some((s, o)) = out.publish {
                 let mut grid = bus.grid.take().unwrap_or_else(Zeroable::boxed);
                 m.write_grid(&mut grid);
                 grid.header = Header {

@@ -60,7 +60,24 @@ pub struct Recorder {
     navigation: NavigationReport,
     moving_forward: Option<bool>,
     odom_pose: Option<[f64; 3]>,
+    /// Faults whose outcome is still open: index into `faults`, injection time, progress.
+    watching: Vec<WatchedFault>,
+    decel_max: f64,
 }
+
+#[derive(Debug, Clone)]
+struct WatchedFault {
+    index: usize,
+    t_ns: u64,
+    detected_ns: Option<u64>,
+    start_distance: Option<f64>,
+    rest_ns: Option<u64>,
+    /// Watching ends this long after rest without the chair driving again.
+    done: bool,
+}
+
+/// Above this the chair counts as driving again after a fault, m/s.
+const DRIVING_V: f64 = 0.05;
 
 impl Recorder {
     pub fn new(epoch_ns: u64, processes: &[(String, bool)]) -> Self {
@@ -96,11 +113,72 @@ impl Recorder {
             navigation: NavigationReport::default(),
             moving_forward: None,
             odom_pose: None,
+            watching: Vec::new(),
+            decel_max: 1.5,
+        }
+    }
+
+    /// The deceleration limit the braking distance of a fault outcome is computed with.
+    pub fn with_decel_max(mut self, decel_max: f64) -> Self {
+        self.decel_max = decel_max;
+        self
+    }
+
+    /// Something ordered the chair to stop at `t_ns`: the first such order after a fault is
+    /// its detection.
+    fn stop_ordered(&mut self, t_ns: u64, cause: &str) {
+        let speed = self.truth.map(|t| t.v.abs());
+        for w in self.watching.iter_mut() {
+            if w.detected_ns.is_none() && t_ns >= w.t_ns {
+                w.detected_ns = Some(t_ns);
+                let o = self.faults[w.index]
+                    .outcome
+                    .get_or_insert_with(Default::default);
+                o.detected_ms = Some(t_ns.saturating_sub(w.t_ns) as f64 * 1e-6);
+                o.cause = Some(cause.to_string());
+                o.speed_mps = speed;
+                o.braking_distance_m = speed.map(|v| v * v / (2.0 * self.decel_max));
+            }
+            if cause.starts_with("supervisor") && t_ns >= w.t_ns && !w.done {
+                let o = self.faults[w.index]
+                    .outcome
+                    .get_or_insert_with(Default::default);
+                o.supervisor_cause
+                    .get_or_insert_with(|| cause.trim_start_matches("supervisor: ").to_string());
+            }
+        }
+    }
+
+    fn watch_motion(&mut self, t: &SimTruth) {
+        let now = t.header.stamp_ns;
+        let at_rest = t.v.abs() < REST_V && t.omega.abs() < REST_OMEGA;
+        for w in self.watching.iter_mut().filter(|w| !w.done) {
+            let o = self.faults[w.index]
+                .outcome
+                .get_or_insert_with(Default::default);
+            match (w.detected_ns, w.rest_ns) {
+                (Some(d), None) if now >= d => {
+                    let start = *w.start_distance.get_or_insert(t.distance_m);
+                    if at_rest {
+                        w.rest_ns = Some(now);
+                        o.at_rest_ms = Some(now.saturating_sub(w.t_ns) as f64 * 1e-6);
+                        o.stopping_distance_m = Some(t.distance_m - start);
+                    }
+                }
+                (Some(_), Some(_)) if t.v.abs() > DRIVING_V => {
+                    o.drove_again_t_s = Some(now.saturating_sub(self.epoch_ns) as f64 * 1e-9);
+                    w.done = true;
+                }
+                _ => {}
+            }
         }
     }
 
     pub fn on_odometry(&mut self, o: &Odometry) {
         self.odom_pose = Some([o.pose.x, o.pose.y, o.pose.theta]);
+        if o.flags & BASE_WATCHDOG_BRAKING != 0 && self.cleared_once {
+            self.stop_ordered(o.header.stamp_ns, "base: cmd/safe stale");
+        }
     }
 
     pub fn on_trajectory(&mut self, t: &Trajectory) {
@@ -148,6 +226,7 @@ impl Recorder {
             self.collision_points.push([t.pose.x, t.pose.y]);
         }
         self.was_in_collision = t.in_collision != 0;
+        self.watch_motion(t);
         let at_rest = t.v.abs() < REST_V && t.omega.abs() < REST_OMEGA;
         let mut done = Vec::new();
         for (k, p) in self.pending.iter_mut().enumerate() {
@@ -198,6 +277,10 @@ impl Recorder {
             return;
         }
         let process = s.process.as_str().to_string();
+        self.stop_ordered(
+            s.since_ns,
+            &format!("supervisor: {process} {}", cause_name(s.cause)),
+        );
         let pose = self
             .truth
             .map(|t| [t.pose.x, t.pose.y, t.pose.theta])
@@ -218,13 +301,33 @@ impl Recorder {
         });
     }
 
-    pub fn on_fault(&mut self, t_ns: u64, action: &str, process: Option<&str>, pid: Option<u32>) {
+    pub fn on_fault(
+        &mut self,
+        t_ns: u64,
+        action: &str,
+        process: Option<&str>,
+        topic: Option<&str>,
+        pid: Option<u32>,
+    ) {
+        let ends_a_fault = action == "cont" || action == "clear";
         self.faults.push(FaultReport {
             t_s: self.t_s(t_ns),
             action: action.into(),
             process: process.map(String::from),
             pid,
+            topic: topic.map(String::from),
+            outcome: (!ends_a_fault).then(FaultOutcome::default),
         });
+        if !ends_a_fault {
+            self.watching.push(WatchedFault {
+                index: self.faults.len() - 1,
+                t_ns,
+                detected_ns: None,
+                start_distance: None,
+                rest_ns: None,
+                done: false,
+            });
+        }
     }
 
     pub fn on_scan(&mut self, scan_stamp_ns: u64) {
@@ -283,6 +386,10 @@ impl Recorder {
             }
             if c.limited_by & LIMIT_SUPERVISOR_STOP != 0 && c.stale_inputs & STALE_SUPERVISOR == 0 {
                 inputs.push("supervisor_stop".into());
+            }
+            // A supervisor stop is the supervisor's detection, not the safety layer's.
+            if inputs.iter().any(|i| i != "supervisor_stop") {
+                self.stop_ordered(t, &format!("safety: input fault ({})", inputs.join(", ")));
             }
             self.safety.input_faults.push(InputFaultReport {
                 t_s: self.t_s(t),

@@ -55,6 +55,33 @@ pub struct FaultReport {
     pub process: Option<String>,
     /// The pid signalled, if any.
     pub pid: Option<u32>,
+    /// The topic of a topic fault.
+    pub topic: Option<String>,
+    /// What the chair did about it (`null` for `cont` and `clear`, which end faults).
+    pub outcome: Option<FaultOutcome>,
+}
+
+/// From a fault to the chair at rest, and back to driving.
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct FaultOutcome {
+    /// From the injection to the first stop order for it, ms (`null`: nothing stopped the
+    /// chair): a supervisor stop, a safety input-fault verdict, or the base's own watchdog.
+    pub detected_ms: Option<f64>,
+    /// Who stopped the chair and why, e.g. "supervisor: safety died",
+    /// "safety: input fault (grid)", "base: cmd/safe stale".
+    pub cause: Option<String>,
+    /// The supervisor's cause, if it latched a stop for this fault.
+    pub supervisor_cause: Option<String>,
+    /// Speed at detection, m/s (ground truth).
+    pub speed_mps: Option<f64>,
+    /// Distance from detection to rest, m (ground truth).
+    pub stopping_distance_m: Option<f64>,
+    /// The chair's own braking distance from that speed at its deceleration limit, m.
+    pub braking_distance_m: Option<f64>,
+    /// From the injection to rest, ms.
+    pub at_rest_ms: Option<f64>,
+    /// When the chair drove again (above 5 cm/s) after coming to rest, s since the start.
+    pub drove_again_t_s: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize, PartialEq, Default)]

@@ -6,6 +6,7 @@
 //! chair = "chair.toml"        # relative to this file
 //! strict = false              # true: a refused real-time setting is fatal
 //! auto_clear_s = 1.0          # optional: clear a latched stop once all is healthy this long
+//! fault_injection = false      # true: processes carry out `rolland fault` topic orders
 //!
 //! [supervisor]
 //! period_ms = 10
@@ -75,6 +76,10 @@ pub struct DeploymentSection {
     pub strict: bool,
     #[serde(default)]
     pub auto_clear_s: Option<f64>,
+    /// Processes listen to `rolland fault`'s topic orders (drop, delay, corrupt, …). For
+    /// simulation and tests; the chair's deployment leaves it off.
+    #[serde(default)]
+    pub fault_injection: bool,
 }
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]

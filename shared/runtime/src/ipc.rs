@@ -6,6 +6,7 @@
 //! an event service of the same name; publishing notifies the event so that processes that
 //! name the topic as a trigger wake at once.
 
+use crate::fault::{copy_payload, Decision, FaultBook};
 use iceoryx2::node::NodeView;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -13,8 +14,11 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
-use rolland_messages::{Message, Topic};
+use rolland_messages::{topics, FaultOrder, Message, Topic};
+use std::cell::RefCell;
+use std::collections::VecDeque;
 use std::path::PathBuf;
+use std::rc::{Rc, Weak};
 
 #[derive(Debug, thiserror::Error)]
 #[error("iceoryx2: {what}: {detail}")]
@@ -104,6 +108,21 @@ pub struct Ipc {
     node: Node<ipc::Service>,
     config: Config,
     pub run: RunIdentity,
+    faults: Option<Rc<FaultHooks>>,
+}
+
+/// A process's fault-injection hooks: the orders it listens to and the publishers that may
+/// hold delayed messages.
+struct FaultHooks {
+    book: RefCell<FaultBook>,
+    orders: RefCell<Latest<FaultOrder>>,
+    publishers: RefCell<Vec<Weak<RefCell<dyn Release>>>>,
+}
+
+/// A publisher's delayed messages, released by the process's cycle loop when they are due.
+trait Release {
+    /// Sends what is due at `now_ns`; the time the next held message is due.
+    fn release_due(&mut self, now_ns: u64) -> Result<Option<u64>, IpcError>;
 }
 
 impl Ipc {
@@ -125,7 +144,42 @@ impl Ipc {
             node,
             config,
             run: run.clone(),
+            faults: None,
         })
+    }
+
+    /// Listens to `fault/inject` for orders to `process`; publishers created after this carry
+    /// them out. Only for deployments with `fault_injection = true`.
+    pub fn enable_fault_injection(&mut self, process: &str) -> Result<(), IpcError> {
+        let orders = self.subscriber(topics::FAULT_INJECT)?;
+        self.faults = Some(Rc::new(FaultHooks {
+            book: RefCell::new(FaultBook::new(process)),
+            orders: RefCell::new(orders),
+            publishers: RefCell::new(Vec::new()),
+        }));
+        Ok(())
+    }
+
+    /// Takes new fault orders and sends the delayed messages that are due. Returns when the
+    /// next held message is due (the cycle loop wakes for it), `None` if none is held.
+    pub fn fault_tick(&self, now_ns: u64) -> Result<Option<u64>, IpcError> {
+        let Some(h) = &self.faults else {
+            return Ok(None);
+        };
+        {
+            let mut book = h.book.borrow_mut();
+            h.orders.borrow_mut().drain(|o| book.on_order(o))?;
+            book.expire(now_ns);
+        }
+        let mut next: Option<u64> = None;
+        let mut publishers = h.publishers.borrow_mut();
+        publishers.retain(|w| w.strong_count() > 0);
+        for p in publishers.iter().filter_map(Weak::upgrade) {
+            if let Some(due) = p.borrow_mut().release_due(now_ns)? {
+                next = Some(next.map_or(due, |n| n.min(due)));
+            }
+        }
+        Ok(next)
     }
 
     pub fn node(&self) -> &Node<ipc::Service> {
@@ -185,11 +239,22 @@ impl Ipc {
             .notifier_builder()
             .create()
             .map_err(|e| err(format!("notifier `{name}`"), e))?;
-        Ok(Pub {
+        let core = Rc::new(RefCell::new(PubCore {
             publisher,
             notifier,
             seq: 0,
             name: name.to_string(),
+            held: VecDeque::new(),
+            frozen: None,
+            stalled: None,
+        }));
+        if let Some(h) = &self.faults {
+            let weak: Weak<RefCell<dyn Release>> = Rc::downgrade(&core) as _;
+            h.publishers.borrow_mut().push(weak);
+        }
+        Ok(Pub {
+            core,
+            hooks: self.faults.clone(),
         })
     }
 
@@ -297,10 +362,21 @@ pub fn leftover_shm_files(run: &RunIdentity) -> Vec<String> {
 
 /// A publisher that writes samples in place and wakes the topic's listeners.
 pub struct Pub<T: Message> {
+    core: Rc<RefCell<PubCore<T>>>,
+    hooks: Option<Rc<FaultHooks>>,
+}
+
+struct PubCore<T: Message> {
     publisher: Publisher<ipc::Service, T, ()>,
     notifier: Notifier<ipc::Service>,
     seq: u64,
     name: String,
+    /// Messages a delay fault holds back, with the time each is due.
+    held: VecDeque<(u64, Box<T>)>,
+    /// The payload a frozen-data fault keeps sending.
+    frozen: Option<Box<T>>,
+    /// The stamps a stalled-clock fault keeps sending.
+    stalled: Option<(u64, u64)>,
 }
 
 impl<T: Message> Pub<T> {
@@ -326,6 +402,36 @@ impl<T: Message> Pub<T> {
         stamps: Option<(u64, u64)>,
         fill: impl FnOnce(&mut T),
     ) -> Result<(), IpcError> {
+        let mut core = self.core.borrow_mut();
+        let decision = match &self.hooks {
+            Some(h) => {
+                let now = crate::monotonic_ns();
+                // Held messages go first: a delay must not reorder the topic.
+                core.release_due(now)?;
+                h.book.borrow_mut().decide(&core.name, now)
+            }
+            None => Decision::default(),
+        };
+        core.send(stamps, fill, &decision)
+    }
+
+    /// Publishes a copy of `msg` with a fresh sequence number; stamps as in `msg.header()`.
+    pub fn publish_copy(&mut self, msg: &T) -> Result<(), IpcError>
+    where
+        T: Copy,
+    {
+        let h = *msg.header();
+        self.publish_with(h.stamp_ns, h.origin_ns, |p| *p = *msg)
+    }
+}
+
+impl<T: Message> PubCore<T> {
+    fn send(
+        &mut self,
+        stamps: Option<(u64, u64)>,
+        fill: impl FnOnce(&mut T),
+        fault: &Decision,
+    ) -> Result<(), IpcError> {
         let mut sample = self
             .publisher
             .loan_uninit()
@@ -344,22 +450,102 @@ impl<T: Message> Pub<T> {
             h.stamp_ns = stamp_ns;
             h.origin_ns = origin_ns;
         }
+        if !fault.is_clean() || self.frozen.is_some() || self.stalled.is_some() {
+            self.apply(payload, fault);
+            if fault.drop {
+                return Ok(()); // the loan goes back unsent; the sequence number stays used
+            }
+            if let Some(delay) = fault.delay_ns {
+                let mut copy = T::boxed();
+                copy_payload(&mut *copy, payload);
+                self.held.push_back((crate::monotonic_ns() + delay, copy));
+                return Ok(());
+            }
+        }
+        let duplicate = fault.duplicate.then(|| {
+            let mut copy = T::boxed();
+            copy_payload(&mut *copy, payload);
+            copy
+        });
         sample
             .send()
             .map_err(|e| err(format!("send on `{}`", self.name), e))?;
-        self.notifier
-            .notify()
-            .map_err(|e| err(format!("notify on `{}`", self.name), e))?;
+        self.notify()?;
+        if let Some(copy) = duplicate {
+            self.send_copy(&copy)?;
+        }
         Ok(())
     }
 
-    /// Publishes a copy of `msg` with a fresh sequence number; stamps as in `msg.header()`.
-    pub fn publish_copy(&mut self, msg: &T) -> Result<(), IpcError>
-    where
-        T: Copy,
-    {
-        let h = *msg.header();
-        self.publish_with(h.stamp_ns, h.origin_ns, |p| *p = *msg)
+    /// Carries out the corrupting part of a fault decision on a filled payload.
+    fn apply(&mut self, payload: &mut T, fault: &Decision) {
+        if fault.frozen_data {
+            match &self.frozen {
+                Some(first) => {
+                    let header = *payload.header();
+                    copy_payload(payload, first);
+                    *payload.header_mut() = header;
+                }
+                None => {
+                    let mut first = T::boxed();
+                    copy_payload(&mut *first, payload);
+                    self.frozen = Some(first);
+                }
+            }
+        } else {
+            self.frozen = None;
+        }
+        if fault.stalled_clock {
+            let h = payload.header_mut();
+            let (stamp, origin) = *self.stalled.get_or_insert((h.stamp_ns, h.origin_ns));
+            (h.stamp_ns, h.origin_ns) = (stamp, origin);
+        } else {
+            self.stalled = None;
+        }
+        if fault.non_finite {
+            payload.corrupt(rolland_messages::FAULT_NON_FINITE, 0.0);
+        }
+        if let Some(m) = fault.jump_m {
+            payload.corrupt(rolland_messages::FAULT_ODOM_JUMP, m);
+        }
+    }
+
+    fn send_copy(&mut self, msg: &T) -> Result<(), IpcError> {
+        let mut sample = self
+            .publisher
+            .loan_uninit()
+            .map_err(|e| err(format!("loan on `{}`", self.name), e))?;
+        // SAFETY: as in `send`; the payload is then overwritten by a whole valid value.
+        let mut sample = unsafe {
+            core::ptr::write_bytes(sample.payload_mut().as_mut_ptr(), 0, 1);
+            sample.assume_init()
+        };
+        copy_payload(sample.payload_mut(), msg);
+        sample
+            .send()
+            .map_err(|e| err(format!("send on `{}`", self.name), e))?;
+        self.notify()
+    }
+
+    fn notify(&self) -> Result<(), IpcError> {
+        self.notifier
+            .notify()
+            .map(|_| ())
+            .map_err(|e| err(format!("notify on `{}`", self.name), e))
+    }
+}
+
+impl<T: Message> Release for PubCore<T> {
+    fn release_due(&mut self, now_ns: u64) -> Result<Option<u64>, IpcError> {
+        while let Some((due, _)) = self.held.front() {
+            if *due > now_ns {
+                return Ok(Some(*due));
+            }
+            if let Some((_, msg)) = self.held.pop_front() {
+                self.send_copy(&msg)?;
+            }
+        }
+        Ok(None)
     }
 }
 

@@ -12,6 +12,7 @@ pub mod children;
 pub mod clock;
 pub mod cycle;
 pub mod deployment;
+pub mod fault;
 pub mod ipc;
 pub mod rt;
 mod shell;

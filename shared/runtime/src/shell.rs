@@ -56,7 +56,10 @@ fn context(default_name: &str) -> Result<ProcessContext, ShellError> {
     let deployment = Deployment::load(std::path::Path::new(&path))?;
     let section = deployment.process(&name)?.clone();
     let chair = load_chair_file(&deployment.chair_path)?;
-    let ipc = Ipc::open(&RunIdentity::from_env(), &name)?;
+    let mut ipc = Ipc::open(&RunIdentity::from_env(), &name)?;
+    if deployment.deployment.fault_injection {
+        ipc.enable_fault_injection(&name)?;
+    }
     let epoch_ns = std::env::var(ENV_EPOCH)
         .ok()
         .and_then(|s| s.parse().ok())
@@ -155,9 +158,14 @@ where
     let mut last_error_report = 0u64;
     let mut suppressed = 0u32;
     while !signals::termination_requested() {
+        // Delayed messages of an injected fault are sent when due, between cycles.
+        let wake = match ctx.ipc.fault_tick(monotonic_ns())? {
+            Some(due) => due.min(release),
+            None => release,
+        };
         let triggered = match &waitset {
             Some(ws) => {
-                let timeout = release.saturating_sub(monotonic_ns());
+                let timeout = wake.saturating_sub(monotonic_ns());
                 let mut fired = false;
                 let _ = ws.wait_and_process_once_with_timeout(
                     |id| {
@@ -175,7 +183,7 @@ where
                 fired
             }
             None => {
-                sleep_until_ns(release);
+                sleep_until_ns(wake);
                 false
             }
         };
@@ -184,7 +192,7 @@ where
         }
         let woke = monotonic_ns();
         if !triggered && woke < release {
-            continue; // woken early by a signal
+            continue; // woken early by a signal or for a delayed message
         }
         let planned = if triggered { woke } else { release };
         let info = CycleInfo {

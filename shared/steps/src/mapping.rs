@@ -37,6 +37,14 @@ pub struct MappingParams {
     /// blind zones beside the chair are right there, and a door jamb that the chair stands
     /// next to for longer than `fade_s` must not vanish from under the safety layer.
     pub hold_m: f64,
+    /// A scanner whose newest scan is older than this is silent (dead, unplugged, or its
+    /// clock stalled), ms: 2.5 scan periods.
+    pub scan_timeout_ms: f64,
+    /// A scan with more than this share of invalid readings (NaN, ≤ 0) is refused.
+    pub max_invalid_fraction: f64,
+    /// This many scans in a row with ranges identical to the one before are a frozen device
+    /// (a real scanner's readings always carry noise); 0 turns the check off.
+    pub frozen_scans: u32,
 }
 
 impl Default for MappingParams {
@@ -44,6 +52,9 @@ impl Default for MappingParams {
         Self {
             fade_s: 8.0,
             hold_m: 0.3,
+            scan_timeout_ms: 100.0,
+            max_invalid_fraction: 0.5,
+            frozen_scans: 5,
         }
     }
 }
@@ -58,6 +69,16 @@ impl MappingParams {
         if !(self.hold_m.is_finite() && self.hold_m >= 0.0) {
             return Err(format!(
                 "processes.{process}.params.hold_m: must be a distance ≥ 0 m"
+            ));
+        }
+        if !(self.scan_timeout_ms.is_finite() && self.scan_timeout_ms > 0.0) {
+            return Err(format!(
+                "processes.{process}.params.scan_timeout_ms: must be a positive number of ms"
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.max_invalid_fraction) {
+            return Err(format!(
+                "processes.{process}.params.max_invalid_fraction: must be within 0..=1"
             ));
         }
         Ok(())
@@ -80,7 +101,35 @@ pub struct MappingState {
     hold_radius: f64,
     distance: DistanceTransform,
     distance_current: bool,
+    scanners: [ScannerHealth; 2],
+    scan_timeout_ns: u64,
+    max_invalid_fraction: f64,
+    frozen_scans: u32,
 }
+
+/// What mapping knows of one scanner's health.
+#[derive(Debug, Clone, Default)]
+struct ScannerHealth {
+    seen_seq: u64,
+    /// Stamp of its newest scan.
+    last_stamp_ns: Option<u64>,
+    last_ranges: Vec<f32>,
+    repeats: u32,
+    /// Why its newest scan was refused.
+    refused: Option<String>,
+}
+
+/// What one mapping cycle produced.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MappingCycle {
+    /// `(stamp_ns, origin_ns)` of the grids to publish now; `None`: nothing new, or a scanner
+    /// is faulty and the grids are withheld (the safety layer then stops on a stale grid).
+    pub publish: Option<(u64, u64)>,
+    /// What was refused or found faulty this cycle.
+    pub errors: Vec<String>,
+}
+
+const SCANNER_NAMES: [&str; 2] = ["front", "rear"];
 
 impl MappingState {
     pub fn new(chair: &ChairConfig, params: &MappingParams) -> Self {
@@ -109,7 +158,100 @@ impl MappingState {
             hold_radius: hold_radius + params.hold_m,
             distance: DistanceTransform::new(GRID_SIDE, GRID_SIDE),
             distance_current: true,
+            scanners: Default::default(),
+            scan_timeout_ns: (params.scan_timeout_ms * 1e6) as u64,
+            max_invalid_fraction: params.max_invalid_fraction,
+            frozen_scans: params.frozen_scans,
         }
+    }
+
+    /// One cycle: lays in every scan not seen before (from the newest odometry pose), checks
+    /// both scanners' health, and says whether the grids are to be published. A scanner that
+    /// is silent, frozen or reads mostly nonsense withholds the grids: the chair must not drive
+    /// on a map with a blind side.
+    pub fn step(
+        &mut self,
+        now_ns: u64,
+        scans: [Option<&LaserScan>; 2],
+        odom: Option<&Odometry>,
+    ) -> MappingCycle {
+        let mut out = MappingCycle::default();
+        let Some(pose) = odom.map(|o| o.pose) else {
+            return out; // no odometry yet: nothing can be placed
+        };
+        let mut stamp = None::<(u64, u64)>;
+        for (i, scan) in scans.iter().enumerate() {
+            let Some(scan) = scan else { continue };
+            if scan.header.seq == self.scanners[i].seen_seq {
+                continue;
+            }
+            self.scanners[i].seen_seq = scan.header.seq;
+            let checked = self.check_scan(i, scan);
+            match checked.and_then(|()| self.integrate(scan, &pose)) {
+                Ok(()) => {
+                    self.scanners[i].refused = None;
+                    self.scanners[i].last_stamp_ns = Some(scan.header.stamp_ns);
+                    let (s, o) = stamp.unwrap_or((0, u64::MAX));
+                    stamp = Some((s.max(scan.header.stamp_ns), o.min(scan.header.origin_ns)));
+                }
+                Err(e) => {
+                    out.errors
+                        .push(format!("{} scanner: {e}", SCANNER_NAMES[i]));
+                    self.scanners[i].refused = Some(e);
+                }
+            }
+        }
+        let mut healthy = true;
+        for (i, h) in self.scanners.iter().enumerate() {
+            let age = h.last_stamp_ns.map(|t| now_ns.saturating_sub(t));
+            if h.refused.is_some() {
+                healthy = false;
+            } else if age.is_none_or(|a| a > self.scan_timeout_ns) {
+                healthy = false;
+                // Before a scanner's first scan (start-up) the grids are withheld quietly.
+                if let (Some(a), true) = (age, stamp.is_some()) {
+                    out.errors.push(format!(
+                        "{} scanner: silent for {:.0} ms",
+                        SCANNER_NAMES[i],
+                        a as f64 * 1e-6
+                    ));
+                }
+            }
+        }
+        if !healthy && !out.errors.is_empty() {
+            out.errors.push("grids withheld".into());
+        }
+        out.publish = stamp.filter(|_| healthy);
+        out
+    }
+
+    /// Refuses a scan that reads mostly nonsense, or repeats the one before exactly for too
+    /// long (a frozen device).
+    fn check_scan(&mut self, i: usize, scan: &LaserScan) -> Result<(), String> {
+        let n = (scan.beam_count as usize).min(MAX_BEAMS);
+        let ranges = &scan.ranges[..n];
+        let invalid = ranges
+            .iter()
+            .filter(|r| !(r.is_finite() && **r > 0.0))
+            .count();
+        if n > 0 && invalid as f64 > self.max_invalid_fraction * n as f64 {
+            return Err(format!("{invalid} of {n} readings invalid"));
+        }
+        let h = &mut self.scanners[i];
+        if h.last_ranges.as_slice() == ranges {
+            h.repeats += 1;
+        } else {
+            h.repeats = 0;
+            h.last_ranges.clear();
+            h.last_ranges.extend_from_slice(ranges);
+        }
+        if self.frozen_scans > 0 && h.repeats >= self.frozen_scans {
+            return Err(format!(
+                "frozen: {} identical scans in a row",
+                h.repeats + 1
+            ));
+        }
+        Ok(())
     }
 
     pub fn cells(&self) -> &[u8] {
@@ -394,6 +536,71 @@ mod tests {
         let (ox, _) = m.origin();
         assert!((ox - (1.0 - 3.75)).abs() < 0.03, "{ox}");
         assert_eq!(m.evidence_at(2.79, 0.01).unwrap(), before);
+    }
+
+    /// Both scanners' scans at `t` with ranges `r` (plus a little per-scan noise unless `frozen`).
+    fn cycle(m: &mut MappingState, k: u64, front: f32, rear: f32, frozen: bool) -> MappingCycle {
+        let t = k * 20_000_000;
+        let noise = if frozen { 0.0 } else { (k % 7) as f32 * 1e-3 };
+        let mut f = scan(front + noise);
+        f.header = Header {
+            seq: k,
+            stamp_ns: t,
+            origin_ns: t,
+        };
+        let mut r = scan(rear + noise);
+        r.scanner = SCANNER_REAR;
+        r.header = f.header;
+        let odom = Odometry {
+            header: f.header,
+            ..Default::default()
+        };
+        m.step(t, [Some(&f), Some(&r)], Some(&odom))
+    }
+
+    #[test]
+    fn a_faulty_scanner_withholds_the_grids_and_healthy_ones_publish() {
+        // Negative control: two healthy scanners publish every cycle.
+        let mut m = mapping();
+        assert!((1..20).all(|k| cycle(&mut m, k, 2.0, 3.0, false).publish.is_some()));
+        // Mostly invalid readings.
+        let out = cycle(&mut m, 20, f32::NAN, 3.0, false);
+        assert_eq!(out.publish, None);
+        assert!(
+            out.errors[0].contains("front scanner: 528 of 528 readings invalid"),
+            "{:?}",
+            out.errors
+        );
+        assert!(
+            cycle(&mut m, 21, 2.0, 3.0, false).publish.is_some(),
+            "recovers"
+        );
+        // Frozen: the same ranges again and again.
+        let mut m = mapping();
+        let outs: Vec<_> = (1..10).map(|k| cycle(&mut m, k, 2.0, 3.0, true)).collect();
+        assert!(outs[..5].iter().all(|o| o.publish.is_some()));
+        assert!(outs[5..].iter().all(|o| o.publish.is_none()));
+        assert!(outs[5].errors[0].contains("frozen"), "{:?}", outs[5].errors);
+        // Silent: the rear scanner stops (or its clock stalls).
+        let mut m = mapping();
+        cycle(&mut m, 1, 2.0, 3.0, false);
+        let mut f = scan(2.0);
+        f.header = Header {
+            seq: 2,
+            stamp_ns: 200_000_000,
+            origin_ns: 200_000_000,
+        };
+        let odom = Odometry {
+            header: f.header,
+            ..Default::default()
+        };
+        let out = m.step(200_000_000, [Some(&f), None], Some(&odom));
+        assert_eq!(out.publish, None);
+        assert!(
+            out.errors[0].contains("rear scanner: silent for 180 ms"),
+            "{:?}",
+            out.errors
+        );
     }
 
     #[test]

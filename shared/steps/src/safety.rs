@@ -56,6 +56,12 @@ pub struct SafetyParams {
     pub theta_buckets: usize,
     pub v_step: f64,
     pub omega_step: f64,
+    /// Odometry that moves further between two messages than the chair can (v_max · dt, plus
+    /// this much) has jumped, m: the chair no longer knows where it is in its grid.
+    pub odom_jump_m: f64,
+    /// After a jump, odometry counts as faulty this long, ms: the scanners re-map the
+    /// surroundings in the new frame meanwhile.
+    pub odom_jump_hold_ms: f64,
 }
 
 impl Default for SafetyParams {
@@ -75,6 +81,8 @@ impl Default for SafetyParams {
             theta_buckets: s.theta_buckets,
             v_step: s.v_step,
             omega_step: s.omega_step,
+            odom_jump_m: 0.1,
+            odom_jump_hold_ms: 1000.0,
         }
     }
 }
@@ -100,6 +108,8 @@ impl SafetyParams {
             ("odom_timeout_ms", self.odom_timeout_ms),
             ("grid_timeout_ms", self.grid_timeout_ms),
             ("stop_timeout_ms", self.stop_timeout_ms),
+            ("odom_jump_m", self.odom_jump_m),
+            ("odom_jump_hold_ms", self.odom_jump_hold_ms),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("params.{f}: must be a positive number"));
@@ -135,6 +145,12 @@ pub struct SafetyState {
     omega: f64,
     last_ns: Option<u64>,
     seen: [u64; 3],
+    odom_jump_m: f64,
+    odom_jump_hold_ns: u64,
+    /// The newest odometry checked for jumps: (seq, stamp, pose).
+    last_odom: Option<(u64, u64, Pose2)>,
+    /// Odometry counts as faulty until then (after a jump).
+    odom_suspect_until_ns: u64,
 }
 
 /// Scales tried along the requested curvature in `assist` mode, largest first.
@@ -170,6 +186,10 @@ impl SafetyState {
             omega: 0.0,
             last_ns: None,
             seen: [0; 3],
+            odom_jump_m: params.odom_jump_m,
+            odom_jump_hold_ns: ms(params.odom_jump_hold_ms),
+            last_odom: None,
+            odom_suspect_until_ns: 0,
         }
     }
 
@@ -181,7 +201,8 @@ impl SafetyState {
     pub fn step(&mut self, now_ns: u64, input: &SafetyInputs) -> (VelocityCommand, SafetyCheck) {
         let mut limited = 0u32;
         let mut stale = 0u32;
-        let old = |stamp: u64, i: usize| age_ns(now_ns, stamp) > self.timeouts_ns[i];
+        let timeouts = self.timeouts_ns;
+        let old = |stamp: u64, i: usize| age_ns(now_ns, stamp) > timeouts[i];
         let (mut tv, mut tw) = (0.0, 0.0);
         let (req_v, req_w) = input.desired.map(|d| (d.v, d.omega)).unwrap_or((0.0, 0.0));
         match input.desired {
@@ -196,6 +217,7 @@ impl SafetyState {
                 stale |= STALE_ODOM;
                 limited |= LIMIT_NOT_FINITE;
             }
+            Some(o) if self.odom_jumped(now_ns, o) => stale |= STALE_ODOM,
             Some(_) => {}
             None => stale |= STALE_ODOM,
         }
@@ -394,6 +416,24 @@ impl SafetyState {
             stop_distance_m: stop_fig.distance_m,
         };
         (cmd, check)
+    }
+}
+
+impl SafetyState {
+    /// Whether odometry has jumped (moved further than the chair can) within the hold time.
+    fn odom_jumped(&mut self, now_ns: u64, o: &Odometry) -> bool {
+        if let Some((seq, stamp, pose)) = self.last_odom {
+            if o.header.seq != seq {
+                let dt = o.header.stamp_ns.saturating_sub(stamp) as f64 * 1e-9;
+                let reach = self.limits.v_max.max(self.limits.v_reverse_max) * dt.min(1.0);
+                let moved = (o.pose.x - pose.x).hypot(o.pose.y - pose.y);
+                if moved > reach + self.odom_jump_m {
+                    self.odom_suspect_until_ns = now_ns + self.odom_jump_hold_ns;
+                }
+            }
+        }
+        self.last_odom = Some((o.header.seq, o.header.stamp_ns, o.pose));
+        now_ns < self.odom_suspect_until_ns
     }
 }
 
@@ -629,6 +669,39 @@ mod tests {
                 assert_ne!(out.1.stale_inputs & (1 << broken), 0, "the cause is named");
             } else {
                 assert_eq!(out.0.v, 1.0, "negative control");
+            }
+        }
+    }
+
+    #[test]
+    fn an_odometry_jump_stops_the_chair_for_the_hold_time() {
+        for jump in [0.0, 1.0] {
+            let mut s = state(SafetyMode::Brake);
+            let mut now = 0;
+            let (mut x, mut out) = (0.0, Vec::new());
+            for k in 0..150 {
+                now += 20 * MS;
+                // The chair at 1 m/s moves 2 cm a cycle; at cycle 100 odometry jumps.
+                x += 0.02 + if k == 100 { jump } else { 0.0 };
+                let mut f = fresh(now, 1.0, 0.0);
+                f.odom.pose.x = x;
+                f.grid.origin_x = x - 3.75;
+                out.push(run(&mut s, now, &f));
+            }
+            let faulty: Vec<usize> = (0..150)
+                .filter(|&k| out[k].1.stale_inputs & STALE_ODOM != 0)
+                .collect();
+            if jump == 0.0 {
+                assert!(
+                    faulty.is_empty(),
+                    "negative control: steady motion is no jump"
+                );
+                assert_eq!(out[149].0.v, 1.0);
+            } else {
+                // Held 1 s = 50 cycles from the jump, then released.
+                assert_eq!(faulty, (100..150).collect::<Vec<_>>());
+                // Braking from 1 m/s at 1.5 m/s² takes 0.67 s (34 cycles).
+                assert_eq!(out[140].0.v, 0.0, "stopped after the jump");
             }
         }
     }

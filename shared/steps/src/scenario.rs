@@ -23,6 +23,18 @@
 //! t = 8.0
 //! action = "kill"
 //! process = "safety"
+//! [[fault]]                   # a topic fault: drop, duplicate, delay, non_finite, frozen,
+//! t = 9.0                     # odom_jump, stalled_clock — done by the process publishing it
+//! action = "delay"
+//! process = "mapping"
+//! topic = "grid/evidence"
+//! fraction = 1.0              # share of the messages affected (default 1)
+//! delay_ms = 20.0
+//! duration_s = 2.0            # default: to the end of the run (hog: 2 s)
+//! [[fault]]                   # a CPU hog on the core the process runs on
+//! t = 12.0
+//! action = "hog"
+//! process = "safety"
 //! ```
 
 use rolland_world::{builtin_world, load_ros_map, Footprint, OccupancyMap, BUILTIN_WORLDS};
@@ -92,12 +104,49 @@ pub struct GoalSpec {
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "snake_case")]
 pub enum FaultAction {
     Kill,
     Stop,
     Cont,
     Clear,
+    /// A busy thread on the core the process runs on.
+    Hog,
+    Drop,
+    Duplicate,
+    Delay,
+    NonFinite,
+    Frozen,
+    OdomJump,
+    StalledClock,
+}
+
+impl FaultAction {
+    /// The `FAULT_*` kind of a topic fault (`None` for signals, hog and clear).
+    pub fn topic_kind(self) -> Option<u32> {
+        use rolland_messages::*;
+        Some(match self {
+            FaultAction::Drop => FAULT_DROP,
+            FaultAction::Duplicate => FAULT_DUPLICATE,
+            FaultAction::Delay => FAULT_DELAY,
+            FaultAction::NonFinite => FAULT_NON_FINITE,
+            FaultAction::Frozen => FAULT_FROZEN_DATA,
+            FaultAction::OdomJump => FAULT_ODOM_JUMP,
+            FaultAction::StalledClock => FAULT_STALLED_CLOCK,
+            _ => return None,
+        })
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            FaultAction::Kill => "kill",
+            FaultAction::Stop => "stop",
+            FaultAction::Cont => "cont",
+            FaultAction::Clear => "clear",
+            FaultAction::Hog => "hog",
+            other => rolland_messages::fault_kind_name(other.topic_kind().unwrap_or(0)),
+        }
+    }
 }
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -107,7 +156,120 @@ pub struct FaultSpec {
     pub action: FaultAction,
     #[serde(default)]
     pub process: Option<String>,
+    /// The topic of a topic fault (published by `process`).
+    #[serde(default)]
+    pub topic: Option<String>,
+    #[serde(default = "one")]
+    pub fraction: f64,
+    #[serde(default)]
+    pub delay_ms: f64,
+    /// How far an odometry jump goes, m.
+    #[serde(default = "half")]
+    pub magnitude_m: f64,
+    /// How long a topic fault or hog lasts, s.
+    #[serde(default)]
+    pub duration_s: Option<f64>,
 }
+
+impl FaultAction {
+    pub const ALL: [FaultAction; 12] = [
+        FaultAction::Kill,
+        FaultAction::Stop,
+        FaultAction::Cont,
+        FaultAction::Clear,
+        FaultAction::Hog,
+        FaultAction::Drop,
+        FaultAction::Duplicate,
+        FaultAction::Delay,
+        FaultAction::NonFinite,
+        FaultAction::Frozen,
+        FaultAction::OdomJump,
+        FaultAction::StalledClock,
+    ];
+
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|a| a.name() == name)
+    }
+}
+
+impl FaultSpec {
+    /// A fault of `action` on `process` with the defaults of a scenario entry.
+    pub fn new(t: f64, action: FaultAction, process: Option<&str>) -> Self {
+        Self {
+            t,
+            action,
+            process: process.map(String::from),
+            topic: None,
+            fraction: 1.0,
+            delay_ms: 0.0,
+            magnitude_m: 0.5,
+            duration_s: None,
+        }
+    }
+
+    /// Checks the fields that go with the action; the failing field and why.
+    pub fn check(&self) -> Result<(), (String, String)> {
+        let bad = |f: &str, m: String| Err((f.to_string(), m));
+        if self.action != FaultAction::Clear && self.process.is_none() {
+            return bad("process", "this fault needs a process".into());
+        }
+        if self.duration_s.is_some_and(|d| !(d.is_finite() && d > 0.0)) {
+            return bad("duration_s", "must be a positive number of seconds".into());
+        }
+        let Some(kind) = self.action.topic_kind() else {
+            return Ok(());
+        };
+        let Some(topic) = &self.topic else {
+            return bad("topic", "a topic fault needs the topic".into());
+        };
+        let names = &rolland_messages::topics::NAMES;
+        if !names.contains(&topic.as_str()) && !topic.ends_with("/heartbeat") {
+            return bad(
+                "topic",
+                format!("unknown topic `{topic}`; topics: {}", names.join(", ")),
+            );
+        }
+        let fits = match kind {
+            rolland_messages::FAULT_NON_FINITE => CORRUPTIBLE.contains(&topic.as_str()),
+            rolland_messages::FAULT_ODOM_JUMP => topic == "odom",
+            _ => true,
+        };
+        if !fits {
+            return bad(
+                "topic",
+                format!("`{}` does not apply to `{topic}`", self.action.name()),
+            );
+        }
+        if !(0.0..=1.0).contains(&self.fraction) {
+            return bad("fraction", "must be within 0..=1".into());
+        }
+        if !(self.delay_ms.is_finite() && self.delay_ms >= 0.0) {
+            return bad("delay_ms", "must be ≥ 0".into());
+        }
+        if !self.magnitude_m.is_finite() {
+            return bad("magnitude_m", "must be finite".into());
+        }
+        Ok(())
+    }
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn half() -> f64 {
+    0.5
+}
+
+/// Topics a sensor or command fault can corrupt, and the odometry a jump needs.
+const CORRUPTIBLE: [&str; 7] = [
+    "laser/front",
+    "laser/rear",
+    "odom",
+    "imu/head",
+    "cmd/user",
+    "cmd/desired",
+    "cmd/safe",
+];
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -230,16 +392,8 @@ impl Scenario {
             }
         }
         for (i, fl) in f.fault.iter().enumerate() {
-            match (fl.action, &fl.process) {
-                (FaultAction::Clear, _) => {}
-                (_, None) => {
-                    return Err(bad(
-                        format!("fault[{i}].process"),
-                        "kill, stop and cont need a process",
-                    ))
-                }
-                _ => {}
-            }
+            fl.check()
+                .map_err(|(name, message)| bad(format!("fault[{i}].{name}"), &message))?;
         }
         Ok(Self {
             path: path.to_path_buf(),
@@ -263,7 +417,11 @@ impl Scenario {
     pub fn check_processes(&self, known: &[&str]) -> Result<(), ScenarioError> {
         for (i, fl) in self.faults.iter().enumerate() {
             if let Some(p) = &fl.process {
-                if !known.contains(&p.as_str()) {
+                let signal = matches!(
+                    fl.action,
+                    FaultAction::Kill | FaultAction::Stop | FaultAction::Cont
+                );
+                if !known.contains(&p.as_str()) && !(p == "supervisor" && signal) {
                     return Err(ScenarioError::Invalid {
                         path: self.path.display().to_string(),
                         field: format!("fault[{i}].process"),
