@@ -9,6 +9,7 @@ use rolland_run::report::Report;
 use rolland_runtime::children::{self, ChildProcess};
 use rolland_runtime::ipc::{cleanup_run, leftover_shm_files, RunIdentity};
 use rolland_runtime::{monotonic_ns, shell_env, signals, Ipc, RtSettings};
+use rolland_steps::scenario::FaultAction;
 use std::io::{IsTerminal, Write};
 use std::time::Duration;
 
@@ -113,6 +114,7 @@ fn record(
     let mut recorder = Recorder::new(epoch, &names).with_decel_max(p.chair.limits.decel_max);
     let mut truth = ipc.subscriber(topics::SIM_TRUTH).map_err(e)?;
     let mut cmd_safe = ipc.subscriber(topics::CMD_SAFE).map_err(e)?;
+    let mut cmd_desired = ipc.subscriber(topics::CMD_DESIRED).map_err(e)?;
     let mut checks = ipc.subscriber(topics::SAFETY_CHECK).map_err(e)?;
     let mut trajectory = ipc.subscriber(topics::NAV_TRAJECTORY).map_err(e)?;
     let mut odom = ipc.subscriber(topics::ODOM).map_err(e)?;
@@ -144,6 +146,8 @@ fn record(
         if let Some(exit) = supervisor.try_reap() {
             return Err(format!("the supervisor ended early ({})", exit.description));
         }
+        // The stop first: a base flag that follows it must find it known.
+        stop.drain(|s| recorder.on_stop(s)).map_err(e)?;
         for l in lasers.iter_mut() {
             l.drain(|s| recorder.on_scan(s.header.stamp_ns))
                 .map_err(e)?;
@@ -151,9 +155,11 @@ fn record(
         truth.drain(|t| recorder.on_truth(t)).map_err(e)?;
         trajectory.drain(|t| recorder.on_trajectory(t)).map_err(e)?;
         odom.drain(|o| recorder.on_odometry(o)).map_err(e)?;
+        cmd_desired
+            .drain(|c| recorder.on_cmd_desired(c))
+            .map_err(e)?;
         cmd_safe.drain(|c| recorder.on_cmd_safe(c)).map_err(e)?;
         checks.drain(|c| recorder.on_safety_check(c)).map_err(e)?;
-        stop.drain(|s| recorder.on_stop(s)).map_err(e)?;
         state
             .drain(|s| recorder.on_supervisor_state(s))
             .map_err(e)?;
@@ -175,6 +181,8 @@ fn record(
                 f.process.as_deref(),
                 f.topic.as_deref(),
                 done.pid,
+                f.duration_s
+                    .or((f.action == FaultAction::Hog).then_some(2.0)),
             );
             faults.next();
         }

@@ -279,6 +279,7 @@ pub fn run_lockstep_with(
                 f.process.as_deref(),
                 f.topic.as_deref(),
                 pid,
+                f.duration_s,
             );
             match (f.action, idx) {
                 (FaultAction::Kill, Some(i)) => {
@@ -434,6 +435,7 @@ fn run_step(
             };
             let (mut d, _) = c.step(now, &inputs);
             d.header.seq = bus.count("cmd/desired");
+            recorder.on_cmd_desired(&d);
             bus.cmd_desired = Some(d);
         }
         StepState::Mapping(m) => {

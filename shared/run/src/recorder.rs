@@ -63,6 +63,9 @@ pub struct Recorder {
     /// Faults whose outcome is still open: index into `faults`, injection time, progress.
     watching: Vec<WatchedFault>,
     decel_max: f64,
+    desired_moving: bool,
+    /// Stamp of the newest `supervisor/stop` seen.
+    last_stop_ns: u64,
 }
 
 #[derive(Debug, Clone)]
@@ -72,12 +75,17 @@ struct WatchedFault {
     detected_ns: Option<u64>,
     start_distance: Option<f64>,
     rest_ns: Option<u64>,
+    /// Stop orders after this are not this fault's.
+    window_end_ns: u64,
     /// Watching ends this long after rest without the chair driving again.
     done: bool,
 }
 
 /// Above this the chair counts as driving again after a fault, m/s.
 const DRIVING_V: f64 = 0.05;
+/// A stop order counts as a fault's detection only this soon after the fault ended, ns
+/// (instantaneous faults: after the injection).
+const DETECTION_WINDOW_NS: u64 = 1_000_000_000;
 
 impl Recorder {
     pub fn new(epoch_ns: u64, processes: &[(String, bool)]) -> Self {
@@ -115,6 +123,8 @@ impl Recorder {
             odom_pose: None,
             watching: Vec::new(),
             decel_max: 1.5,
+            desired_moving: false,
+            last_stop_ns: 0,
         }
     }
 
@@ -129,7 +139,8 @@ impl Recorder {
     fn stop_ordered(&mut self, t_ns: u64, cause: &str) {
         let speed = self.truth.map(|t| t.v.abs());
         for w in self.watching.iter_mut() {
-            if w.detected_ns.is_none() && t_ns >= w.t_ns {
+            let in_window = t_ns >= w.t_ns && t_ns <= w.window_end_ns;
+            if w.detected_ns.is_none() && in_window {
                 w.detected_ns = Some(t_ns);
                 let o = self.faults[w.index]
                     .outcome
@@ -139,7 +150,7 @@ impl Recorder {
                 o.speed_mps = speed;
                 o.braking_distance_m = speed.map(|v| v * v / (2.0 * self.decel_max));
             }
-            if cause.starts_with("supervisor") && t_ns >= w.t_ns && !w.done {
+            if cause.starts_with("supervisor") && in_window && !w.done {
                 let o = self.faults[w.index]
                     .outcome
                     .get_or_insert_with(Default::default);
@@ -176,8 +187,15 @@ impl Recorder {
 
     pub fn on_odometry(&mut self, o: &Odometry) {
         self.odom_pose = Some([o.pose.x, o.pose.y, o.pose.theta]);
-        if o.flags & BASE_WATCHDOG_BRAKING != 0 && self.cleared_once {
-            self.stop_ordered(o.header.stamp_ns, "base: cmd/safe stale");
+        if self.cleared_once {
+            if o.flags & BASE_WATCHDOG_BRAKING != 0 {
+                self.stop_ordered(o.header.stamp_ns, "base: cmd/safe stale");
+            }
+            // Set while the supervisor's last word was "go": its silence stopped the base.
+            let silent = o.header.stamp_ns.saturating_sub(self.last_stop_ns) > 150_000_000;
+            if o.flags & BASE_SUPERVISOR_STOP != 0 && silent {
+                self.stop_ordered(o.header.stamp_ns, "base: supervisor/stop silent");
+            }
         }
     }
 
@@ -250,6 +268,7 @@ impl Recorder {
     }
 
     pub fn on_stop(&mut self, s: &SupervisorStop) {
+        self.last_stop_ns = self.last_stop_ns.max(s.header.stamp_ns);
         let key = (s.stop, s.cause, s.since_ns);
         if key == self.stop_seen {
             return;
@@ -308,6 +327,7 @@ impl Recorder {
         process: Option<&str>,
         topic: Option<&str>,
         pid: Option<u32>,
+        duration_s: Option<f64>,
     ) {
         let ends_a_fault = action == "cont" || action == "clear";
         self.faults.push(FaultReport {
@@ -325,6 +345,9 @@ impl Recorder {
                 detected_ns: None,
                 start_distance: None,
                 rest_ns: None,
+                window_end_ns: t_ns
+                    + (duration_s.unwrap_or(0.0) * 1e9) as u64
+                    + DETECTION_WINDOW_NS,
                 done: false,
             });
         }
@@ -340,6 +363,15 @@ impl Recorder {
                 break;
             }
         }
+    }
+
+    /// `control` sending (0, 0) after a moving command is its own stop (no valid user input).
+    pub fn on_cmd_desired(&mut self, c: &VelocityCommand) {
+        let moving = c.v != 0.0 || c.omega != 0.0;
+        if self.desired_moving && !moving && self.cleared_once {
+            self.stop_ordered(c.header.stamp_ns, "control: sends 0 (no valid user input)");
+        }
+        self.desired_moving = moving;
     }
 
     /// A `cmd/safe` whose origin is a scan's stamp is the first command acting on that scan.
