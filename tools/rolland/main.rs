@@ -3,12 +3,14 @@
 //! ```text
 //! rolland run [DEPLOYMENT] [--scenario FILE] [--report FILE] [--duration S] [--lockstep]
 //! rolland clear [--run-id ID]
+//! rolland latency [DEPLOYMENT] [--run-id ID] [--duration S] [--json FILE] [--watch]
 //! rolland fault ACTION [--run-id ID] [--process P] [--topic T] [--fraction F] [--delay-ms D] [--duration S]
 //! rolland experiment door [--planner cbcpp|dwa|nd|all] [--report FILE] [--realtime]
 //! ```
 
 mod experiment;
 mod fault;
+mod latency;
 mod realtime;
 
 use clap::{Parser, Subcommand};
@@ -43,6 +45,8 @@ enum Command {
     /// Reproducible experiments from the thesis.
     #[command(subcommand)]
     Experiment(Experiment),
+    /// Profile rates, execution times and the sensor-to-wheels latency of a run.
+    Latency(latency::LatencyArgs),
     /// Inject a fault into a running deployment (see the README's fault table).
     Fault(fault::FaultArgs),
     Clear {
@@ -89,6 +93,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run(&args),
         Command::Clear { run_id } => realtime::clear(&run_id),
         Command::Fault(args) => fault::command(&args),
+        Command::Latency(args) => latency::command(&args),
         Command::Experiment(Experiment::Door(args)) => experiment::door(&args),
     };
     match result {

@@ -14,6 +14,18 @@ use std::io::{IsTerminal, Write};
 use std::time::Duration;
 
 pub fn run(args: &RunArgs, p: &Prepared) -> Result<(Report, RunTrace), String> {
+    with_running_set(args, p, |ipc, supervisor, epoch| {
+        record(args, p, ipc, supervisor, epoch)
+    })
+}
+
+/// Starts the supervisor with the deployment, runs `body` beside it (with this tool's own
+/// node), then brings the set down and leaves nothing behind.
+pub fn with_running_set<R>(
+    args: &RunArgs,
+    p: &Prepared,
+    body: impl FnOnce(&Ipc, &mut ChildProcess, u64) -> Result<R, String>,
+) -> Result<R, String> {
     let bin_dir = children::binary_dir();
     for (name, proc_) in &p.deployment.processes {
         let bin = bin_dir.join(&proc_.binary);
@@ -73,7 +85,7 @@ pub fn run(args: &RunArgs, p: &Prepared) -> Result<(Report, RunTrace), String> {
             "rolland: run `{run_id}` started (clear a stop with: rolland clear --run-id {run_id})"
         );
     }
-    let result = record(args, p, &ipc, &mut supervisor, epoch);
+    let result = body(&ipc, &mut supervisor, epoch);
     // Whatever happened, bring the set down and leave nothing behind.
     supervisor.signal(libc::SIGTERM);
     let deadline = std::time::Instant::now() + Duration::from_secs(6);

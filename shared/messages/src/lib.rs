@@ -197,6 +197,9 @@ pub struct Odometry {
     /// Bit set of `BASE_*` flags.
     pub flags: u32,
     pub _pad: u32,
+    /// Stamp of the `cmd/safe` the wheels are executing (0: none, the base brakes on its own):
+    /// the last link of the latency chain, sensor to wheels.
+    pub cmd_stamp_ns: u64,
 }
 
 /// The base is braking on its own (stale `cmd/safe` or supervisor stop).

@@ -2,6 +2,7 @@
 //! publishes into a [`report::Report`] (JSON) and an SVG of the run; [`lockstep`] runs the
 //! whole set's step code in one process on simulated time and feeds the same recorder.
 
+pub mod latency;
 pub mod lockstep;
 pub mod recorder;
 pub mod report;

@@ -158,6 +158,10 @@ impl SimState {
             omega: self.odom_omega,
             flags: self.base_flags,
             _pad: 0,
+            cmd_stamp_ns: match (cmd_safe, self.base_flags) {
+                (Some(c), 0) => c.header.stamp_ns,
+                _ => 0,
+            },
         };
         let t = now_ns.saturating_sub(self.scenario_epoch_ns) as f64 * 1e-9;
         let (roll, pitch, yaw) = self.scenario.head_at(t);
