@@ -53,7 +53,7 @@ const fn case(
     }
 }
 
-const GRID: &[&str] = &["safety: input fault (grid"];
+const GRID: &[&str] = &["grid"];
 
 /// Time between faults in one run, s: recovery takes a restart, 1 s of health and the
 /// acceleration back to speed.
@@ -105,7 +105,7 @@ fn groups() -> Vec<(&'static str, Vec<Case>)> {
                 case("stalled_clock", "mapping", Some("grid/evidence"), "", Stop(GRID),
                     "grid stamps frozen → stale → stop"),
                 case("hog", "mapping", None, "duration_s = 2.0", Tolerated,
-                    "a busy thread on its core: shares the core, keeps its deadlines here"),
+                    "a busy thread on its core: the process shares it; an input that goes stale meanwhile stops the chair"),
             ],
         ),
         (
@@ -120,7 +120,7 @@ fn groups() -> Vec<(&'static str, Vec<Case>)> {
                 case("drop", "control", Some("cmd/desired"), "", Stop(&["desired"]),
                     "no command → stale → stop"),
                 case("hog", "control", None, "duration_s = 2.0", Tolerated,
-                    "shares its core; deadlines hold here"),
+                    "shares its core; an input that goes stale meanwhile stops the chair"),
             ],
         ),
         (
@@ -135,7 +135,7 @@ fn groups() -> Vec<(&'static str, Vec<Case>)> {
                 case("duplicate", "safety", Some("cmd/safe"), "", Tolerated,
                     "the same command twice: no effect"),
                 case("hog", "safety", None, "duration_s = 2.0", Tolerated,
-                    "shares its core; deadlines hold here"),
+                    "shares its core; an input that goes stale meanwhile stops the chair"),
             ],
         ),
         (

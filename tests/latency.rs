@@ -19,14 +19,19 @@ fn profile(dir: &std::path::Path, scenario: &str, tag: &str) -> serde_json::Valu
         .arg(&json)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("scan → wheels"), "{text}");
     assert!(dir.join(format!("{tag}.svg")).exists());
     serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap()
 }
 
-const BASE: &str = "duration_s = 10.0\n[world]\nbuiltin = \"office\"\n[start]\npose = [1.5, 6.0, 0.0]\n";
+const BASE: &str =
+    "duration_s = 10.0\n[world]\nbuiltin = \"office\"\n[start]\npose = [1.5, 6.0, 0.0]\n";
 
 #[test]
 fn a_grid_delayed_by_20_ms_reads_20_ms_more() {
@@ -46,7 +51,10 @@ fn a_grid_delayed_by_20_ms_reads_20_ms_more() {
     assert!((chain - 20.0).abs() < 5.0, "scan → cmd/safe +{chain:.2} ms");
     // Negative control within the same runs: the wheels stage after cmd/safe is untouched.
     let wheels = p50(&delayed, "cmd/safe → wheels") - p50(&clean, "cmd/safe → wheels");
-    assert!(wheels.abs() < 5.0, "cmd/safe → wheels moved by {wheels:.2} ms");
+    assert!(
+        wheels.abs() < 5.0,
+        "cmd/safe → wheels moved by {wheels:.2} ms"
+    );
     for p in ["sim", "mapping", "safety", "control"] {
         assert!(f(&clean["processes"][p]["cycles"]) > 100.0, "{p} profiled");
     }
