@@ -251,6 +251,14 @@ fn run_group(name: &str, cases: &[Case], edits: &[(&str, &str)]) -> (Vec<Row>, V
         let o = &f["outcome"];
         let detected = opt(&o["detected_ms"]);
         let cause = o["cause"].as_str().unwrap_or("").to_string();
+        let all_causes: Vec<String> = o["causes"]
+            .as_array()
+            .map(|a| {
+                a.iter()
+                    .filter_map(|c| c.as_str().map(String::from))
+                    .collect()
+            })
+            .unwrap_or_default();
         let supervisor = o["supervisor_cause"]
             .as_str()
             .map(|s| format!(" (supervisor: {s})"))
@@ -274,9 +282,17 @@ fn run_group(name: &str, cases: &[Case], edits: &[(&str, &str)]) -> (Vec<Row>, V
         if let Expect::Stop(causes) = c.expect {
             match detected {
                 None => failures.push(format!("{label}: not detected: the chair did not stop")),
-                Some(_) if !causes.iter().any(|k| cause.contains(k)) => failures.push(format!(
-                    "{label}: stopped by `{cause}`, expected one of {causes:?}"
-                )),
+                // The expected cause must be among the stop orders of the fault's window (the
+                // first may be another guard that fired as fast, e.g. the base's watchdog).
+                Some(_)
+                    if !all_causes
+                        .iter()
+                        .any(|c| causes.iter().any(|k| c.contains(k))) =>
+                {
+                    failures.push(format!(
+                        "{label}: stopped by {all_causes:?}, expected one of {causes:?}"
+                    ))
+                }
                 Some(_) => {}
             }
             if recovered.is_none() {

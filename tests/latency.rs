@@ -49,11 +49,13 @@ fn a_grid_delayed_by_20_ms_reads_20_ms_more() {
     // Medians: this VM's stalls move the tails, not the middle.
     assert!((grid - 20.0).abs() < 5.0, "grid stage +{grid:.2} ms");
     assert!((chain - 20.0).abs() < 5.0, "scan → cmd/safe +{chain:.2} ms");
-    // Negative control within the same runs: the wheels stage after cmd/safe is untouched.
-    let wheels = p50(&delayed, "cmd/safe → wheels") - p50(&clean, "cmd/safe → wheels");
+    // Negative control within the same runs: safety wakes on each grid it receives, so the
+    // stage after the delayed one is untouched.
+    let check =
+        p50(&delayed, "grid/evidence → safety/check") - p50(&clean, "grid/evidence → safety/check");
     assert!(
-        wheels.abs() < 5.0,
-        "cmd/safe → wheels moved by {wheels:.2} ms"
+        check.abs() < 5.0,
+        "grid/evidence → safety/check moved by {check:.2} ms"
     );
     for p in ["sim", "mapping", "safety", "control"] {
         assert!(f(&clean["processes"][p]["cycles"]) > 100.0, "{p} profiled");

@@ -150,6 +150,14 @@ impl Recorder {
                 o.speed_mps = speed;
                 o.braking_distance_m = speed.map(|v| v * v / (2.0 * self.decel_max));
             }
+            if in_window && !w.done {
+                let o = self.faults[w.index]
+                    .outcome
+                    .get_or_insert_with(Default::default);
+                if !o.causes.iter().any(|c| c == cause) {
+                    o.causes.push(cause.to_string());
+                }
+            }
             if cause.starts_with("supervisor") && in_window && !w.done {
                 let o = self.faults[w.index]
                     .outcome

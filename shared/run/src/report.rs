@@ -70,6 +70,8 @@ pub struct FaultOutcome {
     /// Who stopped the chair and why, e.g. "supervisor: safety died",
     /// "safety: input fault (grid)", "base: cmd/safe stale".
     pub cause: Option<String>,
+    /// Every distinct stop order in the fault's window, in order (the first is `cause`).
+    pub causes: Vec<String>,
     /// The supervisor's cause, if it latched a stop for this fault.
     pub supervisor_cause: Option<String>,
     /// Speed at detection, m/s (ground truth).
