@@ -1,11 +1,13 @@
 //! `sim`: the simulated chair and world, in place of the laser, base and imu drivers.
 //! Publishes the drivers' topics (`laser/front`, `laser/rear`, `odom`, `imu/head`) and the
-//! ground truth (`sim/truth`); drives with `cmd/safe` through the base watchdog.
+//! ground truth (`sim/truth`); drives with `cmd/safe` through the base watchdog. With
+//! `params.sensors = false` (a replay) it publishes nothing but its heartbeat.
 
 use rolland_messages::topics;
 use rolland_runtime::{process_main, ShellError};
+use rolland_steps::params::parse_params;
 use rolland_steps::scenario::Scenario;
-use rolland_steps::sim::SimState;
+use rolland_steps::sim::{SimParams, SimState};
 use rolland_world::Footprint;
 use std::process::ExitCode;
 
@@ -21,6 +23,8 @@ fn main() -> ExitCode {
             .load_world(&footprint)
             .map_err(|e| ShellError::Setup(e.to_string()))?;
         let mut sim = SimState::new(world, &ctx.chair, &scenario, ctx.epoch_ns);
+        let params: SimParams =
+            parse_params(&ctx.section.params, &ctx.name).map_err(ShellError::Setup)?;
 
         let mut cmd_safe = ctx.ipc.subscriber(topics::CMD_SAFE)?;
         let mut stop = ctx.ipc.subscriber(topics::SUPERVISOR_STOP)?;
@@ -38,6 +42,9 @@ fn main() -> ExitCode {
             stop.update().map_err(e)?;
             let now = cycle.now_ns;
             let tick = sim.step(now, cmd_safe.get(), stop.get());
+            if !params.sensors {
+                return Ok(()); // a replay publishes the sensor side
+            }
             for (i, laser) in lasers.iter_mut().enumerate() {
                 if tick.scans_due[i] {
                     laser

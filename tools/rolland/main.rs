@@ -4,6 +4,8 @@
 //! rolland run [DEPLOYMENT] [--scenario FILE] [--report FILE] [--duration S] [--lockstep]
 //! rolland clear [--run-id ID]
 //! rolland latency [DEPLOYMENT] [--run-id ID] [--duration S] [--json FILE] [--watch]
+//! rolland record FILE.mcap [DEPLOYMENT] [--scenario FILE] [--run-id ID] [--duration S]
+//! rolland replay FILE.mcap [DEPLOYMENT] [--report FILE]
 //! rolland fault ACTION [--run-id ID] [--process P] [--topic T] [--fraction F] [--delay-ms D] [--duration S]
 //! rolland experiment door [--planner cbcpp|dwa|nd|all] [--report FILE] [--realtime]
 //! ```
@@ -12,6 +14,7 @@ mod experiment;
 mod fault;
 mod latency;
 mod realtime;
+mod record;
 
 use clap::{Parser, Subcommand};
 use rolland_run::report::Report;
@@ -47,6 +50,10 @@ enum Command {
     Experiment(Experiment),
     /// Profile rates, execution times and the sensor-to-wheels latency of a run.
     Latency(latency::LatencyArgs),
+    /// Record every topic of a run to MCAP (Foxglove-readable JSON).
+    Record(record::RecordArgs),
+    /// Replay a recording's sensor and user inputs into a deployment; compare safety verdicts.
+    Replay(record::ReplayArgs),
     /// Inject a fault into a running deployment (see the README's fault table).
     Fault(fault::FaultArgs),
     Clear {
@@ -94,6 +101,8 @@ fn main() -> ExitCode {
         Command::Clear { run_id } => realtime::clear(&run_id),
         Command::Fault(args) => fault::command(&args),
         Command::Latency(args) => latency::command(&args),
+        Command::Record(args) => record::record(&args),
+        Command::Replay(args) => record::replay(&args),
         Command::Experiment(Experiment::Door(args)) => experiment::door(&args),
     };
     match result {
@@ -137,6 +146,9 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared, String> {
     for (name, p) in &deployment.processes {
         let checked = match p.binary.as_str() {
             "rolland-control" => parse_params::<ControlParams>(&p.params, name).map(|_| ()),
+            "rolland-sim" => {
+                parse_params::<rolland_steps::sim::SimParams>(&p.params, name).map(|_| ())
+            }
             "rolland-safety" => parse_params::<SafetyParams>(&p.params, name).map(|_| ()),
             "rolland-mapping" => {
                 parse_params::<MappingParams>(&p.params, name).and_then(|m| m.validate(name))

@@ -5,6 +5,7 @@
 pub mod latency;
 pub mod lockstep;
 pub mod recorder;
+pub mod recording;
 pub mod report;
 pub mod svg;
 

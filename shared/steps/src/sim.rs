@@ -21,6 +21,21 @@ const SUB_STEP_NS: u64 = 10_000_000;
 /// A collision is over once the footprint is this far from the obstacle again, m.
 const COLLISION_RELEASE_M: f64 = 0.02;
 
+/// `[processes.sim.params]`.
+#[derive(Debug, Clone, serde::Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimParams {
+    /// Publish the scans, odometry, head tracker and ground truth; `false` for a replay,
+    /// where `rolland replay` publishes the recorded sensor side instead.
+    pub sensors: bool,
+}
+
+impl Default for SimParams {
+    fn default() -> Self {
+        Self { sensors: true }
+    }
+}
+
 pub struct SimState {
     world: OccupancyMap,
     footprint: Footprint,

@@ -1,0 +1,90 @@
+//! `rolland record` writes every topic of a real run to MCAP (read back with the `mcap`
+//! crate), and `rolland replay` feeds its sensor and user side into a fresh set whose safety
+//! layer reaches the recorded verdicts.
+
+mod common;
+
+use common::*;
+use std::collections::BTreeMap;
+
+/// Drives at 0.6 m/s at the column of the office's end bay: the safety layer must brake.
+const SCENARIO: &str = "name = \"towards the column\"\nduration_s = 12.0\n[world]\nbuiltin = \"office\"\n\
+[start]\npose = [19.0, 5.6, 0.0]\n[[user]]\nt = 3.0\nv = 0.6\nomega = 0.0\n";
+
+#[test]
+fn a_recording_holds_every_topic_and_its_replay_reaches_the_same_safety_verdicts() {
+    let dir = tempfile::tempdir().unwrap();
+    let scen = write(dir.path(), "column.toml", SCENARIO);
+    let dep = sim_deployment(dir.path(), "sim.toml", &[]);
+    let mcap_path = dir.path().join("run.mcap");
+    let _serial = serial();
+    let out = std::process::Command::new(bin("rolland"))
+        .arg("record")
+        .arg(&mcap_path)
+        .arg(&dep)
+        .arg("--scenario")
+        .arg(&scen)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+
+    let bytes = std::fs::read(&mcap_path).unwrap();
+    let mut per_topic: BTreeMap<String, (u64, String, String)> = BTreeMap::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let schema = m.channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
+        let e = per_topic
+            .entry(m.channel.topic.clone())
+            .or_insert((0, schema, m.channel.message_encoding.clone()));
+        e.0 += 1;
+        serde_json::from_slice::<serde_json::Value>(&m.data).expect("every message is JSON");
+    }
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let channels: Vec<String> = summary.channels.values().map(|c| c.topic.clone()).collect();
+    for t in rolland_messages::topics::NAMES {
+        assert!(channels.iter().any(|c| c == t), "no channel for {t}");
+    }
+    for p in ["sim", "mapping", "control", "safety", "planning", "hmi"] {
+        assert!(per_topic[&format!("{p}/heartbeat")].0 > 100, "{p} heartbeats");
+    }
+    // Every topic the set publishes in this run has messages, in Foxglove's schemas.
+    for (t, schema) in [
+        ("laser/front", "foxglove.LaserScan"),
+        ("laser/rear", "foxglove.LaserScan"),
+        ("odom", "foxglove.PoseInFrame"),
+        ("grid/evidence", "foxglove.CompressedImage"),
+        ("grid/distance", "foxglove.CompressedImage"),
+        ("nav/trajectory", "foxglove.PosesInFrame"),
+        ("sim/truth", "foxglove.PoseInFrame"),
+        ("imu/head", "rolland.v1.HeadOrientation"),
+        ("cmd/user", "rolland.v1.VelocityCommand"),
+        ("cmd/desired", "rolland.v1.VelocityCommand"),
+        ("cmd/safe", "rolland.v1.VelocityCommand"),
+        ("safety/check", "rolland.v1.SafetyCheck"),
+        ("supervisor/state", "rolland.v1.SupervisorState"),
+        ("supervisor/stop", "rolland.v1.SupervisorStop"),
+    ] {
+        let (n, s, enc) = &per_topic[t];
+        assert!(*n > 50, "{t}: {n} messages");
+        assert_eq!((s.as_str(), enc.as_str()), (schema, "json"), "{t}");
+    }
+
+    let report = dir.path().join("replay.json");
+    let out = std::process::Command::new(bin("rolland"))
+        .arg("replay")
+        .arg(&mcap_path)
+        .arg(&dep)
+        .arg("--report")
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    eprintln!("{}", String::from_utf8_lossy(&out.stdout));
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap();
+    assert!(f(&r["verdicts_compared"]) > 300.0, "{r:#}");
+    assert!(f(&r["agreement"]) >= 0.9, "replayed verdicts differ: {r:#}");
+    // The replay is not trivially "all clear": the column made the safety layer brake in both.
+    let brake = |k: &str| f(&r[k][1]) + f(&r[k][2]);
+    assert!(brake("recorded_verdicts") > 50.0 && brake("replayed_verdicts") > 50.0, "{r:#}");
+    assert!(f(&r["replayed"]["laser/front"]) > 200.0);
+}
