@@ -256,5 +256,21 @@ fn print_summary(r: &Report, path: &Path) {
         "  scan → cmd/safe: p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms ({} scans)",
         l.p50, l.p99, l.max, l.samples
     );
+    let soak = &r.soak;
+    let growth = soak
+        .memory
+        .iter()
+        .max_by_key(|(_, m)| m.growth_kb)
+        .map(|(n, m)| format!("largest growth {} kB ({n})", m.growth_kb))
+        .unwrap_or_default();
+    println!(
+        "  deadline misses: {}; memory: {} {growth}",
+        soak.deadline_misses,
+        match soak.memory_flat {
+            Some(true) => "flat",
+            Some(false) => "GROWING",
+            None => "not sampled",
+        }
+    );
     println!("  report: {}", path.display());
 }

@@ -154,6 +154,8 @@ fn record(
     let mut faults = p.scenario.faults.iter().peekable();
     let tty = std::io::stderr().is_terminal();
     let mut next_status = epoch;
+    // Memory after a warm-up (the safety table, the first pages of every sample pool).
+    let mut next_memory = epoch + MEMORY_WARMUP_NS;
     while monotonic_ns() < end && !signals::termination_requested() {
         if let Some(exit) = supervisor.try_reap() {
             return Err(format!("the supervisor ended early ({})", exit.description));
@@ -198,6 +200,19 @@ fn record(
             );
             faults.next();
         }
+        if now >= next_memory {
+            next_memory += MEMORY_EVERY_NS;
+            if let Some(st) = state.get() {
+                for h in st.processes.iter().take(st.count as usize) {
+                    if let Some(kb) = rss_kb(h.pid) {
+                        recorder.on_memory(h.name.as_str(), h.pid, kb);
+                    }
+                }
+            }
+            if let Some(kb) = rss_kb(supervisor.child.id()) {
+                recorder.on_memory("supervisor", supervisor.child.id(), kb);
+            }
+        }
         if !args.quiet && now >= next_status {
             next_status = now + if tty { 200_000_000 } else { 5_000_000_000 };
             let line = status_line(now.saturating_sub(epoch), recorder.truth(), state.get());
@@ -222,6 +237,22 @@ fn record(
     );
     report.safety.mode = p.safety_mode.clone();
     Ok((report, trace))
+}
+
+const MEMORY_WARMUP_NS: u64 = 10_000_000_000;
+const MEMORY_EVERY_NS: u64 = 5_000_000_000;
+
+/// Resident set of a process (`VmRSS` of `/proc/<pid>/status`), kB.
+fn rss_kb(pid: u32) -> Option<u64> {
+    if pid == 0 {
+        return None;
+    }
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .and_then(|v| v.split_whitespace().next())
+        .and_then(|v| v.parse().ok())
 }
 
 fn status_line(t_ns: u64, truth: Option<&SimTruth>, state: Option<&SupervisorState>) -> String {

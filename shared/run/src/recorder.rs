@@ -66,6 +66,8 @@ pub struct Recorder {
     desired_moving: bool,
     /// Stamp of the newest `supervisor/stop` seen.
     last_stop_ns: u64,
+    /// Per process: (pid, series) of resident-set samples.
+    memory: BTreeMap<String, (u32, MemoryReport)>,
 }
 
 #[derive(Debug, Clone)]
@@ -125,6 +127,7 @@ impl Recorder {
             decel_max: 1.5,
             desired_moving: false,
             last_stop_ns: 0,
+            memory: BTreeMap::new(),
         }
     }
 
@@ -464,6 +467,25 @@ impl Recorder {
         }
     }
 
+    /// A resident-set sample of a process (taken by the caller after the warm-up).
+    pub fn on_memory(&mut self, process: &str, pid: u32, rss_kb: u64) {
+        let e = self
+            .memory
+            .entry(process.to_string())
+            .or_insert((pid, MemoryReport::default()));
+        if e.0 != pid {
+            *e = (pid, MemoryReport::default()); // restarted: a new series
+        }
+        let m = &mut e.1;
+        if m.samples == 0 {
+            m.baseline_kb = rss_kb;
+        }
+        m.samples += 1;
+        m.last_kb = rss_kb;
+        m.max_kb = m.max_kb.max(rss_kb);
+        m.growth_kb = rss_kb as i64 - m.baseline_kb as i64;
+    }
+
     pub fn truth(&self) -> Option<&SimTruth> {
         self.truth.as_ref()
     }
@@ -482,7 +504,7 @@ impl Recorder {
         }
         self.stops.sort_by(|a, b| a.0.t_s.total_cmp(&b.0.t_s));
         let t = self.truth.unwrap_or_default();
-        let processes = self
+        let processes: BTreeMap<String, ProcessReport> = self
             .procs
             .iter()
             .map(|(name, p)| {
@@ -522,6 +544,17 @@ impl Recorder {
                 )
             })
             .collect();
+        let memory: BTreeMap<String, MemoryReport> = std::mem::take(&mut self.memory)
+            .into_iter()
+            .map(|(n, (_, m))| (n, m))
+            .collect();
+        let soak = SoakReport {
+            deadline_misses: processes.values().map(|p: &ProcessReport| p.overruns).sum(),
+            memory_flat: (!memory.is_empty())
+                .then(|| memory.values().all(|m| m.growth_kb <= FLAT_KB as i64)),
+            memory,
+            flat_limit_kb: FLAT_KB,
+        };
         let report = Report {
             scenario: scenario.into(),
             deployment: deployment.into(),
@@ -547,6 +580,7 @@ impl Recorder {
                 final_odom_pose: self.odom_pose,
                 ..self.navigation
             },
+            soak,
             svg: None,
         };
         let trace = RunTrace {

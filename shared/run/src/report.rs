@@ -145,6 +145,34 @@ pub struct LatencyReport {
     pub scan_to_cmd_safe: Percentiles,
 }
 
+/// Memory of one process over the run (resident set, `VmRSS`), sampled every few seconds
+/// after a warm-up; a restarted process starts a new series.
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct MemoryReport {
+    pub samples: u32,
+    /// The first sample after the warm-up, kB.
+    pub baseline_kb: u64,
+    pub last_kb: u64,
+    pub max_kb: u64,
+    /// Last minus baseline, kB.
+    pub growth_kb: i64,
+}
+
+/// What a long run needs to show: deadlines kept and memory flat.
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct SoakReport {
+    /// Overruns of every process together (cycles that missed their deadline).
+    pub deadline_misses: u64,
+    pub memory: BTreeMap<String, MemoryReport>,
+    /// No process grew by more than `FLAT_KB` after the warm-up (`null`: not sampled, as in
+    /// lockstep runs).
+    pub memory_flat: Option<bool>,
+    pub flat_limit_kb: u64,
+}
+
+/// A process counts as flat if it grew by at most this after the warm-up, kB.
+pub const FLAT_KB: u64 = 1024;
+
 #[derive(Debug, Clone, Serialize, PartialEq, Default)]
 pub struct Report {
     pub scenario: String,
@@ -163,6 +191,7 @@ pub struct Report {
     pub latency_ms: LatencyReport,
     pub safety: SafetyReport,
     pub navigation: NavigationReport,
+    pub soak: SoakReport,
     /// The SVG of the run, if one was written.
     pub svg: Option<String>,
 }
