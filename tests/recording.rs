@@ -8,7 +8,8 @@ use common::*;
 use std::collections::BTreeMap;
 
 /// Drives at 0.6 m/s at the column of the office's end bay: the safety layer must brake.
-const SCENARIO: &str = "name = \"towards the column\"\nduration_s = 12.0\n[world]\nbuiltin = \"office\"\n\
+const SCENARIO: &str =
+    "name = \"towards the column\"\nduration_s = 12.0\n[world]\nbuiltin = \"office\"\n\
 [start]\npose = [19.0, 5.6, 0.0]\n[[user]]\nt = 3.0\nv = 0.6\nomega = 0.0\n";
 
 #[test]
@@ -26,16 +27,27 @@ fn a_recording_holds_every_topic_and_its_replay_reaches_the_same_safety_verdicts
         .arg(&scen)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 
     let bytes = std::fs::read(&mcap_path).unwrap();
     let mut per_topic: BTreeMap<String, (u64, String, String)> = BTreeMap::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
-        let schema = m.channel.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default();
-        let e = per_topic
-            .entry(m.channel.topic.clone())
-            .or_insert((0, schema, m.channel.message_encoding.clone()));
+        let schema = m
+            .channel
+            .schema
+            .as_ref()
+            .map(|s| s.name.clone())
+            .unwrap_or_default();
+        let e = per_topic.entry(m.channel.topic.clone()).or_insert((
+            0,
+            schema,
+            m.channel.message_encoding.clone(),
+        ));
         e.0 += 1;
         serde_json::from_slice::<serde_json::Value>(&m.data).expect("every message is JSON");
     }
@@ -45,7 +57,10 @@ fn a_recording_holds_every_topic_and_its_replay_reaches_the_same_safety_verdicts
         assert!(channels.iter().any(|c| c == t), "no channel for {t}");
     }
     for p in ["sim", "mapping", "control", "safety", "planning", "hmi"] {
-        assert!(per_topic[&format!("{p}/heartbeat")].0 > 100, "{p} heartbeats");
+        assert!(
+            per_topic[&format!("{p}/heartbeat")].0 > 100,
+            "{p} heartbeats"
+        );
     }
     // Every topic the set publishes in this run has messages, in Foxglove's schemas.
     for (t, schema) in [
@@ -78,13 +93,21 @@ fn a_recording_holds_every_topic_and_its_replay_reaches_the_same_safety_verdicts
         .arg(&report)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     eprintln!("{}", String::from_utf8_lossy(&out.stdout));
-    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap();
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap();
     assert!(f(&r["verdicts_compared"]) > 300.0, "{r:#}");
     assert!(f(&r["agreement"]) >= 0.9, "replayed verdicts differ: {r:#}");
     // The replay is not trivially "all clear": the column made the safety layer brake in both.
     let brake = |k: &str| f(&r[k][1]) + f(&r[k][2]);
-    assert!(brake("recorded_verdicts") > 50.0 && brake("replayed_verdicts") > 50.0, "{r:#}");
+    assert!(
+        brake("recorded_verdicts") > 50.0 && brake("replayed_verdicts") > 50.0,
+        "{r:#}"
+    );
     assert!(f(&r["replayed"]["laser/front"]) > 200.0);
 }

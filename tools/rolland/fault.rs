@@ -21,6 +21,10 @@ pub struct Injector {
     supervisor_pid: Option<u32>,
     deployment: Deployment,
     seed: u64,
+    /// A scenario's faults, in time order, and the next one due.
+    schedule: Vec<FaultSpec>,
+    next: usize,
+    epoch_ns: u64,
 }
 
 /// What an injection did.
@@ -49,7 +53,36 @@ impl Injector {
             supervisor_pid,
             deployment: deployment.clone(),
             seed,
+            schedule: Vec::new(),
+            next: 0,
+            epoch_ns: 0,
         })
+    }
+
+    /// Faults to inject at their times (seconds after `epoch_ns`) by [`Injector::inject_due`].
+    pub fn with_schedule(mut self, faults: &[FaultSpec], epoch_ns: u64) -> Self {
+        self.schedule = faults.to_vec();
+        self.epoch_ns = epoch_ns;
+        self
+    }
+
+    /// Injects every scheduled fault that is due at `now`.
+    pub fn inject_due(
+        &mut self,
+        state: Option<&SupervisorState>,
+        now: u64,
+        end_ns: u64,
+    ) -> Result<Vec<(FaultSpec, Injected)>, String> {
+        let mut done = Vec::new();
+        while let Some(f) = self.schedule.get(self.next).cloned() {
+            if self.epoch_ns + (f.t * 1e9) as u64 > now {
+                break;
+            }
+            self.next += 1;
+            let r = self.inject(&f, state, now, end_ns)?;
+            done.push((f, r));
+        }
+        Ok(done)
     }
 
     /// Carries out `f` now; `end_ns`: when an open-ended topic fault stops (end of the run).
@@ -137,7 +170,7 @@ impl Injector {
                 .and_then(|p| p.cpus.first().copied())
                 .or_else(|| last_cpu(pid));
             let stop = Arc::new(AtomicBool::new(false));
-            let deadline = until(Some(HOG_DEFAULT_S));
+            let deadline = until(duration_s(f));
             let flag = stop.clone();
             let handle = std::thread::spawn(move || hog(cpu, deadline, &flag));
             self.hogs.push((stop, handle));
@@ -183,6 +216,12 @@ impl Drop for Injector {
     fn drop(&mut self) {
         self.finish();
     }
+}
+
+/// How long a fault lasts, s (`None`: instantaneous, or to the end of the run).
+pub fn duration_s(f: &FaultSpec) -> Option<f64> {
+    f.duration_s
+        .or((f.action == FaultAction::Hog).then_some(HOG_DEFAULT_S))
 }
 
 /// The CPU a process last ran on (field 39 of `/proc/<pid>/stat`).

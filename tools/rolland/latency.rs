@@ -70,17 +70,14 @@ pub fn command(a: &LatencyArgs) -> Result<(), String> {
                     &p.deployment,
                     Some(supervisor.child.id()),
                     p.scenario.seed,
-                )?;
-                let mut faults = p.scenario.faults.iter().peekable();
+                )?
+                .with_schedule(&p.scenario.faults, epoch);
                 let mut state = ipc
                     .subscriber(topics::SUPERVISOR_STATE)
                     .map_err(|e| e.to_string())?;
                 probe(ipc, &names, end, a.watch, |now| {
                     let _ = state.update();
-                    while let Some(f) = faults.next_if(|f| epoch + (f.t * 1e9) as u64 <= now) {
-                        injector.inject(f, state.get(), now, end)?;
-                    }
-                    Ok(())
+                    injector.inject_due(state.get(), now, end).map(|_| ())
                 })
             })?
         }

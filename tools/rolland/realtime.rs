@@ -9,7 +9,6 @@ use rolland_run::report::Report;
 use rolland_runtime::children::{self, ChildProcess};
 use rolland_runtime::ipc::{cleanup_run, leftover_shm_files, RunIdentity};
 use rolland_runtime::{monotonic_ns, shell_env, signals, Ipc, RtSettings};
-use rolland_steps::scenario::FaultAction;
 use std::io::{IsTerminal, Write};
 use std::time::Duration;
 
@@ -141,7 +140,8 @@ fn record(
         &p.deployment,
         Some(supervisor.child.id()),
         p.scenario.seed,
-    )?;
+    )?
+    .with_schedule(&p.scenario.faults, epoch);
     let mut heartbeats = names
         .iter()
         .map(|(n, _)| {
@@ -151,7 +151,6 @@ fn record(
         .collect::<Result<Vec<_>, _>>()
         .map_err(e)?;
     let end = epoch + (p.scenario.duration_s * 1e9) as u64;
-    let mut faults = p.scenario.faults.iter().peekable();
     let tty = std::io::stderr().is_terminal();
     let mut next_status = epoch;
     // Memory after a warm-up (the safety table, the first pages of every sample pool).
@@ -181,11 +180,7 @@ fn record(
             hb.drain(|h| recorder.on_heartbeat(n, h)).map_err(e)?;
         }
         let now = monotonic_ns();
-        while let Some(f) = faults.peek() {
-            if epoch + (f.t * 1e9) as u64 > now {
-                break;
-            }
-            let done = injector.inject(f, state.get(), now, end)?;
+        for (f, done) in injector.inject_due(state.get(), now, end)? {
             if !args.quiet {
                 eprintln!("rolland: fault injection: {}", done.detail);
             }
@@ -195,10 +190,8 @@ fn record(
                 f.process.as_deref(),
                 f.topic.as_deref(),
                 done.pid,
-                f.duration_s
-                    .or((f.action == FaultAction::Hog).then_some(2.0)),
+                crate::fault::duration_s(&f),
             );
-            faults.next();
         }
         if now >= next_memory {
             next_memory += MEMORY_EVERY_NS;
@@ -242,7 +235,9 @@ fn record(
 const MEMORY_WARMUP_NS: u64 = 10_000_000_000;
 const MEMORY_EVERY_NS: u64 = 5_000_000_000;
 
-/// Resident set of a process (`VmRSS` of `/proc/<pid>/status`), kB.
+/// Private resident memory of a process (`RssAnon` of `/proc/<pid>/status`: heap and
+/// stacks), kB. Not `VmRSS`: that also counts the shared-memory sample pools, whose pages
+/// become resident one by one as a publisher first cycles through its slots.
 fn rss_kb(pid: u32) -> Option<u64> {
     if pid == 0 {
         return None;
@@ -250,7 +245,7 @@ fn rss_kb(pid: u32) -> Option<u64> {
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
     status
         .lines()
-        .find_map(|l| l.strip_prefix("VmRSS:"))
+        .find_map(|l| l.strip_prefix("RssAnon:"))
         .and_then(|v| v.split_whitespace().next())
         .and_then(|v| v.parse().ok())
 }

@@ -35,8 +35,7 @@ impl Distribution {
         }
         let mut v = ns.to_vec();
         v.sort_unstable();
-        let rank =
-            |q: f64| v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1] as f64 * 1e-6;
+        let rank = |q: f64| crate::report::nearest_rank(&v, q) as f64 * 1e-6;
         let mut histogram_1ms = vec![0; HIST_BINS];
         for &x in &v {
             histogram_1ms[((x / 1_000_000) as usize).min(HIST_BINS - 1)] += 1;

@@ -11,6 +11,11 @@ pub struct Percentiles {
     pub samples: usize,
 }
 
+/// The nearest-rank `q` quantile of sorted, non-empty `v`.
+pub fn nearest_rank(v: &[u64], q: f64) -> u64 {
+    v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1]
+}
+
 impl Percentiles {
     /// Nearest-rank percentiles of `values` (in any unit; scaled by `scale`).
     pub fn of(values: &[u64], scale: f64) -> Self {
@@ -19,8 +24,7 @@ impl Percentiles {
         }
         let mut v = values.to_vec();
         v.sort_unstable();
-        let rank =
-            |q: f64| v[((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1] as f64 * scale;
+        let rank = |q: f64| nearest_rank(&v, q) as f64 * scale;
         Self {
             p50: rank(0.50),
             p99: rank(0.99),
@@ -145,8 +149,8 @@ pub struct LatencyReport {
     pub scan_to_cmd_safe: Percentiles,
 }
 
-/// Memory of one process over the run (resident set, `VmRSS`), sampled every few seconds
-/// after a warm-up; a restarted process starts a new series.
+/// Private memory of one process over the run (`RssAnon`: heap and stacks, where a leak
+/// grows), sampled every 5 s after a 10 s warm-up; a restarted process starts a new series.
 #[derive(Debug, Clone, Serialize, PartialEq, Default)]
 pub struct MemoryReport {
     pub samples: u32,

@@ -426,21 +426,28 @@ impl<T: Message> Pub<T> {
 }
 
 impl<T: Message> PubCore<T> {
+    /// A loaned sample, zero-filled in place (no stack copy of large payloads).
+    fn loan_zeroed(
+        &mut self,
+    ) -> Result<iceoryx2::sample_mut::SampleMut<ipc::Service, T, ()>, IpcError> {
+        let mut sample = self
+            .publisher
+            .loan_uninit()
+            .map_err(|e| err(format!("loan on `{}`", self.name), e))?;
+        // SAFETY: every Message is Zeroable: all-zero bytes are a valid value.
+        Ok(unsafe {
+            core::ptr::write_bytes(sample.payload_mut().as_mut_ptr(), 0, 1);
+            sample.assume_init()
+        })
+    }
+
     fn send(
         &mut self,
         stamps: Option<(u64, u64)>,
         fill: impl FnOnce(&mut T),
         fault: &Decision,
     ) -> Result<(), IpcError> {
-        let mut sample = self
-            .publisher
-            .loan_uninit()
-            .map_err(|e| err(format!("loan on `{}`", self.name), e))?;
-        // SAFETY: every Message is Zeroable: all-zero bytes are a valid value.
-        let mut sample = unsafe {
-            core::ptr::write_bytes(sample.payload_mut().as_mut_ptr(), 0, 1);
-            sample.assume_init()
-        };
+        let mut sample = self.loan_zeroed()?;
         let payload = sample.payload_mut();
         fill(payload);
         self.seq += 1;
@@ -511,15 +518,7 @@ impl<T: Message> PubCore<T> {
     }
 
     fn send_copy(&mut self, msg: &T) -> Result<(), IpcError> {
-        let mut sample = self
-            .publisher
-            .loan_uninit()
-            .map_err(|e| err(format!("loan on `{}`", self.name), e))?;
-        // SAFETY: as in `send`; the payload is then overwritten by a whole valid value.
-        let mut sample = unsafe {
-            core::ptr::write_bytes(sample.payload_mut().as_mut_ptr(), 0, 1);
-            sample.assume_init()
-        };
+        let mut sample = self.loan_zeroed()?;
         copy_payload(sample.payload_mut(), msg);
         sample
             .send()
