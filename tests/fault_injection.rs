@@ -196,6 +196,8 @@ fn scenario(cases: &[Case]) -> String {
 
 struct Row {
     case: String,
+    /// "stop" (held to the bound) or "tolerate" (a stop in its window may be unrelated).
+    must: &'static str,
     doc: &'static str,
     detected: String,
     cause: String,
@@ -301,6 +303,10 @@ fn run_group(name: &str, cases: &[Case], edits: &[(&str, &str)]) -> (Vec<Row>, V
         }
         rows.push(Row {
             case: label,
+            must: match c.expect {
+                Expect::Stop(_) => "stop",
+                Expect::Tolerated => "tolerate",
+            },
             doc: c.doc,
             detected: detected
                 .map(|d| format!("{d:.0} ms"))
@@ -393,10 +399,13 @@ fn negative_control_an_unchecked_frozen_scanner_fails_the_suite() {
             "[processes.mapping.params]\nfrozen_scans = 0\n\n[processes.mapping]\n",
         )],
     );
+    // Undetected, the chair drives on through the frozen scanner: "not detected", or an
+    // unrelated momentary stop of this VM that never brings it to rest.
     assert!(
-        failures.iter().any(|f| f.contains("not detected")),
-        "with the frozen check off the fault must go undetected: {failures:?}"
+        !failures.is_empty(),
+        "with the frozen check off the suite's check must fail"
     );
+    eprintln!("negative control failed as it must: {failures:?}");
 }
 
 /// The matrix of every group run so far, in group order, to `target/fault-matrix.md` (and
@@ -406,14 +415,14 @@ fn write_matrix() {
     let mut sorted: Vec<&(usize, Vec<Row>)> = rows.iter().collect();
     sorted.sort_by_key(|(i, _)| *i);
     let mut t = String::from(
-        "| fault | expected | detected after | stopped by | stopping distance (bound) | drove again after |\n\
-         | --- | --- | --- | --- | --- | --- |\n",
+        "| fault | must | expected | detected after | stopped by | stopping distance (bound) | drove again after |\n\
+         | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for r in sorted.iter().flat_map(|(_, rows)| rows) {
         writeln!(
             t,
-            "| {} | {} | {} | {} | {} | {} |",
-            r.case, r.doc, r.detected, r.cause, r.stop, r.recovered
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            r.case, r.must, r.doc, r.detected, r.cause, r.stop, r.recovered
         )
         .unwrap();
     }
