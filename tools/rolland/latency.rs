@@ -33,6 +33,10 @@ pub struct LatencyArgs {
     /// Refresh the table every second.
     #[arg(long)]
     pub watch: bool,
+    /// Only the processes' execution times, from heartbeats polled every 50 ms (no wake-up per
+    /// publication): the baseline to show what attaching the full probe costs the set.
+    #[arg(long)]
+    pub exec_only: bool,
 }
 
 pub fn command(a: &LatencyArgs) -> Result<(), String> {
@@ -48,7 +52,11 @@ pub fn command(a: &LatencyArgs) -> Result<(), String> {
                 .map_err(|e| e.to_string())?;
             let names: Vec<String> = deployment.processes.keys().cloned().collect();
             let end = monotonic_ns() + (a.duration.unwrap_or(20.0) * 1e9) as u64;
-            probe(&ipc, &names, end, a.watch, |_| Ok(()))?
+            if a.exec_only {
+                exec_only(&ipc, &names, end)?
+            } else {
+                probe(&ipc, &names, end, a.watch, |_| Ok(()))?
+            }
         }
         None => {
             let args = RunArgs {
@@ -196,6 +204,32 @@ fn probe(
         if watch && monotonic_ns() >= next_print {
             next_print += 1_000_000_000;
             print!("\x1b[2J\x1b[H{}", p.profile().table());
+        }
+    }
+    Ok(p.profile())
+}
+
+/// Heartbeats only, polled: all but free for the processes it watches.
+fn exec_only(
+    ipc: &Ipc,
+    processes: &[String],
+    end_ns: u64,
+) -> Result<rolland_run::latency::LatencyProfile, String> {
+    let mut heartbeats = processes
+        .iter()
+        .map(|n| {
+            ipc.subscriber_named::<Heartbeat>(&topics::heartbeat_service_name(n))
+                .map(|s| (n.clone(), s))
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| e.to_string())?;
+    let mut p = LatencyProbe::new();
+    while monotonic_ns() < end_ns && !signals::termination_requested() {
+        // 16 queued heartbeats = 160 ms of the fastest (10 ms) process.
+        std::thread::sleep(Duration::from_millis(50));
+        for (n, hb) in heartbeats.iter_mut() {
+            hb.drain(|h| p.on_heartbeat(n, h))
+                .map_err(|e| e.to_string())?;
         }
     }
     Ok(p.profile())
