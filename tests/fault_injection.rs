@@ -1,7 +1,7 @@
 //! The fault-injection suite: for every process and every fault kind that applies, the real
 //! process set in simulation, the chair driving at 0.8 m/s along the office corridor 0.29 m
-//! from its wall. Each fault must end with the chair at rest within its braking distance
-//! + 0.1 m of where the fault was detected, without a collision, the cause named, and the
+//! from its wall. Each fault must end with the chair at rest within its braking distance plus
+//! 0.1 m of where the fault was detected, without a collision, the cause named, and the
 //! chair driving again once the fault is over (the simulation deployment clears a stop
 //! after 1 s of health).
 //!

@@ -59,6 +59,19 @@ impl Injector {
         })
     }
 
+    /// The injector of a run started here: its scenario's faults scheduled from `epoch_ns`.
+    pub fn for_run(
+        ipc: &Ipc,
+        p: &crate::Prepared,
+        supervisor_pid: u32,
+        epoch_ns: u64,
+    ) -> Result<Self, String> {
+        Ok(
+            Self::new(ipc, &p.deployment, Some(supervisor_pid), p.scenario.seed)?
+                .with_schedule(&p.scenario.faults, epoch_ns),
+        )
+    }
+
     /// Faults to inject at their times (seconds after `epoch_ns`) by [`Injector::inject_due`].
     pub fn with_schedule(mut self, faults: &[FaultSpec], epoch_ns: u64) -> Self {
         self.schedule = faults.to_vec();

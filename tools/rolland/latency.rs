@@ -4,12 +4,13 @@
 //! a running one with `--run-id`.
 
 use crate::fault::Injector;
+use crate::taps::Taps;
 use crate::{prepare, write_file, RunArgs};
 use iceoryx2::prelude::*;
 use rolland_messages::*;
 use rolland_run::latency::LatencyProbe;
 use rolland_runtime::ipc::RunIdentity;
-use rolland_runtime::{monotonic_ns, signals, Deployment, Ipc, Latest};
+use rolland_runtime::{monotonic_ns, signals, Deployment, Ipc};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -73,13 +74,7 @@ pub fn command(a: &LatencyArgs) -> Result<(), String> {
             crate::realtime::with_running_set(&args, &p, |ipc, supervisor, epoch| {
                 let end = epoch + (p.scenario.duration_s * 1e9) as u64;
                 // The scenario's faults too: a known injected delay must read as such.
-                let mut injector = Injector::new(
-                    ipc,
-                    &p.deployment,
-                    Some(supervisor.child.id()),
-                    p.scenario.seed,
-                )?
-                .with_schedule(&p.scenario.faults, epoch);
+                let mut injector = Injector::for_run(ipc, &p, supervisor.child.id(), epoch)?;
                 let mut state = ipc
                     .subscriber(topics::SUPERVISOR_STATE)
                     .map_err(|e| e.to_string())?;
@@ -105,25 +100,6 @@ pub fn command(a: &LatencyArgs) -> Result<(), String> {
     Ok(())
 }
 
-/// Every typed subscriber of the probe.
-struct Ports {
-    lasers: [Latest<LaserScan>; 2],
-    odom: Latest<Odometry>,
-    imu: Latest<HeadOrientation>,
-    evidence: Latest<EvidenceGrid>,
-    distance: Latest<DistanceGrid>,
-    cmd_user: Latest<VelocityCommand>,
-    cmd_desired: Latest<VelocityCommand>,
-    cmd_safe: Latest<VelocityCommand>,
-    goal: Latest<NavGoal>,
-    trajectory: Latest<Trajectory>,
-    check: Latest<SafetyCheck>,
-    truth: Latest<SimTruth>,
-    state: Latest<SupervisorState>,
-    stop: Latest<SupervisorStop>,
-    heartbeats: Vec<(String, Latest<Heartbeat>)>,
-}
-
 fn probe(
     ipc: &Ipc,
     processes: &[String],
@@ -132,33 +108,7 @@ fn probe(
     mut on_tick: impl FnMut(u64) -> Result<(), String>,
 ) -> Result<rolland_run::latency::LatencyProfile, String> {
     let e = |e: rolland_runtime::IpcError| e.to_string();
-    let mut ports = Ports {
-        lasers: [
-            ipc.subscriber(topics::LASER_FRONT).map_err(e)?,
-            ipc.subscriber(topics::LASER_REAR).map_err(e)?,
-        ],
-        odom: ipc.subscriber(topics::ODOM).map_err(e)?,
-        imu: ipc.subscriber(topics::IMU_HEAD).map_err(e)?,
-        evidence: ipc.subscriber(topics::GRID_EVIDENCE).map_err(e)?,
-        distance: ipc.subscriber(topics::GRID_DISTANCE).map_err(e)?,
-        cmd_user: ipc.subscriber(topics::CMD_USER).map_err(e)?,
-        cmd_desired: ipc.subscriber(topics::CMD_DESIRED).map_err(e)?,
-        cmd_safe: ipc.subscriber(topics::CMD_SAFE).map_err(e)?,
-        goal: ipc.subscriber(topics::NAV_GOAL).map_err(e)?,
-        trajectory: ipc.subscriber(topics::NAV_TRAJECTORY).map_err(e)?,
-        check: ipc.subscriber(topics::SAFETY_CHECK).map_err(e)?,
-        truth: ipc.subscriber(topics::SIM_TRUTH).map_err(e)?,
-        state: ipc.subscriber(topics::SUPERVISOR_STATE).map_err(e)?,
-        stop: ipc.subscriber(topics::SUPERVISOR_STOP).map_err(e)?,
-        heartbeats: processes
-            .iter()
-            .map(|n| {
-                ipc.subscriber_named::<Heartbeat>(&topics::heartbeat_service_name(n))
-                    .map(|s| (n.clone(), s))
-            })
-            .collect::<Result<_, _>>()
-            .map_err(e)?,
-    };
+    let mut ports = Taps::open(ipc, processes).map_err(e)?;
     // Woken by each publication, so a receipt time is within microseconds of the send.
     let mut wake_on: Vec<String> = [
         topics::LASER_FRONT.name,
@@ -236,7 +186,7 @@ fn exec_only(
 }
 
 fn drain(
-    ports: &mut Ports,
+    ports: &mut Taps,
     p: &mut LatencyProbe,
     now: u64,
 ) -> Result<(), rolland_runtime::IpcError> {

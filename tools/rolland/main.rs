@@ -15,6 +15,7 @@ mod fault;
 mod latency;
 mod realtime;
 mod record;
+mod taps;
 
 use clap::{Parser, Subcommand};
 use rolland_run::report::Report;

@@ -135,13 +135,7 @@ fn record(
     ];
     let mut state = ipc.subscriber(topics::SUPERVISOR_STATE).map_err(e)?;
     let mut stop = ipc.subscriber(topics::SUPERVISOR_STOP).map_err(e)?;
-    let mut injector = Injector::new(
-        ipc,
-        &p.deployment,
-        Some(supervisor.child.id()),
-        p.scenario.seed,
-    )?
-    .with_schedule(&p.scenario.faults, epoch);
+    let mut injector = Injector::for_run(ipc, p, supervisor.child.id(), epoch)?;
     let mut heartbeats = names
         .iter()
         .map(|(n, _)| {

@@ -10,11 +10,12 @@
 //! and without `hmi`; mapping, planning, control and safety run live, and their safety
 //! verdicts are compared with the recorded ones.
 
+use crate::taps::Taps;
 use crate::{prepare, write_file, RunArgs};
 use rolland_messages::*;
 use rolland_run::recording as rec;
 use rolland_runtime::ipc::RunIdentity;
-use rolland_runtime::{monotonic_ns, signals, Deployment, Ipc, Latest, Pub};
+use rolland_runtime::{monotonic_ns, signals, Deployment, Ipc, Pub};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::io::{BufWriter, Seek, Write};
@@ -171,26 +172,6 @@ pub fn record(a: &RecordArgs) -> Result<(), String> {
     Ok(())
 }
 
-struct Inputs {
-    lasers: [Latest<LaserScan>; 2],
-    odom: Latest<Odometry>,
-    imu: Latest<HeadOrientation>,
-    evidence: Latest<EvidenceGrid>,
-    distance: Latest<DistanceGrid>,
-    graph: Latest<VoronoiGraph>,
-    cmds: [Latest<VelocityCommand>; 3],
-    goal: Latest<NavGoal>,
-    trajectory: Latest<Trajectory>,
-    routes: Latest<RouteSet>,
-    check: Latest<SafetyCheck>,
-    truth: Latest<SimTruth>,
-    state: Latest<SupervisorState>,
-    stop: Latest<SupervisorStop>,
-    clear: Latest<ClearRequest>,
-    faults: Latest<FaultOrder>,
-    heartbeats: Vec<(String, Latest<Heartbeat>)>,
-}
-
 fn capture(
     ipc: &Ipc,
     deployment: &Deployment,
@@ -201,39 +182,7 @@ fn capture(
     scenario: Option<&str>,
 ) -> Result<String, String> {
     let e = |e: rolland_runtime::IpcError| e.to_string();
-    let mut i = Inputs {
-        lasers: [
-            ipc.subscriber(topics::LASER_FRONT).map_err(e)?,
-            ipc.subscriber(topics::LASER_REAR).map_err(e)?,
-        ],
-        odom: ipc.subscriber(topics::ODOM).map_err(e)?,
-        imu: ipc.subscriber(topics::IMU_HEAD).map_err(e)?,
-        evidence: ipc.subscriber(topics::GRID_EVIDENCE).map_err(e)?,
-        distance: ipc.subscriber(topics::GRID_DISTANCE).map_err(e)?,
-        graph: ipc.subscriber(topics::GRAPH_VORONOI).map_err(e)?,
-        cmds: [
-            ipc.subscriber(topics::CMD_USER).map_err(e)?,
-            ipc.subscriber(topics::CMD_DESIRED).map_err(e)?,
-            ipc.subscriber(topics::CMD_SAFE).map_err(e)?,
-        ],
-        goal: ipc.subscriber(topics::NAV_GOAL).map_err(e)?,
-        trajectory: ipc.subscriber(topics::NAV_TRAJECTORY).map_err(e)?,
-        routes: ipc.subscriber(topics::HMI_ROUTES).map_err(e)?,
-        check: ipc.subscriber(topics::SAFETY_CHECK).map_err(e)?,
-        truth: ipc.subscriber(topics::SIM_TRUTH).map_err(e)?,
-        state: ipc.subscriber(topics::SUPERVISOR_STATE).map_err(e)?,
-        stop: ipc.subscriber(topics::SUPERVISOR_STOP).map_err(e)?,
-        clear: ipc.subscriber(topics::SUPERVISOR_CLEAR).map_err(e)?,
-        faults: ipc.subscriber(topics::FAULT_INJECT).map_err(e)?,
-        heartbeats: processes
-            .iter()
-            .map(|n| {
-                ipc.subscriber_named::<Heartbeat>(&topics::heartbeat_service_name(n))
-                    .map(|s| (n.clone(), s))
-            })
-            .collect::<Result<_, _>>()
-            .map_err(e)?,
-    };
+    let mut i = Taps::open(ipc, processes).map_err(e)?;
     let mut r = Recorder::new(BufWriter::new(file), &all_topics(processes))?;
     let mut meta = BTreeMap::new();
     meta.insert("epoch_ns".to_string(), epoch_ns.to_string());
@@ -273,9 +222,9 @@ fn capture(
         take!(i.evidence, "grid/evidence", rec::evidence_grid);
         take!(i.distance, "grid/distance", rec::distance_grid);
         take!(i.graph, "graph/voronoi", rec::graph);
-        take!(i.cmds[0], "cmd/user", rec::command);
-        take!(i.cmds[1], "cmd/desired", rec::command);
-        take!(i.cmds[2], "cmd/safe", rec::command);
+        take!(i.cmd_user, "cmd/user", rec::command);
+        take!(i.cmd_desired, "cmd/desired", rec::command);
+        take!(i.cmd_safe, "cmd/safe", rec::command);
         take!(i.goal, "nav/goal", rec::goal);
         take!(i.trajectory, "nav/trajectory", rec::trajectory);
         take!(i.routes, "hmi/routes", rec::routes);
@@ -528,6 +477,9 @@ type Publishers = (
     Pub<NavGoal>,
 );
 
+/// The replayed safety verdicts and their stamps on the recording's clock.
+type ReplayedVerdicts = (Vec<u32>, Vec<u64>);
+
 /// Publishes the inputs at their recorded times; the replayed safety verdicts, with their
 /// stamps shifted back to the recording's clock.
 fn publish_inputs(
@@ -535,7 +487,7 @@ fn publish_inputs(
     inputs: &[(u64, String, Vec<u8>)],
     rec_epoch: u64,
     epoch: u64,
-) -> Result<(ReplayReport, (Vec<u32>, Vec<u64>)), String> {
+) -> Result<(ReplayReport, ReplayedVerdicts), String> {
     let e = |e: rolland_runtime::IpcError| e.to_string();
     let mut pubs: Publishers = (
         [

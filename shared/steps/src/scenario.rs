@@ -421,7 +421,8 @@ impl Scenario {
                     fl.action,
                     FaultAction::Kill | FaultAction::Stop | FaultAction::Cont
                 );
-                if !known.contains(&p.as_str()) && !(p == "supervisor" && signal) {
+                let known_here = known.contains(&p.as_str()) || p == "supervisor" && signal;
+                if !known_here {
                     return Err(ScenarioError::Invalid {
                         path: self.path.display().to_string(),
                         field: format!("fault[{i}].process"),
