@@ -26,7 +26,7 @@ use rolland_steps::mapping::MappingParams;
 use rolland_steps::params::parse_params;
 use rolland_steps::planning::PlanningParams;
 use rolland_steps::safety::SafetyParams;
-use rolland_steps::scenario::Scenario;
+use rolland_steps::scenario::{FaultAction, Scenario};
 use rolland_world::{Footprint, OccupancyMap};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -187,6 +187,17 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared, String> {
 
 fn run(args: &RunArgs) -> Result<(), String> {
     let prepared = prepare(args)?;
+    let skipped = prepared
+        .scenario
+        .faults
+        .iter()
+        .filter(|f| f.action.topic_kind().is_some() || f.action == FaultAction::Hog)
+        .count();
+    if args.lockstep && skipped > 0 {
+        eprintln!(
+            "rolland: warning: the lockstep runner carries out only kill, stop, cont and clear: {skipped} topic or hog fault(s) of the scenario are skipped"
+        );
+    }
     let (mut report, mut trace) = if args.lockstep {
         lockstep::run_lockstep(
             &prepared.deployment,
