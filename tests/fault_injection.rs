@@ -316,7 +316,7 @@ fn run_group(name: &str, cases: &[Case], edits: &[(&str, &str)]) -> (Vec<Row>, V
             } else {
                 format!("{cause}{supervisor}")
             },
-            stop: match (dist, bound, opt(&o["speed_mps"])) {
+            stop: match (dist, bound, opt(&o["peak_speed_mps"])) {
                 (Some(d), Some(b), Some(v)) => {
                     format!("{d:.2} m from {v:.2} m/s (≤ {:.2})", b + 0.1)
                 }

@@ -151,6 +151,7 @@ impl Recorder {
                 o.detected_ms = Some(t_ns.saturating_sub(w.t_ns) as f64 * 1e-6);
                 o.cause = Some(cause.to_string());
                 o.speed_mps = speed;
+                o.peak_speed_mps = speed;
                 o.braking_distance_m = speed.map(|v| v * v / (2.0 * self.decel_max));
             }
             if in_window && !w.done {
@@ -173,6 +174,7 @@ impl Recorder {
 
     fn watch_motion(&mut self, t: &SimTruth) {
         let now = t.header.stamp_ns;
+        let decel_max = self.decel_max;
         let at_rest = t.v.abs() < REST_V && t.omega.abs() < REST_OMEGA;
         for w in self.watching.iter_mut().filter(|w| !w.done) {
             let o = self.faults[w.index]
@@ -181,6 +183,9 @@ impl Recorder {
             match (w.detected_ns, w.rest_ns) {
                 (Some(d), None) if now >= d => {
                     let start = *w.start_distance.get_or_insert(t.distance_m);
+                    let peak = o.peak_speed_mps.unwrap_or(0.0).max(t.v.abs());
+                    o.peak_speed_mps = Some(peak);
+                    o.braking_distance_m = Some(peak * peak / (2.0 * decel_max));
                     if at_rest {
                         w.rest_ns = Some(now);
                         o.at_rest_ms = Some(now.saturating_sub(w.t_ns) as f64 * 1e-6);

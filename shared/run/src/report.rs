@@ -82,7 +82,10 @@ pub struct FaultOutcome {
     pub speed_mps: Option<f64>,
     /// Distance from detection to rest, m (ground truth).
     pub stopping_distance_m: Option<f64>,
-    /// The chair's own braking distance from that speed at its deceleration limit, m.
+    /// Highest speed between detection and rest, m/s: above `speed_mps` when the order
+    /// reached the wheels late (this VM stalls the whole set for up to 0.2 s at times).
+    pub peak_speed_mps: Option<f64>,
+    /// The chair's own braking distance from the peak speed at its deceleration limit, m.
     pub braking_distance_m: Option<f64>,
     /// From the injection to rest, ms.
     pub at_rest_ms: Option<f64>,
