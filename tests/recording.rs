@@ -105,7 +105,10 @@ fn a_recording_holds_every_topic_and_its_replay_reaches_the_same_safety_verdicts
     // 97 % agree on a quiet machine; under load the live chain's timing differs from the
     // recording's (86 % was seen with two process sets sharing the 2 cores), so the bar is
     // set where a replay that reproduced nothing (all clear, or all stopped) cannot reach.
-    assert!(f(&r["agreement"]) >= 0.75, "replayed verdicts differ: {r:#}");
+    assert!(
+        f(&r["agreement"]) >= 0.75,
+        "replayed verdicts differ: {r:#}"
+    );
     // The replay is not trivially "all clear": the column made the safety layer brake in both.
     let brake = |k: &str| f(&r[k][1]) + f(&r[k][2]);
     assert!(
