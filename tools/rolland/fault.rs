@@ -4,7 +4,6 @@
 //! `rolland run` for a scenario's `[[fault]]` schedule.
 
 use rolland_messages::*;
-use rolland_runtime::ipc::RunIdentity;
 use rolland_runtime::{monotonic_ns, Deployment, Ipc, Pub};
 use rolland_steps::scenario::{FaultAction, FaultSpec};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -292,12 +291,7 @@ pub struct FaultArgs {
 
 pub fn command(a: &FaultArgs) -> Result<(), String> {
     let deployment = Deployment::load(&a.deployment).map_err(|e| e.to_string())?;
-    let run = RunIdentity::named(&a.run_id);
-    if !run.root.exists() {
-        return Err(format!("no run `{}` on this machine", a.run_id));
-    }
-    let ipc =
-        Ipc::open(&run, &format!("fault{}", std::process::id())).map_err(|e| e.to_string())?;
+    let ipc = crate::realtime::attach(&a.run_id, "fault")?;
     let mut state = ipc
         .subscriber(topics::SUPERVISOR_STATE)
         .map_err(|e| e.to_string())?;

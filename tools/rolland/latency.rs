@@ -9,7 +9,6 @@ use crate::{prepare, write_file, RunArgs};
 use iceoryx2::prelude::*;
 use rolland_messages::*;
 use rolland_run::latency::LatencyProbe;
-use rolland_runtime::ipc::RunIdentity;
 use rolland_runtime::{monotonic_ns, signals, Deployment, Ipc};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -44,13 +43,8 @@ pub fn command(a: &LatencyArgs) -> Result<(), String> {
     signals::install_termination_handlers();
     let profile = match &a.run_id {
         Some(id) => {
-            let run = RunIdentity::named(id);
-            if !run.root.exists() {
-                return Err(format!("no run `{id}` on this machine"));
-            }
             let deployment = Deployment::load(&a.deployment).map_err(|e| e.to_string())?;
-            let ipc = Ipc::open(&run, &format!("latency{}", std::process::id()))
-                .map_err(|e| e.to_string())?;
+            let ipc = crate::realtime::attach(id, "latency")?;
             let names: Vec<String> = deployment.processes.keys().cloned().collect();
             let end = monotonic_ns() + (a.duration.unwrap_or(20.0) * 1e9) as u64;
             if a.exec_only {
@@ -60,15 +54,7 @@ pub fn command(a: &LatencyArgs) -> Result<(), String> {
             }
         }
         None => {
-            let args = RunArgs {
-                deployment: a.deployment.clone(),
-                scenario: a.scenario.clone(),
-                report: PathBuf::from("rolland-report.json"),
-                duration: a.duration,
-                lockstep: false,
-                run_id: None,
-                quiet: true,
-            };
+            let args = RunArgs::quiet_run(a.deployment.clone(), a.scenario.clone(), a.duration);
             let p = prepare(&args)?;
             let names: Vec<String> = p.deployment.processes.keys().cloned().collect();
             crate::realtime::with_running_set(&args, &p, |ipc, supervisor, epoch| {

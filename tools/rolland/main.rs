@@ -95,6 +95,21 @@ pub struct RunArgs {
     pub quiet: bool,
 }
 
+impl RunArgs {
+    /// A quiet run started by another tool (latency, record, replay) under its own run id.
+    pub fn quiet_run(deployment: PathBuf, scenario: PathBuf, duration: Option<f64>) -> Self {
+        Self {
+            deployment,
+            scenario,
+            report: PathBuf::from("rolland-report.json"),
+            duration,
+            lockstep: false,
+            run_id: None,
+            quiet: true,
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {

@@ -14,7 +14,6 @@ use crate::taps::Taps;
 use crate::{prepare, write_file, RunArgs};
 use rolland_messages::*;
 use rolland_run::recording as rec;
-use rolland_runtime::ipc::RunIdentity;
 use rolland_runtime::{monotonic_ns, signals, Deployment, Ipc, Pub};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -128,28 +127,15 @@ pub fn record(a: &RecordArgs) -> Result<(), String> {
     let file = std::fs::File::create(&a.file).map_err(|e| format!("{}: {e}", a.file.display()))?;
     let summary = match &a.run_id {
         Some(id) => {
-            let run = RunIdentity::named(id);
-            if !run.root.exists() {
-                return Err(format!("no run `{id}` on this machine"));
-            }
             let deployment = Deployment::load(&a.deployment).map_err(|e| e.to_string())?;
-            let ipc = Ipc::open(&run, &format!("record{}", std::process::id()))
-                .map_err(|e| e.to_string())?;
+            let ipc = crate::realtime::attach(id, "record")?;
             let names: Vec<String> = deployment.processes.keys().cloned().collect();
             let start = monotonic_ns();
             let end = start + (a.duration.unwrap_or(20.0) * 1e9) as u64;
             capture(&ipc, &deployment, &names, file, start, end, None)?
         }
         None => {
-            let args = RunArgs {
-                deployment: a.deployment.clone(),
-                scenario: a.scenario.clone(),
-                report: PathBuf::from("rolland-report.json"),
-                duration: a.duration,
-                lockstep: false,
-                run_id: None,
-                quiet: true,
-            };
+            let args = RunArgs::quiet_run(a.deployment.clone(), a.scenario.clone(), a.duration);
             let p = prepare(&args)?;
             let names: Vec<String> = p.deployment.processes.keys().cloned().collect();
             let scenario = std::fs::read_to_string(&a.scenario)
@@ -345,20 +331,13 @@ pub fn replay(a: &ReplayArgs) -> Result<(), String> {
     let scen_path = dir.join("scenario.toml");
     write_file(&scen_path, scenario)?;
     let dep_path = derived_deployment(&a.deployment, &dir)?;
-    let args = RunArgs {
-        deployment: dep_path,
-        scenario: scen_path,
-        report: dir.join("report.json"),
-        duration: Some(
-            inputs
-                .last()
-                .map(|(t, _, _)| t.saturating_sub(rec_epoch) as f64 * 1e-9 + 0.5)
-                .unwrap_or(1.0),
-        ),
-        lockstep: false,
-        run_id: None,
-        quiet: true,
-    };
+    let duration = Some(
+        inputs
+            .last()
+            .map(|(t, _, _)| t.saturating_sub(rec_epoch) as f64 * 1e-9 + 0.5)
+            .unwrap_or(1.0),
+    );
+    let args = RunArgs::quiet_run(dep_path, scen_path, duration);
     let p = prepare(&args)?;
     let mut report = crate::realtime::with_running_set(&args, &p, |ipc, _sup, epoch| {
         publish_inputs(ipc, &inputs, rec_epoch, epoch)
