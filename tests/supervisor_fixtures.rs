@@ -10,7 +10,8 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 const SUPERVISOR: &str = "[supervisor]\nperiod_ms = 10\nstall_min_ms = 300\nstall_kill_s = 1.0\n\
-                          restart_backoff_ms = 50\nrestart_limit = 3\noverrun_limit = 5\n";
+                          restart_backoff_ms = 50\nrestart_limit = 3\noverrun_limit = 5\n\
+                          startup_timeout_s = 1.5\n";
 
 fn fixture(name: &str, critical: bool, args: &str, deadline_ms: u32) -> String {
     format!(
@@ -140,4 +141,36 @@ fn a_critical_process_overrunning_its_deadline_repeatedly_stops_the_chair() {
     assert_eq!(over.stop.process.as_str(), "slow");
     assert!(health(seen.last().unwrap(), "slow").overruns >= 5);
     assert_nothing_left(run.id());
+}
+
+#[test]
+fn a_process_that_says_it_is_starting_is_left_to_finish_and_a_silent_one_is_killed() {
+    let _g = serial();
+    for silent in [false, true] {
+        // A 4 s set-up against a 1.5 s start-up timeout, as safety building its table on a
+        // busy machine.
+        let args = format!(
+            "\"--mode\", \"steady\", \"--setup-ms\", \"4000\"{}",
+            if silent { ", \"--silent-setup\"" } else { "" }
+        );
+        let (seen, log, run) = supervise(&fixture("builder", true, &args, 10), 6.0);
+        eprintln!("{log}");
+        let last = seen.last().unwrap();
+        if silent {
+            // Negative control: the same set-up without a word is taken for a hang.
+            assert!(log.contains("builder: silent after start: killing"), "{log}");
+            assert!(health(last, "builder").restarts >= 1);
+        } else {
+            assert!(!log.contains("killing"), "{log}");
+            assert!(log.contains("builder: starting (setting up)"));
+            assert_eq!(health(last, "builder").restarts, 0);
+            assert_eq!(health(last, "builder").state, PROC_UP);
+            assert!(
+                seen.iter()
+                    .any(|s| health(s, "builder").state == PROC_STARTING && s.stop.stop != 0),
+                "stopped while it sets up"
+            );
+        }
+        assert_nothing_left(run.id());
+    }
 }

@@ -4,6 +4,7 @@
 //! is read in place in shared memory.
 
 use rolland_messages::topics;
+use rolland_runtime::cache::{self, CacheNote};
 use rolland_runtime::{process_main, CycleInfo, IpcError, ShellError};
 use rolland_steps::params::parse_params;
 use rolland_steps::safety::{SafetyInputs, SafetyParams, SafetyState};
@@ -13,9 +14,23 @@ fn main() -> ExitCode {
     process_main("safety", |ctx| {
         let params: SafetyParams =
             parse_params(&ctx.section.params, &ctx.name).map_err(ShellError::Setup)?;
-        // The virtual-sensor table is built before the first heartbeat (about 1.5 s).
-        let mut state = SafetyState::new(&ctx.chair, &params)
-            .map_err(|e| ShellError::Setup(format!("processes.{}.{e}", ctx.name)))?;
+        // The virtual-sensor table (cached, or built in about a second) before the first
+        // cycle; meanwhile the heartbeat says "starting".
+        let (chair, name) = (&ctx.chair, &ctx.name);
+        let dir = params.table_cache.then(cache::default_dir).flatten();
+        let table = ctx
+            .while_starting(|| {
+                cache::cached(dir.as_deref(), &params.table_file(chair), |bytes| {
+                    params.make_table(chair, bytes.as_deref())
+                })
+            })?
+            .map_err(|e| ShellError::Setup(format!("processes.{name}.{e}")))?;
+        match &table.1 {
+            CacheNote::Loaded(p) => eprintln!("rolland-{name}: virtual sensors from {}", p.display()),
+            CacheNote::Stored(p) => eprintln!("rolland-{name}: virtual sensors built, kept in {}", p.display()),
+            CacheNote::Skipped(why) => eprintln!("rolland-{name}: virtual sensors built, not cached: {why}"),
+        }
+        let mut state = SafetyState::with_table(chair, &params, table.0);
         let mut desired = ctx.ipc.subscriber(topics::CMD_DESIRED)?;
         let mut odom = ctx.ipc.subscriber(topics::ODOM)?;
         let mut grid = ctx.ipc.subscriber(topics::GRID_EVIDENCE)?;

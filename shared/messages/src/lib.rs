@@ -478,7 +478,15 @@ pub struct Heartbeat {
     pub consecutive_overruns: u32,
     /// Step errors (bad input handled without panicking).
     pub step_errors: u32,
+    /// `PHASE_*`: still setting up (alive, not cycling yet) or cycling.
+    pub phase: u32,
 }
+
+/// `Heartbeat::phase`: the process cycles (every heartbeat of the cycle loop).
+pub const PHASE_CYCLING: u32 = 0;
+/// `Heartbeat::phase`: the process is alive but still setting up (e.g. building the safety
+/// layer's table); the supervisor tells slow from hung by it. `cycles` is 0.
+pub const PHASE_STARTING: u32 = 1;
 
 /// Why the supervisor stopped the chair.
 pub const CAUSE_NONE: u32 = 0;

@@ -200,7 +200,16 @@ pub fn run_lockstep_with(
     };
     let safety_table = match table {
         Some(t) if safety.obstacle_check => Some(t),
-        _ => safety.build_table(chair)?,
+        _ => {
+            let dir = safety
+                .table_cache
+                .then(rolland_runtime::cache::default_dir)
+                .flatten();
+            rolland_runtime::cache::cached(dir.as_deref(), &safety.table_file(chair), |b| {
+                safety.make_table(chair, b.as_deref())
+            })?
+            .0
+        }
     };
     let safety_mode = if safety.obstacle_check {
         safety.mode.name()

@@ -237,7 +237,8 @@ pub fn heartbeat(h: &Heartbeat) -> Vec<u8> {
         "rt_refused": h.rt_refused, "cycles": h.cycles, "period_ns": h.period_ns,
         "deadline_ns": h.deadline_ns, "exec_ns": h.exec_ns, "exec_max_ns": h.exec_max_ns,
         "jitter_ns": h.jitter_ns, "jitter_max_ns": h.jitter_max_ns, "overruns": h.overruns,
-        "consecutive_overruns": h.consecutive_overruns, "step_errors": h.step_errors
+        "consecutive_overruns": h.consecutive_overruns, "step_errors": h.step_errors,
+        "phase": if h.phase == PHASE_STARTING { "starting" } else { "cycling" }
     }))
 }
 

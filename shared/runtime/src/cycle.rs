@@ -1,7 +1,7 @@
 //! Cycle accounting: execution time, start jitter, deadline overruns — published in every
 //! heartbeat. Kept free of I/O so its cost is measured by a bench.
 
-use rolland_messages::{Header, Heartbeat, Name};
+use rolland_messages::{Header, Heartbeat, Name, PHASE_CYCLING, PHASE_STARTING};
 
 /// What a step is told about the cycle it runs in.
 #[derive(Debug, Clone, Copy)]
@@ -82,7 +82,27 @@ impl CycleStats {
         hb.overruns = self.overruns;
         hb.consecutive_overruns = self.consecutive_overruns;
         hb.step_errors = self.step_errors;
+        hb.phase = PHASE_CYCLING;
     }
+}
+
+/// A heartbeat of a process that is alive but still setting up (`PHASE_STARTING`, no cycles).
+pub fn fill_starting_heartbeat(
+    hb: &mut Heartbeat,
+    process: &Name,
+    pid: u32,
+    period_ns: u64,
+    deadline_ns: u64,
+) {
+    *hb = Heartbeat {
+        header: hb.header,
+        process: *process,
+        pid,
+        period_ns,
+        deadline_ns,
+        phase: PHASE_STARTING,
+        ..Default::default()
+    };
 }
 
 /// Next periodic release after a cycle that finished at `done_ns`: missed releases are

@@ -108,7 +108,8 @@ pub struct SupervisorSection {
     /// Restarts of a non-critical process before it is left down.
     #[serde(default = "default_restart_limit")]
     pub restart_limit: u32,
-    /// Time a process has to send its first heartbeat.
+    /// A starting process silent this long (since its start or its last "starting"
+    /// heartbeat) is hung and killed; one that says it is starting is left to finish.
     #[serde(default = "default_startup_s")]
     pub startup_timeout_s: f64,
     #[serde(default)]

@@ -8,6 +8,7 @@
 //! - [`process_main`]: the whole life of a process shell — configuration, ports, settings,
 //!   cycle, clean shutdown on SIGTERM/SIGINT.
 
+pub mod cache;
 pub mod children;
 pub mod clock;
 pub mod cycle;

@@ -7,7 +7,7 @@
 //! (scenario file, for `sim` and `hmi`), `ROLLAND_EPOCH_NS` (the run's t = 0).
 
 use crate::clock::{monotonic_ns, sleep_until_ns};
-use crate::cycle::{next_release, CycleInfo, CycleStats};
+use crate::cycle::{fill_starting_heartbeat, next_release, CycleInfo, CycleStats};
 use crate::deployment::{Deployment, DeploymentError, ProcessSection};
 use crate::ipc::{Ipc, IpcError, Pub, RunIdentity};
 use crate::rt;
@@ -15,6 +15,7 @@ use crate::signals;
 use iceoryx2::prelude::*;
 use rolland_chair::{load_chair_file, ChairConfig, ChairError};
 use rolland_messages::{topics, Heartbeat, Name};
+use std::cell::RefCell;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -48,6 +49,51 @@ pub struct ProcessContext {
     pub scenario_path: Option<PathBuf>,
     /// The run's t = 0 (CLOCK_MONOTONIC ns).
     pub epoch_ns: u64,
+    /// `<process>/heartbeat`: opened before the set-up, so a long set-up can say "starting".
+    heartbeat: RefCell<Pub<Heartbeat>>,
+}
+
+/// How often a process that is still setting up says so.
+const STARTING_BEAT: Duration = Duration::from_millis(100);
+
+impl ProcessContext {
+    /// Runs `work` — a long set-up such as building the safety layer's table — on a helper
+    /// thread while this thread tells the supervisor every 100 ms that the process is
+    /// starting: slow but alive is told apart from hung, however busy the machine is.
+    pub fn while_starting<R: Send>(
+        &self,
+        work: impl FnOnce() -> R + Send,
+    ) -> Result<R, ShellError> {
+        let (done_tx, done_rx) = std::sync::mpsc::channel();
+        std::thread::scope(|scope| {
+            let worker = scope.spawn(move || {
+                let _ = done_tx.send(work());
+            });
+            loop {
+                self.beat_starting()?;
+                match done_rx.recv_timeout(STARTING_BEAT) {
+                    Ok(result) => return Ok(result),
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => continue,
+                    Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                        let _ = worker.join();
+                        return Err(ShellError::Setup("the set-up panicked".into()));
+                    }
+                }
+            }
+        })
+    }
+
+    fn beat_starting(&self) -> Result<(), ShellError> {
+        let now = monotonic_ns();
+        let name = Name::new(&self.name);
+        let (period, deadline) = (self.section.period_ns(), self.section.deadline_ns());
+        self.heartbeat
+            .borrow_mut()
+            .publish_with(now, now, |hb| {
+                fill_starting_heartbeat(hb, &name, std::process::id(), period, deadline)
+            })
+            .map_err(ShellError::Ipc)
+    }
 }
 
 fn context(default_name: &str) -> Result<ProcessContext, ShellError> {
@@ -65,6 +111,7 @@ fn context(default_name: &str) -> Result<ProcessContext, ShellError> {
         .and_then(|s| s.parse().ok())
         .unwrap_or_else(monotonic_ns);
     let scenario_path = std::env::var(ENV_SCENARIO).ok().map(PathBuf::from);
+    let heartbeat = RefCell::new(ipc.publisher_named(&topics::heartbeat_service_name(&name))?);
     Ok(ProcessContext {
         name,
         deployment,
@@ -73,6 +120,7 @@ fn context(default_name: &str) -> Result<ProcessContext, ShellError> {
         ipc,
         scenario_path,
         epoch_ns,
+        heartbeat,
     })
 }
 
@@ -108,9 +156,7 @@ where
     C: FnMut(&CycleInfo) -> Result<(), String>,
 {
     let mut step = setup(ctx)?;
-    let mut heartbeat: Pub<Heartbeat> = ctx
-        .ipc
-        .publisher_named(&topics::heartbeat_service_name(&ctx.name))?;
+    let mut heartbeat = ctx.heartbeat.borrow_mut();
     let listeners = ctx
         .section
         .triggers

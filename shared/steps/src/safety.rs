@@ -14,7 +14,7 @@ use crate::age_ns;
 use crate::mapping::OCCUPIED;
 use rolland_chair::{ramp_towards, ChairConfig, Limits};
 use rolland_messages::*;
-use rolland_safety_layer::{SensorConfig, VirtualSensorTable};
+use rolland_safety_layer::{cache, CheckScratch, GridView, SensorConfig, VirtualSensorTable};
 use serde::Deserialize;
 use std::sync::Arc;
 
@@ -62,6 +62,9 @@ pub struct SafetyParams {
     /// After a jump, odometry counts as faulty this long, ms: the scanners re-map the
     /// surroundings in the new frame meanwhile.
     pub odom_jump_hold_ms: f64,
+    /// Keep the virtual-sensor table in the cache directory between starts
+    /// (`rolland_runtime::cache`).
+    pub table_cache: bool,
 }
 
 impl Default for SafetyParams {
@@ -83,6 +86,7 @@ impl Default for SafetyParams {
             omega_step: s.omega_step,
             odom_jump_m: 0.1,
             odom_jump_hold_ms: 1000.0,
+            table_cache: true,
         }
     }
 }
@@ -103,6 +107,22 @@ impl SafetyParams {
         &self,
         chair: &ChairConfig,
     ) -> Result<Option<Arc<VirtualSensorTable>>, String> {
+        self.make_table(chair, None).map(|(t, _, _)| t)
+    }
+
+    /// The name the table is cached under (a hash of everything it depends on).
+    pub fn table_file(&self, chair: &ChairConfig) -> String {
+        cache::file_name(chair, &self.sensor_config(), GRID_RESOLUTION_M as f64)
+    }
+
+    /// The table from `cached` bytes if they are sound, else built: with the bytes to cache
+    /// (when built) and why cached bytes were rejected. Pure; the caller keeps the bytes.
+    #[allow(clippy::type_complexity)]
+    pub fn make_table(
+        &self,
+        chair: &ChairConfig,
+        cached: Option<&[u8]>,
+    ) -> Result<(Option<Arc<VirtualSensorTable>>, Option<Vec<u8>>, Option<String>), String> {
         for (f, v) in [
             ("desired_timeout_ms", self.desired_timeout_ms),
             ("odom_timeout_ms", self.odom_timeout_ms),
@@ -116,11 +136,13 @@ impl SafetyParams {
             }
         }
         if !self.obstacle_check {
-            return Ok(None);
+            return Ok((None, None, None));
         }
-        VirtualSensorTable::build(chair, &self.sensor_config(), GRID_RESOLUTION_M as f64)
-            .map(|t| Some(Arc::new(t)))
-            .map_err(|e| format!("params: {e}"))
+        let res = GRID_RESOLUTION_M as f64;
+        let (table, store, rejected) =
+            cache::from_cached_or_build(chair, &self.sensor_config(), res, cached)
+                .map_err(|e| format!("params: {e}"))?;
+        Ok((Some(Arc::new(table)), store, rejected))
     }
 }
 
@@ -151,6 +173,7 @@ pub struct SafetyState {
     last_odom: Option<(u64, u64, Pose2)>,
     /// Odometry counts as faulty until then (after a jump).
     odom_suspect_until_ns: u64,
+    scratch: CheckScratch,
 }
 
 /// Scales tried along the requested curvature in `assist` mode, largest first.
@@ -190,6 +213,7 @@ impl SafetyState {
             odom_jump_hold_ns: ms(params.odom_jump_hold_ms),
             last_odom: None,
             odom_suspect_until_ns: 0,
+            scratch: CheckScratch::default(),
         }
     }
 
@@ -283,22 +307,18 @@ impl SafetyState {
                 } else {
                     let from = (self.v, self.omega);
                     let limits = &self.limits;
-                    let check = |v: f64, w: f64| {
+                    let view = GridView {
+                        cells: &grid.cells,
+                        side: grid.side as usize,
+                        origin_x: grid.origin_x,
+                        origin_y: grid.origin_y,
+                        occupied: OCCUPIED,
+                    };
+                    let pose = (odom.pose.x, odom.pose.y, odom.pose.theta);
+                    let scratch = &mut self.scratch;
+                    let mut check = |v: f64, w: f64| {
                         let (rv, rw) = ramp(limits, from, (v, w), dt);
-                        (
-                            table.check(
-                                &grid.cells,
-                                grid.side as usize,
-                                col,
-                                row,
-                                odom.pose.theta,
-                                rv,
-                                rw,
-                                OCCUPIED,
-                            ),
-                            rv,
-                            rw,
-                        )
+                        (table.check(&view, pose, rv, rw, scratch), rv, rw)
                     };
                     let (full, _, _) = check(cv, cw);
                     cells_hit = full.cells_hit;

@@ -51,6 +51,8 @@ struct Proc {
     exec_max_ns: u64,
     overruns: u64,
     kill_sent: bool,
+    /// This instance has said it is starting (logged once).
+    said_starting: bool,
 }
 
 /// A transition worth logging.
@@ -90,6 +92,7 @@ impl Supervision {
                 exec_max_ns: 0,
                 overruns: 0,
                 kill_sent: false,
+                said_starting: false,
             })
             .collect();
         let mut stop = SupervisorStop::default();
@@ -166,6 +169,7 @@ impl Supervision {
         p.started_ns = now_ns;
         p.restart_at_ns = None;
         p.kill_sent = false;
+        p.said_starting = false;
         self.log(now_ns, i, format!("started (pid {pid})"));
     }
 
@@ -187,6 +191,17 @@ impl Supervision {
             return;
         }
         p.last_hb_ns = now_ns;
+        if hb.phase == PHASE_STARTING {
+            // Alive but still setting up: a sign of life, not yet up. Only a starting process
+            // can say so (a process that cycled once cannot go back to starting).
+            if p.state == PROC_STARTING {
+                if !p.said_starting {
+                    p.said_starting = true;
+                    self.log(now_ns, i, "starting (setting up)".into());
+                }
+            }
+            return;
+        }
         p.cycles = hb.cycles;
         p.exec_ns = hb.exec_ns;
         p.exec_max_ns = hb.exec_max_ns;
@@ -276,11 +291,15 @@ impl Supervision {
                     }
                 }
                 PROC_STARTING => {
-                    if now_ns.saturating_sub(p.started_ns) > self.cfg.startup_timeout_ns
+                    // Silent since its start or its last "starting" heartbeat: hung. A process
+                    // that keeps saying it is starting is slow, not hung, and is left to finish
+                    // (the chair stays stopped meanwhile: it is critical or not needed).
+                    let alive_ns = p.started_ns.max(p.last_hb_ns);
+                    if now_ns.saturating_sub(alive_ns) > self.cfg.startup_timeout_ns
                         && !p.kill_sent
                     {
                         self.procs[i].kill_sent = true;
-                        self.log(now_ns, i, "no heartbeat after start: killing".into());
+                        self.log(now_ns, i, "silent after start: killing".into());
                         self.latch(now_ns, i, CAUSE_NOT_STARTED);
                         actions.push(Action::Kill(i));
                     }
@@ -466,6 +485,60 @@ mod tests {
             s.tick(t + 2700 * MS),
             vec![Action::Kill(0), Action::Kill(1)]
         );
+    }
+
+    fn starting(pid: u32) -> Heartbeat {
+        Heartbeat {
+            pid,
+            phase: PHASE_STARTING,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn a_process_that_says_it_is_starting_is_not_killed_but_a_silent_one_is() {
+        for says_starting in [true, false] {
+            let mut s = Supervision::new(cfg(Some(500 * MS)), specs(), 0);
+            assert_eq!(s.tick(0), vec![Action::Spawn(0), Action::Spawn(1)]);
+            s.on_spawned(0, 100, 0);
+            s.on_spawned(1, 101, 0);
+            let mut killed = Vec::new();
+            // Twelve seconds of setting up (the timeout is 5 s), a heartbeat every 100 ms.
+            for k in 1..=120u64 {
+                let now = k * 100 * MS;
+                s.on_heartbeat(1, &hb(101, k, 0), now);
+                if says_starting {
+                    s.on_heartbeat(0, &starting(100), now);
+                }
+                killed.extend(s.tick(now));
+                assert_eq!(s.stop().stop, 1, "stopped while safety is not up");
+            }
+            if says_starting {
+                assert_eq!(killed, vec![], "slow but alive");
+                assert_eq!(s.state_of(0), PROC_STARTING);
+                // Set up at last: up, and the stop clears.
+                s.on_heartbeat(0, &hb(100, 1, 0), 12_100 * MS);
+                assert_eq!(s.state_of(0), PROC_UP);
+            } else {
+                // Negative control: silent → killed after the timeout, and once only.
+                assert_eq!(killed, vec![Action::Kill(0)]);
+            }
+        }
+    }
+
+    #[test]
+    fn starting_heartbeats_that_stop_are_a_hang() {
+        let mut s = Supervision::new(cfg(None), specs(), 0);
+        s.tick(0);
+        s.on_spawned(0, 100, 0);
+        s.on_heartbeat(0, &starting(100), 3000 * MS);
+        assert_eq!(s.tick(7900 * MS), vec![], "5 s from the last sign of life not over");
+        assert_eq!(s.tick(8100 * MS), vec![Action::Kill(0)]);
+        // A process that cycled cannot fall back to starting: a starting beat is no cycle.
+        let mut s = Supervision::new(cfg(None), specs(), 0);
+        let t = up(&mut s);
+        s.on_heartbeat(0, &starting(100), t + 20 * MS);
+        assert_eq!(s.state_of(0), PROC_UP);
     }
 
     #[test]
