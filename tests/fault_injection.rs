@@ -127,7 +127,7 @@ fn groups() -> Vec<(&'static str, Vec<Case>)> {
             "safety",
             vec![
                 case("kill", "safety", None, "", Stop(&["cmd/safe stale", "died"]),
-                    "the base brakes on its own (cmd/safe > 100 ms) and the supervisor stops; restarted (table build 1.5 s)"),
+                    "the base brakes on its own (cmd/safe > 100 ms) and the supervisor stops; restarted (its table read from the cache)"),
                 case("stop", "safety", None, "", Stop(&["cmd/safe stale"]),
                     "the base brakes on a stale cmd/safe; SIGCONT → recovers"),
                 case("drop", "safety", Some("cmd/safe"), "", Stop(&["cmd/safe stale"]),

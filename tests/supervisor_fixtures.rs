@@ -158,7 +158,10 @@ fn a_process_that_says_it_is_starting_is_left_to_finish_and_a_silent_one_is_kill
         let last = seen.last().unwrap();
         if silent {
             // Negative control: the same set-up without a word is taken for a hang.
-            assert!(log.contains("builder: silent after start: killing"), "{log}");
+            assert!(
+                log.contains("builder: silent after start: killing"),
+                "{log}"
+            );
             assert!(health(last, "builder").restarts >= 1);
         } else {
             assert!(!log.contains("killing"), "{log}");

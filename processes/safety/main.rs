@@ -26,9 +26,16 @@ fn main() -> ExitCode {
             })?
             .map_err(|e| ShellError::Setup(format!("processes.{name}.{e}")))?;
         match &table.1 {
-            CacheNote::Loaded(p) => eprintln!("rolland-{name}: virtual sensors from {}", p.display()),
-            CacheNote::Stored(p) => eprintln!("rolland-{name}: virtual sensors built, kept in {}", p.display()),
-            CacheNote::Skipped(why) => eprintln!("rolland-{name}: virtual sensors built, not cached: {why}"),
+            CacheNote::Loaded(p) => {
+                eprintln!("rolland-{name}: virtual sensors from {}", p.display())
+            }
+            CacheNote::Stored(p) => eprintln!(
+                "rolland-{name}: virtual sensors built, kept in {}",
+                p.display()
+            ),
+            CacheNote::Skipped(why) => {
+                eprintln!("rolland-{name}: virtual sensors built, not cached: {why}")
+            }
         }
         let mut state = SafetyState::with_table(chair, &params, table.0);
         let mut desired = ctx.ipc.subscriber(topics::CMD_DESIRED)?;

@@ -73,6 +73,17 @@ pub struct Run {
 
 /// `rolland run` with a unique run id; the report is parsed.
 pub fn rolland_run(dir: &Path, deployment: &Path, scenario: &Path, extra: &[&str]) -> Run {
+    rolland_run_env(dir, deployment, scenario, extra, &[])
+}
+
+/// As [`rolland_run`], with environment variables set for the run.
+pub fn rolland_run_env(
+    dir: &Path,
+    deployment: &Path,
+    scenario: &Path,
+    extra: &[&str],
+    envs: &[(&str, &Path)],
+) -> Run {
     let id = run_id("r");
     let report = dir.join(format!("{id}.json"));
     let output = Command::new(bin("rolland"))
@@ -86,6 +97,7 @@ pub fn rolland_run(dir: &Path, deployment: &Path, scenario: &Path, extra: &[&str
         .arg(&id)
         .arg("--quiet")
         .args(extra)
+        .envs(envs.iter().map(|(k, v)| (k, v)))
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&output.stderr).into_owned();

@@ -12,7 +12,11 @@ use std::path::{Path, PathBuf};
 
 /// The cache directory (see the module), if the environment names one.
 pub fn default_dir() -> Option<PathBuf> {
-    let env = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty()).map(PathBuf::from);
+    let env = |k: &str| {
+        std::env::var_os(k)
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from)
+    };
     env("ROLLAND_CACHE_DIR")
         .or_else(|| env("XDG_CACHE_HOME").map(|d| d.join("rolland")))
         .or_else(|| env("HOME").map(|d| d.join(".cache").join("rolland")))
@@ -79,7 +83,10 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
 mod tests {
     use super::*;
 
-    fn make(seen: &mut Vec<Option<Vec<u8>>>, good: bool) -> impl FnMut(Option<Vec<u8>>) -> Result<Made<u32>, ()> + '_ {
+    fn make(
+        seen: &mut Vec<Option<Vec<u8>>>,
+        good: bool,
+    ) -> impl FnMut(Option<Vec<u8>>) -> Result<Made<u32>, ()> + '_ {
         move |bytes| {
             seen.push(bytes.clone());
             Ok(match bytes {
@@ -102,7 +109,10 @@ mod tests {
         let (_, n) = cached(Some(dir.path()), "x.bin", make(&mut seen, true)).unwrap();
         assert!(matches!(n, CacheNote::Skipped(w) if w.contains("bad")));
         assert_eq!(std::fs::read(dir.path().join("x.bin")).unwrap(), b"42");
-        assert_eq!(seen, vec![None, Some(b"42".to_vec()), Some(b"junk".to_vec())]);
+        assert_eq!(
+            seen,
+            vec![None, Some(b"42".to_vec()), Some(b"junk".to_vec())]
+        );
         // No directory: made, nothing stored.
         let (v, n) = cached(None, "x.bin", make(&mut seen, true)).unwrap();
         assert_eq!(v, 42);

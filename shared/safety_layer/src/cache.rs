@@ -105,7 +105,10 @@ pub(crate) fn encode(t: &VirtualSensorTable) -> Vec<u8> {
 /// Reads `n` little-endian fixed-size records from `bytes` at `*at`.
 fn take<'a>(bytes: &'a [u8], at: &mut usize, n: usize, size: usize) -> Result<&'a [u8], String> {
     let len = n.checked_mul(size).ok_or("count overflows")?;
-    let end = at.checked_add(len).filter(|&e| e <= bytes.len()).ok_or("truncated")?;
+    let end = at
+        .checked_add(len)
+        .filter(|&e| e <= bytes.len())
+        .ok_or("truncated")?;
     let s = &bytes[*at..end];
     *at = end;
     Ok(s)
@@ -232,14 +235,17 @@ mod tests {
         let chair = ChairConfig::rolland3();
         let cfg = small();
         let (built, store, rejected) = from_cached_or_build(&chair, &cfg, 0.025, None).unwrap();
-        let (bytes, None) = (store.unwrap(), rejected) else { panic!() };
+        let (bytes, None) = (store.unwrap(), rejected) else {
+            panic!()
+        };
         let (loaded, store, _) = from_cached_or_build(&chair, &cfg, 0.025, Some(&bytes)).unwrap();
         assert!(store.is_none(), "used as it was");
         assert_eq!(encode(&loaded), encode(&built));
         // One flipped byte: the checksum catches it, the table is rebuilt.
         let mut damaged = bytes.clone();
         damaged[100] ^= 1;
-        let (again, store, why) = from_cached_or_build(&chair, &cfg, 0.025, Some(&damaged)).unwrap();
+        let (again, store, why) =
+            from_cached_or_build(&chair, &cfg, 0.025, Some(&damaged)).unwrap();
         assert!(why.unwrap().contains("checksum"));
         assert_eq!(store.unwrap(), bytes);
         assert_eq!(encode(&again), encode(&built));
@@ -255,8 +261,14 @@ mod tests {
         let (_, _, why) = from_cached_or_build(&chair, &cfg, 0.025, Some(&bytes[..40])).unwrap();
         assert!(why.is_some());
         // Other parameters: another file.
-        let cfg2 = SensorConfig { margin_m: 0.02, ..cfg };
-        assert_ne!(file_name(&chair, &cfg2, 0.025), file_name(&chair, &small(), 0.025));
+        let cfg2 = SensorConfig {
+            margin_m: 0.02,
+            ..cfg
+        };
+        assert_ne!(
+            file_name(&chair, &cfg2, 0.025),
+            file_name(&chair, &small(), 0.025)
+        );
     }
 
     /// The encoded table with every span moved one column (the checksum left stale).

@@ -307,7 +307,14 @@ mod tests {
     fn signed_distance_to_a_square_grown_footprint_matches_geometry() {
         let f = fp();
         let mut s = ExactSweep::default();
-        s.prepare(&ChairConfig::rolland3().limits, &f, 0.1, (0.0, 0.0, 0.0), 0.0, 0.0);
+        s.prepare(
+            &ChairConfig::rolland3().limits,
+            &f,
+            0.1,
+            (0.0, 0.0, 0.0),
+            0.0,
+            0.0,
+        );
         let h = 0.0125;
         // Beside the left side (y = 0.31): a square centred 5 cm further is 5 − 1.25 cm away.
         assert!((s.distance_now(&f, h, 0.1, 0.36) - 0.0375).abs() < 1e-9);

@@ -77,7 +77,13 @@ mod tests {
         let chair = ChairConfig::rolland3();
         let l = &chair.limits;
         let bound = sample_gap_bound(l, 0.002, 0.9);
-        for (v, w) in [(1.5, 0.0), (-0.5, 1.2), (0.3, -0.6), (0.0, 1.2), (0.05, 0.0)] {
+        for (v, w) in [
+            (1.5, 0.0),
+            (-0.5, 1.2),
+            (0.3, -0.6),
+            (0.0, 1.2),
+            (0.05, 0.0),
+        ] {
             let mut poses = Vec::new();
             let stop = braking_poses(l, 0.1, v, w, 0.002, 0.9, &mut poses);
             for p in poses.windows(2) {

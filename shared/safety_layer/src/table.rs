@@ -244,7 +244,15 @@ impl Layout {
         for ith in 0..self.cfg.theta_buckets {
             let th = -PI + (ith as f64 + 0.5) * dth;
             let before = out.spans.len();
-            self.rasterise(&raster, &swept, &slack, th, cells, &mut row_bits, &mut out.spans);
+            self.rasterise(
+                &raster,
+                &swept,
+                &slack,
+                th,
+                cells,
+                &mut row_bits,
+                &mut out.spans,
+            );
             out.counts.push((out.spans.len() - before) as u32);
         }
         Ok(out)
@@ -480,7 +488,8 @@ impl VirtualSensorTable {
             .flat_map(|iv| (layout.w_first..layout.nw).map(move |iw| (iv, iw)))
             .collect();
         let next = std::sync::atomic::AtomicUsize::new(0);
-        let mut built: Vec<Option<Result<Bucket, String>>> = (0..jobs.len()).map(|_| None).collect();
+        let mut built: Vec<Option<Result<Bucket, String>>> =
+            (0..jobs.len()).map(|_| None).collect();
         std::thread::scope(|scope| {
             let workers: Vec<_> = (0..threads.clamp(1, 16))
                 .map(|_| {
@@ -517,7 +526,8 @@ impl VirtualSensorTable {
         let (nv, nw, w_first) = (layout.nv, layout.nw, layout.w_first);
         let mut sensors = vec![SensorRef::default(); n_theta * nv * nw];
         let mut stops = vec![StopFigures::default(); nv * nw];
-        let mut spans = Vec::with_capacity(buckets.iter().map(|b| b.spans.len()).sum::<usize>() * 2);
+        let mut spans =
+            Vec::with_capacity(buckets.iter().map(|b| b.spans.len()).sum::<usize>() * 2);
         for (&(iv, iw), b) in jobs.iter().zip(&buckets) {
             stops[iv * nw + iw] = b.stop;
             let mut at = 0usize;
@@ -673,7 +683,8 @@ impl VirtualSensorTable {
             let y = grid.origin_y + (r as f64 + 0.5) * self.res;
             if sweep.blocks(&self.footprint, h, x, y, self.cfg.margin_m) {
                 out.clear = false;
-                out.nearest_hit_m = (((c - col).pow(2) + (r - row).pow(2)) as f64).sqrt() * self.res;
+                out.nearest_hit_m =
+                    (((c - col).pow(2) + (r - row).pow(2)) as f64).sqrt() * self.res;
                 break;
             }
         }

@@ -83,8 +83,15 @@ fn an_obstacle_ahead_blocks_driving_at_it_but_not_away_from_it() {
     let (x, y) = centre();
     let fast = check(&cells, (x, y, 0.0), 1.5, 0.0);
     assert!(!fast.clear && fast.cells_hit > 0);
-    assert!((fast.nearest_hit_m - 1.2).abs() < 0.03, "{}", fast.nearest_hit_m);
-    assert!(check(&cells, (x, y, 0.0), 0.2, 0.0).clear, "slowly: stops in time");
+    assert!(
+        (fast.nearest_hit_m - 1.2).abs() < 0.03,
+        "{}",
+        fast.nearest_hit_m
+    );
+    assert!(
+        check(&cells, (x, y, 0.0), 0.2, 0.0).clear,
+        "slowly: stops in time"
+    );
     assert!(check(&cells, (x, y, 0.0), -0.5, 0.0).clear, "backing away");
     assert!(check(&cells, (x, y, PI), 1.5, 0.0).clear, "facing away");
     // Negative control: no wall, full speed is clear.
@@ -113,9 +120,15 @@ fn a_wall_beside_the_chair_is_passed_along_but_not_turned_into() {
     // along it and away from it.
     let (cells, pose) = wall_on_the_right(0.02);
     assert!(check(&cells, pose, 0.8, 0.0).clear, "along, 2 cm off");
-    assert!(check(&cells, pose, 0.8, 0.15).clear, "curving away, 2 cm off");
+    assert!(
+        check(&cells, pose, 0.8, 0.15).clear,
+        "curving away, 2 cm off"
+    );
     // Turning left about the rear axle swings the rear corner 2 cm to the right: into it.
-    assert!(!check(&cells, pose, 0.3, 0.5).clear, "the rear swings into it");
+    assert!(
+        !check(&cells, pose, 0.3, 0.5).clear,
+        "the rear swings into it"
+    );
     assert!(!check(&cells, pose, 0.5, -0.6).clear, "into it");
     assert!(check(&cells, pose, 0.5, -0.6).cells_hit > 0);
 }
@@ -142,7 +155,10 @@ fn the_chair_left_against_a_wall_turned_towards_it_can_back_away_and_turn_away()
     ] {
         assert!(check(&cells, pose, v, w).clear, "{what} is refused");
     }
-    assert!(!check(&cells, pose, 1.0, -0.6).clear, "into the wall at speed");
+    assert!(
+        !check(&cells, pose, 1.0, -0.6).clear,
+        "into the wall at speed"
+    );
 }
 
 #[test]
@@ -158,4 +174,3 @@ fn the_table_fits_its_budget_and_is_the_same_on_any_number_of_threads() {
     let three = VirtualSensorTable::build_with_threads(&chair, &cfg, RES, 3).unwrap();
     assert_eq!(crate::cache::encode(&one), crate::cache::encode(&three));
 }
-

@@ -182,13 +182,24 @@ fn rasterise(blocks: &[Block], oracle: &Oracle) -> Vec<u8> {
     for b in blocks {
         let shape = Cuboid::new(Vector2::new(b.hx, b.hy));
         let r = b.hx.hypot(b.hy) + RES;
-        let (c0, c1) = (((b.x - r) / RES).floor().max(0.0) as usize, ((b.x + r) / RES).ceil().min(SIDE as f64) as usize);
-        let (r0, r1) = (((b.y - r) / RES).floor().max(0.0) as usize, ((b.y + r) / RES).ceil().min(SIDE as f64) as usize);
+        let (c0, c1) = (
+            ((b.x - r) / RES).floor().max(0.0) as usize,
+            ((b.x + r) / RES).ceil().min(SIDE as f64) as usize,
+        );
+        let (r0, r1) = (
+            ((b.y - r) / RES).floor().max(0.0) as usize,
+            ((b.y + r) / RES).ceil().min(SIDE as f64) as usize,
+        );
         for row in r0..r1 {
             for col in c0..c1 {
                 let (x, y) = ((col as f64 + 0.5) * RES, (row as f64 + 0.5) * RES);
-                if query::intersection_test(&iso(b.x, b.y, b.rot), &shape, &iso(x, y, 0.0), &oracle.cell)
-                    .unwrap_or(true)
+                if query::intersection_test(
+                    &iso(b.x, b.y, b.rot),
+                    &shape,
+                    &iso(x, y, 0.0),
+                    &oracle.cell,
+                )
+                .unwrap_or(true)
                 {
                     cells[row * SIDE + col] = 255;
                 }
@@ -211,7 +222,13 @@ fn pose_near(rng: &mut ChaCha8Rng, blocks: &[Block], oracle: &Oracle) -> Option<
             .iter()
             .map(|b| {
                 let shape = Cuboid::new(Vector2::new(b.hx, b.hy));
-                match query::contact(&iso(pose.0, pose.1, pose.2), &oracle.footprint, &iso(b.x, b.y, b.rot), &shape, 10.0) {
+                match query::contact(
+                    &iso(pose.0, pose.1, pose.2),
+                    &oracle.footprint,
+                    &iso(b.x, b.y, b.rot),
+                    &shape,
+                    10.0,
+                ) {
                     Ok(Some(c)) => c.dist,
                     _ => 10.0,
                 }
@@ -247,12 +264,9 @@ fn wherever_an_escape_is_free_the_safety_layer_grants_one_and_nothing_granted_co
     let chair = ChairConfig::rolland3();
     let cfg = SensorConfig::default();
     let table = VirtualSensorTable::build(&chair, &cfg, RES).unwrap();
-    let old = old_table::VirtualSensorTable::build(
-        &chair,
-        &old_table::SensorConfig::default(),
-        RES,
-    )
-    .unwrap();
+    let old =
+        old_table::VirtualSensorTable::build(&chair, &old_table::SensorConfig::default(), RES)
+            .unwrap();
     let pts: Vec<Point2<f64>> = table
         .footprint()
         .vertices()
@@ -270,7 +284,15 @@ fn wherever_an_escape_is_free_the_safety_layer_grants_one_and_nothing_granted_co
         let workers: Vec<_> = (0..threads)
             .map(|k| {
                 let (table, old, oracle) = (&table, &old, &oracle);
-                s.spawn(move || run(k, n / threads + (k < n % threads) as usize, table, old, oracle))
+                s.spawn(move || {
+                    run(
+                        k,
+                        n / threads + (k < n % threads) as usize,
+                        table,
+                        old,
+                        oracle,
+                    )
+                })
             })
             .collect();
         workers.into_iter().map(|w| w.join().unwrap()).collect()
@@ -315,7 +337,10 @@ fn wherever_an_escape_is_free_the_safety_layer_grants_one_and_nothing_granted_co
     assert_eq!(t.granted_colliding, 0, "a granted command collides");
     // Negative controls: without the exact decision, and with the table before it, the chair
     // is trapped where it need not be.
-    assert!(t.table_only_trapped > 0, "the table alone must trap somewhere");
+    assert!(
+        t.table_only_trapped > 0,
+        "the table alone must trap somewhere"
+    );
     assert!(t.old_trapped > 0, "the old table must trap somewhere");
 }
 
@@ -335,7 +360,12 @@ fn run(
         let cells = rasterise(&blocks, oracle);
         let occupied: Vec<(f64, f64)> = (0..SIDE * SIDE)
             .filter(|&i| cells[i] >= 128)
-            .map(|i| (((i % SIDE) as f64 + 0.5) * RES, ((i / SIDE) as f64 + 0.5) * RES))
+            .map(|i| {
+                (
+                    ((i % SIDE) as f64 + 0.5) * RES,
+                    ((i / SIDE) as f64 + 0.5) * RES,
+                )
+            })
             .collect();
         let grid = GridView {
             cells: &cells,
@@ -345,10 +375,13 @@ fn run(
             occupied: 128,
         };
         for _ in 0..4 {
-            let Some(pose) = pose_near(&mut rng, &blocks, oracle) else { continue };
+            let Some(pose) = pose_near(&mut rng, &blocks, oracle) else {
+                continue;
+            };
             t.poses += 1;
             let (col, row) = ((pose.0 / RES).floor() as i64, (pose.1 / RES).floor() as i64);
-            let (mut any_free, mut granted_any, mut table_any, mut old_any) = (false, false, false, false);
+            let (mut any_free, mut granted_any, mut table_any, mut old_any) =
+                (false, false, false, false);
             for &(v, w) in &COMMANDS {
                 let near = oracle.distances(&occupied, pose, v, w);
                 let free = oracle.free(&near);

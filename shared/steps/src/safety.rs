@@ -122,7 +122,14 @@ impl SafetyParams {
         &self,
         chair: &ChairConfig,
         cached: Option<&[u8]>,
-    ) -> Result<(Option<Arc<VirtualSensorTable>>, Option<Vec<u8>>, Option<String>), String> {
+    ) -> Result<
+        (
+            Option<Arc<VirtualSensorTable>>,
+            Option<Vec<u8>>,
+            Option<String>,
+        ),
+        String,
+    > {
         for (f, v) in [
             ("desired_timeout_ms", self.desired_timeout_ms),
             ("odom_timeout_ms", self.odom_timeout_ms),
@@ -759,6 +766,68 @@ mod tests {
         }
         assert_eq!(out.v, 0.0);
         assert_ne!(out.limited_by & LIMIT_SUPERVISOR_STOP, 0);
+    }
+
+    /// The reported trap: a 1.3 m corridor, the chair 8.7 cm from its right wall and turned
+    /// 14° towards it. Drives (v, ω) for 3 s through the step, odometry following what was
+    /// permitted; returns how far the chair got. `boxed_in` adds a wall 1 cm behind the chair.
+    fn drive_out(mode: SafetyMode, v: f64, w: f64, boxed_in: bool) -> f64 {
+        let mut s = state(mode);
+        let th = -14f64.to_radians();
+        // The lowest point of the footprint turned by θ: the front right corner.
+        let low = [
+            [0.84, -0.20],
+            [0.80, -0.26],
+            [0.40, -0.31],
+            [-0.18, -0.31],
+            [-0.21, -0.27],
+        ]
+        .iter()
+        .map(|p: &[f64; 2]| th.sin() * p[0] + th.cos() * p[1])
+        .fold(f64::INFINITY, f64::min);
+        let wall_top = -3.75 + 100.0 * 0.025; // cells of row 99 end here
+        let (mut x, mut y, mut t) = (0.0, wall_top + 0.087 - low, th);
+        let (x0, y0) = (x, y);
+        let mut now = 0;
+        for _ in 0..150 {
+            now += 20 * MS;
+            let mut f = fresh(now, v, w);
+            for c in 0..GRID_SIDE {
+                f.grid.cells[99 * GRID_SIDE + c] = 255;
+                f.grid.cells[(99 + 53) * GRID_SIDE + c] = 255;
+            }
+            if boxed_in {
+                // A wall across the corridor 1 cm behind the chair's rear corners.
+                let back = -0.21 * th.cos() - 0.01;
+                let col = ((x + back - 0.02 + 3.75) / 0.025).floor() as usize;
+                for r in 99..153 {
+                    f.grid.cells[r * GRID_SIDE + col] = 255;
+                }
+            }
+            f.odom.pose = Pose2 { x, y, theta: t };
+            let (out, _) = run(&mut s, now, &f);
+            (x, y, t) = rolland_chair::integrate_pose(x, y, t, out.v, out.omega, 0.02);
+        }
+        (x - x0).hypot(y - y0)
+    }
+
+    #[test]
+    fn the_chair_left_against_a_wall_turned_towards_it_drives_out() {
+        for mode in [SafetyMode::Assist, SafetyMode::Brake] {
+            for (v, w, what) in [
+                (-0.3, 0.0, "straight back"),
+                (-0.3, -0.5, "back, turning"),
+                (0.3, 0.5, "forward, turning away"),
+                (0.0, 0.5, "turning away on the spot"),
+            ] {
+                let d = drive_out(mode, v, w, false);
+                let want = if v == 0.0 { 0.01 } else { 0.4 };
+                assert!(d > want, "{mode:?}: {what}: moved {d:.3} m");
+            }
+            // Negative control: boxed in by a wall behind, backing straight is refused.
+            let d = drive_out(mode, -0.3, 0.0, true);
+            assert!(d < 0.02, "{mode:?}: boxed in, backed {d:.3} m");
+        }
     }
 
     #[test]

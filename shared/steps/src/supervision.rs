@@ -295,8 +295,7 @@ impl Supervision {
                     // that keeps saying it is starting is slow, not hung, and is left to finish
                     // (the chair stays stopped meanwhile: it is critical or not needed).
                     let alive_ns = p.started_ns.max(p.last_hb_ns);
-                    if now_ns.saturating_sub(alive_ns) > self.cfg.startup_timeout_ns
-                        && !p.kill_sent
+                    if now_ns.saturating_sub(alive_ns) > self.cfg.startup_timeout_ns && !p.kill_sent
                     {
                         self.procs[i].kill_sent = true;
                         self.log(now_ns, i, "silent after start: killing".into());
@@ -532,7 +531,11 @@ mod tests {
         s.tick(0);
         s.on_spawned(0, 100, 0);
         s.on_heartbeat(0, &starting(100), 3000 * MS);
-        assert_eq!(s.tick(7900 * MS), vec![], "5 s from the last sign of life not over");
+        assert_eq!(
+            s.tick(7900 * MS),
+            vec![],
+            "5 s from the last sign of life not over"
+        );
         assert_eq!(s.tick(8100 * MS), vec![Action::Kill(0)]);
         // A process that cycled cannot fall back to starting: a starting beat is no cycle.
         let mut s = Supervision::new(cfg(None), specs(), 0);
