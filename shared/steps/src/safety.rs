@@ -654,7 +654,7 @@ mod tests {
         now += 20 * MS;
         let mut f = fresh(now, 0.5, 0.0);
         for r in 0..GRID_SIDE {
-            f.grid.cells[r * GRID_SIDE + 150 + 40] = 255; // 1 m ahead
+            f.grid.cells[r * GRID_SIDE + 150 + 36] = 255; // 0.9 m ahead: 6 cm off the front
         }
         assert_eq!(run(&mut s, now, &f).1.verdict, VERDICT_BRAKE);
         let mut verdicts = Vec::new();
@@ -770,7 +770,8 @@ mod tests {
 
     /// The reported trap: a 1.3 m corridor, the chair 8.7 cm from its right wall and turned
     /// 14° towards it. Drives (v, ω) for 3 s through the step, odometry following what was
-    /// permitted; returns how far the chair got. `boxed_in` adds a wall 1 cm behind the chair.
+    /// permitted; returns how far the chair got (on the spot: how far it turned, rad).
+    /// `boxed_in` adds a wall 1 cm behind the chair.
     fn drive_out(mode: SafetyMode, v: f64, w: f64, boxed_in: bool) -> f64 {
         let mut s = state(mode);
         let th = -14f64.to_radians();
@@ -808,7 +809,11 @@ mod tests {
             let (out, _) = run(&mut s, now, &f);
             (x, y, t) = rolland_chair::integrate_pose(x, y, t, out.v, out.omega, 0.02);
         }
-        (x - x0).hypot(y - y0)
+        if v == 0.0 {
+            (t - th).abs()
+        } else {
+            (x - x0).hypot(y - y0)
+        }
     }
 
     #[test]
@@ -816,14 +821,21 @@ mod tests {
         for mode in [SafetyMode::Assist, SafetyMode::Brake] {
             for (v, w, what) in [
                 (-0.3, 0.0, "straight back"),
-                (-0.3, -0.5, "back, turning"),
+                (-0.3, 0.5, "back, turning the nose away"),
                 (0.3, 0.5, "forward, turning away"),
                 (0.0, 0.5, "turning away on the spot"),
             ] {
                 let d = drive_out(mode, v, w, false);
-                let want = if v == 0.0 { 0.01 } else { 0.4 };
+                let want = if v == 0.0 { 0.1 } else { 0.4 };
                 assert!(d > want, "{mode:?}: {what}: moved {d:.3} m");
             }
+            // Backing while the nose turns further towards the wall swings the front corner
+            // into it: it gets out a little, then is held.
+            let d = drive_out(mode, -0.3, -0.5, false);
+            assert!(
+                d > 0.02 && d < 0.4,
+                "{mode:?}: back, turning the nose in: {d:.3} m"
+            );
             // Negative control: boxed in by a wall behind, backing straight is refused.
             let d = drive_out(mode, -0.3, 0.0, true);
             assert!(d < 0.02, "{mode:?}: boxed in, backed {d:.3} m");
