@@ -152,6 +152,8 @@ impl DistanceTransform {
 /// 1-D squared-distance transform: `d[q] = min_p (q − p)² + f[p]`, `arg[q]` the minimising p.
 /// Parabolas whose apex is infinite (no occupied cell) are skipped; divisions are replaced by
 /// a table of reciprocals `1 / (2·(q − p))`.
+// `q` is both the index and the coordinate of the parabola: a range loop says so best.
+#[allow(clippy::needless_range_loop)]
 fn lower_envelope(
     f: &[f32],
     d: &mut [f32],

@@ -56,6 +56,9 @@ pub fn key(chair: &ChairConfig, cfg: &crate::SensorConfig, res: f64) -> String {
     h.finalize().to_hex()[..32].to_string()
 }
 
+/// A table, the bytes to store (it was built) and why cached bytes were rejected.
+pub type Built = (VirtualSensorTable, Option<Vec<u8>>, Option<String>);
+
 /// The table from `cached` bytes if they are sound, else built; with the bytes to store (if
 /// built) and why cached bytes were rejected.
 pub fn from_cached_or_build(
@@ -63,7 +66,7 @@ pub fn from_cached_or_build(
     cfg: &crate::SensorConfig,
     res: f64,
     cached: Option<&[u8]>,
-) -> Result<(VirtualSensorTable, Option<Vec<u8>>, Option<String>), String> {
+) -> Result<Built, String> {
     let rejected = match cached.map(|b| decode(chair, cfg, res, b)) {
         Some(Ok(table)) => return Ok((table, None, None)),
         Some(Err(why)) => Some(why),

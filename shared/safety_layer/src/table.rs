@@ -40,7 +40,7 @@ impl SensorConfig {
             return Err("theta_buckets must be in 8..=3600".into());
         }
         for (name, v) in [("v_step", self.v_step), ("omega_step", self.omega_step)] {
-            if !(v.is_finite() && v >= 0.01 && v <= 10.0) {
+            if !(v.is_finite() && (0.01..=10.0).contains(&v)) {
                 return Err(format!("{name} must be in [0.01, 10]"));
             }
         }
@@ -558,19 +558,7 @@ impl VirtualSensorTable {
                 }
             }
         }
-        Self {
-            res: layout.res,
-            cfg: layout.cfg,
-            limits: layout.limits,
-            footprint: layout.footprint,
-            v_min: layout.v_min,
-            nv,
-            w_min: layout.w_min,
-            nw,
-            sensors,
-            spans,
-            stops,
-        }
+        Self::from_parts(layout, sensors, spans, stops)
     }
 
     /// A table from its stored parts (the cache), laid out as `layout` says.
@@ -659,7 +647,6 @@ impl VirtualSensorTable {
             nearest_hit_m: f64::INFINITY,
             cells_hit: scratch.hits.len() as u32,
             stop: self.stops[is],
-            ..Default::default()
         };
         if scratch.hits.is_empty() {
             return out;
