@@ -10,6 +10,7 @@ fn profile(dir: &std::path::Path, scenario: &str, tag: &str) -> serde_json::Valu
     let dep = sim_deployment(dir, "sim.toml", &[]);
     let json = dir.join(format!("{tag}.json"));
     let _serial = serial();
+    warm_table_cache();
     let out = std::process::Command::new(bin("rolland"))
         .arg("latency")
         .arg(&dep)

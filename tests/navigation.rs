@@ -17,6 +17,7 @@ use std::process::Command;
 fn the_door_experiment_runs_the_three_planners_and_the_cbcpp_passes_all_four() {
     let dir = tempfile::tempdir().unwrap();
     let report = dir.path().join("door.json");
+    warm_table_cache();
     let out = Command::new(bin("rolland"))
         .current_dir(repo())
         .args(["experiment", "door", "--planner", "all", "--report"])
@@ -44,6 +45,7 @@ fn the_door_experiment_runs_the_three_planners_and_the_cbcpp_passes_all_four() {
         assert_eq!(rows.iter().filter(|r| r["planner"] == p).count(), 4, "{p}");
     }
     assert!(dir.path().join("door.txt").exists());
+    warm_table_cache();
     let out = Command::new(bin("rolland"))
         .current_dir(repo())
         .args(["experiment", "door", "--planner", "astar", "--report"])

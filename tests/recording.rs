@@ -19,6 +19,7 @@ fn a_recording_holds_every_topic_and_its_replay_reaches_the_same_safety_verdicts
     let dep = sim_deployment(dir.path(), "sim.toml", &[]);
     let mcap_path = dir.path().join("run.mcap");
     let _serial = serial();
+    warm_table_cache();
     let out = std::process::Command::new(bin("rolland"))
         .arg("record")
         .arg(&mcap_path)
@@ -85,6 +86,7 @@ fn a_recording_holds_every_topic_and_its_replay_reaches_the_same_safety_verdicts
     }
 
     let report = dir.path().join("replay.json");
+    warm_table_cache();
     let out = std::process::Command::new(bin("rolland"))
         .arg("replay")
         .arg(&mcap_path)

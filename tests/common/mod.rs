@@ -73,7 +73,28 @@ pub struct Run {
 
 /// `rolland run` with a unique run id; the report is parsed.
 pub fn rolland_run(dir: &Path, deployment: &Path, scenario: &Path, extra: &[&str]) -> Run {
+    warm_table_cache();
     rolland_run_env(dir, deployment, scenario, extra, &[])
+}
+
+/// The default safety parameters' virtual-sensor table in the cache before a run, so the
+/// scripted timings of the suites (the chair drives from t = 3.5 s, faults follow) do not
+/// depend on the first, cold build of a fresh machine. `tests/startup.rs` starts cold on a
+/// cache of its own.
+#[allow(dead_code)]
+pub fn warm_table_cache() {
+    static WARM: std::sync::Once = std::sync::Once::new();
+    WARM.call_once(|| {
+        let chair = rolland_chair::ChairConfig::rolland3();
+        let p = rolland_steps::safety::SafetyParams::default();
+        let dir = rolland_runtime::cache::default_dir();
+        let made = rolland_runtime::cache::cached(dir.as_deref(), &p.table_file(&chair), |b| {
+            p.make_table(&chair, b.as_deref())
+        });
+        if let Err(e) = made {
+            eprintln!("table cache not warmed: {e}");
+        }
+    });
 }
 
 /// As [`rolland_run`], with environment variables set for the run.
