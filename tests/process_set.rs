@@ -294,7 +294,7 @@ fn a_stalled_control_stops_the_chair_which_resumes_only_after_cont_and_clear() {
     assert!(s["stopped_after_ms"].is_number());
     // Latched through SIGCONT: cleared only by the clear at 8.5 s.
     let cleared = f(&s["cleared_t_s"]);
-    assert!(cleared >= 8.5 && cleared < 9.0, "cleared at {cleared}");
+    assert!((8.5..9.0).contains(&cleared), "cleared at {cleared}");
     // Driving resumed after the clear: ~2.5 s at up to 0.8 m/s.
     let after = f(&r["distance_m"]) - f(&s["odometer_at_rest_m"]);
     assert!(after > 1.0, "drove {after} m after the clear");

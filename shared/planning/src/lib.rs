@@ -14,6 +14,17 @@ mod planner;
 mod profile;
 mod search;
 
+pub use bezier::CubicBezier;
+pub use collision::{
+    curve_is_free, first_collision, first_collision_naive, ContourChecker, DistanceField,
+};
+pub use dwa::{arc_pose, dwa_command, DwaConfig};
+pub use field::MillimetreGrid;
+pub use nd::{nd_command, NdConfig, NdSituation};
+pub use planner::{ExtendedSpace, Plan, PlanStats, Planner, PlannerConfig};
+pub use profile::{speed_profile, travel_time, ProfileLimits, TrajectorySample};
+pub use search::{candidate_curves, Direction, SearchSpace};
+
 /// A world map as a distance field, for the tests of the planners.
 #[cfg(test)]
 mod test_world {
@@ -28,14 +39,3 @@ mod test_world {
         }
     }
 }
-
-pub use bezier::CubicBezier;
-pub use collision::{
-    curve_is_free, first_collision, first_collision_naive, ContourChecker, DistanceField,
-};
-pub use dwa::{arc_pose, dwa_command, DwaConfig};
-pub use field::MillimetreGrid;
-pub use nd::{nd_command, NdConfig, NdSituation};
-pub use planner::{ExtendedSpace, Plan, PlanStats, Planner, PlannerConfig};
-pub use profile::{speed_profile, travel_time, ProfileLimits, TrajectorySample};
-pub use search::{candidate_curves, Direction, SearchSpace};

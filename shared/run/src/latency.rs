@@ -440,9 +440,11 @@ mod tests {
             let c = g + MS;
             p.on_safety_check(c, &h(c, t));
             p.on_cmd_safe(c, &h(c, t));
-            let mut o = Odometry::default();
-            o.header = h(c + 3 * MS, c + 3 * MS);
-            o.cmd_stamp_ns = c;
+            let o = Odometry {
+                header: h(c + 3 * MS, c + 3 * MS),
+                cmd_stamp_ns: c,
+                ..Default::default()
+            };
             p.on_odometry(&o);
         }
     }

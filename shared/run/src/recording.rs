@@ -438,7 +438,7 @@ mod tests {
         }
         s.ranges[7] = f32::NAN;
         let mut back = LaserScan::boxed();
-        decode_laser(&laser(&s, [-0.19, 0.0, 3.14]), &mut back).unwrap();
+        decode_laser(&laser(&s, [-0.19, 0.0, 3.0]), &mut back).unwrap();
         assert_eq!(back.header, s.header);
         assert!(back.ranges[7].is_nan());
         back.ranges[7] = 0.0;

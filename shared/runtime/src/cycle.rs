@@ -94,8 +94,8 @@ pub fn fill_starting_heartbeat(
     period_ns: u64,
     deadline_ns: u64,
 ) {
+    // The publisher stamps the header after this.
     *hb = Heartbeat {
-        header: hb.header,
         process: *process,
         pid,
         period_ns,

@@ -95,10 +95,12 @@ impl Supervision {
                 said_starting: false,
             })
             .collect();
-        let mut stop = SupervisorStop::default();
-        stop.stop = 1;
-        stop.cause = CAUSE_NOT_STARTED;
-        stop.since_ns = now_ns;
+        let stop = SupervisorStop {
+            stop: 1,
+            cause: CAUSE_NOT_STARTED,
+            since_ns: now_ns,
+            ..Default::default()
+        };
         Self {
             cfg,
             procs,
@@ -194,11 +196,9 @@ impl Supervision {
         if hb.phase == PHASE_STARTING {
             // Alive but still setting up: a sign of life, not yet up. Only a starting process
             // can say so (a process that cycled once cannot go back to starting).
-            if p.state == PROC_STARTING {
-                if !p.said_starting {
-                    p.said_starting = true;
-                    self.log(now_ns, i, "starting (setting up)".into());
-                }
+            if p.state == PROC_STARTING && !p.said_starting {
+                p.said_starting = true;
+                self.log(now_ns, i, "starting (setting up)".into());
             }
             return;
         }
@@ -313,14 +313,13 @@ impl Supervision {
                         self.latch(now_ns, i, CAUSE_STALLED);
                     }
                 }
-                PROC_STALLED => {
+                PROC_STALLED
                     if now_ns.saturating_sub(p.stalled_since_ns) > self.cfg.stall_kill_ns
-                        && !p.kill_sent
-                    {
-                        self.procs[i].kill_sent = true;
-                        self.log(now_ns, i, "stalled too long: killing".into());
-                        actions.push(Action::Kill(i));
-                    }
+                        && !p.kill_sent =>
+                {
+                    self.procs[i].kill_sent = true;
+                    self.log(now_ns, i, "stalled too long: killing".into());
+                    actions.push(Action::Kill(i));
                 }
                 _ => {}
             }
@@ -570,7 +569,7 @@ mod tests {
             now += MS;
             s.on_exit(1, now);
             assert_eq!(s.stop().stop, 0, "non-critical: no stop");
-            let wait = 100 * MS << k;
+            let wait = (100 * MS) << k;
             safety_alive(&mut s, now + wait - MS);
             assert_eq!(s.tick(now + wait - MS), vec![]);
             now += wait;
