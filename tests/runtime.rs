@@ -3,7 +3,7 @@
 
 mod common;
 use common::*;
-use rolland_messages::{Heartbeat, RT_POLICY};
+use rolland_messages::{Heartbeat, PHASE_STARTING, RT_POLICY};
 use rolland_runtime::ipc::{cleanup_run, RunIdentity};
 use rolland_runtime::Ipc;
 use std::process::{Command, Stdio};
@@ -149,7 +149,12 @@ fn a_refused_fifo_request_in_a_strict_deployment_is_fatal() {
         o.stderr
     );
     assert!(o.stderr.contains("strict"), "{}", o.stderr);
-    assert!(o.heartbeats.is_empty(), "no cycle runs");
+    // The set-up may say "starting"; no heartbeat may come from a cycle.
+    assert!(
+        o.heartbeats.iter().all(|h| h.phase == PHASE_STARTING),
+        "no cycle runs: {:?}",
+        o.heartbeats.iter().map(|h| h.phase).collect::<Vec<_>>()
+    );
 }
 
 #[test]
