@@ -1,5 +1,5 @@
 //! `mapping`: lays every laser scan into the evidence grid and publishes it (`grid/evidence`)
-//! with its exact distance grid (`grid/distance`). Woken by each scan (trigger topics
+//! with its exact distance grid (`grid/distance`, as often as planning reads it). Woken by each scan (trigger topics
 //! `laser/front`, `laser/rear`).
 
 use rolland_messages::topics;
@@ -31,6 +31,8 @@ fn main() -> ExitCode {
             if let Some((s, o)) = out.publish {
                 grid.publish_with(s, o, |g| state.write_grid(g))
                     .map_err(e)?;
+            }
+            if let (Some((s, o)), true) = (out.publish, out.distance) {
                 // After the evidence grid: the safety layer is not kept waiting.
                 state.update_distance();
                 distance

@@ -4,29 +4,33 @@
 //!
 //! Written here rather than taken from a crate: it must run on a fixed 300 × 300 grid every
 //! scan without allocating, and return nearest-cell indices, which the crates we found do not.
+//! `cargo bench --bench distance_grid` times it against the version before it.
 
 /// Reusable buffers for transforms of one grid size; no allocation after construction.
 pub struct DistanceTransform {
     width: usize,
     height: usize,
-    /// Squared distance to the nearest occupied cell, in cells².
+    /// Squared distance to the nearest occupied cell, in cells² ([`INF`] if none exists).
     dist2: Vec<f32>,
-    /// Index (row · width + col) of the nearest occupied cell; `u32::MAX` if none exists.
+    /// Index (row · width + col) of the nearest occupied cell; [`NO_CELL`] if none exists.
     nearest: Vec<u32>,
+    /// Phase 1, row-major: the nearest occupied row above (then: nearest in the column).
     col_nearest_row: Vec<u32>,
-    /// Scratch: the column-major intermediate.
-    transposed: Vec<f32>,
-    /// 1 / (2·d) for d = 0..max(width, height).
+    /// Phase 1 of the row at hand: the squared distance to its column-nearest cell.
+    row_dist2: Vec<f32>,
+    /// Phase 1 scratch: per column, the last occupied row seen.
+    last_row: Vec<u32>,
+    /// 1 / (2·d) for d = 0..=max(width, height).
     inv: Vec<f32>,
-    d: Vec<f32>,
-    arg: Vec<u32>,
-    v: Vec<usize>,
-    z: Vec<f32>,
+    /// Phase 2 scratch: the lower envelope of the row at hand.
+    envelope: Vec<Parabola>,
 }
 
 /// No occupied cell anywhere.
 pub const NO_CELL: u32 = u32::MAX;
-const INF: f32 = 1e20;
+/// The squared distance of a cell that has no occupied cell to be near.
+pub const INF: f32 = 1e20;
+const FAR: u32 = u32::MAX;
 
 impl DistanceTransform {
     pub fn new(width: usize, height: usize) -> Self {
@@ -36,15 +40,13 @@ impl DistanceTransform {
             height,
             dist2: vec![0.0; width * height],
             nearest: vec![NO_CELL; width * height],
+            row_dist2: vec![0.0; width],
             col_nearest_row: vec![0; width * height],
-            transposed: vec![0.0; width * height],
+            last_row: vec![FAR; width],
             inv: (0..=n)
                 .map(|d| if d == 0 { 0.0 } else { 1.0 / (2.0 * d as f32) })
                 .collect(),
-            d: vec![0.0; 16 * n],
-            arg: vec![0; 16 * n],
-            v: vec![0; n],
-            z: vec![0.0; n + 1],
+            envelope: vec![Parabola::default(); n],
         }
     }
 
@@ -72,135 +74,140 @@ impl DistanceTransform {
 
     /// Computes the transform of the cells for which `occupied(index)` holds.
     ///
-    /// Phase 1 runs along the rows (contiguous): for a binary input the 1-D distance is two
-    /// sweeps, no parabolas. Its result is stored transposed, so phase 2 — the lower envelope
-    /// of parabolas along the columns — also reads contiguous memory.
+    /// Phase 1 finds each cell's nearest occupied cell in its column: a pass down the grid,
+    /// then one up, a whole row at a time, so every access is contiguous and the inner loops
+    /// are branch-free across a row. As soon as the upward pass has finished a row, phase 2 —
+    /// the lower envelope of parabolas along that row — turns it into the row's distances, in
+    /// place. Nothing is transposed and the column distances never leave a one-row buffer.
     pub fn compute(&mut self, occupied: impl Fn(usize) -> bool) {
-        let (w, h) = (self.width, self.height);
-        const FAR: u32 = u32::MAX;
-        let gt = &mut self.transposed; // g², column-major: [x · h + y]
-        let near_col = &mut self.col_nearest_row; // nearest occupied column of each row, [y · w + x]
-        for y in 0..h {
-            let row = y * w;
-            let mut last = FAR;
-            for x in 0..w {
-                if occupied(row + x) {
-                    last = x as u32;
-                }
-                near_col[row + x] = last;
-            }
-            let mut next = FAR;
-            for x in (0..w).rev() {
-                let left = near_col[row + x];
-                if left == x as u32 {
-                    next = x as u32;
-                }
-                let dl = if left == FAR {
-                    u32::MAX
-                } else {
-                    x as u32 - left
-                };
-                let dr = if next == FAR {
-                    u32::MAX
-                } else {
-                    next - x as u32
-                };
-                let (d, c) = if dl <= dr { (dl, left) } else { (dr, next) };
-                near_col[row + x] = c;
-                gt[x * h + y] = if d == u32::MAX {
-                    INF
-                } else {
-                    (d as f32) * (d as f32)
-                };
+        self.rows_above(occupied);
+        self.last_row.fill(FAR);
+        for y in (0..self.height).rev() {
+            self.row_column_distances(y);
+            self.row_envelope(y);
+        }
+    }
+
+    /// Phase 1, downwards: for every cell, the nearest occupied row above it in its column.
+    /// The inner loops are branch-free selects across a row.
+    fn rows_above(&mut self, occupied: impl Fn(usize) -> bool) {
+        let w = self.width;
+        self.last_row.fill(FAR);
+        for y in 0..self.height {
+            let near = &mut self.col_nearest_row[y * w..(y + 1) * w];
+            let row = y as u32;
+            for (x, (n, last)) in near.iter_mut().zip(self.last_row.iter_mut()).enumerate() {
+                *last = if occupied(y * w + x) { row } else { *last };
+                *n = *last;
             }
         }
-        // Columns in blocks, so that the row-major results are written a cache line at a time.
-        const BLOCK: usize = 16;
-        let mut x0 = 0;
-        while x0 < w {
-            let bw = BLOCK.min(w - x0);
-            for b in 0..bw {
-                let x = x0 + b;
-                lower_envelope(
-                    &gt[x * h..x * h + h],
-                    &mut self.d[b * h..(b + 1) * h],
-                    &mut self.arg[b * h..(b + 1) * h],
-                    &mut self.v,
-                    &mut self.z,
-                    &self.inv,
-                );
+    }
+
+    /// Phase 1, upwards, one row (rows are taken from the bottom): `last_row` holds the next
+    /// occupied row below; the nearer of the two is the cell's column-nearest cell. FAR − y
+    /// wraps to a distance larger than any real one, so a missing neighbour never wins.
+    fn row_column_distances(&mut self, y: usize) {
+        let w = self.width;
+        let near = &mut self.col_nearest_row[y * w..(y + 1) * w];
+        let y = y as u32;
+        for ((n, g), next) in near
+            .iter_mut()
+            .zip(self.row_dist2.iter_mut())
+            .zip(self.last_row.iter_mut())
+        {
+            let above = *n;
+            *next = if above == y { y } else { *next };
+            let da = if above == FAR { FAR } else { y - above };
+            let db = next.wrapping_sub(y);
+            let (d, row) = if da <= db { (da, above) } else { (db, *next) };
+            *n = row;
+            let df = (d as i32) as f32; // exact below FAR / 2; i32 → f32 is one instruction
+            *g = if d >= FAR / 2 { INF } else { df * df };
+        }
+    }
+
+    /// Phase 2 on row `y`: `dist2[q] = min_p (q − p)² + g²[p]` over the row's columns p, and
+    /// the nearest cell is the column-nearest cell of the minimising p. Each parabola of the
+    /// envelope fills its whole stretch of the row at once.
+    fn row_envelope(&mut self, y: usize) {
+        let w = self.width;
+        let range = y * w..(y + 1) * w;
+        let f = &self.row_dist2;
+        let rows = &self.col_nearest_row[range.clone()];
+        let dist2 = &mut self.dist2[range.clone()];
+        let nearest = &mut self.nearest[range];
+        let k = build_envelope(f, &mut self.envelope, &self.inv);
+        let Some(k) = k else {
+            dist2.fill(INF);
+            nearest.fill(NO_CELL);
+            return;
+        };
+        let mut start = 0usize;
+        for j in 0..=k {
+            // Parabola j holds the columns before the next one's start not taken by an
+            // earlier one (q = start stays with j; below 0 takes no column).
+            let b = self.envelope.get(j + 1).map_or(f32::INFINITY, |e| e.start);
+            let end = if j == k || b >= w as f32 {
+                w
+            } else if b < 0.0 {
+                start
+            } else {
+                (b as usize + 1).max(start)
+            };
+            let p = self.envelope[j].apex as usize;
+            let (fp, cell) = (f[p], rows[p] * w as u32 + p as u32);
+            let first = start as i32 - p as i32;
+            for (i, d) in dist2[start..end].iter_mut().enumerate() {
+                let dq = (first + i as i32) as f32;
+                *d = dq * dq + fp;
             }
-            for y in 0..h {
-                let row = y * w;
-                for b in 0..bw {
-                    let x = x0 + b;
-                    let d = self.d[b * h + y];
-                    self.dist2[row + x] = d;
-                    self.nearest[row + x] = if d >= INF * 0.5 {
-                        NO_CELL
-                    } else {
-                        let ny = self.arg[b * h + y] as usize;
-                        (ny * w) as u32 + near_col[ny * w + x]
-                    };
-                }
-            }
-            x0 += bw;
+            nearest[start..end].fill(cell);
+            start = end;
         }
     }
 }
 
-/// 1-D squared-distance transform: `d[q] = min_p (q − p)² + f[p]`, `arg[q]` the minimising p.
-/// Parabolas whose apex is infinite (no occupied cell) are skipped; divisions are replaced by
-/// a table of reciprocals `1 / (2·(q − p))`.
-// `q` is both the index and the coordinate of the parabola: a range loop says so best.
-#[allow(clippy::needless_range_loop)]
-fn lower_envelope(
-    f: &[f32],
-    d: &mut [f32],
-    arg: &mut [u32],
-    v: &mut [usize],
-    z: &mut [f32],
-    inv: &[f32],
-) {
-    let n = f.len();
-    let first = match f.iter().position(|&x| x < INF * 0.5) {
-        Some(p) => p,
-        None => {
-            d[..n].fill(INF);
-            arg[..n].fill(0);
-            return;
-        }
-    };
-    let cut = |q: usize, p: usize| ((f[q] + (q * q) as f32) - (f[p] + (p * p) as f32)) * inv[q - p];
+/// One parabola of a lower envelope: `(q − apex)² + f[apex]`, lowest from `start` on.
+#[derive(Clone, Copy, Default)]
+struct Parabola {
+    apex: u32,
+    /// `f[apex] + apex²`: the intersections need it, and so it is computed once.
+    height: f32,
+    start: f32,
+}
+
+/// The lower envelope of the parabolas `(q − p)² + f[p]` over the finite `f[p]`, in
+/// `env[0..=k]`, each parabola lowest from its `start` to the next one's; `None` if every `f`
+/// is infinite. Divisions are a table of reciprocals `1 / (2·(q − p))`.
+fn build_envelope(f: &[f32], env: &mut [Parabola], inv: &[f32]) -> Option<usize> {
+    let first = f.iter().position(|&x| x < INF * 0.5)?;
     let mut k = 0usize;
-    v[0] = first;
-    z[0] = f32::NEG_INFINITY;
-    z[1] = f32::INFINITY;
-    for q in first + 1..n {
-        if f[q] >= INF * 0.5 {
+    env[0] = Parabola {
+        apex: first as u32,
+        // i32 → f32 is one instruction; usize → f32 is not.
+        height: f[first] + ((first * first) as i32) as f32,
+        start: f32::NEG_INFINITY,
+    };
+    for (q, &fq) in f.iter().enumerate().skip(first + 1) {
+        if fq >= INF * 0.5 {
             continue;
         }
-        let mut s = cut(q, v[k]);
-        // z[0] is −∞, so k never steps below 0.
-        while s <= z[k] {
+        let height = fq + ((q * q) as i32) as f32;
+        let cut = |top: &Parabola| (height - top.height) * inv[q - top.apex as usize];
+        let mut s = cut(&env[k]);
+        // env[0] starts at −∞, so k never steps below 0.
+        while s <= env[k].start {
             k -= 1;
-            s = cut(q, v[k]);
+            s = cut(&env[k]);
         }
         k += 1;
-        v[k] = q;
-        z[k] = s;
-        z[k + 1] = f32::INFINITY;
+        env[k] = Parabola {
+            apex: q as u32,
+            height,
+            start: s,
+        };
     }
-    k = 0;
-    for q in 0..n {
-        while z[k + 1] < q as f32 {
-            k += 1;
-        }
-        let p = v[k];
-        let dq = q as f32 - p as f32;
-        d[q] = dq * dq + f[p];
-        arg[q] = p as u32;
-    }
+    Some(k)
 }
 
 #[cfg(test)]

@@ -462,7 +462,7 @@ fn run_step(
                     origin_ns: o,
                 };
                 bus.grid = Some(grid);
-                if bus.wants_distance {
+                if bus.wants_distance && out.distance {
                     m.update_distance();
                     let mut d = bus.distance.take().unwrap_or_else(Zeroable::boxed);
                     m.write_distance(&mut d);

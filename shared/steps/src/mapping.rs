@@ -13,7 +13,9 @@
 //! permanent trails of moved obstacles and walking people; what they still see is refreshed by
 //! every scan. The window follows the chair by whole cells so evidence stays where it was seen.
 //!
-//! After every scan the exact distance grid is computed (with nearest occupied cells).
+//! The exact distance grid (with nearest occupied cells) is computed from the evidence grid
+//! only as often as it is read: its one reader, planning, runs at 10 Hz while scans arrive at
+//! 50 Hz, and the transform is most of mapping's work (`distance_period_ms`).
 
 use rolland_chair::ChairConfig;
 use rolland_grids::DistanceTransform;
@@ -45,6 +47,9 @@ pub struct MappingParams {
     /// This many scans in a row with ranges identical to the one before are a frozen device
     /// (a real scanner's readings always carry noise); 0 turns the check off.
     pub frozen_scans: u32,
+    /// The distance grid is published at most this often, ms: the period of its fastest reader
+    /// (planning, 100 ms). The safety layer reads the evidence grid, which every scan updates.
+    pub distance_period_ms: f64,
 }
 
 impl Default for MappingParams {
@@ -55,6 +60,7 @@ impl Default for MappingParams {
             scan_timeout_ms: 100.0,
             max_invalid_fraction: 0.5,
             frozen_scans: 5,
+            distance_period_ms: 100.0,
         }
     }
 }
@@ -74,6 +80,13 @@ impl MappingParams {
         if !(self.scan_timeout_ms.is_finite() && self.scan_timeout_ms > 0.0) {
             return Err(format!(
                 "processes.{process}.params.scan_timeout_ms: must be a positive number of ms"
+            ));
+        }
+        if !(self.distance_period_ms.is_finite()
+            && (0.0..=10_000.0).contains(&self.distance_period_ms))
+        {
+            return Err(format!(
+                "processes.{process}.params.distance_period_ms: must be within 0..=10000 ms"
             ));
         }
         if !(0.0..=1.0).contains(&self.max_invalid_fraction) {
@@ -101,6 +114,9 @@ pub struct MappingState {
     hold_radius: f64,
     distance: DistanceTransform,
     distance_current: bool,
+    distance_period_ns: u64,
+    /// When the distance grid was last due.
+    last_distance_ns: Option<u64>,
     scanners: [ScannerHealth; 2],
     scan_timeout_ns: u64,
     max_invalid_fraction: f64,
@@ -125,6 +141,9 @@ pub struct MappingCycle {
     /// `(stamp_ns, origin_ns)` of the grids to publish now; `None`: nothing new, or a scanner
     /// is faulty and the grids are withheld (the safety layer then stops on a stale grid).
     pub publish: Option<(u64, u64)>,
+    /// With the grids, the distance grid is due too ([`MappingState::update_distance`], then
+    /// [`MappingState::write_distance`]).
+    pub distance: bool,
     /// What was refused or found faulty this cycle.
     pub errors: Vec<String>,
 }
@@ -158,6 +177,8 @@ impl MappingState {
             hold_radius: hold_radius + params.hold_m,
             distance: DistanceTransform::new(GRID_SIDE, GRID_SIDE),
             distance_current: true,
+            distance_period_ns: (params.distance_period_ms * 1e6) as u64,
+            last_distance_ns: None,
             scanners: Default::default(),
             scan_timeout_ns: (params.scan_timeout_ms * 1e6) as u64,
             max_invalid_fraction: params.max_invalid_fraction,
@@ -222,7 +243,18 @@ impl MappingState {
             out.errors.push("grids withheld".into());
         }
         out.publish = stamp.filter(|_| healthy);
+        out.distance = out.publish.is_some() && self.distance_due(now_ns);
         out
+    }
+
+    fn distance_due(&mut self, now_ns: u64) -> bool {
+        let due = self
+            .last_distance_ns
+            .is_none_or(|t| now_ns >= t.saturating_add(self.distance_period_ns));
+        if due {
+            self.last_distance_ns = Some(now_ns);
+        }
+        due
     }
 
     /// Refuses a scan that reads mostly nonsense, or repeats the one before exactly for too
@@ -601,6 +633,28 @@ mod tests {
             "{:?}",
             out.errors
         );
+    }
+
+    #[test]
+    fn the_distance_grid_is_due_once_per_period_and_only_with_the_grids() {
+        let mut m = mapping(); // 100 ms: every fifth 20 ms cycle
+        let due: Vec<u64> = (1..=20)
+            .filter(|&k| cycle(&mut m, k, 2.0, 3.0, false).distance)
+            .collect();
+        assert_eq!(due, [1, 6, 11, 16]);
+        // Withheld grids carry no distance grid, and the next healthy cycle gets it.
+        let mut m = mapping();
+        assert!(cycle(&mut m, 1, 2.0, 3.0, false).distance);
+        let out = cycle(&mut m, 6, f32::NAN, 3.0, false);
+        assert!(out.publish.is_none() && !out.distance);
+        assert!(cycle(&mut m, 7, 2.0, 3.0, false).distance);
+        // Period 0: with every scan, as before.
+        let params = MappingParams {
+            distance_period_ms: 0.0,
+            ..Default::default()
+        };
+        let mut m = MappingState::new(&ChairConfig::rolland3(), &params);
+        assert!((1..10).all(|k| cycle(&mut m, k, 2.0, 3.0, false).distance));
     }
 
     #[test]
