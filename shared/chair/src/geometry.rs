@@ -109,17 +109,19 @@ impl ChairConfig {
             field: field.to_string(),
             message: message.to_string(),
         };
-        if self.geometry.footprint.len() < 3 {
-            return Err(bad("geometry.footprint", "needs at least 3 points"));
+        let fp = &self.geometry.footprint;
+        if !(3..=256).contains(&fp.len()) {
+            return Err(bad("geometry.footprint", "needs 3 to 256 points"));
         }
-        if self
-            .geometry
-            .footprint
+        if fp
             .iter()
             .flatten()
-            .any(|v| !v.is_finite())
+            .any(|v| !(v.is_finite() && v.abs() <= 3.0))
         {
-            return Err(bad("geometry.footprint", "coordinates must be finite"));
+            return Err(bad(
+                "geometry.footprint",
+                "coordinates must be finite and within ±3 m",
+            ));
         }
         if signed_area(&self.geometry.footprint) <= 0.0 {
             return Err(bad(
@@ -127,20 +129,22 @@ impl ChairConfig {
                 "must be counter-clockwise with positive area",
             ));
         }
+        // (0, upper]: upper bounds far beyond any powered chair, so that a typo (1e30 m/s)
+        // is refused here instead of sizing the safety layer's table by it.
         let positive = [
-            ("geometry.axle_width_m", self.geometry.axle_width_m),
-            ("limits.v_max", self.limits.v_max),
-            ("limits.v_reverse_max", self.limits.v_reverse_max),
-            ("limits.omega_max", self.limits.omega_max),
-            ("limits.accel_max", self.limits.accel_max),
-            ("limits.decel_max", self.limits.decel_max),
-            ("limits.alpha_max", self.limits.alpha_max),
-            ("base.cmd_timeout_ms", self.base.cmd_timeout_ms),
-            ("base.stop_timeout_ms", self.base.stop_timeout_ms),
+            ("geometry.axle_width_m", self.geometry.axle_width_m, 3.0),
+            ("limits.v_max", self.limits.v_max, 5.0),
+            ("limits.v_reverse_max", self.limits.v_reverse_max, 5.0),
+            ("limits.omega_max", self.limits.omega_max, 10.0),
+            ("limits.accel_max", self.limits.accel_max, 20.0),
+            ("limits.decel_max", self.limits.decel_max, 20.0),
+            ("limits.alpha_max", self.limits.alpha_max, 50.0),
+            ("base.cmd_timeout_ms", self.base.cmd_timeout_ms, 10_000.0),
+            ("base.stop_timeout_ms", self.base.stop_timeout_ms, 10_000.0),
         ];
-        for (field, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(bad(field, "must be a positive number"));
+        for (field, v, upper) in positive {
+            if !(v.is_finite() && v > 0.0 && v <= upper) {
+                return Err(bad(field, &format!("must be within (0, {upper}] (is {v})")));
             }
         }
         for (field, v) in [
@@ -156,8 +160,12 @@ impl ChairConfig {
             ("rear", &self.scanners.rear),
         ] {
             let f = |x: &str| format!("scanners.{name}.{x}");
-            if s.pose.iter().any(|v| !v.is_finite()) {
-                return Err(bad(&f("pose"), "must be finite"));
+            let [x, y, theta] = s.pose;
+            if !(x.abs() <= 3.0 && y.abs() <= 3.0 && theta.abs() <= 7.0) {
+                return Err(bad(&f("pose"), "x, y must be within ±3 m, θ within ±7 rad"));
+            }
+            if !(s.phase_s.is_finite() && (0.0..=1.0).contains(&s.phase_s)) {
+                return Err(bad(&f("phase_s"), "must be within [0, 1] s"));
             }
             if !(s.fov_deg > 0.0 && s.fov_deg <= 360.0) {
                 return Err(bad(&f("fov_deg"), "must be in (0, 360]"));
@@ -171,8 +179,8 @@ impl ChairConfig {
             if !(s.rate_hz > 0.0 && s.rate_hz <= 100.0) {
                 return Err(bad(&f("rate_hz"), "must be in (0, 100]"));
             }
-            if !(s.range_max_m > 0.0 && s.range_max_m.is_finite()) {
-                return Err(bad(&f("range_max_m"), "must be positive"));
+            if !(s.range_max_m > 0.0 && s.range_max_m <= 200.0) {
+                return Err(bad(&f("range_max_m"), "must be within (0, 200] m"));
             }
             if !(s.range_noise_m >= 0.0 && s.range_noise_m < 1.0) {
                 return Err(bad(&f("range_noise_m"), "must be in [0, 1)"));

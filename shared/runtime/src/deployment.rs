@@ -260,46 +260,11 @@ impl Deployment {
             message: message.to_string(),
         };
         let s = &file.supervisor;
-        for (f, v) in [
-            ("supervisor.period_ms", s.period_ms),
-            ("supervisor.stall_kill_s", s.stall_kill_s),
-            ("supervisor.restart_backoff_ms", s.restart_backoff_ms),
-            (
-                "supervisor.restart_backoff_max_ms",
-                s.restart_backoff_max_ms,
-            ),
-            ("supervisor.startup_timeout_s", s.startup_timeout_s),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(invalid(f.into(), "must be a positive number"));
-            }
-        }
-        if !(s.stall_min_ms.is_finite() && s.stall_min_ms >= 0.0) {
-            return Err(invalid(
-                "supervisor.stall_min_ms".into(),
-                "must be a non-negative number",
-            ));
-        }
-        if s.stall_periods == 0 {
-            return Err(invalid(
-                "supervisor.stall_periods".into(),
-                "must be at least 1",
-            ));
-        }
-        if s.overrun_limit == 0 {
-            return Err(invalid(
-                "supervisor.overrun_limit".into(),
-                "must be at least 1",
-            ));
-        }
+        check_supervisor(s).map_err(|(f, m)| invalid(f, &m))?;
         check_rt(&s.rt(), "supervisor").map_err(|(f, m)| invalid(f, &m))?;
         if let Some(a) = file.deployment.auto_clear_s {
-            if !(a.is_finite() && a >= 0.0) {
-                return Err(invalid(
-                    "deployment.auto_clear_s".into(),
-                    "must be a non-negative number",
-                ));
-            }
+            within("deployment.auto_clear_s", a, 0.0, 86_400.0, "s")
+                .map_err(|(f, m)| invalid(f, &m))?;
         }
         if file.processes.is_empty() {
             return Err(invalid("processes".into(), "names no process"));
@@ -324,12 +289,7 @@ impl Deployment {
             if proc_.binary.is_empty() || proc_.binary.contains('/') {
                 return Err(invalid(f("binary"), "must be a bare executable name"));
             }
-            if !(proc_.period_ms.is_finite() && proc_.period_ms > 0.0) {
-                return Err(invalid(f("period_ms"), "must be a positive number"));
-            }
-            if !(proc_.deadline_ms.is_finite() && proc_.deadline_ms > 0.0) {
-                return Err(invalid(f("deadline_ms"), "must be a positive number"));
-            }
+            check_timing(proc_, &f).map_err(|(f, m)| invalid(f, &m))?;
             for t in &proc_.triggers {
                 if !TRIGGER_TOPICS.contains(&t.as_str()) {
                     return Err(invalid(f("triggers"), &format!("unknown topic `{t}`")));
@@ -360,7 +320,82 @@ impl Deployment {
     }
 }
 
-fn check_rt(rt: &RtSettings, prefix: &str) -> Result<(), (String, String)> {
+/// A field and what is wrong with it.
+type FieldError = (String, String);
+
+/// `v` is a finite number within `lo..=hi` (in `unit`), or the field is named.
+fn within(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), FieldError> {
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err((
+            field.into(),
+            format!("must be within {lo}..={hi} {unit} (is {v})"),
+        ))
+    }
+}
+
+fn within_count(field: &str, v: u32, lo: u32, hi: u32) -> Result<(), FieldError> {
+    within(field, v as f64, lo as f64, hi as f64, "")
+}
+
+/// Every number of `[supervisor]` within what a real supervisor can work with: a period of
+/// 1e-7 ms would pass "positive" and divide by zero later.
+fn check_supervisor(s: &SupervisorSection) -> Result<(), FieldError> {
+    within("supervisor.period_ms", s.period_ms, 1.0, 1000.0, "ms")?;
+    within("supervisor.stall_kill_s", s.stall_kill_s, 0.01, 600.0, "s")?;
+    within(
+        "supervisor.stall_min_ms",
+        s.stall_min_ms,
+        0.0,
+        60_000.0,
+        "ms",
+    )?;
+    within(
+        "supervisor.startup_timeout_s",
+        s.startup_timeout_s,
+        0.1,
+        3600.0,
+        "s",
+    )?;
+    let backoff = s.restart_backoff_ms;
+    within(
+        "supervisor.restart_backoff_ms",
+        backoff,
+        1.0,
+        600_000.0,
+        "ms",
+    )?;
+    within(
+        "supervisor.restart_backoff_max_ms",
+        s.restart_backoff_max_ms,
+        backoff,
+        3_600_000.0,
+        "ms (at least restart_backoff_ms)",
+    )?;
+    within_count("supervisor.stall_periods", s.stall_periods, 1, 1000)?;
+    within_count("supervisor.overrun_limit", s.overrun_limit, 1, 1_000_000)?;
+    within_count("supervisor.restart_limit", s.restart_limit, 0, 10_000)
+}
+
+/// A process's period and deadline: the lockstep runner's tick is 1 ms, the base's cycle
+/// 0.5 ms at the fastest; a deadline is at most the period.
+fn check_timing(p: &ProcessSection, f: &dyn Fn(&str) -> String) -> Result<(), FieldError> {
+    within(&f("period_ms"), p.period_ms, 0.5, 60_000.0, "ms")?;
+    within(
+        &f("deadline_ms"),
+        p.deadline_ms,
+        0.01,
+        p.period_ms,
+        "ms (at most period_ms)",
+    )?;
+    if let Some(slack) = p.timer_slack_us {
+        within(&f("timer_slack_us"), slack as f64, 0.0, 1e6, "µs")?;
+    }
+    Ok(())
+}
+
+fn check_rt(rt: &RtSettings, prefix: &str) -> Result<(), FieldError> {
     if rt.policy == Policy::Fifo && !(1..=99).contains(&rt.priority) {
         return Err((
             format!("{prefix}.priority"),

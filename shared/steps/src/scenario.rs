@@ -213,8 +213,8 @@ impl FaultSpec {
         if self.action != FaultAction::Clear && self.process.is_none() {
             return bad("process", "this fault needs a process".into());
         }
-        if self.duration_s.is_some_and(|d| !(d.is_finite() && d > 0.0)) {
-            return bad("duration_s", "must be a positive number of seconds".into());
+        if self.duration_s.is_some_and(|d| !(d > 0.0 && d <= 86_400.0)) {
+            return bad("duration_s", "must be within (0, 86400] s".into());
         }
         let Some(kind) = self.action.topic_kind() else {
             return Ok(());
@@ -243,14 +243,21 @@ impl FaultSpec {
         if !(0.0..=1.0).contains(&self.fraction) {
             return bad("fraction", "must be within 0..=1".into());
         }
-        if !(self.delay_ms.is_finite() && self.delay_ms >= 0.0) {
-            return bad("delay_ms", "must be ≥ 0".into());
+        if !(0.0..=60_000.0).contains(&self.delay_ms) {
+            return bad("delay_ms", "must be within 0..=60000 ms".into());
         }
-        if !self.magnitude_m.is_finite() {
-            return bad("magnitude_m", "must be finite".into());
+        if !(-100.0..=100.0).contains(&self.magnitude_m) {
+            return bad("magnitude_m", "must be within ±100 m".into());
         }
         Ok(())
     }
+}
+
+const POSE_REACH: &str = "x, y must be within ±10000 m, θ within ±100 rad";
+
+/// A pose a world can hold: finite, x and y within 10 km, θ within ±100 rad.
+fn pose_in_reach(p: &[f64; 3]) -> bool {
+    p[0].abs() <= 10_000.0 && p[1].abs() <= 10_000.0 && p[2].abs() <= 100.0
 }
 
 fn one() -> f64 {
@@ -349,17 +356,14 @@ impl Scenario {
                 ))
             }
         }
-        if f.start.pose.iter().any(|v| !v.is_finite()) {
-            return Err(bad("start.pose".into(), "must be finite"));
+        if !pose_in_reach(&f.start.pose) {
+            return Err(bad("start.pose".into(), POSE_REACH));
         }
         let check_times = |times: Vec<f64>, table: &str| -> Result<(), ScenarioError> {
             let mut last = -1.0;
             for (i, t) in times.into_iter().enumerate() {
-                if !(t.is_finite() && t >= 0.0) {
-                    return Err(bad(
-                        format!("{table}[{i}].t"),
-                        "must be a non-negative number",
-                    ));
+                if !(0.0..=86_400.0).contains(&t) {
+                    return Err(bad(format!("{table}[{i}].t"), "must be within 0..=86400 s"));
                 }
                 if t < last {
                     return Err(bad(format!("{table}[{i}].t"), "times must not decrease"));
@@ -374,21 +378,21 @@ impl Scenario {
         check_times(f.fault.iter().map(|u| u.t).collect(), "fault")?;
         for (i, u) in f.user.iter().enumerate() {
             // Non-finite user commands are allowed on purpose: tests feed them to safety.
-            if u.v.is_infinite() || u.omega.is_infinite() {
+            if u.v.abs() > 100.0 || u.omega.abs() > 100.0 {
                 return Err(bad(
                     format!("user[{i}]"),
-                    "v and omega must not be infinite (NaN is allowed for fault tests)",
+                    "v and omega must be within ±100 (NaN is allowed for fault tests)",
                 ));
             }
         }
         for (i, h) in f.head.iter().enumerate() {
-            if ![h.roll, h.pitch, h.yaw].iter().all(|v| v.is_finite()) {
-                return Err(bad(format!("head[{i}]"), "angles must be finite"));
+            if ![h.roll, h.pitch, h.yaw].iter().all(|v| v.abs() <= 3.2) {
+                return Err(bad(format!("head[{i}]"), "angles must be within ±3.2 rad"));
             }
         }
         for (i, g) in f.goal.iter().enumerate() {
-            if g.pose.iter().any(|v| !v.is_finite()) {
-                return Err(bad(format!("goal[{i}].pose"), "must be finite"));
+            if !pose_in_reach(&g.pose) {
+                return Err(bad(format!("goal[{i}].pose"), POSE_REACH));
             }
         }
         for (i, fl) in f.fault.iter().enumerate() {
