@@ -18,7 +18,7 @@ pub struct DoorArgs {
     #[arg(long, default_value = "door-experiment.json")]
     pub report: PathBuf,
     /// Deployment whose `planning` process is configured per run.
-    #[arg(long, default_value = "rt_config/sim.toml")]
+    #[arg(long, default_value_os_t = crate::project_file("rt_config/sim.toml"))]
     pub deployment: PathBuf,
     /// Run the real-time process set instead of the lockstep runner.
     #[arg(long)]

@@ -272,7 +272,7 @@ pub struct FaultArgs {
     #[arg(long, default_value = "sim")]
     pub run_id: String,
     /// The deployment the run was started with (for `fault_injection` and CPU pinning).
-    #[arg(long, default_value = "rt_config/sim.toml")]
+    #[arg(long, default_value_os_t = crate::project_file("rt_config/sim.toml"))]
     pub deployment: std::path::PathBuf,
     #[arg(long)]
     pub process: Option<String>,

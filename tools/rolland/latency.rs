@@ -16,10 +16,10 @@ use std::time::Duration;
 #[derive(clap::Args)]
 pub struct LatencyArgs {
     /// Deployment file (started here unless `--run-id` names a running one).
-    #[arg(default_value = "rt_config/sim.toml")]
+    #[arg(default_value_os_t = crate::project_file("rt_config/sim.toml"))]
     pub deployment: PathBuf,
     /// Scenario when the deployment is started here.
-    #[arg(long, default_value = "scenarios/office_demo.toml")]
+    #[arg(long, default_value_os_t = crate::project_file("scenarios/office_demo.toml"))]
     pub scenario: PathBuf,
     /// Attach to this running deployment instead of starting one.
     #[arg(long)]

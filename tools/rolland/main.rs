@@ -31,6 +31,39 @@ use rolland_world::{Footprint, OccupancyMap};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+/// The project's file `rel` (`rt_config/sim.toml`, `scenarios/office_demo.toml`) for a
+/// default argument, wherever `rolland` is started from: under `$ROLLAND_HOME`, else in the
+/// current folder, else in the checkout the executable was built in (`target/release/rolland`
+/// sits two folders below it). Not found: `rel` as it is, and [`not_found_hint`] says why.
+pub fn project_file(rel: &str) -> PathBuf {
+    let home = std::env::var_os("ROLLAND_HOME").map(PathBuf::from);
+    let exe = std::env::current_exe()
+        .ok()
+        .and_then(|e| e.canonicalize().ok());
+    let beside_exe = exe
+        .iter()
+        .flat_map(|e| e.ancestors().skip(1).take(4).map(Path::to_path_buf))
+        .collect::<Vec<_>>();
+    home.into_iter()
+        .chain(std::iter::once(PathBuf::from(".")))
+        .chain(beside_exe)
+        .map(|dir| dir.join(rel))
+        .find(|p| p.is_file())
+        .unwrap_or_else(|| PathBuf::from(rel))
+}
+
+/// For a file that does not exist: where a default was looked for, and how to give it.
+pub fn not_found_hint(path: &Path) -> Option<String> {
+    (!path.exists()).then(|| {
+        format!(
+            "{}: not found (looked under $ROLLAND_HOME, in the current folder and in the checkout \
+             beside the rolland executable); give the file's path, or set ROLLAND_HOME to the \
+             project's folder",
+            path.display()
+        )
+    })
+}
+
 #[derive(Parser)]
 #[command(
     name = "rolland",
@@ -45,7 +78,6 @@ struct Cli {
 enum Command {
     /// Start the supervisor with a deployment and a scenario; write the report and an SVG.
     Run(RunArgs),
-    /// Clear a latched safe stop (refused while a critical process is not up).
     /// Reproducible experiments from the thesis.
     #[command(subcommand)]
     Experiment(Experiment),
@@ -57,6 +89,7 @@ enum Command {
     Replay(record::ReplayArgs),
     /// Inject a fault into a running deployment (see the README's fault table).
     Fault(fault::FaultArgs),
+    /// Clear a latched safe stop (refused while a critical process is not up).
     Clear {
         /// The run to clear (printed by `rolland run`; default: the deployment name `sim`).
         #[arg(long, default_value = "sim")]
@@ -73,10 +106,10 @@ enum Experiment {
 #[derive(clap::Args, Clone)]
 pub struct RunArgs {
     /// Deployment file.
-    #[arg(default_value = "rt_config/sim.toml")]
+    #[arg(default_value_os_t = crate::project_file("rt_config/sim.toml"))]
     pub deployment: PathBuf,
     /// Scenario file (world, start pose, scripted user, goals, faults).
-    #[arg(long, default_value = "scenarios/office_demo.toml")]
+    #[arg(long, default_value_os_t = crate::project_file("scenarios/office_demo.toml"))]
     pub scenario: PathBuf,
     /// Report file (JSON); the SVG is written beside it.
     #[arg(long, default_value = "rolland-report.json")]
@@ -141,6 +174,11 @@ pub struct Prepared {
 }
 
 pub fn prepare(args: &RunArgs) -> Result<Prepared, String> {
+    for file in [&args.deployment, &args.scenario] {
+        if let Some(hint) = not_found_hint(file) {
+            return Err(hint);
+        }
+    }
     let deployment = Deployment::load(&args.deployment).map_err(|e| e.to_string())?;
     let chair =
         rolland_chair::load_chair_file(&deployment.chair_path).map_err(|e| e.to_string())?;

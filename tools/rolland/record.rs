@@ -26,9 +26,9 @@ pub struct RecordArgs {
     /// The MCAP file to write.
     pub file: PathBuf,
     /// Deployment file (started here unless `--run-id` names a running one).
-    #[arg(default_value = "rt_config/sim.toml")]
+    #[arg(default_value_os_t = crate::project_file("rt_config/sim.toml"))]
     pub deployment: PathBuf,
-    #[arg(long, default_value = "scenarios/office_demo.toml")]
+    #[arg(long, default_value_os_t = crate::project_file("scenarios/office_demo.toml"))]
     pub scenario: PathBuf,
     /// Attach to this running deployment instead of starting one.
     #[arg(long)]
@@ -43,7 +43,7 @@ pub struct ReplayArgs {
     /// The MCAP file `rolland record` wrote.
     pub file: PathBuf,
     /// The deployment to replay into (its `sim` runs with the sensor side off, without `hmi`).
-    #[arg(default_value = "rt_config/sim.toml")]
+    #[arg(default_value_os_t = crate::project_file("rt_config/sim.toml"))]
     pub deployment: PathBuf,
     /// The comparison of safety verdicts (JSON).
     #[arg(long, default_value = "rolland-replay.json")]
