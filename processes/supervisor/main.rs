@@ -1,6 +1,6 @@
 //! `supervisor`: starts the processes of a deployment, watches their heartbeats and deadlines,
 //! publishes `supervisor/state` and the safe stop `supervisor/stop`, restarts what died.
-//! The judgement lives in `rolland_steps::supervision`; this shell spawns, reaps and signals.
+//! The judgement lives in `rolland_supervision`; this shell spawns, reaps and signals.
 //!
 //! Usage: `rolland-supervisor [DEPLOYMENT]` with the run's environment (see
 //! `rolland_runtime::shell`). Usually started by `rolland run`.
@@ -10,7 +10,7 @@ use rolland_runtime::children::{self, ChildProcess};
 use rolland_runtime::clock::sleep_until_ns;
 use rolland_runtime::ipc::RunIdentity;
 use rolland_runtime::{monotonic_ns, rt, signals, Deployment, Ipc};
-use rolland_steps::supervision::Action;
+use rolland_supervision::Action;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -48,7 +48,7 @@ fn run() -> Result<(), String> {
     let names: Vec<String> = deployment.processes.keys().cloned().collect();
     let s = &deployment.supervisor;
     let ns = |ms: f64| (ms * 1e6) as u64;
-    let mut supervision = rolland_run::supervision_for(&deployment, monotonic_ns());
+    let mut supervision = rolland_supervision::supervision_for(&deployment, monotonic_ns());
 
     let mut state_pub = ipc
         .publisher(topics::SUPERVISOR_STATE)

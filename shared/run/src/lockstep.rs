@@ -23,7 +23,7 @@ use rolland_steps::planning::{PlanningInputs, PlanningParams, PlanningState};
 use rolland_steps::safety::{SafetyInputs, SafetyParams, SafetyState};
 use rolland_steps::scenario::{FaultAction, Scenario};
 use rolland_steps::sim::SimState;
-use rolland_steps::supervision::Action;
+use rolland_supervision::Action;
 use rolland_world::OccupancyMap;
 
 const TICK_NS: u64 = 1_000_000;
@@ -254,7 +254,7 @@ pub fn run_lockstep_with(
     let s = &deployment.supervisor;
     let ms = |v: f64| (v * 1e6) as u64;
     // Same order as `procs`: both follow the deployment's sorted process names.
-    let mut supervision = crate::supervision_for(deployment, EPOCH_NS);
+    let mut supervision = rolland_supervision::supervision_for(deployment, EPOCH_NS);
     let names: Vec<(String, bool)> = procs
         .iter()
         .map(|p| (p.name.clone(), deployment.processes[&p.name].critical))

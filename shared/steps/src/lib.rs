@@ -13,7 +13,6 @@ pub mod planning;
 pub mod safety;
 pub mod scenario;
 pub mod sim;
-pub mod supervision;
 
 /// Age of a stamped input at `now`, in ns (0 for stamps from the future).
 pub fn age_ns(now_ns: u64, stamp_ns: u64) -> u64 {
