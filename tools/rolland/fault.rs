@@ -291,7 +291,7 @@ pub struct FaultArgs {
 
 pub fn command(a: &FaultArgs) -> Result<(), String> {
     let deployment = Deployment::load(&a.deployment).map_err(|e| e.to_string())?;
-    let ipc = crate::realtime::attach(&a.run_id, "fault")?;
+    let ipc = crate::attach::attach(&a.run_id, "fault")?;
     let mut state = ipc
         .subscriber(topics::SUPERVISOR_STATE)
         .map_err(|e| e.to_string())?;

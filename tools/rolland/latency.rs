@@ -44,7 +44,7 @@ pub fn command(a: &LatencyArgs) -> Result<(), String> {
     let profile = match &a.run_id {
         Some(id) => {
             let deployment = Deployment::load(&a.deployment).map_err(|e| e.to_string())?;
-            let ipc = crate::realtime::attach(id, "latency")?;
+            let ipc = crate::attach::attach(id, "latency")?;
             let names: Vec<String> = deployment.processes.keys().cloned().collect();
             let end = monotonic_ns() + (a.duration.unwrap_or(20.0) * 1e9) as u64;
             if a.exec_only {

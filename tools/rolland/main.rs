@@ -10,6 +10,7 @@
 //! rolland experiment door [--planner cbcpp|dwa|nd|all] [--report FILE] [--realtime]
 //! ```
 
+mod attach;
 mod experiment;
 mod fault;
 mod latency;

@@ -280,18 +280,9 @@ fn status_line(t_ns: u64, truth: Option<&SimTruth>, state: Option<&SupervisorSta
     s
 }
 
-/// A node of this tool (`tool` + pid) in the running deployment `run_id`.
-pub fn attach(run_id: &str, tool: &str) -> Result<Ipc, String> {
-    let run = RunIdentity::named(run_id);
-    if !run.root.exists() {
-        return Err(format!("no run `{run_id}` on this machine"));
-    }
-    Ipc::open(&run, &format!("{tool}{}", std::process::id())).map_err(|e| e.to_string())
-}
-
 /// `rolland clear`: asks the supervisor of run `run_id` to clear its stop, and reports.
 pub fn clear(run_id: &str) -> Result<(), String> {
-    let ipc = attach(run_id, "clear")?;
+    let ipc = crate::attach::attach(run_id, "clear")?;
     let mut state = ipc
         .subscriber(topics::SUPERVISOR_STATE)
         .map_err(|e| e.to_string())?;

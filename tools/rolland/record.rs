@@ -128,7 +128,7 @@ pub fn record(a: &RecordArgs) -> Result<(), String> {
     let summary = match &a.run_id {
         Some(id) => {
             let deployment = Deployment::load(&a.deployment).map_err(|e| e.to_string())?;
-            let ipc = crate::realtime::attach(id, "record")?;
+            let ipc = crate::attach::attach(id, "record")?;
             let names: Vec<String> = deployment.processes.keys().cloned().collect();
             let start = monotonic_ns();
             let end = start + (a.duration.unwrap_or(20.0) * 1e9) as u64;

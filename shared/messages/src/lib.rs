@@ -240,8 +240,13 @@ pub const LIMIT_NOT_FINITE: u32 = 1 << 3;
 pub const LIMIT_OBSTACLE: u32 = 1 << 4;
 pub const LIMIT_SUPERVISOR_STOP: u32 = 1 << 5;
 
+/// Evidence of a cell nothing is known of (`EvidenceGrid::cells`).
+pub const EVIDENCE_UNKNOWN: u8 = 127;
+/// Evidence at or above this is an obstacle (`EvidenceGrid::cells`).
+pub const EVIDENCE_OCCUPIED: u8 = 128;
+
 /// The evidence grid (`grid/evidence`): 300 × 300 cells, one byte of occupancy evidence each,
-/// occupied above 127. Cell `(col, row)` covers
+/// unknown at [`EVIDENCE_UNKNOWN`], occupied from [`EVIDENCE_OCCUPIED`] up. Cell `(col, row)` covers
 /// `[origin_x + col·res, origin_x + (col+1)·res) × [origin_y + row·res, …)` in the odom frame.
 #[derive(Debug, ZeroCopySend)]
 #[repr(C)]

@@ -166,7 +166,7 @@ pub fn evidence_grid(g: &EvidenceGrid) -> Vec<u8> {
         &g.header,
         img,
         json!({ "header": header(&g.header), "origin_x": g.origin_x, "origin_y": g.origin_y,
-                "resolution": g.resolution, "side": g.side, "occupied_from": 128 }),
+                "resolution": g.resolution, "side": g.side, "occupied_from": EVIDENCE_OCCUPIED }),
     )
 }
 

@@ -22,9 +22,8 @@ use rolland_grids::DistanceTransform;
 use rolland_messages::*;
 use serde::Deserialize;
 
-pub const UNKNOWN: u8 = 127;
-/// Evidence at or above this is an obstacle.
-pub const OCCUPIED: u8 = 128;
+/// The grid's wire meaning is the message's; the names here are for the mapping code.
+pub use rolland_messages::{EVIDENCE_OCCUPIED as OCCUPIED, EVIDENCE_UNKNOWN as UNKNOWN};
 const FREE_STEP: u8 = 6;
 const HIT_STEP: u8 = 48;
 /// Re-centre the window when the chair is this far from its centre, m.

@@ -11,7 +11,6 @@
 //! finite or invalid brings the chair to rest. Only this step's output is published on `cmd/safe`.
 
 use crate::age_ns;
-use crate::mapping::OCCUPIED;
 use rolland_chair::{ramp_towards, ChairConfig, Limits};
 use rolland_messages::*;
 use rolland_safety_layer::{cache, CheckScratch, GridView, SensorConfig, VirtualSensorTable};
@@ -319,7 +318,7 @@ impl SafetyState {
                         side: grid.side as usize,
                         origin_x: grid.origin_x,
                         origin_y: grid.origin_y,
-                        occupied: OCCUPIED,
+                        occupied: EVIDENCE_OCCUPIED,
                     };
                     let pose = (odom.pose.x, odom.pose.y, odom.pose.theta);
                     let scratch = &mut self.scratch;
