@@ -99,6 +99,8 @@ impl MappingParams {
 
 pub struct MappingState {
     cells: Vec<u8>,
+    /// The re-centred window is built here, then swapped with `cells`.
+    spare_cells: Vec<u8>,
     /// Cell index of the window's (0, 0) cell in the infinite odom-frame cell lattice.
     origin_cell: (i64, i64),
     res: f64,
@@ -161,6 +163,7 @@ impl MappingState {
             .fold(0.0, f64::max);
         Self {
             cells: vec![UNKNOWN; GRID_CELLS],
+            spare_cells: vec![UNKNOWN; GRID_CELLS],
             origin_cell: (-half, -half),
             res: GRID_RESOLUTION_M as f64,
             scanner_pose: [chair.scanners.front.pose, chair.scanners.rear.pose],
@@ -326,7 +329,9 @@ impl MappingState {
             new_origin.1 - self.origin_cell.1,
         );
         let side = GRID_SIDE as i64;
-        let mut shifted = vec![UNKNOWN; GRID_CELLS];
+        // Into the spare buffer, then swapped: no allocation in the cycle.
+        let shifted = &mut self.spare_cells;
+        shifted.fill(UNKNOWN);
         for r in 0..side {
             let sr = r + dr;
             if !(0..side).contains(&sr) {
@@ -339,7 +344,7 @@ impl MappingState {
                 }
             }
         }
-        self.cells = shifted;
+        std::mem::swap(&mut self.cells, &mut self.spare_cells);
         self.origin_cell = new_origin;
     }
 
