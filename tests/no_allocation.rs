@@ -72,8 +72,8 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
         .load_world(&Footprint::new(&chair.geometry.footprint, 0.0125))
         .expect("its world");
     let epoch = 1_000_000_000;
-    let mut sim = SimState::new(world, &chair, &scenario, epoch);
-    let mut hmi = HmiState::new(&scenario, epoch);
+    let mut sim = SimState::new(world, &chair, scenario, epoch);
+    let mut hmi = HmiState::new(scenario, epoch);
     let mut mapping = MappingState::new(&chair, &MappingParams::default());
     let planning_params = PlanningParams::default();
     let config = planning_params.config(&chair, "planning").expect("planner");
@@ -86,7 +86,7 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
         DistanceGrid::boxed(),
     );
     let mut trajectory = Trajectory::boxed();
-    let (mut cmd_safe, mut user, mut goal, mut desired) = (None, None, None, None);
+    let (mut cmd_safe, mut user, mut goal) = (None, None, None);
     let mut odom = None;
     let mut seq = 0u64;
     let mut total = [0u64; 7];
@@ -154,7 +154,7 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
             };
             let ((d, _), n) = counted(|| control.step(now, &inputs));
             count[5] = n;
-            desired = Some(d);
+            let desired = Some(d);
             let inputs = SafetyInputs {
                 desired: desired.as_ref(),
                 odom: odom.as_ref(),
