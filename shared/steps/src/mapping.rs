@@ -501,9 +501,11 @@ impl MappingState {
         out.origin_y = oy;
         out.resolution = GRID_RESOLUTION_M;
         out.side = GRID_SIDE as u32;
-        let mm_per_cell = self.res * 1000.0;
+        // In f32, which the compiler vectorises: distances below 2²⁴ cells² are exact, and a
+        // grid's farthest cell is 425 cells (10.6 m) away, far inside f32's precision.
+        let mm_per_cell = (self.res * 1000.0) as f32;
         for (o, &d2) in out.cells_mm.iter_mut().zip(self.distance.dist2()) {
-            *o = ((d2 as f64).sqrt() * mm_per_cell).min(u16::MAX as f64) as u16;
+            *o = (d2.sqrt() * mm_per_cell).min(u16::MAX as f32) as u16;
         }
         out.nearest.copy_from_slice(self.distance.nearest());
     }
