@@ -686,6 +686,9 @@ impl<T> Topic<T> {
     }
 }
 
+pub mod ports;
+pub use ports::{copy_payload, zero_payload, Bus, Census, PortError, PortFailure, Reader, Writer};
+
 /// The services of the process set (DESIGN.md §2).
 pub mod topics {
     use super::*;

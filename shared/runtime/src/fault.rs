@@ -118,12 +118,7 @@ fn unit(x: u64) -> f64 {
     (x >> 11) as f64 / (1u64 << 53) as f64
 }
 
-/// Copies a whole payload. Messages are plain `#[repr(C)]` data without `Drop` (iceoryx2
-/// requires it of every payload), so a byte copy is a valid value.
-pub fn copy_payload<T: Message>(dst: &mut T, src: &T) {
-    // SAFETY: T is plain data (see above); dst and src are distinct references.
-    unsafe { core::ptr::copy_nonoverlapping(src as *const T, dst as *mut T, 1) }
-}
+pub use rolland_messages::copy_payload;
 
 #[cfg(test)]
 mod tests {

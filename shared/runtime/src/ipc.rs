@@ -14,25 +14,46 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
-use rolland_messages::{topics, FaultOrder, Message, Topic};
+use rolland_messages::{
+    topics, Bus, FaultOrder, Message, PortError, PortFailure, Reader, Topic, Writer,
+};
 use std::cell::RefCell;
 use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::rc::{Rc, Weak};
 
+/// A failed iceoryx2 operation: what kind of failure, on what, and iceoryx2's own words.
 #[derive(Debug, thiserror::Error)]
 #[error("iceoryx2: {what}: {detail}")]
 pub struct IpcError {
+    pub failure: IpcFailure,
     pub what: String,
     pub detail: String,
 }
 
-fn err(what: impl Into<String>, detail: impl core::fmt::Debug) -> IpcError {
+/// The kinds of [`IpcError`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IpcFailure {
+    /// The run's configuration or node could not be set up, or its nodes not listed.
+    Setup,
+    /// A port operation (open, loan, send, receive, notify) failed.
+    Port(PortFailure),
+}
+
+fn err(failure: IpcFailure, what: impl Into<String>, detail: impl core::fmt::Debug) -> IpcError {
     IpcError {
+        failure,
         what: what.into(),
         detail: format!("{detail:?}"),
     }
 }
+
+const SETUP: IpcFailure = IpcFailure::Setup;
+const OPEN: IpcFailure = IpcFailure::Port(PortFailure::Open);
+const LOAN: IpcFailure = IpcFailure::Port(PortFailure::Loan);
+const SEND: IpcFailure = IpcFailure::Port(PortFailure::Send);
+const NOTIFY: IpcFailure = IpcFailure::Port(PortFailure::Notify);
+const RECEIVE: IpcFailure = IpcFailure::Port(PortFailure::Receive);
 
 /// Samples a subscriber may hold at once: the newest kept one plus incoming ones.
 const MAX_BORROWED: usize = 4;
@@ -91,13 +112,13 @@ impl RunIdentity {
     pub fn iceoryx_config(&self) -> Result<Config, IpcError> {
         let mut config = Config::default();
         config.global.prefix = FileName::new(self.prefix.as_bytes())
-            .map_err(|e| err(format!("prefix `{}`", self.prefix), e))?;
+            .map_err(|e| err(SETUP, format!("prefix `{}`", self.prefix), e))?;
         let mut root = self.root.display().to_string();
         if !root.ends_with('/') {
             root.push('/');
         }
         config.global.set_root_path(
-            &Path::new(root.as_bytes()).map_err(|e| err(format!("root `{root}`"), e))?,
+            &Path::new(root.as_bytes()).map_err(|e| err(SETUP, format!("root `{root}`"), e))?,
         );
         Ok(config)
     }
@@ -131,15 +152,15 @@ impl Ipc {
         // IOX2_LOG_LEVEL still overrides.
         set_log_level_from_env_or(LogLevel::Error);
         let config = run.iceoryx_config()?;
-        let name =
-            NodeName::new(node_name).map_err(|e| err(format!("node name `{node_name}`"), e))?;
+        let name = NodeName::new(node_name)
+            .map_err(|e| err(SETUP, format!("node name `{node_name}`"), e))?;
         let node = NodeBuilder::new()
             .name(&name)
             .config(&config)
             // Signals are handled by the runtime (signals.rs), not by iceoryx2.
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
-            .map_err(|e| err("create node", e))?;
+            .map_err(|e| err(SETUP, "create node", e))?;
         Ok(Self {
             node,
             config,
@@ -187,7 +208,7 @@ impl Ipc {
     }
 
     fn service_name(name: &str) -> Result<ServiceName, IpcError> {
-        ServiceName::new(name).map_err(|e| err(format!("service name `{name}`"), e))
+        ServiceName::new(name).map_err(|e| err(OPEN, format!("service name `{name}`"), e))
     }
 
     fn pubsub<T: Message>(
@@ -208,7 +229,7 @@ impl Ipc {
             .subscriber_max_borrowed_samples(MAX_BORROWED)
             .enable_safe_overflow(true)
             .open_or_create()
-            .map_err(|e| err(format!("open service `{name}`"), e))
+            .map_err(|e| err(OPEN, format!("open service `{name}`"), e))
     }
 
     fn event(
@@ -221,7 +242,7 @@ impl Ipc {
             .max_notifiers(4)
             .max_listeners(8)
             .open_or_create()
-            .map_err(|e| err(format!("open event `{name}`"), e))
+            .map_err(|e| err(OPEN, format!("open event `{name}`"), e))
     }
 
     pub fn publisher<T: Message>(&self, topic: Topic<T>) -> Result<Pub<T>, IpcError> {
@@ -233,12 +254,12 @@ impl Ipc {
             .pubsub::<T>(name)?
             .publisher_builder()
             .create()
-            .map_err(|e| err(format!("publisher `{name}`"), e))?;
+            .map_err(|e| err(OPEN, format!("publisher `{name}`"), e))?;
         let notifier = self
             .event(name)?
             .notifier_builder()
             .create()
-            .map_err(|e| err(format!("notifier `{name}`"), e))?;
+            .map_err(|e| err(OPEN, format!("notifier `{name}`"), e))?;
         let core = Rc::new(RefCell::new(PubCore {
             publisher,
             notifier,
@@ -267,11 +288,12 @@ impl Ipc {
             .pubsub::<T>(name)?
             .subscriber_builder()
             .create()
-            .map_err(|e| err(format!("subscriber `{name}`"), e))?;
+            .map_err(|e| err(OPEN, format!("subscriber `{name}`"), e))?;
         Ok(Latest {
             subscriber,
             newest: None,
             received: 0,
+            name: name.to_string(),
         })
     }
 
@@ -280,7 +302,7 @@ impl Ipc {
         self.event(name)?
             .listener_builder()
             .create()
-            .map_err(|e| err(format!("listener `{name}`"), e))
+            .map_err(|e| err(OPEN, format!("listener `{name}`"), e))
     }
 
     /// Removes the resources of dead nodes of this run (e.g. a process killed with SIGKILL).
@@ -319,7 +341,7 @@ fn list_nodes(config: &Config) -> Result<NodeCensus, IpcError> {
         }
         CallbackProgression::Continue
     })
-    .map_err(|e| err("list nodes", e))?;
+    .map_err(|e| err(SETUP, "list nodes", e))?;
     Ok(census)
 }
 
@@ -337,7 +359,7 @@ pub fn cleanup_run(run: &RunIdentity) -> Result<NodeCensus, IpcError> {
         }
         CallbackProgression::Continue
     })
-    .map_err(|e| err("list nodes", e))?;
+    .map_err(|e| err(SETUP, "list nodes", e))?;
     let after = list_nodes(&config)?;
     if after.alive.is_empty() && after.dead == 0 {
         // SAFETY: no node of this run is left, so nobody uses its global management segment
@@ -433,7 +455,7 @@ impl<T: Message> PubCore<T> {
         let mut sample = self
             .publisher
             .loan_uninit()
-            .map_err(|e| err(format!("loan on `{}`", self.name), e))?;
+            .map_err(|e| err(LOAN, format!("loan on `{}`", self.name), e))?;
         // SAFETY: every Message is Zeroable: all-zero bytes are a valid value.
         Ok(unsafe {
             core::ptr::write_bytes(sample.payload_mut().as_mut_ptr(), 0, 1);
@@ -476,7 +498,7 @@ impl<T: Message> PubCore<T> {
         });
         sample
             .send()
-            .map_err(|e| err(format!("send on `{}`", self.name), e))?;
+            .map_err(|e| err(SEND, format!("send on `{}`", self.name), e))?;
         self.notify()?;
         if let Some(copy) = duplicate {
             self.send_copy(&copy)?;
@@ -522,7 +544,7 @@ impl<T: Message> PubCore<T> {
         copy_payload(sample.payload_mut(), msg);
         sample
             .send()
-            .map_err(|e| err(format!("send on `{}`", self.name), e))?;
+            .map_err(|e| err(SEND, format!("send on `{}`", self.name), e))?;
         self.notify()
     }
 
@@ -530,7 +552,7 @@ impl<T: Message> PubCore<T> {
         self.notifier
             .notify()
             .map(|_| ())
-            .map_err(|e| err(format!("notify on `{}`", self.name), e))
+            .map_err(|e| err(NOTIFY, format!("notify on `{}`", self.name), e))
     }
 }
 
@@ -553,6 +575,7 @@ pub struct Latest<T: Message> {
     subscriber: Subscriber<ipc::Service, T, ()>,
     newest: Option<Sample<ipc::Service, T, ()>>,
     received: u64,
+    name: String,
 }
 
 impl<T: Message> Latest<T> {
@@ -567,7 +590,7 @@ impl<T: Message> Latest<T> {
                     any = true;
                 }
                 Ok(None) => return Ok(any),
-                Err(e) => return Err(err("receive", e)),
+                Err(e) => return Err(err(RECEIVE, format!("receive on `{}`", self.name), e)),
             }
         }
     }
@@ -584,7 +607,7 @@ impl<T: Message> Latest<T> {
                     n += 1;
                 }
                 Ok(None) => return Ok(n),
-                Err(e) => return Err(err("receive", e)),
+                Err(e) => return Err(err(RECEIVE, format!("receive on `{}`", self.name), e)),
             }
         }
     }
@@ -595,5 +618,50 @@ impl<T: Message> Latest<T> {
 
     pub fn received(&self) -> u64 {
         self.received
+    }
+}
+
+impl From<IpcError> for PortError {
+    fn from(e: IpcError) -> Self {
+        let failure = match e.failure {
+            IpcFailure::Port(f) => f,
+            IpcFailure::Setup => PortFailure::Open,
+        };
+        PortError {
+            topic: e.what,
+            failure,
+            detail: e.detail,
+        }
+    }
+}
+
+impl<T: Message> Reader<T> for Latest<T> {
+    fn refresh(&mut self) -> Result<bool, PortError> {
+        Ok(self.update()?)
+    }
+    fn latest(&self) -> Option<&T> {
+        self.get()
+    }
+}
+
+impl<T: Message> Writer<T> for Pub<T> {
+    fn write(
+        &mut self,
+        stamps: Option<(u64, u64)>,
+        fill: impl FnOnce(&mut T),
+    ) -> Result<(), PortError> {
+        Ok(self.send(stamps, fill)?)
+    }
+}
+
+/// The real-time bus: every port a process declares is an iceoryx2 service of this run.
+impl Bus for Ipc {
+    type Reader<M: Message> = Latest<M>;
+    type Writer<M: Message> = Pub<M>;
+    fn reader<M: Message>(&mut self, topic: Topic<M>) -> Result<Latest<M>, PortError> {
+        Ok(Ipc::subscriber(self, topic)?)
+    }
+    fn writer<M: Message>(&mut self, topic: Topic<M>) -> Result<Pub<M>, PortError> {
+        Ok(Ipc::publisher(self, topic)?)
     }
 }

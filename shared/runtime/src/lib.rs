@@ -30,5 +30,5 @@ pub mod shell_env {
 pub use clock::monotonic_ns;
 pub use cycle::{CycleInfo, CycleStats};
 pub use deployment::{Deployment, DeploymentError, Policy, ProcessSection, RtSettings};
-pub use ipc::{Ipc, IpcError, Latest, Pub, RunIdentity};
+pub use ipc::{Ipc, IpcError, IpcFailure, Latest, Pub, RunIdentity};
 pub use shell::{process_main, ProcessContext, ShellError};

@@ -35,6 +35,8 @@ pub enum ShellError {
     Ipc(#[from] IpcError),
     #[error("real-time settings refused in a strict deployment: {0}")]
     Strict(String),
+    #[error(transparent)]
+    Port(#[from] rolland_messages::PortError),
     #[error("{0}")]
     Setup(String),
 }
@@ -127,21 +129,22 @@ fn context(default_name: &str) -> Result<ProcessContext, ShellError> {
 /// Runs a process: `setup` opens the ports and builds the step state (it runs once, before the
 /// real-time settings take effect); the closure it returns runs once per cycle. A step error
 /// is counted and reported (rate-limited), never fatal: bad input must not kill the loop.
-pub fn process_main<F, C>(default_name: &str, setup: F) -> ExitCode
+pub fn process_main<F, C, E>(default_name: &str, setup: F) -> ExitCode
 where
-    F: FnOnce(&ProcessContext) -> Result<C, ShellError>,
-    C: FnMut(&CycleInfo) -> Result<(), String>,
+    F: FnOnce(&mut ProcessContext) -> Result<C, ShellError>,
+    C: FnMut(&CycleInfo) -> Result<(), E>,
+    E: core::fmt::Display,
 {
     signals::install_termination_handlers();
     let prog = format!("rolland-{default_name}");
-    let ctx = match context(default_name) {
+    let mut ctx = match context(default_name) {
         Ok(c) => c,
         Err(e) => {
             eprintln!("{prog}: {e}");
             return ExitCode::from(2);
         }
     };
-    match run(&ctx, setup) {
+    match run(&mut ctx, setup) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("{prog} ({}): {e}", ctx.name);
@@ -150,12 +153,14 @@ where
     }
 }
 
-fn run<F, C>(ctx: &ProcessContext, setup: F) -> Result<(), ShellError>
+fn run<F, C, E>(ctx: &mut ProcessContext, setup: F) -> Result<(), ShellError>
 where
-    F: FnOnce(&ProcessContext) -> Result<C, ShellError>,
-    C: FnMut(&CycleInfo) -> Result<(), String>,
+    F: FnOnce(&mut ProcessContext) -> Result<C, ShellError>,
+    C: FnMut(&CycleInfo) -> Result<(), E>,
+    E: core::fmt::Display,
 {
     let mut step = setup(ctx)?;
+    let ctx = &*ctx;
     let mut heartbeat = ctx.heartbeat.borrow_mut();
     let listeners = ctx
         .section

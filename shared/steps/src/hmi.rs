@@ -2,6 +2,7 @@
 //! `(v, ω)` at given times and names navigation targets. Head joystick, gaze target, route
 //! sets, route descriptions and BCI commands arrive as further input kinds of this step.
 
+use crate::process::{Needs, NoParams, Setting, SetupError, StepError};
 use crate::scenario::Scenario;
 use rolland_messages::*;
 
@@ -117,4 +118,43 @@ mod tests {
             Some(1)
         );
     }
+}
+
+/// `hmi`: the user interfaces; for now the scenario's scripted user, publishing `cmd/user`
+/// and `nav/goal`. A restarted hmi resumes the script where the run is.
+impl crate::process::Process for HmiState {
+    const BINARY: &'static str = "rolland-hmi";
+    const NEEDS: Needs = Needs {
+        scenario: true,
+        world: false,
+    };
+    type Params = NoParams;
+    type Resource = ();
+    type Ports<B: Bus> = HmiPorts<B>;
+
+    fn open<B: Bus>(bus: &mut B) -> Result<HmiPorts<B>, PortError> {
+        Ok(HmiPorts {
+            user: bus.writer(topics::CMD_USER)?,
+            goal: bus.writer(topics::NAV_GOAL)?,
+        })
+    }
+    fn set_up(_: &NoParams, setting: &Setting, (): ()) -> Result<Self, SetupError> {
+        let mut hmi = HmiState::new(setting.scenario()?, setting.epoch_ns);
+        hmi.resume_at(setting.now_ns);
+        Ok(hmi)
+    }
+    fn cycle<B: Bus>(&mut self, now_ns: u64, p: &mut HmiPorts<B>) -> Result<(), StepError> {
+        let out = self.step(now_ns);
+        p.user.write_copy(&out.cmd_user)?;
+        if let Some(g) = out.goal {
+            p.goal.write_copy(&g)?;
+        }
+        Ok(())
+    }
+}
+
+/// The ports of [`HmiState`] as a process.
+pub struct HmiPorts<B: Bus> {
+    user: B::Writer<VelocityCommand>,
+    goal: B::Writer<NavGoal>,
 }

@@ -10,9 +10,26 @@ pub mod hmi;
 pub mod mapping;
 pub mod params;
 pub mod planning;
+pub mod process;
 pub mod safety;
 pub mod scenario;
 pub mod sim;
+
+use process::{Declaration, Declared};
+
+/// Every process of the set, in data-flow order: within one instant of the lockstep runner
+/// each runs after the processes whose outputs it reads (the simulator reads `cmd/safe` of
+/// the instant before: the loop through the chair is closed by its motors).
+pub fn declarations<B: rolland_messages::Bus + 'static>() -> Vec<Box<dyn Declared<B>>> {
+    vec![
+        Box::new(Declaration::<sim::SimState>::new()),
+        Box::new(Declaration::<hmi::HmiState>::new()),
+        Box::new(Declaration::<mapping::MappingState>::new()),
+        Box::new(Declaration::<planning::PlanningState>::new()),
+        Box::new(Declaration::<control::ControlState>::new()),
+        Box::new(Declaration::<safety::SafetyState>::new()),
+    ]
+}
 
 /// Age of a stamped input at `now`, in ns (0 for stamps from the future).
 pub fn age_ns(now_ns: u64, stamp_ns: u64) -> u64 {

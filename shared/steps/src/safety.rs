@@ -11,6 +11,7 @@
 //! finite or invalid brings the chair to rest. Only this step's output is published on `cmd/safe`.
 
 use crate::age_ns;
+use crate::process::{Prepared, Setting, SetupError, StepError};
 use rolland_chair::{ramp_towards, ChairConfig, Limits};
 use rolland_messages::*;
 use rolland_safety_layer::{cache, CheckScratch, GridView, SensorConfig, VirtualSensorTable};
@@ -857,4 +858,71 @@ mod tests {
         let (out, _) = run(&mut s, 120 * MS, &f);
         assert_eq!(out.header.origin_ns, 117 * MS);
     }
+}
+
+/// `safety`: checks every desired command against the newest evidence grid with its virtual
+/// sensor and publishes the only command the base obeys (`cmd/safe`) with the record of the
+/// check (`safety/check`). Its table is prepared once (cached) before the first cycle.
+impl crate::process::Process for SafetyState {
+    const BINARY: &'static str = "rolland-safety";
+    const RESOURCE: &'static str = "virtual sensors";
+    type Params = SafetyParams;
+    type Resource = Option<Arc<VirtualSensorTable>>;
+    type Ports<B: Bus> = SafetyPorts<B>;
+
+    fn resource_file(params: &SafetyParams, setting: &Setting) -> Option<String> {
+        params.table_cache.then(|| params.table_file(setting.chair))
+    }
+    fn prepare(
+        params: &SafetyParams,
+        setting: &Setting,
+        kept: Option<Vec<u8>>,
+    ) -> Result<Prepared<Self::Resource>, SetupError> {
+        params
+            .make_table(setting.chair, kept.as_deref())
+            .map_err(|e| SetupError::Params(format!("processes.{}.{e}", setting.name)))
+    }
+    fn open<B: Bus>(bus: &mut B) -> Result<SafetyPorts<B>, PortError> {
+        Ok(SafetyPorts {
+            desired: bus.reader(topics::CMD_DESIRED)?,
+            odom: bus.reader(topics::ODOM)?,
+            grid: bus.reader(topics::GRID_EVIDENCE)?,
+            stop: bus.reader(topics::SUPERVISOR_STOP)?,
+            cmd_safe: bus.writer(topics::CMD_SAFE)?,
+            check: bus.writer(topics::SAFETY_CHECK)?,
+        })
+    }
+    fn set_up(
+        params: &SafetyParams,
+        setting: &Setting,
+        table: Self::Resource,
+    ) -> Result<Self, SetupError> {
+        Ok(SafetyState::with_table(setting.chair, params, table))
+    }
+    fn cycle<B: Bus>(&mut self, now_ns: u64, p: &mut SafetyPorts<B>) -> Result<(), StepError> {
+        p.desired.refresh()?;
+        p.odom.refresh()?;
+        p.grid.refresh()?;
+        p.stop.refresh()?;
+        let inputs = SafetyInputs {
+            desired: p.desired.latest(),
+            odom: p.odom.latest(),
+            grid: p.grid.latest(),
+            stop: p.stop.latest(),
+        };
+        let (cmd, record) = self.step(now_ns, &inputs);
+        p.cmd_safe.write_copy(&cmd)?;
+        p.check.write_copy(&record)?;
+        Ok(())
+    }
+}
+
+/// The ports of [`SafetyState`] as a process.
+pub struct SafetyPorts<B: Bus> {
+    desired: B::Reader<VelocityCommand>,
+    odom: B::Reader<Odometry>,
+    grid: B::Reader<EvidenceGrid>,
+    stop: B::Reader<SupervisorStop>,
+    cmd_safe: B::Writer<VelocityCommand>,
+    check: B::Writer<SafetyCheck>,
 }

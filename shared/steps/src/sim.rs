@@ -6,6 +6,7 @@
 //! follows the scenario's scripted head. Ground truth (collisions, clearance, distance) is
 //! published on `sim/truth` for reports only.
 
+use crate::process::{Needs, Setting, SetupError, StepError};
 use crate::scenario::Scenario;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -60,6 +61,8 @@ pub struct SimState {
     min_clearance_m: f64,
     collisions: u32,
     in_collision: bool,
+    /// As a process: publishes the sensor side (`SimParams::sensors`).
+    publishes_sensors: bool,
 }
 
 /// What one simulator step produced.
@@ -108,6 +111,7 @@ impl SimState {
             min_clearance_m: clearance,
             collisions: 0,
             in_collision: false,
+            publishes_sensors: true,
         }
     }
 
@@ -439,4 +443,65 @@ mod tests {
             assert_eq!(ta.odom.pose, tb.odom.pose);
         }
     }
+}
+
+/// `sim`: the simulated chair and world, in place of the laser, base and imu drivers. Drives
+/// with `cmd/safe` through the base watchdog; publishes the drivers' topics and the ground
+/// truth, or (`params.sensors = false`, a replay) nothing but its heartbeat.
+impl crate::process::Process for SimState {
+    const BINARY: &'static str = "rolland-sim";
+    const NEEDS: Needs = Needs {
+        scenario: true,
+        world: true,
+    };
+    type Params = SimParams;
+    type Resource = ();
+    type Ports<B: Bus> = SimPorts<B>;
+
+    fn open<B: Bus>(bus: &mut B) -> Result<SimPorts<B>, PortError> {
+        Ok(SimPorts {
+            cmd_safe: bus.reader(topics::CMD_SAFE)?,
+            stop: bus.reader(topics::SUPERVISOR_STOP)?,
+            lasers: [
+                bus.writer(topics::LASER_FRONT)?,
+                bus.writer(topics::LASER_REAR)?,
+            ],
+            odom: bus.writer(topics::ODOM)?,
+            head: bus.writer(topics::IMU_HEAD)?,
+            truth: bus.writer(topics::SIM_TRUTH)?,
+        })
+    }
+    fn set_up(params: &SimParams, setting: &Setting, (): ()) -> Result<Self, SetupError> {
+        let world = setting.world()?.clone();
+        let mut sim = SimState::new(world, setting.chair, setting.scenario()?, setting.epoch_ns);
+        sim.publishes_sensors = params.sensors;
+        Ok(sim)
+    }
+    fn cycle<B: Bus>(&mut self, now: u64, p: &mut SimPorts<B>) -> Result<(), StepError> {
+        p.cmd_safe.refresh()?;
+        p.stop.refresh()?;
+        let tick = self.step(now, p.cmd_safe.latest(), p.stop.latest());
+        if !self.publishes_sensors {
+            return Ok(()); // a replay publishes the sensor side
+        }
+        for (i, laser) in p.lasers.iter_mut().enumerate() {
+            if tick.scans_due[i] {
+                laser.write(Some((now, now)), |scan| self.render_scan(i, now, scan))?;
+            }
+        }
+        p.odom.write_copy(&tick.odom)?;
+        p.head.write_copy(&tick.head)?;
+        p.truth.write_copy(&tick.truth)?;
+        Ok(())
+    }
+}
+
+/// The ports of [`SimState`] as a process.
+pub struct SimPorts<B: Bus> {
+    cmd_safe: B::Reader<VelocityCommand>,
+    stop: B::Reader<SupervisorStop>,
+    lasers: [B::Writer<LaserScan>; 2],
+    odom: B::Writer<Odometry>,
+    head: B::Writer<HeadOrientation>,
+    truth: B::Writer<SimTruth>,
 }
