@@ -118,4 +118,55 @@ fn a_recording_holds_every_topic_and_its_replay_reaches_the_same_safety_verdicts
         "{r:#}"
     );
     assert!(f(&r["replayed"]["laser/front"]) > 200.0);
+
+    exact_replay_reproduces_every_check(dir.path(), &mcap_path, &dep);
+}
+
+/// `rolland replay --exact`: every recorded check, run again through the step function from
+/// its recorded memory and inputs, is identical, and so is every `cmd/safe`; with the safety
+/// layer in another mode (negative control) the same recording is not reproduced.
+fn exact_replay_reproduces_every_check(
+    dir: &std::path::Path,
+    mcap: &std::path::Path,
+    dep: &std::path::Path,
+) {
+    let exact = |dep: &std::path::Path, report: &str| {
+        let report = dir.join(report);
+        let out = std::process::Command::new(bin("rolland"))
+            .args(["replay", "--exact", "--report"])
+            .arg(&report)
+            .arg(mcap)
+            .arg(dep)
+            .output()
+            .unwrap();
+        eprintln!("{}", String::from_utf8_lossy(&out.stdout));
+        let r: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap();
+        (
+            out.status.success(),
+            r,
+            String::from_utf8_lossy(&out.stderr).to_string(),
+        )
+    };
+    let (ok, r, stderr) = exact(dep, "exact.json");
+    assert!(ok, "{stderr}\n{r:#}");
+    let n = |k: &str| f(&r[k]);
+    assert!(n("replayed") > 300.0, "{r:#}");
+    // A check can be replayed only if the recorder caught every input it names.
+    assert!(n("missing_inputs") <= 0.02 * n("checks"), "{r:#}");
+    assert_eq!(n("checks_identical"), n("replayed"), "{r:#}");
+    assert_eq!(n("verdicts_agree"), n("replayed"), "{r:#}");
+    assert!(n("commands_compared") >= 0.98 * n("replayed"), "{r:#}");
+    assert_eq!(n("commands_identical"), n("commands_compared"), "{r:#}");
+    assert!(n("memory_compared") >= 0.95 * n("replayed"), "{r:#}");
+    assert_eq!(n("memory_identical"), n("memory_compared"), "{r:#}");
+
+    let brake = sim_deployment(
+        dir,
+        "brake.toml",
+        &[("mode = \"assist\"", "mode = \"brake\"")],
+    );
+    let (ok, r, _) = exact(&brake, "exact-brake.json");
+    assert!(!ok, "another safety mode reproduced the recording: {r:#}");
+    assert!(f(&r["checks_identical"]) < f(&r["replayed"]), "{r:#}");
 }

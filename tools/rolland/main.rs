@@ -11,6 +11,7 @@
 //! ```
 
 mod attach;
+mod exact_replay;
 mod experiment;
 mod fault;
 mod latency;
@@ -22,11 +23,9 @@ use clap::{Parser, Subcommand};
 use rolland_run::report::Report;
 use rolland_run::{lockstep, svg};
 use rolland_runtime::Deployment;
-use rolland_steps::control::ControlParams;
-use rolland_steps::mapping::MappingParams;
 use rolland_steps::params::parse_params;
-use rolland_steps::planning::PlanningParams;
-use rolland_steps::safety::SafetyParams;
+use rolland_steps::process::{check_section, Process, Setting};
+use rolland_steps::safety::{SafetyParams, SafetyState};
 use rolland_steps::scenario::{FaultAction, Scenario};
 use rolland_world::{Footprint, OccupancyMap};
 use std::path::{Path, PathBuf};
@@ -196,31 +195,30 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared, String> {
         }
         scenario.duration_s = d;
     }
-    // Process parameters are checked here too, so a typo stops the run before it starts
-    // rather than leaving a process that cannot start.
+    // Every declared process's section is checked here too (parameters, triggers), so a typo
+    // stops the run before it starts rather than leaving a process that cannot start.
+    let declarations = rolland_steps::declarations::<rolland_messages::Census>();
     for (name, p) in &deployment.processes {
-        let checked = match p.binary.as_str() {
-            "rolland-control" => parse_params::<ControlParams>(&p.params, name).map(|_| ()),
-            "rolland-sim" => {
-                parse_params::<rolland_steps::sim::SimParams>(&p.params, name).map(|_| ())
-            }
-            "rolland-safety" => parse_params::<SafetyParams>(&p.params, name).map(|_| ()),
-            "rolland-mapping" => {
-                parse_params::<MappingParams>(&p.params, name).and_then(|m| m.validate(name))
-            }
-            "rolland-planning" => parse_params::<PlanningParams>(&p.params, name)
-                .and_then(|m| m.config(&chair, name))
-                .map(|_| ()),
-            _ => Ok(()),
+        let Some(d) = declarations.iter().find(|d| d.binary() == p.binary) else {
+            continue; // not a declared process (a test fixture): it checks itself
         };
-        checked.map_err(|e| format!("{}: {e}", deployment.path.display()))?;
+        let setting = Setting {
+            name,
+            chair: &chair,
+            epoch_ns: 0,
+            now_ns: 0,
+            scenario: Some(&scenario),
+            world: None,
+        };
+        check_section(d.as_ref(), &p.params, &p.triggers, &setting)
+            .map_err(|e| format!("{}: {e}", deployment.path.display()))?;
     }
     let footprint = Footprint::new(&chair.geometry.footprint, 0.0125);
     let world = scenario.load_world(&footprint).map_err(|e| e.to_string())?;
     let safety_mode = deployment
         .processes
         .iter()
-        .find(|(_, p)| p.binary == "rolland-safety")
+        .find(|(_, p)| p.binary == SafetyState::BINARY)
         .and_then(|(n, p)| parse_params::<SafetyParams>(&p.params, n).ok())
         .map(|s| {
             if s.obstacle_check {

@@ -48,6 +48,10 @@ pub struct ReplayArgs {
     /// The comparison of safety verdicts (JSON).
     #[arg(long, default_value = "rolland-replay.json")]
     pub report: PathBuf,
+    /// Replay the safety checks deterministically through the step function on the recorded
+    /// clock instead of live: every check and `cmd/safe` must come out identical.
+    #[arg(long)]
+    pub exact: bool,
 }
 
 /// Wall-clock now, ns since 1970 (log times only: a recording is a log).
@@ -281,6 +285,9 @@ const REPLAYED: [&str; 6] = [
 const SETTLE_NS: u64 = 4_000_000_000;
 
 pub fn replay(a: &ReplayArgs) -> Result<(), String> {
+    if a.exact {
+        return crate::exact_replay::replay(a);
+    }
     signals::install_termination_handlers();
     let bytes = std::fs::read(&a.file).map_err(|e| format!("{}: {e}", a.file.display()))?;
     let name = a.file.display().to_string();

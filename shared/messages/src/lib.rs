@@ -409,6 +409,40 @@ pub struct SafetyCheck {
     /// Time and distance of a full stop from the granted command, s and m.
     pub stop_time_s: f64,
     pub stop_distance_m: f64,
+    /// `header.seq` of the inputs checked, `INPUT_*` order; 0: none had arrived.
+    pub input_seqs: [u64; 4],
+    /// The check's memory before this check: with the inputs, a replay reproduces the check
+    /// exactly from any point of a recording.
+    pub memory: SafetyMemory,
+}
+
+/// Order of [`SafetyCheck::input_seqs`].
+pub const INPUT_DESIRED: usize = 0;
+pub const INPUT_ODOM: usize = 1;
+pub const INPUT_GRID: usize = 2;
+pub const INPUT_STOP: usize = 3;
+
+/// What the safety check carries from one check to the next.
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.SafetyMemory")]
+pub struct SafetyMemory {
+    /// The command granted last (the ramp starts from it).
+    pub v: f64,
+    pub omega: f64,
+    /// The speed scale held by the hysteresis, and the clear checks towards releasing it.
+    pub hold_scale: f64,
+    pub clear_streak: u32,
+    pub _pad: u32,
+    /// The previous check's time (0: none).
+    pub last_ns: u64,
+    /// `header.seq` of the desired command, odometry and grid last seen.
+    pub seen: [u64; 3],
+    /// The last odometry (seq 0: none), for the jump test, and until when it is suspect.
+    pub last_odom_seq: u64,
+    pub last_odom_stamp_ns: u64,
+    pub last_odom_pose: Pose2,
+    pub odom_suspect_until_ns: u64,
 }
 
 /// The virtual sensor of the requested command is clear: forwarded (within the limits).

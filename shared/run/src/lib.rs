@@ -4,8 +4,10 @@
 
 pub mod latency;
 pub mod lockstep;
+pub mod memory_bus;
 pub mod recorder;
 pub mod recording;
+pub mod replay;
 pub mod report;
 pub mod svg;
 

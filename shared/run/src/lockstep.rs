@@ -1,30 +1,31 @@
 //! The lockstep runner: the whole process set in one process on simulated time, running the
-//! very step functions the real-time processes run. Deterministic (same seed, same report)
-//! and much faster than real time, for experiments and randomized tests.
+//! very declarations (`rolland_steps::process`) the real-time processes run, on an in-memory
+//! bus. Deterministic (same seed, same report) and much faster than real time, for
+//! experiments and randomized tests.
 //!
 //! Time advances in 1 ms ticks. Each process runs at its period, and a process with trigger
-//! topics also runs in the tick in which one of them was published; within a tick processes
-//! run in data-flow order (sim, hmi, mapping, planning, control, safety), so a scan reaches
-//! `cmd/safe` in the tick it was taken. Faults act on the simulated processes: `kill` drops a process's
-//! state (the supervision restarts it from scratch), `stop`/`cont` suspend and resume it.
-//! There is no real timing here: execution times are reported as 0 and latencies are those
-//! of the simulated chain.
+//! topics also runs in the tick in which one of them was written; within a tick processes run
+//! in the data-flow order of [`rolland_steps::declarations`] (sim, hmi, mapping, planning,
+//! control, safety), so a scan reaches `cmd/safe` in the tick it was taken. Faults act on the
+//! simulated processes: `kill` drops a process's state and ports (the supervision restarts it
+//! from scratch), `stop`/`cont` suspend and resume it. There is no real timing here: execution
+//! times are reported as 0 and latencies are those of the simulated chain.
 
+use crate::memory_bus::MemoryBus;
 use crate::recorder::{Recorder, RunTrace};
 use crate::report::Report;
 use rolland_chair::ChairConfig;
 use rolland_messages::*;
 use rolland_runtime::Deployment;
-use rolland_steps::control::{ControlInputs, ControlParams, ControlState};
-use rolland_steps::hmi::HmiState;
-use rolland_steps::mapping::{MappingParams, MappingState};
+use rolland_safety_layer::VirtualSensorTable;
 use rolland_steps::params::parse_params;
-use rolland_steps::planning::{PlanningInputs, PlanningParams, PlanningState};
-use rolland_steps::safety::{SafetyInputs, SafetyParams, SafetyState};
+use rolland_steps::process::{check_section, Declared, Process, Running, Setting};
+use rolland_steps::safety::{SafetyParams, SafetyState};
 use rolland_steps::scenario::{FaultAction, Scenario};
-use rolland_steps::sim::SimState;
-use rolland_supervision::Action;
+use rolland_supervision::{Action, Supervision};
 use rolland_world::OccupancyMap;
+use std::any::Any;
+use std::sync::Arc;
 
 const TICK_NS: u64 = 1_000_000;
 /// Simulated time from spawn to a process's first cycle.
@@ -32,46 +33,18 @@ const STARTUP_NS: u64 = 20_000_000;
 /// Simulated clock at the run's t = 0 (any value; not zero so stamps look like real ones).
 pub const EPOCH_NS: u64 = 1_000_000_000;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-enum Kind {
-    Sim,
-    Hmi,
-    Mapping,
-    Planning,
-    Control,
-    Safety,
-}
-
-impl Kind {
-    fn of_binary(b: &str) -> Option<Kind> {
-        Some(match b {
-            "rolland-sim" => Kind::Sim,
-            "rolland-hmi" => Kind::Hmi,
-            "rolland-control" => Kind::Control,
-            "rolland-mapping" => Kind::Mapping,
-            "rolland-planning" => Kind::Planning,
-            "rolland-safety" => Kind::Safety,
-            _ => return None,
-        })
-    }
-}
-
-enum StepState {
-    Sim(Box<SimState>),
-    Hmi(HmiState),
-    Control(ControlState),
-    Mapping(Box<MappingState>),
-    Planning(Box<PlanningState>),
-    Safety(SafetyState),
-}
-
+/// One process of the deployment, as the runner holds it.
 struct Proc {
     name: String,
-    kind: Kind,
+    /// Index into the declarations, which is also its place in the data-flow order.
+    declared: usize,
+    params: toml::Table,
+    /// Prepared once; every restart gets the same.
+    resource: Box<dyn Any + Send>,
     period_ns: u64,
     triggers: Vec<String>,
     seen: Vec<u64>,
-    state: Option<StepState>,
+    running: Option<Box<dyn Running>>,
     first_cycle_ns: u64,
     next_release_ns: u64,
     suspended: bool,
@@ -79,76 +52,23 @@ struct Proc {
     pid: u32,
 }
 
-/// The newest message of each topic, with publication counters for triggers.
-#[derive(Default)]
-struct Bus {
-    cmd_safe: Option<VelocityCommand>,
-    stop: Option<SupervisorStop>,
-    odom: Option<Odometry>,
-    scans: [Option<Box<LaserScan>>; 2],
-    grid: Option<Box<EvidenceGrid>>,
-    /// Computed only when a planning process reads it.
-    distance: Option<Box<DistanceGrid>>,
-    wants_distance: bool,
-    goal: Option<NavGoal>,
-    trajectory: Option<Box<Trajectory>>,
-    cmd_user: Option<VelocityCommand>,
-    cmd_desired: Option<VelocityCommand>,
-    published: std::collections::BTreeMap<&'static str, u64>,
-}
-
-impl Bus {
-    fn count(&mut self, topic: &'static str) -> u64 {
-        let c = self.published.entry(topic).or_insert(0);
-        *c += 1;
-        *c
-    }
-    fn published(&self, topic: &str) -> u64 {
-        self.published.get(topic).copied().unwrap_or(0)
-    }
-}
-
-struct Setup<'a> {
+/// What every set-up of the run shares.
+struct World<'a> {
     chair: &'a ChairConfig,
     scenario: &'a Scenario,
     world: &'a OccupancyMap,
-    control: ControlParams,
-    safety: SafetyParams,
-    /// Built once: a restarted safety process gets the same table.
-    safety_table: Option<std::sync::Arc<rolland_safety_layer::VirtualSensorTable>>,
-    mapping: MappingParams,
-    planning: PlanningParams,
-    planner: Option<rolland_planning::PlannerConfig>,
+    declarations: Vec<Box<dyn Declared<MemoryBus>>>,
 }
 
-impl Setup<'_> {
-    fn build(&self, kind: Kind, now_ns: u64) -> StepState {
-        match kind {
-            Kind::Sim => StepState::Sim(Box::new(SimState::new(
-                self.world.clone(),
-                self.chair,
-                self.scenario,
-                EPOCH_NS,
-            ))),
-            Kind::Hmi => {
-                let mut h = HmiState::new(self.scenario, EPOCH_NS);
-                h.resume_at(now_ns);
-                StepState::Hmi(h)
-            }
-            Kind::Control => StepState::Control(ControlState::new(&self.control)),
-            Kind::Mapping => {
-                StepState::Mapping(Box::new(MappingState::new(self.chair, &self.mapping)))
-            }
-            Kind::Planning => StepState::Planning(Box::new(PlanningState::new(
-                self.chair,
-                &self.planning,
-                self.planner.clone().unwrap_or_default(),
-            ))),
-            Kind::Safety => StepState::Safety(SafetyState::with_table(
-                self.chair,
-                &self.safety,
-                self.safety_table.clone(),
-            )),
+impl<'a> World<'a> {
+    fn setting(&self, name: &'a str, now_ns: u64) -> Setting<'a> {
+        Setting {
+            name,
+            chair: self.chair,
+            epoch_ns: EPOCH_NS,
+            now_ns,
+            scenario: Some(self.scenario),
+            world: Some(self.world),
         }
     }
 }
@@ -170,89 +90,29 @@ pub fn run_lockstep_with(
     chair: &ChairConfig,
     scenario: &Scenario,
     world: &OccupancyMap,
-    table: Option<std::sync::Arc<rolland_safety_layer::VirtualSensorTable>>,
+    table: Option<Arc<VirtualSensorTable>>,
 ) -> Result<(Report, RunTrace), String> {
-    let section_of = |kind: Kind| {
-        deployment
-            .processes
-            .iter()
-            .find(|(_, p)| Kind::of_binary(&p.binary) == Some(kind))
-    };
-    let control = match section_of(Kind::Control) {
-        Some((n, p)) => parse_params(&p.params, n)?,
-        None => ControlParams::default(),
-    };
-    let safety = match section_of(Kind::Safety) {
-        Some((n, p)) => parse_params(&p.params, n)?,
-        None => SafetyParams::default(),
-    };
-    let mapping = match section_of(Kind::Mapping) {
-        Some((n, p)) => parse_params(&p.params, n)?,
-        None => MappingParams::default(),
-    };
-    let (planning, planner) = match section_of(Kind::Planning) {
-        Some((n, p)) => {
-            let params: PlanningParams = parse_params(&p.params, n)?;
-            let config = params.config(chair, n)?;
-            (params, Some(config))
-        }
-        None => (PlanningParams::default(), None),
-    };
-    let safety_table = match table {
-        Some(t) if safety.obstacle_check => Some(t),
-        _ => {
-            let dir = safety
-                .table_cache
-                .then(rolland_runtime::cache::default_dir)
-                .flatten();
-            rolland_runtime::cache::cached(dir.as_deref(), &safety.table_file(chair), |b| {
-                safety.make_table(chair, b.as_deref())
-            })?
-            .0
-        }
-    };
-    let safety_mode = if safety.obstacle_check {
-        safety.mode.name()
-    } else {
-        "off"
-    };
-    let setup = Setup {
+    let declarations = rolland_steps::declarations();
+    run_lockstep_declared(deployment, chair, scenario, world, table, declarations)
+}
+
+/// As [`run_lockstep_with`], with the processes it can run given: `declarations`, in
+/// data-flow order (a process of one's own beside those of [`rolland_steps::declarations`]).
+pub fn run_lockstep_declared(
+    deployment: &Deployment,
+    chair: &ChairConfig,
+    scenario: &Scenario,
+    world: &OccupancyMap,
+    table: Option<Arc<VirtualSensorTable>>,
+    declarations: Vec<Box<dyn Declared<MemoryBus>>>,
+) -> Result<(Report, RunTrace), String> {
+    let w = World {
         chair,
         scenario,
         world,
-        control,
-        safety,
-        safety_table,
-        mapping,
-        planning,
-        planner,
+        declarations,
     };
-
-    let mut procs = Vec::new();
-    for (name, p) in &deployment.processes {
-        let kind = Kind::of_binary(&p.binary).ok_or_else(|| {
-            format!(
-                "{}: processes.{name}: lockstep cannot run binary `{}`",
-                deployment.path.display(),
-                p.binary
-            )
-        })?;
-        procs.push(Proc {
-            name: name.clone(),
-            kind,
-            period_ns: p.period_ns(),
-            triggers: p.triggers.clone(),
-            seen: vec![0; p.triggers.len()],
-            state: None,
-            first_cycle_ns: 0,
-            next_release_ns: 0,
-            suspended: false,
-            cycles: 0,
-            pid: 0,
-        });
-    }
-    let s = &deployment.supervisor;
-    let ms = |v: f64| (v * 1e6) as u64;
+    let mut procs = declared_processes(deployment, &w, table)?;
     // Same order as `procs`: both follow the deployment's sorted process names.
     let mut supervision = rolland_supervision::supervision_for(deployment, EPOCH_NS);
     let names: Vec<(String, bool)> = procs
@@ -262,121 +122,40 @@ pub fn run_lockstep_with(
     let mut recorder = Recorder::new(EPOCH_NS, &names).with_decel_max(chair.limits.decel_max);
     // Data-flow order within a tick; the supervision's indices stay those of `procs`.
     let mut order: Vec<usize> = (0..procs.len()).collect();
-    order.sort_by_key(|&i| (procs[i].kind, procs[i].name.clone()));
+    order.sort_by_key(|&i| (procs[i].declared, procs[i].name.clone()));
 
-    let sup_period = ms(s.period_ms).max(TICK_NS);
+    let mut bus = MemoryBus::default();
+    let mut stop_writer = bus
+        .writer(topics::SUPERVISOR_STOP)
+        .map_err(|e| e.to_string())?;
+    let sup_period = ((deployment.supervisor.period_ms * 1e6) as u64).max(TICK_NS);
     let mut next_sup = EPOCH_NS;
     let mut faults = scenario.faults.iter().peekable();
-    let mut bus = Bus {
-        wants_distance: setup.planner.is_some(),
-        ..Bus::default()
-    };
     let mut next_pid = 1000u32;
     let end = EPOCH_NS + (scenario.duration_s * 1e9) as u64;
     let mut now = EPOCH_NS;
-
     while now <= end {
-        while let Some(f) = faults.peek() {
-            if EPOCH_NS + (f.t * 1e9) as u64 > now {
-                break;
-            }
-            let idx = f.process.as_deref().and_then(|n| supervision.index_of(n));
-            let pid = idx.map(|i| procs[i].pid).filter(|&p| p != 0);
-            recorder.on_fault(
-                now,
-                f.action.name(),
-                f.process.as_deref(),
-                f.topic.as_deref(),
-                pid,
-                f.duration_s,
-            );
-            match (f.action, idx) {
-                (FaultAction::Kill, Some(i)) => {
-                    procs[i].state = None;
-                    procs[i].suspended = false;
-                    supervision.on_exit(i, now);
-                }
-                (FaultAction::Stop, Some(i)) => procs[i].suspended = true,
-                (FaultAction::Cont, Some(i)) => procs[i].suspended = false,
-                (FaultAction::Clear, _) => {
-                    let _ = supervision.clear(now);
-                }
-                _ => {}
-            }
-            faults.next();
+        while let Some(f) = faults.next_if(|f| EPOCH_NS + (f.t * 1e9) as u64 <= now) {
+            inject(f, now, &mut procs, &mut supervision, &mut recorder);
         }
-
         for &i in &order {
-            let p = &mut procs[i];
-            if p.state.is_none() || p.suspended || now < p.first_cycle_ns {
-                continue;
-            }
-            let mut triggered = false;
-            for (k, t) in p.triggers.iter().enumerate() {
-                let c = bus.published(t);
-                if c != p.seen[k] {
-                    p.seen[k] = c;
-                    triggered = true;
-                }
-            }
-            if !(triggered || now >= p.next_release_ns) {
-                continue;
-            }
-            p.next_release_ns = if triggered {
-                now + p.period_ns
-            } else {
-                p.next_release_ns.max(now) + p.period_ns
-            };
-            p.cycles += 1;
-            if let Some(state) = p.state.as_mut() {
-                run_step(state, now, &mut bus, &mut recorder)?;
-            }
-            let hb = Heartbeat {
-                pid: p.pid,
-                cycles: p.cycles,
-                period_ns: p.period_ns,
-                ..Default::default()
-            };
-            recorder.on_heartbeat(&p.name, &hb);
-            supervision.on_heartbeat(i, &hb, now);
+            run_if_due(&mut procs[i], i, now, &bus, &mut supervision, &mut recorder);
         }
-
         if now >= next_sup {
             next_sup += sup_period;
             for action in supervision.tick(now) {
-                match action {
-                    Action::Spawn(i) => {
-                        next_pid += 1;
-                        let p = &mut procs[i];
-                        p.state = Some(setup.build(p.kind, now));
-                        p.pid = next_pid;
-                        p.cycles = 0;
-                        p.suspended = false;
-                        p.first_cycle_ns = now + STARTUP_NS;
-                        p.next_release_ns = p.first_cycle_ns;
-                        p.seen = p.triggers.iter().map(|t| bus.published(t)).collect();
-                        supervision.on_spawned(i, p.pid, now);
-                    }
-                    Action::Kill(i) => {
-                        procs[i].state = None;
-                        procs[i].suspended = false;
-                        supervision.on_exit(i, now);
-                    }
-                }
+                act(
+                    action,
+                    now,
+                    &w,
+                    &mut procs,
+                    &mut bus,
+                    &mut supervision,
+                    &mut next_pid,
+                )?;
             }
             supervision.take_events();
-            let mut stop = *supervision.stop();
-            stop.header = Header {
-                seq: bus.count("supervisor/stop"),
-                stamp_ns: now,
-                origin_ns: now,
-            };
-            bus.stop = Some(stop);
-            let mut state = SupervisorState::boxed();
-            supervision.fill_state(&mut state);
-            state.header = stop.header;
-            recorder.on_stop(&stop);
-            recorder.on_supervisor_state(&state);
+            publish_stop(&supervision, now, &mut stop_writer, &bus, &mut recorder)?;
         }
         now += TICK_NS;
     }
@@ -387,107 +166,248 @@ pub fn run_lockstep_with(
         scenario.seed,
         scenario.duration_s,
     );
-    report.safety.mode = safety_mode.into();
+    report.safety.mode = safety_mode(deployment).into();
     Ok((report, trace))
 }
 
-fn run_step(
-    state: &mut StepState,
+/// Every process of the deployment with its declaration, checked parameters and resource.
+fn declared_processes(
+    deployment: &Deployment,
+    w: &World,
+    table: Option<Arc<VirtualSensorTable>>,
+) -> Result<Vec<Proc>, String> {
+    let mut procs = Vec::new();
+    for (name, p) in &deployment.processes {
+        let at = |e: &dyn std::fmt::Display| format!("{}: {e}", deployment.path.display());
+        let declared = w
+            .declarations
+            .iter()
+            .position(|d| d.binary() == p.binary)
+            .ok_or_else(|| {
+                let why = format!(
+                    "processes.{name}: lockstep cannot run binary `{}`",
+                    p.binary
+                );
+                at(&why)
+            })?;
+        let setting = w.setting(name, EPOCH_NS);
+        let d = &w.declarations[declared];
+        check_section(d.as_ref(), &p.params, &p.triggers, &setting).map_err(|e| at(&e))?;
+        let resource = match (&table, p.binary == SafetyState::BINARY) {
+            (Some(t), true) if obstacle_check(&p.params, name) => Box::new(Some(t.clone())),
+            _ => prepare(d.as_ref(), &p.params, &setting).map_err(|e| at(&e))?,
+        };
+        procs.push(Proc {
+            name: name.clone(),
+            declared,
+            params: p.params.clone(),
+            resource,
+            period_ns: p.period_ns(),
+            triggers: p.triggers.clone(),
+            seen: vec![0; p.triggers.len()],
+            running: None,
+            first_cycle_ns: 0,
+            next_release_ns: 0,
+            suspended: false,
+            cycles: 0,
+            pid: 0,
+        });
+    }
+    Ok(procs)
+}
+
+fn obstacle_check(params: &toml::Table, name: &str) -> bool {
+    parse_params::<SafetyParams>(params, name).is_ok_and(|s| s.obstacle_check)
+}
+
+/// A declaration's resource, through the cache directory when it names a file.
+fn prepare(
+    d: &dyn Declared<MemoryBus>,
+    params: &toml::Table,
+    setting: &Setting,
+) -> Result<Box<dyn Any + Send>, rolland_steps::process::SetupError> {
+    let file = d.resource_file(params, setting)?;
+    let dir = file.as_ref().and(rolland_runtime::cache::default_dir());
+    let name = file.unwrap_or_default();
+    let made = rolland_runtime::cache::cached(dir.as_deref(), &name, |kept| {
+        d.prepare(params, setting, kept)
+    })?;
+    Ok(made.0)
+}
+
+/// The mode the report names: that of the safety process, `off` without obstacle checks.
+fn safety_mode(deployment: &Deployment) -> &'static str {
+    let safety = deployment
+        .processes
+        .iter()
+        .find(|(_, p)| p.binary == SafetyState::BINARY)
+        .and_then(|(n, p)| parse_params::<SafetyParams>(&p.params, n).ok())
+        .unwrap_or_default();
+    match safety.obstacle_check {
+        true => safety.mode.name(),
+        false => "off",
+    }
+}
+
+/// Carries out one scripted fault on the simulated processes.
+fn inject(
+    f: &rolland_steps::scenario::FaultSpec,
     now: u64,
-    bus: &mut Bus,
+    procs: &mut [Proc],
+    supervision: &mut Supervision,
     recorder: &mut Recorder,
+) {
+    let idx = f.process.as_deref().and_then(|n| supervision.index_of(n));
+    let pid = idx.map(|i| procs[i].pid).filter(|&p| p != 0);
+    let (process, topic) = (f.process.as_deref(), f.topic.as_deref());
+    recorder.on_fault(now, f.action.name(), process, topic, pid, f.duration_s);
+    match (f.action, idx) {
+        (FaultAction::Kill, Some(i)) => {
+            procs[i].running = None;
+            procs[i].suspended = false;
+            supervision.on_exit(i, now);
+        }
+        (FaultAction::Stop, Some(i)) => procs[i].suspended = true,
+        (FaultAction::Cont, Some(i)) => procs[i].suspended = false,
+        (FaultAction::Clear, _) => {
+            let _ = supervision.clear(now);
+        }
+        _ => {}
+    }
+}
+
+/// Runs process `i` if its period is up or a trigger topic was written, then beats its heart
+/// and feeds what it wrote to the recorder. A step error is not fatal, as in a real process.
+fn run_if_due(
+    p: &mut Proc,
+    i: usize,
+    now: u64,
+    bus: &MemoryBus,
+    supervision: &mut Supervision,
+    recorder: &mut Recorder,
+) {
+    let Some(running) = p.running.as_mut() else {
+        return;
+    };
+    if p.suspended || now < p.first_cycle_ns {
+        return;
+    }
+    let mut triggered = false;
+    for (seen, t) in p.seen.iter_mut().zip(&p.triggers) {
+        let written = bus.written(t);
+        triggered |= written != *seen;
+        *seen = written;
+    }
+    if !(triggered || now >= p.next_release_ns) {
+        return;
+    }
+    p.next_release_ns = match triggered {
+        true => now + p.period_ns,
+        false => p.next_release_ns.max(now) + p.period_ns,
+    };
+    p.cycles += 1;
+    let _ = running.cycle(now);
+    bus.drain_written(|topic| record(topic, bus, recorder));
+    let hb = Heartbeat {
+        pid: p.pid,
+        cycles: p.cycles,
+        period_ns: p.period_ns,
+        ..Default::default()
+    };
+    recorder.on_heartbeat(&p.name, &hb);
+    supervision.on_heartbeat(i, &hb, now);
+}
+
+/// Feeds the newest message of a topic just written to the recorder.
+fn record(topic: &str, bus: &MemoryBus, recorder: &mut Recorder) {
+    match topic {
+        t if t == topics::LASER_FRONT.name || t == topics::LASER_REAR.name => {
+            let scan = match t == topics::LASER_FRONT.name {
+                true => bus.latest(topics::LASER_FRONT),
+                false => bus.latest(topics::LASER_REAR),
+            };
+            if let Some(s) = scan {
+                recorder.on_scan(s.header.stamp_ns);
+            }
+        }
+        t if t == topics::ODOM.name => on(bus, topics::ODOM, |o| recorder.on_odometry(o)),
+        t if t == topics::SIM_TRUTH.name => on(bus, topics::SIM_TRUTH, |s| recorder.on_truth(s)),
+        t if t == topics::NAV_TRAJECTORY.name => {
+            on(bus, topics::NAV_TRAJECTORY, |t| recorder.on_trajectory(t))
+        }
+        t if t == topics::CMD_DESIRED.name => {
+            on(bus, topics::CMD_DESIRED, |c| recorder.on_cmd_desired(c))
+        }
+        t if t == topics::CMD_SAFE.name => on(bus, topics::CMD_SAFE, |c| recorder.on_cmd_safe(c)),
+        t if t == topics::SAFETY_CHECK.name => {
+            on(bus, topics::SAFETY_CHECK, |c| recorder.on_safety_check(c))
+        }
+        t if t == topics::SUPERVISOR_STOP.name => {
+            on(bus, topics::SUPERVISOR_STOP, |s| recorder.on_stop(s))
+        }
+        _ => {}
+    }
+}
+
+fn on<M: Message>(bus: &MemoryBus, topic: Topic<M>, f: impl FnOnce(&M)) {
+    if let Some(m) = bus.latest(topic) {
+        f(&m);
+    }
+}
+
+/// Carries out one decision of the supervision: (re)starts or kills a simulated process.
+fn act(
+    action: Action,
+    now: u64,
+    w: &World,
+    procs: &mut [Proc],
+    bus: &mut MemoryBus,
+    supervision: &mut Supervision,
+    next_pid: &mut u32,
 ) -> Result<(), String> {
-    match state {
-        StepState::Sim(sim) => {
-            let tick = sim.step(now, bus.cmd_safe.as_ref(), bus.stop.as_ref());
-            for (i, topic) in ["laser/front", "laser/rear"].into_iter().enumerate() {
-                if tick.scans_due[i] {
-                    let mut scan = LaserScan::boxed();
-                    sim.render_scan(i, now, &mut scan);
-                    scan.header.seq = bus.count(topic);
-                    recorder.on_scan(scan.header.stamp_ns);
-                    bus.scans[i] = Some(scan);
-                }
-            }
-            let mut odom = tick.odom;
-            odom.header.seq = bus.count("odom");
-            recorder.on_odometry(&odom);
-            bus.odom = Some(odom);
-            recorder.on_truth(&tick.truth);
+    match action {
+        Action::Spawn(i) => {
+            *next_pid += 1;
+            let p = &mut procs[i];
+            let setting = w.setting(&p.name, now);
+            let d = &w.declarations[p.declared];
+            let running = d.launch(&p.params, &setting, &*p.resource, bus);
+            p.running = Some(running.map_err(|e| format!("processes.{}: {e}", p.name))?);
+            p.pid = *next_pid;
+            p.cycles = 0;
+            p.suspended = false;
+            p.first_cycle_ns = now + STARTUP_NS;
+            p.next_release_ns = p.first_cycle_ns;
+            p.seen = p.triggers.iter().map(|t| bus.written(t)).collect();
+            supervision.on_spawned(i, p.pid, now);
         }
-        StepState::Hmi(h) => {
-            let mut out = h.step(now);
-            out.cmd_user.header.seq = bus.count("cmd/user");
-            bus.cmd_user = Some(out.cmd_user);
-            if let Some(mut g) = out.goal {
-                g.header.seq = bus.count("nav/goal");
-                bus.goal = Some(g);
-            }
-        }
-        StepState::Planning(p) => {
-            let mut t = bus.trajectory.take().unwrap_or_else(Zeroable::boxed);
-            let inputs = PlanningInputs {
-                goal: bus.goal.as_ref(),
-                odom: bus.odom.as_ref(),
-                grid: bus.distance.as_deref(),
-            };
-            p.step(now, &inputs, &mut t);
-            t.header.seq = bus.count("nav/trajectory");
-            recorder.on_trajectory(&t);
-            bus.trajectory = Some(t);
-        }
-        StepState::Control(c) => {
-            let inputs = ControlInputs {
-                user: bus.cmd_user.as_ref(),
-                trajectory: bus.trajectory.as_deref(),
-                odom: bus.odom.as_ref(),
-            };
-            let (mut d, _) = c.step(now, &inputs);
-            d.header.seq = bus.count("cmd/desired");
-            recorder.on_cmd_desired(&d);
-            bus.cmd_desired = Some(d);
-        }
-        StepState::Mapping(m) => {
-            let out = m.step(
-                now,
-                [bus.scans[0].as_deref(), bus.scans[1].as_deref()],
-                bus.odom.as_ref(),
-            );
-            if let Some((s, o)) = out.publish {
-                let mut grid = bus.grid.take().unwrap_or_else(Zeroable::boxed);
-                m.write_grid(&mut grid);
-                grid.header = Header {
-                    seq: bus.count("grid/evidence"),
-                    stamp_ns: s,
-                    origin_ns: o,
-                };
-                bus.grid = Some(grid);
-                if bus.wants_distance && out.distance {
-                    m.update_distance();
-                    let mut d = bus.distance.take().unwrap_or_else(Zeroable::boxed);
-                    m.write_distance(&mut d);
-                    d.header = Header {
-                        seq: bus.count("grid/distance"),
-                        stamp_ns: s,
-                        origin_ns: o,
-                    };
-                    bus.distance = Some(d);
-                }
-            }
-        }
-        StepState::Safety(sf) => {
-            let inputs = SafetyInputs {
-                desired: bus.cmd_desired.as_ref(),
-                odom: bus.odom.as_ref(),
-                grid: bus.grid.as_deref(),
-                stop: bus.stop.as_ref(),
-            };
-            let (mut cmd, check) = sf.step(now, &inputs);
-            cmd.header.seq = bus.count("cmd/safe");
-            recorder.on_cmd_safe(&cmd);
-            recorder.on_safety_check(&check);
-            bus.cmd_safe = Some(cmd);
+        Action::Kill(i) => {
+            procs[i].running = None;
+            procs[i].suspended = false;
+            supervision.on_exit(i, now);
         }
     }
+    Ok(())
+}
+
+/// Writes the supervisor's stop order and state, as the supervisor process does.
+fn publish_stop(
+    supervision: &Supervision,
+    now: u64,
+    writer: &mut <MemoryBus as Bus>::Writer<SupervisorStop>,
+    bus: &MemoryBus,
+    recorder: &mut Recorder,
+) -> Result<(), String> {
+    let mut stop = *supervision.stop();
+    (stop.header.stamp_ns, stop.header.origin_ns) = (now, now);
+    writer.write_copy(&stop).map_err(|e| e.to_string())?;
+    bus.drain_written(|topic| record(topic, bus, recorder));
+    let mut state = SupervisorState::boxed();
+    supervision.fill_state(&mut state);
+    state.header = bus
+        .latest(topics::SUPERVISOR_STOP)
+        .map(|s| s.header)
+        .unwrap_or_default();
+    recorder.on_supervisor_state(&state);
     Ok(())
 }

@@ -3,7 +3,9 @@
 //! numbers count per topic over the whole run (a restarted writer goes on counting), which the
 //! triggers of the runner follow. No allocation once every topic has carried a message.
 
-use rolland_messages::{copy_payload, zero_payload, Bus, Message, PortError, Reader, Topic, Writer};
+use rolland_messages::{
+    copy_payload, zero_payload, Bus, Message, PortError, Reader, Topic, Writer,
+};
 use std::any::Any;
 use std::cell::{Cell, Ref, RefCell};
 use std::collections::BTreeMap;
@@ -37,7 +39,11 @@ pub struct MemoryBus {
 
 impl MemoryBus {
     fn topic<M: Message>(&mut self, topic: Topic<M>) -> Rc<TopicState<M>> {
-        if let Some(t) = self.typed.get(topic.name).and_then(|t| t.clone().downcast().ok()) {
+        if let Some(t) = self
+            .typed
+            .get(topic.name)
+            .and_then(|t| t.clone().downcast().ok())
+        {
             return t;
         }
         // A name always has one type: `Topic` constants bind them.
@@ -58,7 +64,10 @@ impl MemoryBus {
 
     /// The newest message of `topic`, if one was written.
     pub fn latest<M: Message>(&self, topic: Topic<M>) -> Option<Ref<'_, M>> {
-        let t = self.typed.get(topic.name)?.downcast_ref::<TopicState<M>>()?;
+        let t = self
+            .typed
+            .get(topic.name)?
+            .downcast_ref::<TopicState<M>>()?;
         Ref::filter_map(t.newest.borrow(), |m| m.as_deref()).ok()
     }
 
@@ -87,7 +96,7 @@ impl<M: Message> Reader<M> for MemoryReader<M> {
         }
         self.seen = seq;
         if let Some(newest) = self.topic.newest.borrow().as_deref() {
-            copy_payload(self.copy.get_or_insert_with(M::boxed), newest);
+            copy_payload(&mut **self.copy.get_or_insert_with(M::boxed), newest);
         }
         Ok(true)
     }
@@ -98,7 +107,9 @@ impl<M: Message> Reader<M> for MemoryReader<M> {
 
 impl<M: Message> Drop for MemoryReader<M> {
     fn drop(&mut self) {
-        self.topic.readers.set(self.topic.readers.get().saturating_sub(1));
+        self.topic
+            .readers
+            .set(self.topic.readers.get().saturating_sub(1));
     }
 }
 

@@ -204,8 +204,18 @@ pub fn safety_check(c: &SafetyCheck) -> Vec<u8> {
         "permitted_omega": c.permitted_omega, "limited_by": c.limited_by, "verdict": c.verdict,
         "cells_hit": c.cells_hit, "stale_inputs": c.stale_inputs,
         "nearest_hit_m": c.nearest_hit_m.is_finite().then_some(c.nearest_hit_m),
-        "stop_time_s": c.stop_time_s, "stop_distance_m": c.stop_distance_m
+        "stop_time_s": c.stop_time_s, "stop_distance_m": c.stop_distance_m,
+        "input_seqs": c.input_seqs, "memory": memory_json(&c.memory)
     }))
+}
+
+fn memory_json(m: &SafetyMemory) -> Value {
+    let p = &m.last_odom_pose;
+    json!({ "v": m.v, "omega": m.omega, "hold_scale": m.hold_scale,
+            "clear_streak": m.clear_streak, "last_ns": m.last_ns, "seen": m.seen,
+            "last_odom_seq": m.last_odom_seq, "last_odom_stamp_ns": m.last_odom_stamp_ns,
+            "last_odom_pose": [p.x, p.y, p.theta],
+            "odom_suspect_until_ns": m.odom_suspect_until_ns })
 }
 
 fn stop_json(s: &SupervisorStop) -> Value {
@@ -324,6 +334,32 @@ impl<'a> Fields<'a> {
         u32::try_from(self.u64(path)?).map_err(|_| self.bad(path, "out of range"))
     }
 
+    fn u64s<const N: usize>(&self, path: &str) -> Result<[u64; N], DecodeError> {
+        let mut out = [0u64; N];
+        let a = self.at(path)?.as_array().filter(|a| a.len() == N);
+        let a = a.ok_or_else(|| self.bad(path, "not an array of the right length"))?;
+        for (o, v) in out.iter_mut().zip(a) {
+            *o = v
+                .as_u64()
+                .ok_or_else(|| self.bad(path, "not an unsigned integer"))?;
+        }
+        Ok(out)
+    }
+
+    fn f64s<const N: usize>(&self, path: &str) -> Result<[f64; N], DecodeError> {
+        let mut out = [0f64; N];
+        let a = self.at(path)?.as_array().filter(|a| a.len() == N);
+        let a = a.ok_or_else(|| self.bad(path, "not an array of the right length"))?;
+        for (o, v) in out.iter_mut().zip(a) {
+            *o = if v.is_null() {
+                f64::NAN
+            } else {
+                v.as_f64().ok_or_else(|| self.bad(path, "not a number"))?
+            };
+        }
+        Ok(out)
+    }
+
     fn header(&self, path: &str) -> Result<Header, DecodeError> {
         Ok(Header {
             seq: self.u64(&format!("{path}.seq"))?,
@@ -408,6 +444,100 @@ pub fn decode_goal(data: &[u8]) -> Result<NavGoal, DecodeError> {
         goal_id: f.u32("rolland.goal_id")?,
         active: f.u32("rolland.active")?,
     })
+}
+
+/// A recorded safety check, whole (what a deterministic replay compares with).
+pub fn decode_safety_check(data: &[u8]) -> Result<SafetyCheck, DecodeError> {
+    let f = Fields::parse("safety/check", data)?;
+    let nearest = f.f64("nearest_hit_m")?;
+    Ok(SafetyCheck {
+        header: f.header("header")?,
+        requested_v: f.f64("requested_v")?,
+        requested_omega: f.f64("requested_omega")?,
+        permitted_v: f.f64("permitted_v")?,
+        permitted_omega: f.f64("permitted_omega")?,
+        limited_by: f.u32("limited_by")?,
+        verdict: f.u32("verdict")?,
+        cells_hit: f.u32("cells_hit")?,
+        stale_inputs: f.u32("stale_inputs")?,
+        // Written as null when infinite (JSON has no ∞); it never is NaN.
+        nearest_hit_m: if nearest.is_nan() {
+            f64::INFINITY
+        } else {
+            nearest
+        },
+        stop_time_s: f.f64("stop_time_s")?,
+        stop_distance_m: f.f64("stop_distance_m")?,
+        input_seqs: f.u64s::<4>("input_seqs")?,
+        memory: decode_memory(&f)?,
+    })
+}
+
+fn decode_memory(f: &Fields) -> Result<SafetyMemory, DecodeError> {
+    let [x, y, theta] = f.f64s::<3>("memory.last_odom_pose")?;
+    Ok(SafetyMemory {
+        v: f.f64("memory.v")?,
+        omega: f.f64("memory.omega")?,
+        hold_scale: f.f64("memory.hold_scale")?,
+        clear_streak: f.u32("memory.clear_streak")?,
+        _pad: 0,
+        last_ns: f.u64("memory.last_ns")?,
+        seen: f.u64s::<3>("memory.seen")?,
+        last_odom_seq: f.u64("memory.last_odom_seq")?,
+        last_odom_stamp_ns: f.u64("memory.last_odom_stamp_ns")?,
+        last_odom_pose: Pose2::new(x, y, theta),
+        odom_suspect_until_ns: f.u64("memory.odom_suspect_until_ns")?,
+    })
+}
+
+/// A recorded supervisor stop order.
+pub fn decode_stop(data: &[u8]) -> Result<SupervisorStop, DecodeError> {
+    let f = Fields::parse("supervisor/stop", data)?;
+    let process = f.at("process")?.as_str().unwrap_or_default();
+    Ok(SupervisorStop {
+        header: f.header("header")?,
+        stop: f.u32("stop")?,
+        cause: f.u32("cause_code")?,
+        process: Name::new(process),
+        since_ns: f.u64("since_ns")?,
+    })
+}
+
+/// A recorded evidence grid, into `out` (its PNG decoded: row 0 of the image is the grid's
+/// last row).
+pub fn decode_evidence_grid(data: &[u8], out: &mut EvidenceGrid) -> Result<(), DecodeError> {
+    let f = Fields::parse("grid/evidence", data)?;
+    out.header = f.header("rolland.header")?;
+    out.origin_x = f.f64("rolland.origin_x")?;
+    out.origin_y = f.f64("rolland.origin_y")?;
+    out.resolution = f.f64("rolland.resolution")? as f32;
+    out.side = f.u32("rolland.side")?;
+    let side = out.side as usize;
+    if side > GRID_SIDE {
+        return Err(f.bad("rolland.side", "larger than the grid"));
+    }
+    let text = f
+        .at("data")?
+        .as_str()
+        .ok_or_else(|| f.bad("data", "not a string"))?;
+    let bytes = base64::engine::general_purpose::STANDARD
+        .decode(text)
+        .map_err(|e| f.bad("data", &e.to_string()))?;
+    let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+        .read_info()
+        .map_err(|e| f.bad("data", &e.to_string()))?;
+    let mut pixels = vec![0u8; reader.output_buffer_size()];
+    let info = reader
+        .next_frame(&mut pixels)
+        .map_err(|e| f.bad("data", &e.to_string()))?;
+    if (info.width as usize, info.height as usize) != (side, side) || info.line_size != side {
+        return Err(f.bad("data", "not a side × side 8-bit image"));
+    }
+    for (r, row) in pixels.chunks_exact(side).take(side).enumerate() {
+        let at = (side - 1 - r) * side;
+        out.cells[at..at + side].copy_from_slice(row);
+    }
+    Ok(())
 }
 
 /// `(stamp_ns, verdict)` of a recorded safety check.

@@ -223,21 +223,6 @@ pub struct Deployment {
     pub chair_path: PathBuf,
 }
 
-/// Topic names a process may name as a trigger.
-pub const TRIGGER_TOPICS: &[&str] = &[
-    "laser/front",
-    "laser/rear",
-    "odom",
-    "imu/head",
-    "grid/evidence",
-    "grid/distance",
-    "graph/voronoi",
-    "cmd/user",
-    "cmd/desired",
-    "nav/goal",
-    "nav/trajectory",
-];
-
 impl Deployment {
     pub fn load(path: &Path) -> Result<Self, DeploymentError> {
         let p = path.display().to_string();
@@ -291,7 +276,8 @@ impl Deployment {
             }
             check_timing(proc_, &f).map_err(|(f, m)| invalid(f, &m))?;
             for t in &proc_.triggers {
-                if !TRIGGER_TOPICS.contains(&t.as_str()) {
+                // Whether the process reads it is checked against its declaration.
+                if !rolland_messages::topics::NAMES.contains(&t.as_str()) {
                     return Err(invalid(f("triggers"), &format!("unknown topic `{t}`")));
                 }
             }

@@ -253,6 +253,48 @@ impl ControlState {
     }
 }
 
+/// `control`: the mode arbiter — the user's request (`cmd/user`) or, autonomously, the planned
+/// trajectory (`nav/trajectory`) tracked against odometry — published as `cmd/desired`.
+impl crate::process::Process for ControlState {
+    const BINARY: &'static str = "rolland-control";
+    type Params = ControlParams;
+    type Resource = ();
+    type Ports<B: Bus> = ControlPorts<B>;
+
+    fn open<B: Bus>(bus: &mut B) -> Result<ControlPorts<B>, PortError> {
+        Ok(ControlPorts {
+            user: bus.reader(topics::CMD_USER)?,
+            trajectory: bus.reader(topics::NAV_TRAJECTORY)?,
+            odom: bus.reader(topics::ODOM)?,
+            desired: bus.writer(topics::CMD_DESIRED)?,
+        })
+    }
+    fn set_up(params: &ControlParams, _: &Setting, (): ()) -> Result<Self, SetupError> {
+        Ok(ControlState::new(params))
+    }
+    fn cycle<B: Bus>(&mut self, now_ns: u64, p: &mut ControlPorts<B>) -> Result<(), StepError> {
+        p.user.refresh()?;
+        p.trajectory.refresh()?;
+        p.odom.refresh()?;
+        let inputs = ControlInputs {
+            user: p.user.latest(),
+            trajectory: p.trajectory.latest(),
+            odom: p.odom.latest(),
+        };
+        let (out, _verdict) = self.step(now_ns, &inputs);
+        p.desired.write_copy(&out)?;
+        Ok(())
+    }
+}
+
+/// The ports of [`ControlState`] as a process.
+pub struct ControlPorts<B: Bus> {
+    user: B::Reader<VelocityCommand>,
+    trajectory: B::Reader<Trajectory>,
+    odom: B::Reader<Odometry>,
+    desired: B::Writer<VelocityCommand>,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -416,46 +458,4 @@ mod tests {
         );
         assert_eq!((cmd.v, verdict), (0.0, ControlVerdict::Holding));
     }
-}
-
-/// `control`: the mode arbiter — the user's request (`cmd/user`) or, autonomously, the planned
-/// trajectory (`nav/trajectory`) tracked against odometry — published as `cmd/desired`.
-impl crate::process::Process for ControlState {
-    const BINARY: &'static str = "rolland-control";
-    type Params = ControlParams;
-    type Resource = ();
-    type Ports<B: Bus> = ControlPorts<B>;
-
-    fn open<B: Bus>(bus: &mut B) -> Result<ControlPorts<B>, PortError> {
-        Ok(ControlPorts {
-            user: bus.reader(topics::CMD_USER)?,
-            trajectory: bus.reader(topics::NAV_TRAJECTORY)?,
-            odom: bus.reader(topics::ODOM)?,
-            desired: bus.writer(topics::CMD_DESIRED)?,
-        })
-    }
-    fn set_up(params: &ControlParams, _: &Setting, (): ()) -> Result<Self, SetupError> {
-        Ok(ControlState::new(params))
-    }
-    fn cycle<B: Bus>(&mut self, now_ns: u64, p: &mut ControlPorts<B>) -> Result<(), StepError> {
-        p.user.refresh()?;
-        p.trajectory.refresh()?;
-        p.odom.refresh()?;
-        let inputs = ControlInputs {
-            user: p.user.latest(),
-            trajectory: p.trajectory.latest(),
-            odom: p.odom.latest(),
-        };
-        let (out, _verdict) = self.step(now_ns, &inputs);
-        p.desired.write_copy(&out)?;
-        Ok(())
-    }
-}
-
-/// The ports of [`ControlState`] as a process.
-pub struct ControlPorts<B: Bus> {
-    user: B::Reader<VelocityCommand>,
-    trajectory: B::Reader<Trajectory>,
-    odom: B::Reader<Odometry>,
-    desired: B::Writer<VelocityCommand>,
 }

@@ -88,38 +88,6 @@ pub fn world_to_odom(start: [f64; 3], p: [f64; 3]) -> [f64; 3] {
     ]
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use std::path::Path;
-
-    #[test]
-    fn plays_the_script_and_holds_the_current_goal_in_the_odometry_frame() {
-        let s = Scenario::parse(
-            "duration_s = 5\n[world]\nbuiltin = \"office\"\n[start]\npose = [2, 6, 0]\n[[user]]\nt = 1\nv = 0.5\nomega = 0\n[[goal]]\nt = 2\npose = [5, 6, 0]\n",
-            Path::new("s.toml"),
-        )
-        .unwrap();
-        let mut h = HmiState::new(&s, 1_000);
-        assert_eq!(h.step(1_000 + 500_000_000).cmd_user.v, 0.0);
-        assert_eq!(h.step(1_000 + 1_500_000_000).cmd_user.v, 0.5);
-        assert!(h.step(1_000 + 1_900_000_000).goal.is_none());
-        let g = h.step(1_000 + 2_000_000_000).goal.expect("the goal");
-        // In the odometry frame: 3 m ahead of the start.
-        assert_eq!((g.pose.x, g.pose.y, g.goal_id), (3.0, 0.0, 1));
-        assert_eq!(
-            h.step(1_000 + 2_100_000_000).goal.map(|g| g.goal_id),
-            Some(1)
-        );
-        let mut h2 = HmiState::new(&s, 1_000);
-        h2.resume_at(1_000 + 3_000_000_000);
-        assert_eq!(
-            h2.step(1_000 + 3_000_000_000).goal.map(|g| g.goal_id),
-            Some(1)
-        );
-    }
-}
-
 /// `hmi`: the user interfaces; for now the scenario's scripted user, publishing `cmd/user`
 /// and `nav/goal`. A restarted hmi resumes the script where the run is.
 impl crate::process::Process for HmiState {
@@ -157,4 +125,36 @@ impl crate::process::Process for HmiState {
 pub struct HmiPorts<B: Bus> {
     user: B::Writer<VelocityCommand>,
     goal: B::Writer<NavGoal>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn plays_the_script_and_holds_the_current_goal_in_the_odometry_frame() {
+        let s = Scenario::parse(
+            "duration_s = 5\n[world]\nbuiltin = \"office\"\n[start]\npose = [2, 6, 0]\n[[user]]\nt = 1\nv = 0.5\nomega = 0\n[[goal]]\nt = 2\npose = [5, 6, 0]\n",
+            Path::new("s.toml"),
+        )
+        .unwrap();
+        let mut h = HmiState::new(&s, 1_000);
+        assert_eq!(h.step(1_000 + 500_000_000).cmd_user.v, 0.0);
+        assert_eq!(h.step(1_000 + 1_500_000_000).cmd_user.v, 0.5);
+        assert!(h.step(1_000 + 1_900_000_000).goal.is_none());
+        let g = h.step(1_000 + 2_000_000_000).goal.expect("the goal");
+        // In the odometry frame: 3 m ahead of the start.
+        assert_eq!((g.pose.x, g.pose.y, g.goal_id), (3.0, 0.0, 1));
+        assert_eq!(
+            h.step(1_000 + 2_100_000_000).goal.map(|g| g.goal_id),
+            Some(1)
+        );
+        let mut h2 = HmiState::new(&s, 1_000);
+        h2.resume_at(1_000 + 3_000_000_000);
+        assert_eq!(
+            h2.step(1_000 + 3_000_000_000).goal.map(|g| g.goal_id),
+            Some(1)
+        );
+    }
 }

@@ -512,6 +512,61 @@ impl MappingState {
     }
 }
 
+/// `mapping`: lays every scan into the evidence grid (`grid/evidence`) and, as often as it is
+/// read, publishes the distance grid (`grid/distance`). Woken by each scan.
+impl crate::process::Process for MappingState {
+    const BINARY: &'static str = "rolland-mapping";
+    type Params = MappingParams;
+    type Resource = ();
+    type Ports<B: Bus> = MappingPorts<B>;
+
+    fn check(params: &MappingParams, setting: &Setting) -> Result<(), SetupError> {
+        params.validate(setting.name).map_err(SetupError::Params)
+    }
+    fn open<B: Bus>(bus: &mut B) -> Result<MappingPorts<B>, PortError> {
+        Ok(MappingPorts {
+            scans: [
+                bus.reader(topics::LASER_FRONT)?,
+                bus.reader(topics::LASER_REAR)?,
+            ],
+            odom: bus.reader(topics::ODOM)?,
+            grid: bus.writer(topics::GRID_EVIDENCE)?,
+            distance: bus.writer(topics::GRID_DISTANCE)?,
+        })
+    }
+    fn set_up(params: &MappingParams, setting: &Setting, (): ()) -> Result<Self, SetupError> {
+        Ok(MappingState::new(setting.chair, params))
+    }
+    fn cycle<B: Bus>(&mut self, now_ns: u64, p: &mut MappingPorts<B>) -> Result<(), StepError> {
+        p.odom.refresh()?;
+        for scan in p.scans.iter_mut() {
+            scan.refresh()?;
+        }
+        let scans = [p.scans[0].latest(), p.scans[1].latest()];
+        let out = self.step(now_ns, scans, p.odom.latest());
+        if let Some(stamps) = out.publish {
+            p.grid.write(Some(stamps), |g| self.write_grid(g))?;
+            if out.distance && p.distance.wanted() {
+                // After the evidence grid: the safety layer is not kept waiting.
+                self.update_distance();
+                p.distance.write(Some(stamps), |d| self.write_distance(d))?;
+            }
+        }
+        match out.errors.is_empty() {
+            true => Ok(()),
+            false => Err(StepError::Refused(out.errors.join("; "))),
+        }
+    }
+}
+
+/// The ports of [`MappingState`] as a process.
+pub struct MappingPorts<B: Bus> {
+    scans: [B::Reader<LaserScan>; 2],
+    odom: B::Reader<Odometry>,
+    grid: B::Writer<EvidenceGrid>,
+    distance: B::Writer<DistanceGrid>,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -833,59 +888,4 @@ mod tests {
             "the 2 m ring seen from base_link: {best}"
         );
     }
-}
-
-/// `mapping`: lays every scan into the evidence grid (`grid/evidence`) and, as often as it is
-/// read, publishes the distance grid (`grid/distance`). Woken by each scan.
-impl crate::process::Process for MappingState {
-    const BINARY: &'static str = "rolland-mapping";
-    type Params = MappingParams;
-    type Resource = ();
-    type Ports<B: Bus> = MappingPorts<B>;
-
-    fn check(params: &MappingParams, setting: &Setting) -> Result<(), SetupError> {
-        params.validate(setting.name).map_err(SetupError::Params)
-    }
-    fn open<B: Bus>(bus: &mut B) -> Result<MappingPorts<B>, PortError> {
-        Ok(MappingPorts {
-            scans: [
-                bus.reader(topics::LASER_FRONT)?,
-                bus.reader(topics::LASER_REAR)?,
-            ],
-            odom: bus.reader(topics::ODOM)?,
-            grid: bus.writer(topics::GRID_EVIDENCE)?,
-            distance: bus.writer(topics::GRID_DISTANCE)?,
-        })
-    }
-    fn set_up(params: &MappingParams, setting: &Setting, (): ()) -> Result<Self, SetupError> {
-        Ok(MappingState::new(setting.chair, params))
-    }
-    fn cycle<B: Bus>(&mut self, now_ns: u64, p: &mut MappingPorts<B>) -> Result<(), StepError> {
-        p.odom.refresh()?;
-        for scan in p.scans.iter_mut() {
-            scan.refresh()?;
-        }
-        let scans = [p.scans[0].latest(), p.scans[1].latest()];
-        let out = self.step(now_ns, scans, p.odom.latest());
-        if let Some(stamps) = out.publish {
-            p.grid.write(Some(stamps), |g| self.write_grid(g))?;
-            if out.distance && p.distance.wanted() {
-                // After the evidence grid: the safety layer is not kept waiting.
-                self.update_distance();
-                p.distance.write(Some(stamps), |d| self.write_distance(d))?;
-            }
-        }
-        match out.errors.is_empty() {
-            true => Ok(()),
-            false => Err(StepError::Refused(out.errors.join("; "))),
-        }
-    }
-}
-
-/// The ports of [`MappingState`] as a process.
-pub struct MappingPorts<B: Bus> {
-    scans: [B::Reader<LaserScan>; 2],
-    odom: B::Reader<Odometry>,
-    grid: B::Writer<EvidenceGrid>,
-    distance: B::Writer<DistanceGrid>,
 }

@@ -435,6 +435,56 @@ fn pose_finite(p: &Pose2) -> bool {
     p.x.is_finite() && p.y.is_finite() && p.theta.is_finite()
 }
 
+/// `planning`: the CBCPP (thesis chapter 4) — every cycle a trajectory from the chair's pose to
+/// the current goal (`nav/goal`) on the newest distance grid (`grid/distance`), published as
+/// `nav/trajectory`; or, just as explicitly, why there is none.
+impl crate::process::Process for PlanningState {
+    const BINARY: &'static str = "rolland-planning";
+    type Params = PlanningParams;
+    type Resource = ();
+    type Ports<B: Bus> = PlanningPorts<B>;
+
+    fn check(params: &PlanningParams, setting: &Setting) -> Result<(), SetupError> {
+        let config = params.config(setting.chair, setting.name);
+        config.map(|_| ()).map_err(SetupError::Params)
+    }
+    fn open<B: Bus>(bus: &mut B) -> Result<PlanningPorts<B>, PortError> {
+        Ok(PlanningPorts {
+            goal: bus.reader(topics::NAV_GOAL)?,
+            odom: bus.reader(topics::ODOM)?,
+            grid: bus.reader(topics::GRID_DISTANCE)?,
+            trajectory: bus.writer(topics::NAV_TRAJECTORY)?,
+        })
+    }
+    fn set_up(params: &PlanningParams, setting: &Setting, (): ()) -> Result<Self, SetupError> {
+        let config = params.config(setting.chair, setting.name);
+        let config = config.map_err(SetupError::Params)?;
+        Ok(PlanningState::new(setting.chair, params, config))
+    }
+    fn cycle<B: Bus>(&mut self, now_ns: u64, p: &mut PlanningPorts<B>) -> Result<(), StepError> {
+        p.goal.refresh()?;
+        p.odom.refresh()?;
+        p.grid.refresh()?;
+        let inputs = PlanningInputs {
+            goal: p.goal.latest(),
+            odom: p.odom.latest(),
+            grid: p.grid.latest(),
+        };
+        p.trajectory.write(None, |t| {
+            self.step(now_ns, &inputs, t);
+        })?;
+        Ok(())
+    }
+}
+
+/// The ports of [`PlanningState`] as a process.
+pub struct PlanningPorts<B: Bus> {
+    goal: B::Reader<NavGoal>,
+    odom: B::Reader<Odometry>,
+    grid: B::Reader<DistanceGrid>,
+    trajectory: B::Writer<Trajectory>,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -578,54 +628,4 @@ mod tests {
         .unwrap_err();
         assert!(e.contains("samples"), "{e}");
     }
-}
-
-/// `planning`: the CBCPP (thesis chapter 4) — every cycle a trajectory from the chair's pose to
-/// the current goal (`nav/goal`) on the newest distance grid (`grid/distance`), published as
-/// `nav/trajectory`; or, just as explicitly, why there is none.
-impl crate::process::Process for PlanningState {
-    const BINARY: &'static str = "rolland-planning";
-    type Params = PlanningParams;
-    type Resource = ();
-    type Ports<B: Bus> = PlanningPorts<B>;
-
-    fn check(params: &PlanningParams, setting: &Setting) -> Result<(), SetupError> {
-        let config = params.config(setting.chair, setting.name);
-        config.map(|_| ()).map_err(SetupError::Params)
-    }
-    fn open<B: Bus>(bus: &mut B) -> Result<PlanningPorts<B>, PortError> {
-        Ok(PlanningPorts {
-            goal: bus.reader(topics::NAV_GOAL)?,
-            odom: bus.reader(topics::ODOM)?,
-            grid: bus.reader(topics::GRID_DISTANCE)?,
-            trajectory: bus.writer(topics::NAV_TRAJECTORY)?,
-        })
-    }
-    fn set_up(params: &PlanningParams, setting: &Setting, (): ()) -> Result<Self, SetupError> {
-        let config = params.config(setting.chair, setting.name);
-        let config = config.map_err(SetupError::Params)?;
-        Ok(PlanningState::new(setting.chair, params, config))
-    }
-    fn cycle<B: Bus>(&mut self, now_ns: u64, p: &mut PlanningPorts<B>) -> Result<(), StepError> {
-        p.goal.refresh()?;
-        p.odom.refresh()?;
-        p.grid.refresh()?;
-        let inputs = PlanningInputs {
-            goal: p.goal.latest(),
-            odom: p.odom.latest(),
-            grid: p.grid.latest(),
-        };
-        p.trajectory.write(None, |t| {
-            self.step(now_ns, &inputs, t);
-        })?;
-        Ok(())
-    }
-}
-
-/// The ports of [`PlanningState`] as a process.
-pub struct PlanningPorts<B: Bus> {
-    goal: B::Reader<NavGoal>,
-    odom: B::Reader<Odometry>,
-    grid: B::Reader<DistanceGrid>,
-    trajectory: B::Writer<Trajectory>,
 }

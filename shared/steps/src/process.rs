@@ -66,6 +66,16 @@ pub enum SetupError {
     /// A port could not be opened.
     #[error(transparent)]
     Port(#[from] PortError),
+    /// A trigger names a topic the process does not read.
+    #[error(
+        "processes.{process}.triggers: `{topic}` is not a topic {binary} reads (it reads {reads})"
+    )]
+    Trigger {
+        process: String,
+        binary: &'static str,
+        topic: String,
+        reads: String,
+    },
     /// The one-off preparation (the safety layer's table) failed.
     #[error("{0}")]
     Prepare(String),
@@ -149,6 +159,28 @@ pub fn census<P: Process>() -> Census {
     // The census bus cannot fail.
     let _ = P::open(&mut census);
     census
+}
+
+/// Checks a deployment's section of a declared process: its parameters, and that every
+/// trigger is a topic the process reads (a trigger on anything else would never wake it for
+/// a reason).
+pub fn check_section<B: Bus>(
+    declared: &dyn Declared<B>,
+    params: &toml::Table,
+    triggers: &[String],
+    setting: &Setting,
+) -> Result<(), SetupError> {
+    declared.check(params, setting)?;
+    let reads = declared.census().reads;
+    match triggers.iter().find(|t| !reads.contains(&t.as_str())) {
+        None => Ok(()),
+        Some(topic) => Err(SetupError::Trigger {
+            process: setting.name.to_string(),
+            binary: declared.binary(),
+            topic: topic.clone(),
+            reads: reads.join(", "),
+        }),
+    }
 }
 
 /// A process and its open ports, as a runner holds it.

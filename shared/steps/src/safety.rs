@@ -228,8 +228,42 @@ impl SafetyState {
         self.mode
     }
 
+    /// What the check carries from one check to the next (recorded with every check).
+    pub fn memory(&self) -> SafetyMemory {
+        let (last_odom_seq, last_odom_stamp_ns, last_odom_pose) =
+            self.last_odom.unwrap_or_default();
+        SafetyMemory {
+            v: self.v,
+            omega: self.omega,
+            hold_scale: self.hold_scale,
+            clear_streak: self.clear_streak,
+            _pad: 0,
+            last_ns: self.last_ns.unwrap_or(0),
+            seen: self.seen,
+            last_odom_seq,
+            last_odom_stamp_ns,
+            last_odom_pose,
+            odom_suspect_until_ns: self.odom_suspect_until_ns,
+        }
+    }
+
+    /// Takes up a recorded memory: the next step is the one that was recorded with it.
+    pub fn restore(&mut self, m: &SafetyMemory) {
+        (self.v, self.omega) = (m.v, m.omega);
+        (self.hold_scale, self.clear_streak) = (m.hold_scale, m.clear_streak);
+        self.last_ns = (m.last_ns != 0).then_some(m.last_ns);
+        self.seen = m.seen;
+        self.last_odom = (m.last_odom_seq != 0).then_some((
+            m.last_odom_seq,
+            m.last_odom_stamp_ns,
+            m.last_odom_pose,
+        ));
+        self.odom_suspect_until_ns = m.odom_suspect_until_ns;
+    }
+
     /// The permitted command at `now_ns` and the record of the check.
     pub fn step(&mut self, now_ns: u64, input: &SafetyInputs) -> (VelocityCommand, SafetyCheck) {
+        let memory = self.memory();
         let mut limited = 0u32;
         let mut stale = 0u32;
         let timeouts = self.timeouts_ns;
@@ -441,9 +475,22 @@ impl SafetyState {
             nearest_hit_m: nearest,
             stop_time_s: stop_fig.time_s,
             stop_distance_m: stop_fig.distance_m,
+            input_seqs: input_seqs(input),
+            memory,
         };
         (cmd, check)
     }
+}
+
+/// The `header.seq` of each input (0: none), in `INPUT_*` order.
+fn input_seqs(input: &SafetyInputs) -> [u64; 4] {
+    let seq = |h: Option<&Header>| h.map_or(0, |h| h.seq);
+    [
+        seq(input.desired.map(|d| &d.header)),
+        seq(input.odom.map(|o| &o.header)),
+        seq(input.grid.map(|g| &g.header)),
+        seq(input.stop.map(|s| &s.header)),
+    ]
 }
 
 impl SafetyState {
@@ -480,6 +527,73 @@ fn grid_is_valid(g: &EvidenceGrid) -> bool {
         && g.origin_y.is_finite()
         && g.side as usize == GRID_SIDE
         && (g.resolution - GRID_RESOLUTION_M).abs() < 1e-6
+}
+
+/// `safety`: checks every desired command against the newest evidence grid with its virtual
+/// sensor and publishes the only command the base obeys (`cmd/safe`) with the record of the
+/// check (`safety/check`). Its table is prepared once (cached) before the first cycle.
+impl crate::process::Process for SafetyState {
+    const BINARY: &'static str = "rolland-safety";
+    const RESOURCE: &'static str = "virtual sensors";
+    type Params = SafetyParams;
+    type Resource = Option<Arc<VirtualSensorTable>>;
+    type Ports<B: Bus> = SafetyPorts<B>;
+
+    fn resource_file(params: &SafetyParams, setting: &Setting) -> Option<String> {
+        params.table_cache.then(|| params.table_file(setting.chair))
+    }
+    fn prepare(
+        params: &SafetyParams,
+        setting: &Setting,
+        kept: Option<Vec<u8>>,
+    ) -> Result<Prepared<Self::Resource>, SetupError> {
+        params
+            .make_table(setting.chair, kept.as_deref())
+            .map_err(|e| SetupError::Params(format!("processes.{}.{e}", setting.name)))
+    }
+    fn open<B: Bus>(bus: &mut B) -> Result<SafetyPorts<B>, PortError> {
+        Ok(SafetyPorts {
+            desired: bus.reader(topics::CMD_DESIRED)?,
+            odom: bus.reader(topics::ODOM)?,
+            grid: bus.reader(topics::GRID_EVIDENCE)?,
+            stop: bus.reader(topics::SUPERVISOR_STOP)?,
+            cmd_safe: bus.writer(topics::CMD_SAFE)?,
+            check: bus.writer(topics::SAFETY_CHECK)?,
+        })
+    }
+    fn set_up(
+        params: &SafetyParams,
+        setting: &Setting,
+        table: Self::Resource,
+    ) -> Result<Self, SetupError> {
+        Ok(SafetyState::with_table(setting.chair, params, table))
+    }
+    fn cycle<B: Bus>(&mut self, now_ns: u64, p: &mut SafetyPorts<B>) -> Result<(), StepError> {
+        p.desired.refresh()?;
+        p.odom.refresh()?;
+        p.grid.refresh()?;
+        p.stop.refresh()?;
+        let inputs = SafetyInputs {
+            desired: p.desired.latest(),
+            odom: p.odom.latest(),
+            grid: p.grid.latest(),
+            stop: p.stop.latest(),
+        };
+        let (cmd, record) = self.step(now_ns, &inputs);
+        p.cmd_safe.write_copy(&cmd)?;
+        p.check.write_copy(&record)?;
+        Ok(())
+    }
+}
+
+/// The ports of [`SafetyState`] as a process.
+pub struct SafetyPorts<B: Bus> {
+    desired: B::Reader<VelocityCommand>,
+    odom: B::Reader<Odometry>,
+    grid: B::Reader<EvidenceGrid>,
+    stop: B::Reader<SupervisorStop>,
+    cmd_safe: B::Writer<VelocityCommand>,
+    check: B::Writer<SafetyCheck>,
 }
 
 #[cfg(test)]
@@ -858,71 +972,4 @@ mod tests {
         let (out, _) = run(&mut s, 120 * MS, &f);
         assert_eq!(out.header.origin_ns, 117 * MS);
     }
-}
-
-/// `safety`: checks every desired command against the newest evidence grid with its virtual
-/// sensor and publishes the only command the base obeys (`cmd/safe`) with the record of the
-/// check (`safety/check`). Its table is prepared once (cached) before the first cycle.
-impl crate::process::Process for SafetyState {
-    const BINARY: &'static str = "rolland-safety";
-    const RESOURCE: &'static str = "virtual sensors";
-    type Params = SafetyParams;
-    type Resource = Option<Arc<VirtualSensorTable>>;
-    type Ports<B: Bus> = SafetyPorts<B>;
-
-    fn resource_file(params: &SafetyParams, setting: &Setting) -> Option<String> {
-        params.table_cache.then(|| params.table_file(setting.chair))
-    }
-    fn prepare(
-        params: &SafetyParams,
-        setting: &Setting,
-        kept: Option<Vec<u8>>,
-    ) -> Result<Prepared<Self::Resource>, SetupError> {
-        params
-            .make_table(setting.chair, kept.as_deref())
-            .map_err(|e| SetupError::Params(format!("processes.{}.{e}", setting.name)))
-    }
-    fn open<B: Bus>(bus: &mut B) -> Result<SafetyPorts<B>, PortError> {
-        Ok(SafetyPorts {
-            desired: bus.reader(topics::CMD_DESIRED)?,
-            odom: bus.reader(topics::ODOM)?,
-            grid: bus.reader(topics::GRID_EVIDENCE)?,
-            stop: bus.reader(topics::SUPERVISOR_STOP)?,
-            cmd_safe: bus.writer(topics::CMD_SAFE)?,
-            check: bus.writer(topics::SAFETY_CHECK)?,
-        })
-    }
-    fn set_up(
-        params: &SafetyParams,
-        setting: &Setting,
-        table: Self::Resource,
-    ) -> Result<Self, SetupError> {
-        Ok(SafetyState::with_table(setting.chair, params, table))
-    }
-    fn cycle<B: Bus>(&mut self, now_ns: u64, p: &mut SafetyPorts<B>) -> Result<(), StepError> {
-        p.desired.refresh()?;
-        p.odom.refresh()?;
-        p.grid.refresh()?;
-        p.stop.refresh()?;
-        let inputs = SafetyInputs {
-            desired: p.desired.latest(),
-            odom: p.odom.latest(),
-            grid: p.grid.latest(),
-            stop: p.stop.latest(),
-        };
-        let (cmd, record) = self.step(now_ns, &inputs);
-        p.cmd_safe.write_copy(&cmd)?;
-        p.check.write_copy(&record)?;
-        Ok(())
-    }
-}
-
-/// The ports of [`SafetyState`] as a process.
-pub struct SafetyPorts<B: Bus> {
-    desired: B::Reader<VelocityCommand>,
-    odom: B::Reader<Odometry>,
-    grid: B::Reader<EvidenceGrid>,
-    stop: B::Reader<SupervisorStop>,
-    cmd_safe: B::Writer<VelocityCommand>,
-    check: B::Writer<SafetyCheck>,
 }

@@ -321,6 +321,67 @@ fn scan_period_ns(s: &ScannerConfig) -> u64 {
     (1e9 / s.rate_hz) as u64
 }
 
+/// `sim`: the simulated chair and world, in place of the laser, base and imu drivers. Drives
+/// with `cmd/safe` through the base watchdog; publishes the drivers' topics and the ground
+/// truth, or (`params.sensors = false`, a replay) nothing but its heartbeat.
+impl crate::process::Process for SimState {
+    const BINARY: &'static str = "rolland-sim";
+    const NEEDS: Needs = Needs {
+        scenario: true,
+        world: true,
+    };
+    type Params = SimParams;
+    type Resource = ();
+    type Ports<B: Bus> = SimPorts<B>;
+
+    fn open<B: Bus>(bus: &mut B) -> Result<SimPorts<B>, PortError> {
+        Ok(SimPorts {
+            cmd_safe: bus.reader(topics::CMD_SAFE)?,
+            stop: bus.reader(topics::SUPERVISOR_STOP)?,
+            lasers: [
+                bus.writer(topics::LASER_FRONT)?,
+                bus.writer(topics::LASER_REAR)?,
+            ],
+            odom: bus.writer(topics::ODOM)?,
+            head: bus.writer(topics::IMU_HEAD)?,
+            truth: bus.writer(topics::SIM_TRUTH)?,
+        })
+    }
+    fn set_up(params: &SimParams, setting: &Setting, (): ()) -> Result<Self, SetupError> {
+        let world = setting.world()?.clone();
+        let mut sim = SimState::new(world, setting.chair, setting.scenario()?, setting.epoch_ns);
+        sim.publishes_sensors = params.sensors;
+        Ok(sim)
+    }
+    fn cycle<B: Bus>(&mut self, now: u64, p: &mut SimPorts<B>) -> Result<(), StepError> {
+        p.cmd_safe.refresh()?;
+        p.stop.refresh()?;
+        let tick = self.step(now, p.cmd_safe.latest(), p.stop.latest());
+        if !self.publishes_sensors {
+            return Ok(()); // a replay publishes the sensor side
+        }
+        for (i, laser) in p.lasers.iter_mut().enumerate() {
+            if tick.scans_due[i] {
+                laser.write(Some((now, now)), |scan| self.render_scan(i, now, scan))?;
+            }
+        }
+        p.odom.write_copy(&tick.odom)?;
+        p.head.write_copy(&tick.head)?;
+        p.truth.write_copy(&tick.truth)?;
+        Ok(())
+    }
+}
+
+/// The ports of [`SimState`] as a process.
+pub struct SimPorts<B: Bus> {
+    cmd_safe: B::Reader<VelocityCommand>,
+    stop: B::Reader<SupervisorStop>,
+    lasers: [B::Writer<LaserScan>; 2],
+    odom: B::Writer<Odometry>,
+    head: B::Writer<HeadOrientation>,
+    truth: B::Writer<SimTruth>,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -443,65 +504,4 @@ mod tests {
             assert_eq!(ta.odom.pose, tb.odom.pose);
         }
     }
-}
-
-/// `sim`: the simulated chair and world, in place of the laser, base and imu drivers. Drives
-/// with `cmd/safe` through the base watchdog; publishes the drivers' topics and the ground
-/// truth, or (`params.sensors = false`, a replay) nothing but its heartbeat.
-impl crate::process::Process for SimState {
-    const BINARY: &'static str = "rolland-sim";
-    const NEEDS: Needs = Needs {
-        scenario: true,
-        world: true,
-    };
-    type Params = SimParams;
-    type Resource = ();
-    type Ports<B: Bus> = SimPorts<B>;
-
-    fn open<B: Bus>(bus: &mut B) -> Result<SimPorts<B>, PortError> {
-        Ok(SimPorts {
-            cmd_safe: bus.reader(topics::CMD_SAFE)?,
-            stop: bus.reader(topics::SUPERVISOR_STOP)?,
-            lasers: [
-                bus.writer(topics::LASER_FRONT)?,
-                bus.writer(topics::LASER_REAR)?,
-            ],
-            odom: bus.writer(topics::ODOM)?,
-            head: bus.writer(topics::IMU_HEAD)?,
-            truth: bus.writer(topics::SIM_TRUTH)?,
-        })
-    }
-    fn set_up(params: &SimParams, setting: &Setting, (): ()) -> Result<Self, SetupError> {
-        let world = setting.world()?.clone();
-        let mut sim = SimState::new(world, setting.chair, setting.scenario()?, setting.epoch_ns);
-        sim.publishes_sensors = params.sensors;
-        Ok(sim)
-    }
-    fn cycle<B: Bus>(&mut self, now: u64, p: &mut SimPorts<B>) -> Result<(), StepError> {
-        p.cmd_safe.refresh()?;
-        p.stop.refresh()?;
-        let tick = self.step(now, p.cmd_safe.latest(), p.stop.latest());
-        if !self.publishes_sensors {
-            return Ok(()); // a replay publishes the sensor side
-        }
-        for (i, laser) in p.lasers.iter_mut().enumerate() {
-            if tick.scans_due[i] {
-                laser.write(Some((now, now)), |scan| self.render_scan(i, now, scan))?;
-            }
-        }
-        p.odom.write_copy(&tick.odom)?;
-        p.head.write_copy(&tick.head)?;
-        p.truth.write_copy(&tick.truth)?;
-        Ok(())
-    }
-}
-
-/// The ports of [`SimState`] as a process.
-pub struct SimPorts<B: Bus> {
-    cmd_safe: B::Reader<VelocityCommand>,
-    stop: B::Reader<SupervisorStop>,
-    lasers: [B::Writer<LaserScan>; 2],
-    odom: B::Writer<Odometry>,
-    head: B::Writer<HeadOrientation>,
-    truth: B::Writer<SimTruth>,
 }
