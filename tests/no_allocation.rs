@@ -1,5 +1,6 @@
 //! No heap allocation in any step's steady-state cycle: a counting global allocator watches
-//! every step of the process set — simulator, hmi, mapping (with both grids), planning,
+//! every step of the process set — simulator, hmi, mapping (with both grids), planning (its
+//! search, collision test and speed profile reuse their buffers),
 //! control, safety — over many cycles after a warm-up, driving the office demo's route.
 //! A real-time cycle that allocates can stall on the allocator's lock or on a page fault.
 
@@ -202,27 +203,16 @@ fn both_scenarios() -> ([u64; 7], [u64; 7]) {
     (manual, auto)
 }
 
-const PLANNING: usize = 4;
-
 #[test]
-fn no_step_but_planning_allocates_in_its_steady_state_cycle() {
+fn no_step_allocates_in_its_steady_state_cycle() {
     let (manual, auto) = both_scenarios();
-    let others = |t: &[u64; 7]| t.iter().enumerate().all(|(i, &n)| i == PLANNING || n == 0);
+    let none = |t: &[u64; 7]| t.iter().all(|&n| n == 0);
     assert!(
-        others(&manual) && others(&auto),
+        none(&manual) && none(&auto),
         "{} / {}",
         report(&manual),
         report(&auto)
     );
-}
-
-/// Planning still allocates in its cycle (its search and collision buffers): issue 11 is
-/// open on it. Run with `cargo test --test no_allocation -- --ignored`.
-#[test]
-#[ignore = "planning allocates about 10 times per planning cycle; issue 11 is open on it"]
-fn planning_does_not_allocate_in_its_steady_state_cycle() {
-    let (manual, auto) = both_scenarios();
-    assert_eq!((manual[PLANNING], auto[PLANNING]), (0, 0));
 }
 
 /// Negative control: the counter sees an allocation where there is one.

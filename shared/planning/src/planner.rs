@@ -11,7 +11,7 @@
 //! ([`Planner::plan_exhaustive`], the thesis's method and the reference in tests and benches).
 
 use crate::collision::heading_on;
-use crate::profile::{speed_profile, Speeds};
+use crate::profile::{speed_profile_into, Speeds};
 use crate::search::Ends;
 use crate::{
     curve_is_free, first_collision, ContourChecker, CubicBezier, Direction, DistanceField,
@@ -129,6 +129,8 @@ struct Candidate {
     l2: f64,
     l3: f64,
     dir: Direction,
+    /// Place in the collection: ties in the sort keep it (a stable sort would allocate).
+    order: u32,
 }
 
 pub struct Planner {
@@ -136,6 +138,10 @@ pub struct Planner {
     checker: ContourChecker,
     candidates: Vec<Candidate>,
     speeds: Speeds,
+    /// Buffers of the chosen plan's trajectory, kept between plans (see [`Planner::recycle`]).
+    profile: Speeds,
+    spare_trajectory: Vec<TrajectorySample>,
+    shifts: Vec<f64>,
 }
 
 impl Planner {
@@ -145,6 +151,9 @@ impl Planner {
             checker: ContourChecker::new(footprint, contour_spacing),
             candidates: Vec::new(),
             speeds: Speeds::default(),
+            profile: Speeds::default(),
+            spare_trajectory: Vec::new(),
+            shifts: Vec::new(),
             config,
         }
     }
@@ -208,34 +217,40 @@ impl Planner {
         search: SearchFn<F>,
     ) -> (Option<Plan>, PlanStats) {
         let mut stats = PlanStats::default();
-        let mut dirs = vec![preferred_direction(start, goal)];
-        if self.config.backward.is_none() {
-            dirs = vec![Direction::Forward];
-        } else if dirs[0] == Direction::Forward {
-            dirs.push(Direction::Backward);
-        } else {
-            dirs.push(Direction::Forward);
-        }
+        let dirs: &[Direction] = match (&self.config.backward, preferred_direction(start, goal)) {
+            (None, _) => &[Direction::Forward],
+            (Some(_), Direction::Forward) => &[Direction::Forward, Direction::Backward],
+            (Some(_), Direction::Backward) => &[Direction::Backward, Direction::Forward],
+        };
         let basic = self.config.space.clone();
         let e = self.config.extended.clone();
         let extended = SearchSpace {
             delta: e.delta,
             ..basic.clone()
         };
-        let shifts = shifts(&e);
-        for (space, shifts) in [(&basic, &[0.0][..]), (&extended, &shifts[..])] {
+        let mut shifts = std::mem::take(&mut self.shifts);
+        fill_shifts(&e, &mut shifts);
+        let mut found = None;
+        'stages: for (space, shifts) in [(&basic, &[0.0][..]), (&extended, &shifts[..])] {
             if shifts.is_empty() {
                 continue;
             }
             stats.extended = shifts[0] != 0.0;
-            for &dir in &dirs {
+            for &dir in dirs {
                 self.collect(start, goal, space, shifts, dir);
-                if let Some(p) = search(self, field, start, goal, &mut stats) {
-                    return (Some(p), stats);
+                found = search(self, field, start, goal, &mut stats);
+                if found.is_some() {
+                    break 'stages;
                 }
             }
         }
-        (None, stats)
+        self.shifts = shifts;
+        (found, stats)
+    }
+
+    /// Gives a used plan's buffers back, so that the next plan's trajectory allocates nothing.
+    pub fn recycle(&mut self, plan: Plan) {
+        self.spare_trajectory = plan.trajectory;
     }
 
     fn collect(
@@ -267,13 +282,17 @@ impl Planner {
                             l2,
                             l3,
                             dir,
+                            order: out.len() as u32,
                         });
                     }
                 }
             }
         }
         // Probes first (a coarse sample of the space), then the rest by their bound.
-        out.sort_by(|a, b| b.probe.cmp(&a.probe).then(a.bound.total_cmp(&b.bound)));
+        out.sort_unstable_by(|a, b| {
+            let key = b.probe.cmp(&a.probe).then(a.bound.total_cmp(&b.bound));
+            key.then(a.order.cmp(&b.order))
+        });
         self.candidates = out;
     }
 
@@ -392,13 +411,22 @@ impl Planner {
     fn finish(&mut self, field: &impl DistanceField, mut plan: Plan) -> Plan {
         let cost = self.cost(field, &plan.curve, plan.direction, f64::INFINITY);
         debug_assert_eq!(cost, plan.cost);
-        let limits = self.limits(plan.direction);
-        plan.trajectory = speed_profile(
-            &plan.curve,
-            plan.direction,
-            self.speeds.used_clearance(),
+        let limits = match (plan.direction, &self.config.backward) {
+            (Direction::Backward, Some(b)) => b,
+            _ => &self.config.forward,
+        };
+        let mut trajectory = std::mem::take(&mut self.spare_trajectory);
+        let clearance = self.speeds.used_clearance();
+        let (curve, dir) = (&plan.curve, plan.direction);
+        speed_profile_into(
+            &mut self.profile,
+            &mut trajectory,
+            curve,
+            dir,
+            clearance,
             limits,
         );
+        plan.trajectory = trajectory;
         plan
     }
 }
@@ -416,18 +444,18 @@ fn preferred_direction(start: [f64; 3], goal: [f64; 3]) -> Direction {
     }
 }
 
-fn shifts(e: &ExtendedSpace) -> Vec<f64> {
+/// The lateral shifts of the extended space, ±l3_step, ±2·l3_step, … into `out`.
+fn fill_shifts(e: &ExtendedSpace, out: &mut Vec<f64>) {
     let n = if e.l3_step > 0.0 {
         (e.l3_max / e.l3_step).floor() as usize
     } else {
         0
     };
-    (1..=n)
-        .flat_map(|i| {
-            let l3 = i as f64 * e.l3_step;
-            [l3, -l3]
-        })
-        .collect()
+    out.clear();
+    out.extend((1..=n).flat_map(|i| {
+        let l3 = i as f64 * e.l3_step;
+        [l3, -l3]
+    }));
 }
 
 /// Length of the polyline through `n + 1` points of the curve: never more than its length.

@@ -39,36 +39,49 @@ pub fn speed_profile(
     clearance: &[f64],
     l: &ProfileLimits,
 ) -> Vec<TrajectorySample> {
-    let p = Speeds::of(curve, clearance, l);
+    let mut out = Vec::new();
+    speed_profile_into(&mut Speeds::default(), &mut out, curve, dir, clearance, l);
+    out
+}
+
+/// [`speed_profile`] into `out`, with `p`'s buffers: no allocation once they have grown.
+pub(crate) fn speed_profile_into(
+    p: &mut Speeds,
+    out: &mut Vec<TrajectorySample>,
+    curve: &CubicBezier,
+    dir: Direction,
+    clearance: &[f64],
+    l: &ProfileLimits,
+) {
+    p.compute(curve, clearance, l);
     let sign = match dir {
         Direction::Forward => 1.0,
         Direction::Backward => -1.0,
     };
     let n = p.v.len() - 1;
     let mut t = 0.0;
-    (0..=n)
-        .map(|i| {
-            if i > 0 {
-                t += p.segment_time(i - 1);
-            }
-            let h = curve.heading(i as f64 / n as f64);
-            let theta = if sign > 0.0 {
-                h
-            } else {
-                h + std::f64::consts::PI
-            };
-            // Heading changes at κ per metre of travel in either direction.
-            let omega = p.v[i] * p.kappa[i].clamp(-1e6, 1e6);
-            TrajectorySample {
-                x: p.pts[i][0],
-                y: p.pts[i][1],
-                theta: normalize_angle(theta),
-                v: sign * p.v[i],
-                omega,
-                t,
-            }
-        })
-        .collect()
+    out.clear();
+    out.extend((0..=n).map(|i| {
+        if i > 0 {
+            t += p.segment_time(i - 1);
+        }
+        let h = curve.heading(i as f64 / n as f64);
+        let theta = if sign > 0.0 {
+            h
+        } else {
+            h + std::f64::consts::PI
+        };
+        // Heading changes at κ per metre of travel in either direction.
+        let omega = p.v[i] * p.kappa[i].clamp(-1e6, 1e6);
+        TrajectorySample {
+            x: p.pts[i][0],
+            y: p.pts[i][1],
+            theta: normalize_angle(theta),
+            v: sign * p.v[i],
+            omega,
+            t,
+        }
+    }));
 }
 
 /// The time of travel of [`speed_profile`]'s trajectory (the planner's cost), s.
@@ -91,12 +104,6 @@ impl Speeds {
     /// The clearance per sample that the last [`Speeds::travel_time_bounded`] used.
     pub(crate) fn used_clearance(&self) -> &[f64] {
         &self.used_clearance
-    }
-
-    fn of(curve: &CubicBezier, clearance: &[f64], l: &ProfileLimits) -> Self {
-        let mut s = Self::default();
-        s.compute(curve, clearance, l);
-        s
     }
 
     pub(crate) fn travel_time(

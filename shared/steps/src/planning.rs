@@ -426,6 +426,7 @@ impl PlanningState {
         }
         out.count = n as u32;
         out.duration_s = plan.cost as f32;
+        planner.recycle(plan);
         status(out, &mut outcome, TRAJ_FOLLOW);
         outcome
     }
