@@ -167,9 +167,7 @@ pub struct SafetyState {
     timeouts_ns: [u64; 4],
     mode: SafetyMode,
     table: Option<Arc<VirtualSensorTable>>,
-    release_cycles: u32,
-    clear_streak: u32,
-    hold_scale: f64,
+    hold: Hold,
     v: f64,
     omega: f64,
     last_ns: Option<u64>,
@@ -209,9 +207,11 @@ impl SafetyState {
             ],
             mode: params.mode,
             table,
-            release_cycles: params.release_cycles,
-            clear_streak: 0,
-            hold_scale: 1.0,
+            hold: Hold {
+                scale: 1.0,
+                streak: 0,
+                release_cycles: params.release_cycles,
+            },
             v: 0.0,
             omega: 0.0,
             last_ns: None,
@@ -235,8 +235,8 @@ impl SafetyState {
         SafetyMemory {
             v: self.v,
             omega: self.omega,
-            hold_scale: self.hold_scale,
-            clear_streak: self.clear_streak,
+            hold_scale: self.hold.scale,
+            clear_streak: self.hold.streak,
             _pad: 0,
             last_ns: self.last_ns.unwrap_or(0),
             seen: self.seen,
@@ -250,7 +250,7 @@ impl SafetyState {
     /// Takes up a recorded memory: the next step is the one that was recorded with it.
     pub fn restore(&mut self, m: &SafetyMemory) {
         (self.v, self.omega) = (m.v, m.omega);
-        (self.hold_scale, self.clear_streak) = (m.hold_scale, m.clear_streak);
+        (self.hold.scale, self.hold.streak) = (m.hold_scale, m.clear_streak);
         self.last_ns = (m.last_ns != 0).then_some(m.last_ns);
         self.seen = m.seen;
         self.last_odom = (m.last_odom_seq != 0).then_some((
@@ -261,19 +261,83 @@ impl SafetyState {
         self.odom_suspect_until_ns = m.odom_suspect_until_ns;
     }
 
-    /// The permitted command at `now_ns` and the record of the check.
+    /// The permitted command at `now_ns` and the record of the check: the inputs checked, the
+    /// command limited to the chair's speeds, its virtual sensor checked (slowed or braked if
+    /// not clear), the result ramped within the chair's accelerations.
     pub fn step(&mut self, now_ns: u64, input: &SafetyInputs) -> (VelocityCommand, SafetyCheck) {
         let memory = self.memory();
-        let mut limited = 0u32;
-        let mut stale = 0u32;
+        let (req_v, req_w) = input.desired.map(|d| (d.v, d.omega)).unwrap_or((0.0, 0.0));
+        let checked = self.check_inputs(now_ns, input);
+        let (mut stale, mut limited) = (checked.stale, checked.limited);
+        let input_fault = limited != 0;
+        let (tv, tw) = if input_fault {
+            (0.0, 0.0)
+        } else {
+            checked.command
+        };
+        let l = &self.limits;
+        let (cv, cw) = (
+            tv.clamp(-l.v_reverse_max, l.v_max),
+            tw.clamp(-l.omega_max, l.omega_max),
+        );
+        if (cv, cw) != (tv, tw) {
+            limited |= LIMIT_SPEED;
+        }
+        let dt = match self.last_ns.replace(now_ns) {
+            Some(t) => (now_ns.saturating_sub(t) as f64 * 1e-9).min(0.1),
+            None => 0.0,
+        };
+        let sensed = match (input_fault, input.grid, input.odom) {
+            (false, Some(grid), Some(odom)) => self.check_obstacles(grid, odom, (cv, cw), dt),
+            _ => Sensed::unchecked(input_fault, (cv, cw)),
+        };
+        (stale, limited) = (stale | sensed.stale, limited | sensed.limited);
+        let (v, w) = ramp(&self.limits, (self.v, self.omega), sensed.granted, dt);
+        if (v, w) != sensed.granted {
+            limited |= LIMIT_ACCELERATION;
+        }
+        (self.v, self.omega) = (v, w);
+        let header = Header {
+            seq: 0,
+            stamp_ns: now_ns,
+            origin_ns: self.origin(now_ns, input),
+        };
+        let cmd = VelocityCommand {
+            header,
+            v,
+            omega: w,
+            limited_by: limited,
+            _pad: 0,
+        };
+        let check = SafetyCheck {
+            header,
+            requested_v: req_v,
+            requested_omega: req_w,
+            permitted_v: v,
+            permitted_omega: w,
+            limited_by: limited,
+            verdict: sensed.verdict,
+            cells_hit: sensed.cells_hit,
+            stale_inputs: stale,
+            nearest_hit_m: sensed.nearest_hit_m,
+            stop_time_s: sensed.stop.time_s,
+            stop_distance_m: sensed.stop.distance_m,
+            input_seqs: input_seqs(input),
+            memory,
+        };
+        (cmd, check)
+    }
+
+    /// Which inputs are missing, stale, not finite or invalid (`STALE_*`, `LIMIT_*` bits), and
+    /// the desired command if it is usable.
+    fn check_inputs(&mut self, now_ns: u64, input: &SafetyInputs) -> CheckedInputs {
+        let (mut stale, mut limited, mut command) = (0u32, 0u32, (0.0, 0.0));
         let timeouts = self.timeouts_ns;
         let old = |stamp: u64, i: usize| age_ns(now_ns, stamp) > timeouts[i];
-        let (mut tv, mut tw) = (0.0, 0.0);
-        let (req_v, req_w) = input.desired.map(|d| (d.v, d.omega)).unwrap_or((0.0, 0.0));
         match input.desired {
             Some(d) if old(d.header.stamp_ns, 0) => stale |= STALE_DESIRED,
             Some(d) if !(d.v.is_finite() && d.omega.is_finite()) => limited |= LIMIT_NOT_FINITE,
-            Some(d) => (tv, tw) = (d.v, d.omega),
+            Some(d) => command = (d.v, d.omega),
             None => stale |= STALE_DESIRED,
         }
         match input.odom {
@@ -306,179 +370,197 @@ impl SafetyState {
         if stale & STALE_SUPERVISOR != 0 {
             limited |= LIMIT_SUPERVISOR_STOP;
         }
-        let input_fault = limited != 0;
-        if input_fault {
-            (tv, tw) = (0.0, 0.0);
+        CheckedInputs {
+            stale,
+            limited,
+            command,
         }
-        let l = &self.limits;
-        let (cv, cw) = (
-            tv.clamp(-l.v_reverse_max, l.v_max),
-            tw.clamp(-l.omega_max, l.omega_max),
-        );
-        if (cv, cw) != (tv, tw) {
-            limited |= LIMIT_SPEED;
-        }
-        let dt = match self.last_ns {
-            Some(t) => (now_ns.saturating_sub(t) as f64 * 1e-9).min(0.1),
-            None => 0.0,
-        };
-        self.last_ns = Some(now_ns);
+    }
 
-        let mut verdict = if input_fault {
-            VERDICT_INPUT_FAULT
-        } else {
-            VERDICT_CLEAR
+    /// The virtual sensor of command `c` (v, ω) on the grid at the chair's pose: the largest
+    /// clear speed scale along its curvature (`assist`; only 1 in `brake`), held by the
+    /// hysteresis; braking if none is clear, and an input fault if the grid does not hold the
+    /// chair.
+    fn check_obstacles(
+        &mut self,
+        grid: &EvidenceGrid,
+        odom: &Odometry,
+        (cv, cw): (f64, f64),
+        dt: f64,
+    ) -> Sensed {
+        let Some(table) = &self.table else {
+            return Sensed::unchecked(false, (cv, cw)); // the obstacle check is off
         };
-        let (mut cells_hit, mut nearest, mut stop_fig) = (0u32, f64::INFINITY, Default::default());
-        let (mut gv, mut gw) = (cv, cw);
-        if let (false, Some(table), Some(grid), Some(odom)) =
-            (input_fault, &self.table, input.grid, input.odom)
-        {
-            if (cv, cw) != (0.0, 0.0) {
-                let res = grid.resolution as f64;
-                let col = ((odom.pose.x - grid.origin_x) / res).floor() as i64;
-                let row = ((odom.pose.y - grid.origin_y) / res).floor() as i64;
-                let side = grid.side as i64;
-                if !(0..side).contains(&col) || !(0..side).contains(&row) {
-                    // The grid does not contain the chair: it cannot vouch for anything.
-                    verdict = VERDICT_INPUT_FAULT;
-                    limited |= LIMIT_STALE_INPUT;
-                    stale |= STALE_GRID;
-                    (gv, gw) = (0.0, 0.0);
-                } else {
-                    let from = (self.v, self.omega);
-                    let limits = &self.limits;
-                    let view = GridView {
-                        cells: &grid.cells,
-                        side: grid.side as usize,
-                        origin_x: grid.origin_x,
-                        origin_y: grid.origin_y,
-                        occupied: EVIDENCE_OCCUPIED,
-                    };
-                    let pose = (odom.pose.x, odom.pose.y, odom.pose.theta);
-                    let scratch = &mut self.scratch;
-                    let mut check = |v: f64, w: f64| {
-                        let (rv, rw) = ramp(limits, from, (v, w), dt);
-                        (table.check(&view, pose, rv, rw, scratch), rv, rw)
-                    };
-                    let (full, _, _) = check(cv, cw);
-                    cells_hit = full.cells_hit;
-                    nearest = full.nearest_hit_m;
-                    let scales: &[f64] = match self.mode {
-                        SafetyMode::Brake => &ASSIST_SCALES[..1],
-                        SafetyMode::Assist => &ASSIST_SCALES,
-                    };
-                    // The largest clear scale now (0: only the braking manoeuvre is safe).
-                    let mut best = (0.0, None);
-                    for &sc in scales {
-                        let (c, _, _) = if sc == 1.0 {
-                            (full, 0.0, 0.0)
-                        } else {
-                            check(cv * sc, cw * sc)
-                        };
-                        if c.clear {
-                            best = (sc, Some(c));
-                            break;
-                        }
-                    }
-                    // Hysteresis: tighten at once, loosen only after `release_cycles` cycles in
-                    // which the larger scale was clear.
-                    let granted = if best.0 < self.hold_scale {
-                        self.clear_streak = 0;
-                        self.hold_scale = best.0;
-                        best
-                    } else if best.0 > self.hold_scale {
-                        self.clear_streak += 1;
-                        if self.clear_streak >= self.release_cycles {
-                            self.clear_streak = 0;
-                            self.hold_scale = best.0;
-                            best
-                        } else {
-                            let held = self.hold_scale;
-                            let c = (held > 0.0)
-                                .then(|| check(cv * held, cw * held).0)
-                                .filter(|c| c.clear);
-                            if c.is_none() {
-                                self.hold_scale = 0.0;
-                            }
-                            (self.hold_scale, c)
-                        }
-                    } else {
-                        self.clear_streak = 0;
-                        best
-                    };
-                    if let Some(c) = granted.1 {
-                        stop_fig = c.stop;
-                    }
-                    if granted.0 >= 1.0 {
-                        verdict = VERDICT_CLEAR;
-                    } else if granted.0 > 0.0 {
-                        verdict = VERDICT_ASSIST;
-                        limited |= LIMIT_OBSTACLE;
-                        (gv, gw) = (cv * granted.0, cw * granted.0);
-                    } else {
-                        verdict = VERDICT_BRAKE;
-                        limited |= LIMIT_OBSTACLE;
-                        (gv, gw) = (0.0, 0.0);
-                    }
-                }
-            }
+        if (cv, cw) == (0.0, 0.0) {
+            return Sensed::unchecked(false, (cv, cw));
         }
-        let (v, w) = ramp(&self.limits, (self.v, self.omega), (gv, gw), dt);
-        if (v, w) != (gv, gw) {
-            limited |= LIMIT_ACCELERATION;
+        let res = grid.resolution as f64;
+        let col = ((odom.pose.x - grid.origin_x) / res).floor() as i64;
+        let row = ((odom.pose.y - grid.origin_y) / res).floor() as i64;
+        let side = grid.side as i64;
+        if !(0..side).contains(&col) || !(0..side).contains(&row) {
+            // The grid does not contain the chair: it cannot vouch for anything.
+            return Sensed {
+                stale: STALE_GRID,
+                limited: LIMIT_STALE_INPUT,
+                ..Sensed::unchecked(true, (0.0, 0.0))
+            };
         }
-        self.v = v;
-        self.omega = w;
+        let view = GridView {
+            cells: &grid.cells,
+            side: grid.side as usize,
+            origin_x: grid.origin_x,
+            origin_y: grid.origin_y,
+            occupied: EVIDENCE_OCCUPIED,
+        };
+        let pose = (odom.pose.x, odom.pose.y, odom.pose.theta);
+        let (limits, from, scratch) = (&self.limits, (self.v, self.omega), &mut self.scratch);
+        let mut check = |scale: f64| {
+            let (rv, rw) = ramp(limits, from, (cv * scale, cw * scale), dt);
+            table.check(&view, pose, rv, rw, scratch)
+        };
+        let full = check(1.0);
+        let scales: &[f64] = match self.mode {
+            SafetyMode::Brake => &ASSIST_SCALES[..1],
+            SafetyMode::Assist => &ASSIST_SCALES,
+        };
+        // The largest clear scale now (0: only the braking manoeuvre is safe).
+        let best = scales.iter().find_map(|&sc| {
+            let c = if sc == 1.0 { full } else { check(sc) };
+            c.clear.then_some((sc, Some(c)))
+        });
+        let (scale, granted) = self.hold.grant(best.unwrap_or((0.0, None)), check);
+        let (verdict, limited) = match scale {
+            s if s >= 1.0 => (VERDICT_CLEAR, 0),
+            s if s > 0.0 => (VERDICT_ASSIST, LIMIT_OBSTACLE),
+            _ => (VERDICT_BRAKE, LIMIT_OBSTACLE),
+        };
+        Sensed {
+            verdict,
+            limited,
+            stale: 0,
+            granted: if scale > 0.0 {
+                (cv * scale, cw * scale)
+            } else {
+                (0.0, 0.0)
+            },
+            cells_hit: full.cells_hit,
+            nearest_hit_m: full.nearest_hit_m,
+            stop: granted.map(|c| c.stop).unwrap_or_default(),
+        }
+    }
 
-        // Origin: the oldest sensor stamp among the inputs that are new this cycle, i.e. the
-        // news this command is the first to act on.
+    /// Origin of the command: the oldest sensor stamp among the inputs that are new this
+    /// cycle, i.e. the news this command is the first to act on (`now_ns` if none is new).
+    fn origin(&mut self, now_ns: u64, input: &SafetyInputs) -> u64 {
         let seqs = [
             input.desired.map(|d| (d.header.seq, d.header.origin_ns)),
             input.odom.map(|o| (o.header.seq, o.header.origin_ns)),
             input.grid.map(|g| (g.header.seq, g.header.origin_ns)),
         ];
         let mut origin = u64::MAX;
-        for (i, s) in seqs.iter().enumerate() {
+        for (seen, s) in self.seen.iter_mut().zip(seqs) {
             if let Some((seq, o)) = s {
-                if *seq != self.seen[i] {
-                    self.seen[i] = *seq;
-                    origin = origin.min(*o);
+                if seq != *seen {
+                    *seen = seq;
+                    origin = origin.min(o);
                 }
             }
         }
         if origin == u64::MAX {
-            origin = now_ns;
+            now_ns
+        } else {
+            origin
         }
-        let header = Header {
-            seq: 0,
-            stamp_ns: now_ns,
-            origin_ns: origin,
-        };
-        let cmd = VelocityCommand {
-            header,
-            v,
-            omega: w,
-            limited_by: limited,
-            _pad: 0,
-        };
-        let check = SafetyCheck {
-            header,
-            requested_v: req_v,
-            requested_omega: req_w,
-            permitted_v: v,
-            permitted_omega: w,
-            limited_by: limited,
-            verdict,
-            cells_hit,
-            stale_inputs: stale,
-            nearest_hit_m: nearest,
-            stop_time_s: stop_fig.time_s,
-            stop_distance_m: stop_fig.distance_m,
-            input_seqs: input_seqs(input),
-            memory,
-        };
-        (cmd, check)
+    }
+}
+
+/// What [`SafetyState::check_inputs`] found.
+struct CheckedInputs {
+    stale: u32,
+    limited: u32,
+    /// The desired (v, ω), if usable; (0, 0) otherwise.
+    command: (f64, f64),
+}
+
+/// What the virtual sensor decided for one command.
+struct Sensed {
+    verdict: u32,
+    limited: u32,
+    stale: u32,
+    /// The command granted before the acceleration ramp.
+    granted: (f64, f64),
+    cells_hit: u32,
+    nearest_hit_m: f64,
+    stop: rolland_safety_layer::StopFigures,
+}
+
+impl Sensed {
+    /// No obstacle check: an input fault (the chair stops) or nothing to check.
+    fn unchecked(input_fault: bool, granted: (f64, f64)) -> Self {
+        Sensed {
+            verdict: if input_fault {
+                VERDICT_INPUT_FAULT
+            } else {
+                VERDICT_CLEAR
+            },
+            limited: 0,
+            stale: 0,
+            granted,
+            cells_hit: 0,
+            nearest_hit_m: f64::INFINITY,
+            stop: Default::default(),
+        }
+    }
+}
+
+/// The hysteresis of the granted speed scale: tighten at once, loosen only after
+/// `release_cycles` checks in a row in which the larger scale was clear.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Hold {
+    scale: f64,
+    streak: u32,
+    release_cycles: u32,
+}
+
+impl Hold {
+    /// The scale granted, given the largest clear one now (`best`) and a check of the held
+    /// scale along the same curvature.
+    fn grant<C: Copy + Clear>(
+        &mut self,
+        best: (f64, Option<C>),
+        mut check: impl FnMut(f64) -> C,
+    ) -> (f64, Option<C>) {
+        if best.0 < self.scale {
+            (self.streak, self.scale) = (0, best.0);
+            return best;
+        }
+        if best.0 == self.scale {
+            self.streak = 0;
+            return best;
+        }
+        self.streak += 1;
+        if self.streak >= self.release_cycles {
+            (self.streak, self.scale) = (0, best.0);
+            return best;
+        }
+        let held = self.scale;
+        let c = (held > 0.0).then(|| check(held)).filter(|c| c.is_clear());
+        if c.is_none() {
+            self.scale = 0.0;
+        }
+        (self.scale, c)
+    }
+}
+
+/// A check result that says whether it is clear.
+trait Clear {
+    fn is_clear(&self) -> bool;
+}
+
+impl Clear for rolland_safety_layer::Check {
+    fn is_clear(&self) -> bool {
+        self.clear
     }
 }
 
@@ -598,6 +680,58 @@ pub struct SafetyPorts<B: Bus> {
 
 #[cfg(test)]
 mod tests {
+    impl Clear for bool {
+        fn is_clear(&self) -> bool {
+            *self
+        }
+    }
+
+    /// The hysteresis alone: tighten at once, loosen after `release_cycles` clear checks of
+    /// the larger scale, and drop to braking when the held scale stops being clear.
+    #[test]
+    fn the_hold_tightens_at_once_and_loosens_only_after_its_release_cycles() {
+        let mut hold = Hold {
+            scale: 1.0,
+            streak: 0,
+            release_cycles: 3,
+        };
+        let clear = |_: f64| true;
+        assert_eq!(
+            hold.grant((0.5, Some(true)), clear),
+            (0.5, Some(true)),
+            "tightened"
+        );
+        for _ in 0..2 {
+            assert_eq!(hold.grant((1.0, Some(true)), clear).0, 0.5, "held");
+        }
+        assert_eq!(
+            hold.grant((1.0, Some(true)), clear).0,
+            1.0,
+            "released on the 3rd"
+        );
+        hold.grant((0.3, Some(true)), clear);
+        let blocked = |_: f64| false;
+        assert_eq!(
+            hold.grant((0.6, Some(true)), blocked),
+            (0.0, None),
+            "held scale not clear"
+        );
+        assert_eq!(hold.scale, 0.0);
+    }
+
+    /// Negative control: without the hold (release after one cycle), the same sequence
+    /// loosens at once.
+    #[test]
+    fn negative_control_a_hold_of_one_cycle_loosens_at_once() {
+        let mut hold = Hold {
+            scale: 1.0,
+            streak: 0,
+            release_cycles: 1,
+        };
+        hold.grant((0.5, Some(true)), |_| true);
+        assert_eq!(hold.grant((1.0, Some(true)), |_| true).0, 1.0);
+    }
+
     use super::*;
     use std::sync::OnceLock;
 
