@@ -1,22 +1,8 @@
 use serde::Deserialize;
 use std::path::Path;
 
-#[derive(Debug, thiserror::Error)]
-pub enum ChairError {
-    #[error("{path}: cannot read: {source}")]
-    Read {
-        path: String,
-        source: std::io::Error,
-    },
-    #[error("{path}: {message}")]
-    Parse { path: String, message: String },
-    #[error("{path}: field `{field}`: {message}")]
-    Invalid {
-        path: String,
-        field: String,
-        message: String,
-    },
-}
+/// Why the chair file was refused (the one configuration error).
+pub type ChairError = crate::ConfigError;
 
 /// Speed and acceleration limits of the chair.
 #[derive(Debug, Clone, Deserialize, PartialEq)]

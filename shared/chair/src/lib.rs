@@ -5,10 +5,12 @@
 //! `base_link` (thesis §4.1). The thesis gives no exact outline, only a contour of about
 //! 1.05 m × 0.62 m; the defaults in `rt_config/chair.toml` are stated assumptions.
 
+mod config;
 mod geometry;
 mod kinematics;
 mod watchdog;
 
+pub use config::ConfigError;
 pub use geometry::{load_chair_file, ChairConfig, ChairError, Limits, ScannerConfig};
 pub use kinematics::{integrate_pose, normalize_angle, ramp_towards, wheel_speeds};
 pub use watchdog::{BaseCommand, BaseWatchdog};

@@ -27,24 +27,8 @@ use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-#[derive(Debug, thiserror::Error)]
-pub enum DeploymentError {
-    #[error("{path}: cannot read: {source}")]
-    Read {
-        path: String,
-        source: std::io::Error,
-    },
-    #[error("{path}: {message}")]
-    Parse { path: String, message: String },
-    #[error("{path}: field `{field}`: {message}")]
-    Invalid {
-        path: String,
-        field: String,
-        message: String,
-    },
-    #[error("{path}: no section [processes.{process}]")]
-    NoSuchProcess { path: String, process: String },
-}
+/// Why a deployment file was refused (the one configuration error).
+pub type DeploymentError = rolland_chair::ConfigError;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
@@ -299,9 +283,10 @@ impl Deployment {
     pub fn process(&self, name: &str) -> Result<&ProcessSection, DeploymentError> {
         self.processes
             .get(name)
-            .ok_or_else(|| DeploymentError::NoSuchProcess {
+            .ok_or_else(|| DeploymentError::Invalid {
                 path: self.path.display().to_string(),
-                process: name.to_string(),
+                field: format!("processes.{name}"),
+                message: "no such section".into(),
             })
     }
 }

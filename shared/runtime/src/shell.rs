@@ -8,12 +8,12 @@
 
 use crate::clock::{monotonic_ns, sleep_until_ns};
 use crate::cycle::{fill_starting_heartbeat, next_release, CycleInfo, CycleStats};
-use crate::deployment::{Deployment, DeploymentError, ProcessSection};
+use crate::deployment::{Deployment, ProcessSection};
 use crate::ipc::{Ipc, IpcError, Pub, RunIdentity};
 use crate::rt;
 use crate::signals;
 use iceoryx2::prelude::*;
-use rolland_chair::{load_chair_file, ChairConfig, ChairError};
+use rolland_chair::{load_chair_file, ChairConfig, ConfigError};
 use rolland_messages::{topics, Heartbeat, Name};
 use std::cell::RefCell;
 use std::path::PathBuf;
@@ -27,10 +27,9 @@ use crate::shell_env::{
 
 #[derive(Debug, thiserror::Error)]
 pub enum ShellError {
+    /// The deployment or the chair file was refused.
     #[error(transparent)]
-    Deployment(#[from] DeploymentError),
-    #[error(transparent)]
-    Chair(#[from] ChairError),
+    Config(#[from] ConfigError),
     #[error(transparent)]
     Ipc(#[from] IpcError),
     #[error("real-time settings refused in a strict deployment: {0}")]

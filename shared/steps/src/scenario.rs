@@ -41,27 +41,8 @@ use rolland_world::{builtin_world, load_ros_map, Footprint, OccupancyMap, BUILTI
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
-#[derive(Debug, thiserror::Error)]
-pub enum ScenarioError {
-    #[error("{path}: cannot read: {source}")]
-    Read {
-        path: String,
-        source: std::io::Error,
-    },
-    #[error("{path}: {message}")]
-    Parse { path: String, message: String },
-    #[error("{path}: field `{field}`: {message}")]
-    Invalid {
-        path: String,
-        field: String,
-        message: String,
-    },
-    #[error("{path}: world: {source}")]
-    Map {
-        path: String,
-        source: rolland_world::MapError,
-    },
-}
+/// Why a scenario file was refused (the one configuration error).
+pub type ScenarioError = rolland_chair::ConfigError;
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -457,9 +438,10 @@ impl Scenario {
                 } else {
                     self.path.parent().unwrap_or(Path::new(".")).join(mp)
                 };
-                load_ros_map(&mp).map_err(|source| ScenarioError::Map {
+                load_ros_map(&mp).map_err(|e| ScenarioError::Invalid {
                     path: p.clone(),
-                    source,
+                    field: "world.map".into(),
+                    message: e.to_string(),
                 })?
             }
             (None, None) => {
