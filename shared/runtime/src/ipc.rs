@@ -6,7 +6,11 @@
 //! an event service of the same name; publishing notifies the event so that processes that
 //! name the topic as a trigger wake at once.
 
-use crate::fault::{copy_payload, Decision, FaultBook};
+#[cfg(feature = "fault-injection")]
+use crate::fault::{Decision, FaultBook};
+/// Without fault injection a publisher has nothing to decide.
+#[cfg(not(feature = "fault-injection"))]
+type Decision = ();
 use iceoryx2::node::NodeView;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -14,13 +18,16 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
-use rolland_messages::{
-    topics, Bus, FaultOrder, Message, PortError, PortFailure, Reader, Topic, Writer,
-};
+#[cfg(feature = "fault-injection")]
+use rolland_messages::{copy_payload, topics, FaultOrder};
+use rolland_messages::{Bus, Message, PortError, PortFailure, Reader, Topic, Writer};
 use std::cell::RefCell;
+#[cfg(feature = "fault-injection")]
 use std::collections::VecDeque;
 use std::path::PathBuf;
-use std::rc::{Rc, Weak};
+use std::rc::Rc;
+#[cfg(feature = "fault-injection")]
+use std::rc::Weak;
 
 /// A failed iceoryx2 operation: what kind of failure, on what, and iceoryx2's own words.
 #[derive(Debug, thiserror::Error)]
@@ -129,11 +136,13 @@ pub struct Ipc {
     node: Node<ipc::Service>,
     config: Config,
     pub run: RunIdentity,
+    #[cfg(feature = "fault-injection")]
     faults: Option<Rc<FaultHooks>>,
 }
 
 /// A process's fault-injection hooks: the orders it listens to and the publishers that may
 /// hold delayed messages.
+#[cfg(feature = "fault-injection")]
 struct FaultHooks {
     book: RefCell<FaultBook>,
     orders: RefCell<Latest<FaultOrder>>,
@@ -141,6 +150,7 @@ struct FaultHooks {
 }
 
 /// A publisher's delayed messages, released by the process's cycle loop when they are due.
+#[cfg(feature = "fault-injection")]
 trait Release {
     /// Sends what is due at `now_ns`; the time the next held message is due.
     fn release_due(&mut self, now_ns: u64) -> Result<Option<u64>, IpcError>;
@@ -165,12 +175,14 @@ impl Ipc {
             node,
             config,
             run: run.clone(),
+            #[cfg(feature = "fault-injection")]
             faults: None,
         })
     }
 
     /// Listens to `fault/inject` for orders to `process`; publishers created after this carry
     /// them out. Only for deployments with `fault_injection = true`.
+    #[cfg(feature = "fault-injection")]
     pub fn enable_fault_injection(&mut self, process: &str) -> Result<(), IpcError> {
         let orders = self.subscriber(topics::FAULT_INJECT)?;
         self.faults = Some(Rc::new(FaultHooks {
@@ -181,8 +193,23 @@ impl Ipc {
         Ok(())
     }
 
+    /// A build without the `fault-injection` feature (the chair's) refuses a deployment that
+    /// asks for it, rather than run without what it asked for.
+    #[cfg(not(feature = "fault-injection"))]
+    pub fn enable_fault_injection(&mut self, process: &str) -> Result<(), IpcError> {
+        let why = "built without the `fault-injection` feature; set `fault_injection = false`";
+        Err(err(SETUP, format!("fault injection for `{process}`"), why))
+    }
+
+    /// Without the `fault-injection` feature there is never anything held back.
+    #[cfg(not(feature = "fault-injection"))]
+    pub fn fault_tick(&self, _now_ns: u64) -> Result<Option<u64>, IpcError> {
+        Ok(None)
+    }
+
     /// Takes new fault orders and sends the delayed messages that are due. Returns when the
     /// next held message is due (the cycle loop wakes for it), `None` if none is held.
+    #[cfg(feature = "fault-injection")]
     pub fn fault_tick(&self, now_ns: u64) -> Result<Option<u64>, IpcError> {
         let Some(h) = &self.faults else {
             return Ok(None);
@@ -265,16 +292,21 @@ impl Ipc {
             notifier,
             seq: 0,
             name: name.to_string(),
+            #[cfg(feature = "fault-injection")]
             held: VecDeque::new(),
+            #[cfg(feature = "fault-injection")]
             frozen: None,
+            #[cfg(feature = "fault-injection")]
             stalled: None,
         }));
+        #[cfg(feature = "fault-injection")]
         if let Some(h) = &self.faults {
             let weak: Weak<RefCell<dyn Release>> = Rc::downgrade(&core) as _;
             h.publishers.borrow_mut().push(weak);
         }
         Ok(Pub {
             core,
+            #[cfg(feature = "fault-injection")]
             hooks: self.faults.clone(),
         })
     }
@@ -385,6 +417,7 @@ pub fn leftover_shm_files(run: &RunIdentity) -> Vec<String> {
 /// A publisher that writes samples in place and wakes the topic's listeners.
 pub struct Pub<T: Message> {
     core: Rc<RefCell<PubCore<T>>>,
+    #[cfg(feature = "fault-injection")]
     hooks: Option<Rc<FaultHooks>>,
 }
 
@@ -394,10 +427,13 @@ struct PubCore<T: Message> {
     seq: u64,
     name: String,
     /// Messages a delay fault holds back, with the time each is due.
+    #[cfg(feature = "fault-injection")]
     held: VecDeque<(u64, Box<T>)>,
     /// The payload a frozen-data fault keeps sending.
+    #[cfg(feature = "fault-injection")]
     frozen: Option<Box<T>>,
     /// The stamps a stalled-clock fault keeps sending.
+    #[cfg(feature = "fault-injection")]
     stalled: Option<(u64, u64)>,
 }
 
@@ -425,6 +461,9 @@ impl<T: Message> Pub<T> {
         fill: impl FnOnce(&mut T),
     ) -> Result<(), IpcError> {
         let mut core = self.core.borrow_mut();
+        #[cfg(not(feature = "fault-injection"))]
+        let decision = ();
+        #[cfg(feature = "fault-injection")]
         let decision = match &self.hooks {
             Some(h) => {
                 let now = crate::monotonic_ns();
@@ -479,6 +518,7 @@ impl<T: Message> PubCore<T> {
             h.stamp_ns = stamp_ns;
             h.origin_ns = origin_ns;
         }
+        #[cfg(feature = "fault-injection")]
         if !fault.is_clean() || self.frozen.is_some() || self.stalled.is_some() {
             self.apply(payload, fault);
             if fault.drop {
@@ -491,15 +531,19 @@ impl<T: Message> PubCore<T> {
                 return Ok(());
             }
         }
+        #[cfg(feature = "fault-injection")]
         let duplicate = fault.duplicate.then(|| {
             let mut copy = T::boxed();
             copy_payload(&mut *copy, payload);
             copy
         });
+        #[cfg(not(feature = "fault-injection"))]
+        let () = *fault;
         sample
             .send()
             .map_err(|e| err(SEND, format!("send on `{}`", self.name), e))?;
         self.notify()?;
+        #[cfg(feature = "fault-injection")]
         if let Some(copy) = duplicate {
             self.send_copy(&copy)?;
         }
@@ -507,6 +551,7 @@ impl<T: Message> PubCore<T> {
     }
 
     /// Carries out the corrupting part of a fault decision on a filled payload.
+    #[cfg(feature = "fault-injection")]
     fn apply(&mut self, payload: &mut T, fault: &Decision) {
         if fault.frozen_data {
             match &self.frozen {
@@ -539,6 +584,7 @@ impl<T: Message> PubCore<T> {
         }
     }
 
+    #[cfg(feature = "fault-injection")]
     fn send_copy(&mut self, msg: &T) -> Result<(), IpcError> {
         let mut sample = self.loan_zeroed()?;
         copy_payload(sample.payload_mut(), msg);
@@ -556,6 +602,7 @@ impl<T: Message> PubCore<T> {
     }
 }
 
+#[cfg(feature = "fault-injection")]
 impl<T: Message> Release for PubCore<T> {
     fn release_due(&mut self, now_ns: u64) -> Result<Option<u64>, IpcError> {
         while let Some((due, _)) = self.held.front() {
@@ -663,5 +710,45 @@ impl Bus for Ipc {
     }
     fn writer<M: Message>(&mut self, topic: Topic<M>) -> Result<Pub<M>, PortError> {
         Ok(Ipc::publisher(self, topic)?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ipc() -> Ipc {
+        Ipc::open(&RunIdentity::unique(), "fault_feature_test").expect("a node")
+    }
+
+    /// The default build carries the fault hooks: a deployment may enable them.
+    #[cfg(feature = "fault-injection")]
+    #[test]
+    fn the_default_build_can_inject_faults() {
+        let mut ipc = ipc();
+        assert!(ipc.enable_fault_injection("sim").is_ok());
+        assert!(ipc.faults.is_some());
+        let _ = cleanup_run(&ipc.run.clone());
+    }
+
+    /// The chair's build (`--no-default-features`, run by `.ci/run`) has no fault hooks at
+    /// all — no fault module, no hook in any publisher — and refuses a deployment that asks
+    /// for them, by name.
+    #[cfg(not(feature = "fault-injection"))]
+    #[test]
+    fn a_chair_build_has_no_fault_hooks_and_refuses_to_pretend() {
+        let mut ipc = ipc();
+        let e = ipc.enable_fault_injection("sim").unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("built without the `fault-injection` feature"),
+            "{e}"
+        );
+        // A publisher is its port and nothing else.
+        assert_eq!(
+            std::mem::size_of::<Pub<rolland_messages::VelocityCommand>>(),
+            std::mem::size_of::<Rc<()>>()
+        );
+        let _ = cleanup_run(&ipc.run.clone());
     }
 }

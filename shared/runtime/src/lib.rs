@@ -13,6 +13,7 @@ pub mod children;
 pub mod clock;
 pub mod cycle;
 pub mod deployment;
+#[cfg(feature = "fault-injection")]
 pub mod fault;
 pub mod ipc;
 pub mod rt;
