@@ -151,6 +151,7 @@ fn main() -> ExitCode {
         Command::Fault(args) => fault::command(&args),
         Command::Latency(args) => latency::command(&args),
         Command::Record(args) => record::record(&args),
+        Command::Replay(args) if args.exact => exact_replay::replay(&args),
         Command::Replay(args) => record::replay(&args),
         Command::Experiment(Experiment::Door(args)) => experiment::door(&args),
     };

@@ -285,9 +285,6 @@ const REPLAYED: [&str; 6] = [
 const SETTLE_NS: u64 = 4_000_000_000;
 
 pub fn replay(a: &ReplayArgs) -> Result<(), String> {
-    if a.exact {
-        return crate::exact_replay::replay(a);
-    }
     signals::install_termination_handlers();
     let bytes = std::fs::read(&a.file).map_err(|e| format!("{}: {e}", a.file.display()))?;
     let name = a.file.display().to_string();
