@@ -8,10 +8,10 @@ mod before;
 use criterion::{criterion_group, criterion_main, Criterion};
 use rand::{Rng, SeedableRng};
 use rolland_chair::ChairConfig;
+use rolland_mapping::{MappingParams, MappingState, OCCUPIED};
 use rolland_messages::*;
-use rolland_steps::mapping::{MappingParams, MappingState, OCCUPIED};
-use rolland_steps::scenario::Scenario;
-use rolland_steps::sim::SimState;
+use rolland_simulator::SimState;
+use rolland_world::scenario::Scenario;
 use rolland_world::Footprint;
 use std::path::Path;
 

@@ -3,11 +3,11 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rolland_chair::ChairConfig;
+use rolland_mapping::{MappingParams, MappingState};
 use rolland_messages::*;
-use rolland_steps::mapping::{MappingParams, MappingState};
-use rolland_steps::safety::{SafetyInputs, SafetyParams, SafetyState};
-use rolland_steps::scenario::Scenario;
-use rolland_steps::sim::SimState;
+use rolland_safety::{SafetyInputs, SafetyParams, SafetyState};
+use rolland_simulator::SimState;
+use rolland_world::scenario::Scenario;
 use rolland_world::Footprint;
 use std::path::Path;
 
@@ -66,7 +66,7 @@ fn bench(c: &mut Criterion) {
     let mut dt = rolland_grids::DistanceTransform::new(GRID_SIDE, GRID_SIDE);
     let cells = mapping.cells().to_vec();
     c.bench_function("exact distance grid 300x300 with nearest cells", |b| {
-        b.iter(|| dt.compute(|i| cells[i] >= rolland_steps::mapping::OCCUPIED))
+        b.iter(|| dt.compute(|i| cells[i] >= rolland_mapping::OCCUPIED))
     });
     let mut dist: Box<DistanceGrid> = Box::new(unsafe { core::mem::zeroed() });
     c.bench_function("mapping write distance grid (540 KB, in place)", |b| {

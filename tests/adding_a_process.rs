@@ -3,10 +3,10 @@
 //! declared set — the safety layer still keeps the chair off the walls.
 
 use rolland_messages::*;
+use rolland_process::{Declaration, NoParams, Process, Setting, SetupError, StepError};
 use rolland_run::lockstep::run_lockstep_declared;
 use rolland_runtime::Deployment;
-use rolland_steps::process::{Declaration, NoParams, Process, Setting, SetupError, StepError};
-use rolland_steps::scenario::Scenario;
+use rolland_world::scenario::Scenario;
 use rolland_world::Footprint;
 use std::path::Path;
 
@@ -56,7 +56,7 @@ fn run(extra: &str) -> Result<rolland_run::report::Report, String> {
     let world = scenario
         .load_world(&Footprint::new(&chair.geometry.footprint, 0.0125))
         .unwrap();
-    let mut declarations = rolland_steps::declarations();
+    let mut declarations = rolland_run::declarations();
     declarations.insert(1, Box::new(Declaration::<Cruise>::new()));
     run_lockstep_declared(&deployment, &chair, &scenario, &world, None, declarations)
         .map(|(report, _)| report)

@@ -7,7 +7,7 @@ mod common;
 
 use rolland_run::lockstep::run_lockstep;
 use rolland_runtime::Deployment;
-use rolland_steps::scenario::Scenario;
+use rolland_world::scenario::Scenario;
 use rolland_world::Footprint;
 use serde_json::Value;
 

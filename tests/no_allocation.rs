@@ -5,14 +5,14 @@
 //! A real-time cycle that allocates can stall on the allocator's lock or on a page fault.
 
 use rolland_chair::ChairConfig;
+use rolland_hmi::HmiState;
+use rolland_mapping::{MappingParams, MappingState};
 use rolland_messages::*;
-use rolland_steps::control::{ControlInputs, ControlParams, ControlState};
-use rolland_steps::hmi::HmiState;
-use rolland_steps::mapping::{MappingParams, MappingState};
-use rolland_steps::planning::{PlanningInputs, PlanningParams, PlanningState};
-use rolland_steps::safety::{SafetyInputs, SafetyParams, SafetyState};
-use rolland_steps::scenario::Scenario;
-use rolland_steps::sim::SimState;
+use rolland_navigation::control::{ControlInputs, ControlParams, ControlState};
+use rolland_navigation::planning::{PlanningInputs, PlanningParams, PlanningState};
+use rolland_safety::{SafetyInputs, SafetyParams, SafetyState};
+use rolland_simulator::SimState;
+use rolland_world::scenario::Scenario;
 use rolland_world::Footprint;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

@@ -8,7 +8,7 @@
 use rand::{Rng, SeedableRng};
 use rolland_chair::ChairConfig;
 use rolland_runtime::Deployment;
-use rolland_steps::scenario::Scenario;
+use rolland_world::scenario::Scenario;
 use std::path::Path;
 
 mod common;

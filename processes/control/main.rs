@@ -1,6 +1,6 @@
 //! `control`: the mode arbiter and the path tracker. Declared once in
-//! `rolland_steps::control` (`impl Process for ControlState`): its parameters, ports and cycle.
+//! `rolland_navigation::control` (`impl Process for ControlState`): its parameters, ports and cycle.
 
 fn main() -> std::process::ExitCode {
-    rolland_shell::serve::<rolland_steps::control::ControlState>()
+    rolland_shell::serve::<rolland_navigation::control::ControlState>()
 }

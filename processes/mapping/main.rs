@@ -1,6 +1,6 @@
 //! `mapping`: the evidence grid and, as often as it is read, the distance grid. Declared once in
-//! `rolland_steps::mapping` (`impl Process for MappingState`): its parameters, ports and cycle.
+//! `rolland_mapping` (`impl Process for MappingState`): its parameters, ports and cycle.
 
 fn main() -> std::process::ExitCode {
-    rolland_shell::serve::<rolland_steps::mapping::MappingState>()
+    rolland_shell::serve::<rolland_mapping::MappingState>()
 }

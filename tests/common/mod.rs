@@ -86,7 +86,7 @@ pub fn warm_table_cache() {
     static WARM: std::sync::Once = std::sync::Once::new();
     WARM.call_once(|| {
         let chair = rolland_chair::ChairConfig::rolland3();
-        let p = rolland_steps::safety::SafetyParams::default();
+        let p = rolland_safety::SafetyParams::default();
         let dir = rolland_runtime::cache::default_dir();
         let made = rolland_runtime::cache::cached(dir.as_deref(), &p.table_file(&chair), |b| {
             p.make_table(&chair, b.as_deref())

@@ -6,12 +6,12 @@
 use crate::record::ReplayArgs;
 use crate::write_file;
 use rolland_messages::*;
+use rolland_process::params::parse_params;
+use rolland_process::Process;
 use rolland_run::recording as rec;
 use rolland_run::replay::{replay_safety, ExactReplay, Recorded};
 use rolland_runtime::Deployment;
-use rolland_steps::params::parse_params;
-use rolland_steps::process::Process;
-use rolland_steps::safety::{SafetyParams, SafetyState};
+use rolland_safety::{SafetyParams, SafetyState};
 
 pub fn replay(a: &ReplayArgs) -> Result<(), String> {
     let bytes = std::fs::read(&a.file).map_err(|e| format!("{}: {e}", a.file.display()))?;

@@ -172,7 +172,7 @@ pub fn door(args: &DoorArgs) -> Result<(), String> {
                         .abs(),
                 )
             };
-            let goal_odom = rolland_steps::hmi::world_to_odom(START, goal_rad);
+            let goal_odom = rolland_hmi::world_to_odom(START, goal_rad);
             let (position_error_m, heading_error_deg) = report
                 .navigation
                 .final_odom_pose

@@ -5,7 +5,7 @@
 
 use rolland_messages::*;
 use rolland_runtime::{monotonic_ns, Deployment, Ipc, Pub};
-use rolland_steps::scenario::{FaultAction, FaultSpec};
+use rolland_world::scenario::{FaultAction, FaultSpec};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;

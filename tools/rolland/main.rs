@@ -20,13 +20,13 @@ mod record;
 mod taps;
 
 use clap::{Parser, Subcommand};
+use rolland_process::params::parse_params;
+use rolland_process::{check_section, Process, Setting};
 use rolland_run::report::Report;
 use rolland_run::{lockstep, svg};
 use rolland_runtime::Deployment;
-use rolland_steps::params::parse_params;
-use rolland_steps::process::{check_section, Process, Setting};
-use rolland_steps::safety::{SafetyParams, SafetyState};
-use rolland_steps::scenario::{FaultAction, Scenario};
+use rolland_safety::{SafetyParams, SafetyState};
+use rolland_world::scenario::{FaultAction, Scenario};
 use rolland_world::{Footprint, OccupancyMap};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -198,7 +198,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared, String> {
     }
     // Every declared process's section is checked here too (parameters, triggers), so a typo
     // stops the run before it starts rather than leaving a process that cannot start.
-    let declarations = rolland_steps::declarations::<rolland_messages::Census>();
+    let declarations = rolland_run::declarations::<rolland_messages::Census>();
     for (name, p) in &deployment.processes {
         let Some(d) = declarations.iter().find(|d| d.binary() == p.binary) else {
             continue; // not a declared process (a test fixture): it checks itself

@@ -2,6 +2,7 @@
 //! publishes into a [`report::Report`] (JSON) and an SVG of the run; [`lockstep`] runs the
 //! whole set's step code in one process on simulated time and feeds the same recorder.
 
+pub mod declarations;
 pub mod latency;
 pub mod lockstep;
 pub mod memory_bus;
@@ -11,4 +12,5 @@ pub mod replay;
 pub mod report;
 pub mod svg;
 
+pub use declarations::declarations;
 pub use rolland_supervision::supervision_for;

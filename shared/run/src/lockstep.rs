@@ -1,11 +1,11 @@
 //! The lockstep runner: the whole process set in one process on simulated time, running the
-//! very declarations (`rolland_steps::process`) the real-time processes run, on an in-memory
+//! very declarations (`rolland_process`) the real-time processes run, on an in-memory
 //! bus. Deterministic (same seed, same report) and much faster than real time, for
 //! experiments and randomized tests.
 //!
 //! Time advances in 1 ms ticks. Each process runs at its period, and a process with trigger
 //! topics also runs in the tick in which one of them was written; within a tick processes run
-//! in the data-flow order of [`rolland_steps::declarations`] (sim, hmi, mapping, planning,
+//! in the data-flow order of [`crate::declarations`] (sim, hmi, mapping, planning,
 //! control, safety), so a scan reaches `cmd/safe` in the tick it was taken. Faults act on the
 //! simulated processes: `kill` drops a process's state and ports (the supervision restarts it
 //! from scratch), `stop`/`cont` suspend and resume it. There is no real timing here: execution
@@ -16,13 +16,13 @@ use crate::recorder::{Recorder, RunTrace};
 use crate::report::Report;
 use rolland_chair::ChairConfig;
 use rolland_messages::*;
+use rolland_process::params::parse_params;
+use rolland_process::{check_section, Declared, Process, Running, Setting};
 use rolland_runtime::Deployment;
+use rolland_safety::{SafetyParams, SafetyState};
 use rolland_safety_layer::VirtualSensorTable;
-use rolland_steps::params::parse_params;
-use rolland_steps::process::{check_section, Declared, Process, Running, Setting};
-use rolland_steps::safety::{SafetyParams, SafetyState};
-use rolland_steps::scenario::{FaultAction, Scenario};
 use rolland_supervision::{Action, Supervision};
+use rolland_world::scenario::{FaultAction, Scenario};
 use rolland_world::OccupancyMap;
 use std::any::Any;
 use std::sync::Arc;
@@ -92,12 +92,12 @@ pub fn run_lockstep_with(
     world: &OccupancyMap,
     table: Option<Arc<VirtualSensorTable>>,
 ) -> Result<(Report, RunTrace), String> {
-    let declarations = rolland_steps::declarations();
+    let declarations = crate::declarations();
     run_lockstep_declared(deployment, chair, scenario, world, table, declarations)
 }
 
 /// As [`run_lockstep_with`], with the processes it can run given: `declarations`, in
-/// data-flow order (a process of one's own beside those of [`rolland_steps::declarations`]).
+/// data-flow order (a process of one's own beside those of [`crate::declarations`]).
 pub fn run_lockstep_declared(
     deployment: &Deployment,
     chair: &ChairConfig,
@@ -225,7 +225,7 @@ fn prepare(
     d: &dyn Declared<MemoryBus>,
     params: &toml::Table,
     setting: &Setting,
-) -> Result<Box<dyn Any + Send>, rolland_steps::process::SetupError> {
+) -> Result<Box<dyn Any + Send>, rolland_process::SetupError> {
     let file = d.resource_file(params, setting)?;
     let dir = file.as_ref().and(rolland_runtime::cache::default_dir());
     let name = file.unwrap_or_default();
@@ -251,7 +251,7 @@ fn safety_mode(deployment: &Deployment) -> &'static str {
 
 /// Carries out one scripted fault on the simulated processes.
 fn inject(
-    f: &rolland_steps::scenario::FaultSpec,
+    f: &rolland_world::scenario::FaultSpec,
     now: u64,
     procs: &mut [Proc],
     supervision: &mut Supervision,

@@ -6,8 +6,8 @@
 
 use rolland_chair::ChairConfig;
 use rolland_messages::*;
+use rolland_safety::{SafetyInputs, SafetyParams, SafetyState};
 use rolland_safety_layer::VirtualSensorTable;
-use rolland_steps::safety::{SafetyInputs, SafetyParams, SafetyState};
 use std::collections::BTreeMap;
 use std::sync::Arc;
 

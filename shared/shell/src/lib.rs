@@ -1,4 +1,4 @@
-//! The one shell every process binary runs: a process declared once (`rolland_steps::process`)
+//! The one shell every process binary runs: a process declared once (`rolland_process`)
 //! on iceoryx2, in real time. A process's binary is one line: `serve::<MappingState>()`.
 //!
 //! The shell loads what the declaration needs (the scenario, its world), parses and checks the
@@ -6,10 +6,10 @@
 //! file; the heartbeat says "starting" meanwhile), sets the state up, opens the ports and runs
 //! the cycle of `rolland_runtime::process_main` until SIGTERM.
 
+use rolland_process::{Process, Setting};
 use rolland_runtime::cache::{self, CacheNote};
 use rolland_runtime::{monotonic_ns, process_main, CycleInfo, ProcessContext, ShellError};
-use rolland_steps::process::{Process, Setting};
-use rolland_steps::scenario::Scenario;
+use rolland_world::scenario::Scenario;
 use rolland_world::{Footprint, OccupancyMap};
 use std::process::ExitCode;
 
@@ -26,7 +26,7 @@ pub fn serve<P: Process>() -> ExitCode {
             scenario: scenario.as_ref(),
             world: world.as_ref(),
         };
-        let setup = |e: rolland_steps::process::SetupError| ShellError::Setup(e.to_string());
+        let setup = |e: rolland_process::SetupError| ShellError::Setup(e.to_string());
         let params = P::params(&ctx.section.params, &setting).map_err(setup)?;
         let resource = prepare::<P>(ctx, &params, &setting)?;
         let mut state = P::set_up(&params, &setting, resource).map_err(setup)?;

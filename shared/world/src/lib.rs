@@ -1,10 +1,12 @@
 //! Simulated worlds for the chair: occupancy maps loaded from ROS `map_server` files
 //! (YAML + PGM/PNG) or built in (an office floor; the narrow-door scene of thesis Fig. 4.1),
-//! laser ray casting, and collision/clearance of the chair's footprint against the world.
+//! laser ray casting, collision/clearance of the chair's footprint against the world, and the
+//! scenarios that are run in them (`scenario`: world, start pose, scripted user, goals, faults).
 
 mod builtin;
 mod map;
 mod ros;
+pub mod scenario;
 
 pub use builtin::{builtin_world, BUILTIN_WORLDS};
 pub use map::{Footprint, OccupancyMap};

@@ -6,13 +6,13 @@
 //! follows the scenario's scripted head. Ground truth (collisions, clearance, distance) is
 //! published on `sim/truth` for reports only.
 
-use crate::process::{Needs, Setting, SetupError, StepError};
-use crate::scenario::Scenario;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use rolland_chair::{integrate_pose, BaseWatchdog, ChairConfig, ScannerConfig};
 use rolland_messages::*;
+use rolland_process::{Needs, Setting, SetupError, StepError};
+use rolland_world::scenario::Scenario;
 use rolland_world::{Footprint, OccupancyMap};
 
 /// How far the simulated world catches up after the simulator was late.
@@ -324,7 +324,7 @@ fn scan_period_ns(s: &ScannerConfig) -> u64 {
 /// `sim`: the simulated chair and world, in place of the laser, base and imu drivers. Drives
 /// with `cmd/safe` through the base watchdog; publishes the drivers' topics and the ground
 /// truth, or (`params.sensors = false`, a replay) nothing but its heartbeat.
-impl crate::process::Process for SimState {
+impl rolland_process::Process for SimState {
     const BINARY: &'static str = "rolland-sim";
     const NEEDS: Needs = Needs {
         scenario: true,

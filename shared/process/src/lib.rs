@@ -5,12 +5,14 @@
 //! on an in-memory bus on simulated time, `rolland run` checks a deployment's parameters with
 //! it, and a [`Census`] bus reads from the very code that opens the ports which topics the
 //! process reads and writes. Adding a process is one step module, one `impl Process` and one
-//! line in [`crate::declarations`].
+//! line in `rolland_run::declarations`.
 
-use crate::params::parse_params;
-use crate::scenario::Scenario;
+pub mod params;
+
+use params::parse_params;
 use rolland_chair::ChairConfig;
 use rolland_messages::{Bus, Census, PortError};
+use rolland_world::scenario::Scenario;
 use rolland_world::OccupancyMap;
 use serde::de::DeserializeOwned;
 use std::any::Any;
@@ -293,4 +295,14 @@ where
         let ports = P::open(bus)?;
         Ok(Box::new(Launched::<P, B> { state, ports }))
     }
+}
+
+/// Age of a stamped input at `now`, in ns (0 for stamps from the future).
+pub fn age_ns(now_ns: u64, stamp_ns: u64) -> u64 {
+    now_ns.saturating_sub(stamp_ns)
+}
+
+/// Seconds to nanoseconds.
+pub fn ns(s: f64) -> u64 {
+    (s * 1e9).max(0.0) as u64
 }

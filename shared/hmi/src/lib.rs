@@ -2,9 +2,9 @@
 //! `(v, ω)` at given times and names navigation targets. Head joystick, gaze target, route
 //! sets, route descriptions and BCI commands arrive as further input kinds of this step.
 
-use crate::process::{Needs, NoParams, Setting, SetupError, StepError};
-use crate::scenario::Scenario;
 use rolland_messages::*;
+use rolland_process::{Needs, NoParams, Setting, SetupError, StepError};
+use rolland_world::scenario::Scenario;
 
 pub struct HmiState {
     scenario: Scenario,
@@ -90,7 +90,7 @@ pub fn world_to_odom(start: [f64; 3], p: [f64; 3]) -> [f64; 3] {
 
 /// `hmi`: the user interfaces; for now the scenario's scripted user, publishing `cmd/user`
 /// and `nav/goal`. A restarted hmi resumes the script where the run is.
-impl crate::process::Process for HmiState {
+impl rolland_process::Process for HmiState {
     const BINARY: &'static str = "rolland-hmi";
     const NEEDS: Needs = Needs {
         scenario: true,

@@ -4,14 +4,14 @@
 //! goal is reached, there is no path, there is no goal, or an input is missing or stale — a
 //! trajectory is never left standing for control to drive on.
 
-use crate::age_ns;
-use crate::process::{Setting, SetupError, StepError};
 use rolland_chair::{normalize_angle, ChairConfig};
 use rolland_messages::*;
 use rolland_planning::{
     arc_pose, dwa_command, nd_command, ContourChecker, DwaConfig, ExtendedSpace, MillimetreGrid,
     NdConfig, PlanStats, Planner, PlannerConfig, ProfileLimits, SearchSpace,
 };
+use rolland_process::age_ns;
+use rolland_process::{Setting, SetupError, StepError};
 use serde::Deserialize;
 
 /// Which planner a deployment runs: the CBCPP, or one of the baselines it is compared with.
@@ -439,7 +439,7 @@ fn pose_finite(p: &Pose2) -> bool {
 /// `planning`: the CBCPP (thesis chapter 4) — every cycle a trajectory from the chair's pose to
 /// the current goal (`nav/goal`) on the newest distance grid (`grid/distance`), published as
 /// `nav/trajectory`; or, just as explicitly, why there is none.
-impl crate::process::Process for PlanningState {
+impl rolland_process::Process for PlanningState {
     const BINARY: &'static str = "rolland-planning";
     type Params = PlanningParams;
     type Resource = ();

@@ -7,10 +7,10 @@
 //! takes over at once and abandons the goal being driven to (a new goal resumes autonomy).
 //! Anything missing, stale or not finite becomes a stop request.
 
-use crate::age_ns;
-use crate::process::{Setting, SetupError, StepError};
 use rolland_chair::normalize_angle;
 use rolland_messages::*;
+use rolland_process::age_ns;
+use rolland_process::{Setting, SetupError, StepError};
 use serde::Deserialize;
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -255,7 +255,7 @@ impl ControlState {
 
 /// `control`: the mode arbiter — the user's request (`cmd/user`) or, autonomously, the planned
 /// trajectory (`nav/trajectory`) tracked against odometry — published as `cmd/desired`.
-impl crate::process::Process for ControlState {
+impl rolland_process::Process for ControlState {
     const BINARY: &'static str = "rolland-control";
     type Params = ControlParams;
     type Resource = ();

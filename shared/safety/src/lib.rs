@@ -10,10 +10,10 @@
 //! A desired command, odometry, evidence grid or supervisor order that is missing, stale, not
 //! finite or invalid brings the chair to rest. Only this step's output is published on `cmd/safe`.
 
-use crate::age_ns;
-use crate::process::{Prepared, Setting, SetupError, StepError};
 use rolland_chair::{ramp_towards, ChairConfig, Limits};
 use rolland_messages::*;
+use rolland_process::age_ns;
+use rolland_process::{Prepared, Setting, SetupError, StepError};
 use rolland_safety_layer::{cache, CheckScratch, GridView, SensorConfig, VirtualSensorTable};
 use serde::Deserialize;
 use std::sync::Arc;
@@ -614,7 +614,7 @@ fn grid_is_valid(g: &EvidenceGrid) -> bool {
 /// `safety`: checks every desired command against the newest evidence grid with its virtual
 /// sensor and publishes the only command the base obeys (`cmd/safe`) with the record of the
 /// check (`safety/check`). Its table is prepared once (cached) before the first cycle.
-impl crate::process::Process for SafetyState {
+impl rolland_process::Process for SafetyState {
     const BINARY: &'static str = "rolland-safety";
     const RESOURCE: &'static str = "virtual sensors";
     type Params = SafetyParams;

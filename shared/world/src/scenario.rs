@@ -37,7 +37,7 @@
 //! process = "safety"
 //! ```
 
-use rolland_world::{builtin_world, load_ros_map, Footprint, OccupancyMap, BUILTIN_WORLDS};
+use crate::{builtin_world, load_ros_map, Footprint, OccupancyMap, BUILTIN_WORLDS};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 

@@ -17,10 +17,10 @@
 //! only as often as it is read: its one reader, planning, runs at 10 Hz while scans arrive at
 //! 50 Hz, and the transform is most of mapping's work (`distance_period_ms`).
 
-use crate::process::{Setting, SetupError, StepError};
 use rolland_chair::ChairConfig;
 use rolland_grids::DistanceTransform;
 use rolland_messages::*;
+use rolland_process::{Setting, SetupError, StepError};
 use serde::Deserialize;
 
 /// The grid's wire meaning is the message's; the names here are for the mapping code.
@@ -514,7 +514,7 @@ impl MappingState {
 
 /// `mapping`: lays every scan into the evidence grid (`grid/evidence`) and, as often as it is
 /// read, publishes the distance grid (`grid/distance`). Woken by each scan.
-impl crate::process::Process for MappingState {
+impl rolland_process::Process for MappingState {
     const BINARY: &'static str = "rolland-mapping";
     type Params = MappingParams;
     type Resource = ();
@@ -570,8 +570,8 @@ pub struct MappingPorts<B: Bus> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::Scenario;
-    use crate::sim::SimState;
+    use rolland_simulator::SimState;
+    use rolland_world::scenario::Scenario;
     use rolland_world::{Footprint, OccupancyMap};
 
     fn scan(ranges: f32) -> Box<LaserScan> {
