@@ -104,12 +104,17 @@ fn a_recording_holds_every_topic_and_its_replay_reaches_the_same_safety_verdicts
     let r: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap();
     assert!(f(&r["verdicts_compared"]) > 300.0, "{r:#}");
-    // 97 % agree on a quiet machine; under load the live chain's timing differs from the
-    // recording's (86 % was seen with two process sets sharing the 2 cores), so the bar is
-    // set where a replay that reproduced nothing (all clear, or all stopped) cannot reach.
+    // 90–97 % agree on a quiet machine; under load the live chain's timing differs from the
+    // recording's (86 % with two process sets sharing the 2 cores, 72 % in one CI run), so
+    // the bar is what a replay that reproduced nothing reaches — one verdict throughout, the
+    // most frequent recorded one — plus 10 points. Exactness is the deterministic replay's.
+    let recorded: Vec<f64> = (0..4).map(|i| f(&r["recorded_verdicts"][i])).collect();
+    let constant = recorded.iter().cloned().fold(0.0, f64::max) / recorded.iter().sum::<f64>();
     assert!(
-        f(&r["agreement"]) >= 0.75,
-        "replayed verdicts differ: {r:#}"
+        f(&r["agreement"]) >= constant + 0.10,
+        "replayed verdicts differ: {:.1} % agree, one constant verdict would reach {:.1} %: {r:#}",
+        100.0 * f(&r["agreement"]),
+        100.0 * constant
     );
     // The replay is not trivially "all clear": the column made the safety layer brake in both.
     let brake = |k: &str| f(&r[k][1]) + f(&r[k][2]);

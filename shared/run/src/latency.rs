@@ -123,6 +123,11 @@ pub struct LatencyProbe {
     users: VecDeque<(u64, u64)>,
     /// `cmd/safe` stamp → (origin, receipt, origin was a scan).
     commands: VecDeque<(u64, u64, u64, bool)>,
+    /// Scans whose first `cmd/safe` has not reached the wheels yet: (scan stamp, receipt of
+    /// that command). Any command published after it was computed with that scan's grid, so
+    /// the first of them the wheels execute closes the scan's chain — the scan's own command
+    /// may be superseded within the base's 10 ms step.
+    scans_to_wheels: VecDeque<(u64, u64)>,
     last_wheels_cmd: u64,
     goal: Option<(u32, u64, bool)>,
 }
@@ -210,6 +215,10 @@ impl LatencyProbe {
             self.stage(STAGES[6], recv_ns.saturating_sub(u));
             self.users.retain(|(o, _)| *o != h.origin_ns);
         }
+        if scan {
+            self.scans_to_wheels.push_back((h.origin_ns, recv_ns));
+        }
+        trim(&mut self.scans_to_wheels, recv_ns);
         self.commands
             .push_back((h.stamp_ns, h.origin_ns, recv_ns, scan));
         while self
@@ -228,11 +237,13 @@ impl LatencyProbe {
             return;
         }
         self.last_wheels_cmd = c;
-        if let Some(&(_, origin, recv, scan)) = self.commands.iter().find(|x| x.0 == c) {
+        if let Some(&(_, _, recv, _)) = self.commands.iter().find(|x| x.0 == c) {
             let wheels = o.header.stamp_ns;
             self.stage(STAGES[3], wheels.saturating_sub(recv));
-            if scan {
-                self.stage(STAGES[5], wheels.saturating_sub(origin));
+            while let Some((scan, _)) = self.scans_to_wheels.front().filter(|s| s.1 <= recv) {
+                let at = wheels.saturating_sub(*scan);
+                self.scans_to_wheels.pop_front();
+                self.stage(STAGES[5], at);
             }
         }
     }
@@ -462,6 +473,29 @@ mod tests {
         assert_eq!(d(&pb, STAGES[1]), d(&pa, STAGES[1]));
         assert_eq!(d(&pa, STAGES[3]), 3.0);
         assert_eq!(pa.stages[STAGES[0]].samples, 100);
+    }
+
+    /// The scan's own command superseded before the base's step (another wake of safety in
+    /// between): the scan still reaches the wheels, with the command that replaced it.
+    #[test]
+    fn a_scan_reaches_the_wheels_through_a_later_command() {
+        let mut p = LatencyProbe::new();
+        for k in 0..50 {
+            let t = 1_000 * MS + k * 20 * MS;
+            p.on_scan(&h(t, t));
+            p.on_grid(t + 2 * MS, &h(t, t));
+            p.on_cmd_safe(t + 3 * MS, &h(t + 3 * MS, t)); // on the scan
+            let later = t + 5 * MS; // woken by cmd/desired, origin its own
+            p.on_cmd_safe(later, &h(later, later - MS));
+            let o = Odometry {
+                header: h(t + 8 * MS, t + 8 * MS),
+                cmd_stamp_ns: later,
+                ..Default::default()
+            };
+            p.on_odometry(&o);
+        }
+        let s = &p.profile().stages[STAGES[5]];
+        assert_eq!((s.samples, s.p50_ms), (50, 8.0));
     }
 
     #[test]
