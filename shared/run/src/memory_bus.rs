@@ -17,7 +17,7 @@ struct TopicState<M> {
     readers: Cell<usize>,
 }
 
-/// How often a topic was written and how many readers it has, without its type.
+/// How often a topic was written, without its type (what triggers compare).
 trait Counters {
     fn written(&self) -> u64;
 }
