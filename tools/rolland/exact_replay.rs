@@ -6,12 +6,11 @@
 use crate::record::ReplayArgs;
 use crate::write_file;
 use rolland_messages::*;
-use rolland_process::params::parse_params;
-use rolland_process::Process;
+use rolland_process::{Process, Setting};
 use rolland_run::recording as rec;
 use rolland_run::replay::{replay_safety, ExactReplay, Recorded};
 use rolland_runtime::Deployment;
-use rolland_safety::{SafetyParams, SafetyState};
+use rolland_safety::SafetyState;
 
 pub fn replay(a: &ReplayArgs) -> Result<(), String> {
     let bytes = std::fs::read(&a.file).map_err(|e| format!("{}: {e}", a.file.display()))?;
@@ -25,15 +24,24 @@ pub fn replay(a: &ReplayArgs) -> Result<(), String> {
         .iter()
         .find(|(_, p)| p.binary == SafetyState::BINARY)
         .ok_or_else(|| format!("{}: no safety process", deployment.path.display()))?;
-    let params: SafetyParams = parse_params(&section.params, process)?;
-    let dir = params
-        .table_cache
-        .then(rolland_runtime::cache::default_dir)
-        .flatten();
-    let (table, _) =
-        rolland_runtime::cache::cached(dir.as_deref(), &params.table_file(&chair), |b| {
-            params.make_table(&chair, b.as_deref())
-        })?;
+    // The table as the safety process makes it: its declaration's resource, same cache.
+    let setting = Setting {
+        name: process,
+        chair: &chair,
+        epoch_ns: 0,
+        now_ns: 0,
+        scenario: None,
+        world: None,
+    };
+    let e = |e: rolland_process::SetupError| e.to_string();
+    let params = SafetyState::params(&section.params, &setting).map_err(e)?;
+    let file = SafetyState::resource_file(&params, &setting);
+    let dir = file.as_ref().and(rolland_runtime::cache::default_dir());
+    let name = file.unwrap_or_default();
+    let (table, _) = rolland_runtime::cache::cached(dir.as_deref(), &name, |kept| {
+        SafetyState::prepare(&params, &setting, kept)
+    })
+    .map_err(e)?;
     let r = replay_safety(&chair, &params, table, &recording);
     let json = serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?;
     write_file(&a.report, &(json + "\n"))?;
