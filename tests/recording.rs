@@ -128,8 +128,10 @@ fn a_recording_holds_every_topic_and_its_replay_reaches_the_same_safety_verdicts
 }
 
 /// `rolland replay --exact`: every recorded check, run again through the step function from
-/// its recorded memory and inputs, is identical, and so is every `cmd/safe`; with the safety
-/// layer in another mode (negative control) the same recording is not reproduced.
+/// its recorded memory and inputs, is identical, and so is every `cmd/safe`; with a safety
+/// layer that ages its grid out after 1 µs (negative control) the same recording is not
+/// reproduced. (Another mode is no control: a recording that never needed the assistant is
+/// reproduced by the braking manoeuvre too — seen in CI.)
 fn exact_replay_reproduces_every_check(
     dir: &std::path::Path,
     mcap: &std::path::Path,
@@ -166,12 +168,15 @@ fn exact_replay_reproduces_every_check(
     assert!(n("memory_compared") >= 0.95 * n("replayed"), "{r:#}");
     assert_eq!(n("memory_identical"), n("memory_compared"), "{r:#}");
 
-    let brake = sim_deployment(
+    let impatient = sim_deployment(
         dir,
-        "brake.toml",
-        &[("mode = \"assist\"", "mode = \"brake\"")],
+        "impatient.toml",
+        &[(
+            "mode = \"assist\"",
+            "mode = \"assist\"\ngrid_timeout_ms = 0.001",
+        )],
     );
-    let (ok, r, _) = exact(&brake, "exact-brake.json");
-    assert!(!ok, "another safety mode reproduced the recording: {r:#}");
+    let (ok, r, _) = exact(&impatient, "exact-impatient.json");
+    assert!(!ok, "another grid timeout reproduced the recording: {r:#}");
     assert!(f(&r["checks_identical"]) < f(&r["replayed"]), "{r:#}");
 }
