@@ -114,7 +114,11 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
             }
         }
         if k % 2 == 0 {
-            let (out, n) = counted(|| hmi.step(now));
+            let inputs = rolland_hmi::HmiInputs {
+                head: Some(&tick.head),
+                hand: tick.hand.as_ref(),
+            };
+            let (out, n) = counted(|| hmi.step(now, &inputs));
             count[2] = n;
             user = Some(out.cmd_user);
             goal = out.goal.or(goal);

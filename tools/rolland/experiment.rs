@@ -232,7 +232,7 @@ pub fn door(args: &DoorArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn params_of<'t>(table: &'t mut toml::Table, process: &str) -> Option<&'t mut toml::Table> {
+pub fn params_of<'t>(table: &'t mut toml::Table, process: &str) -> Option<&'t mut toml::Table> {
     let mut t = table;
     for key in ["processes", process, "params"] {
         t = t
@@ -275,4 +275,28 @@ fn text_table(rows: &[DoorRow]) -> String {
         );
     }
     s
+}
+
+/// The deployment file as a table, its chair file named by its full path (the table is
+/// written elsewhere, and the deployment names the chair relative to itself).
+pub fn deployment_table(path: &Path) -> Result<toml::Table, String> {
+    let base = Deployment::load(path).map_err(|e| e.to_string())?;
+    let mut table: toml::Table = std::fs::read_to_string(path)
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .parse()
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let chair = std::fs::canonicalize(&base.chair_path)
+        .map_err(|e| format!("{}: {e}", base.chair_path.display()))?;
+    if let Some(toml::Value::Table(d)) = table.get_mut("deployment") {
+        d.insert("chair".into(), chair.display().to_string().into());
+    }
+    Ok(table)
+}
+
+/// The report file's stem, or `default`.
+pub fn stem(report: &Path, default: &str) -> String {
+    report
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| default.into())
 }

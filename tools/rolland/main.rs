@@ -8,12 +8,14 @@
 //! rolland replay FILE.mcap [DEPLOYMENT] [--report FILE]
 //! rolland fault ACTION [--run-id ID] [--process P] [--topic T] [--fraction F] [--delay-ms D] [--duration S]
 //! rolland experiment door [--planner cbcpp|dwa|nd|all] [--report FILE] [--realtime]
+//! rolland experiment head-joystick [--participants N] [--participant untrained|trained] [--safety brake|assist] [--report FILE]
 //! ```
 
 mod attach;
 mod exact_replay;
 mod experiment;
 mod fault;
+mod head_experiment;
 mod latency;
 mod realtime;
 mod record;
@@ -101,6 +103,9 @@ enum Command {
 enum Experiment {
     /// Thesis Table 4.1: entering a narrow door from a corridor, four configurations.
     Door(experiment::DoorArgs),
+    /// Thesis A.6 Table 1: simulated participants on the s-shaped course with a hand
+    /// joystick, the basic and the refined head joystick.
+    HeadJoystick(head_experiment::HeadArgs),
 }
 
 #[derive(clap::Args, Clone)]
@@ -154,6 +159,9 @@ fn main() -> ExitCode {
         Command::Replay(args) if args.exact => exact_replay::replay(&args),
         Command::Replay(args) => record::replay(&args),
         Command::Experiment(Experiment::Door(args)) => experiment::door(&args),
+        Command::Experiment(Experiment::HeadJoystick(args)) => {
+            head_experiment::head_joystick(&args)
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -127,6 +127,7 @@ fn record(
     let mut cmd_safe = ipc.subscriber(topics::CMD_SAFE).map_err(e)?;
     let mut cmd_desired = ipc.subscriber(topics::CMD_DESIRED).map_err(e)?;
     let mut checks = ipc.subscriber(topics::SAFETY_CHECK).map_err(e)?;
+    let mut hmi_status = ipc.subscriber(topics::HMI_STATUS).map_err(e)?;
     let mut trajectory = ipc.subscriber(topics::NAV_TRAJECTORY).map_err(e)?;
     let mut odom = ipc.subscriber(topics::ODOM).map_err(e)?;
     let mut lasers = [
@@ -167,6 +168,7 @@ fn record(
             .map_err(e)?;
         cmd_safe.drain(|c| recorder.on_cmd_safe(c)).map_err(e)?;
         checks.drain(|c| recorder.on_safety_check(c)).map_err(e)?;
+        hmi_status.drain(|s| recorder.on_hmi_status(s)).map_err(e)?;
         state
             .drain(|s| recorder.on_supervisor_state(s))
             .map_err(e)?;

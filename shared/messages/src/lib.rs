@@ -217,6 +217,59 @@ pub struct HeadOrientation {
     pub yaw: f64,
 }
 
+/// Hand joystick reading (`joystick/hand`): deflections in [−1, 1], forward and to the left.
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.HandJoystick")]
+pub struct HandJoystick {
+    pub header: Header,
+    pub forward: f64,
+    pub left: f64,
+}
+
+/// What the user interface shows the user (`hmi/status`): the interface in use, what it is
+/// doing and why the chair does not move, if it does not.
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.HmiStatus")]
+pub struct HmiStatus {
+    pub header: Header,
+    /// `INPUT_*`.
+    pub input: u32,
+    /// `HMI_*`.
+    pub state: u32,
+    /// While calibrating: the posture asked, 1..=4 (pitch forward, back, roll left, right).
+    pub calibration_phase: u32,
+    /// Why the calibration before was refused: 0 it was not, 1 pitch range, 2 roll range.
+    pub calibration_refused: u32,
+    /// `TRACKER_*` of a faulty head tracker; 0 healthy.
+    pub tracker_fault: u32,
+    pub _pad: u32,
+    /// Share of the posture's time passed.
+    pub calibration_progress: f64,
+    /// The request published on `cmd/user`.
+    pub v: f64,
+    pub omega: f64,
+}
+
+pub const INPUT_SCRIPT: u32 = 0;
+pub const INPUT_HEAD_JOYSTICK: u32 = 1;
+pub const INPUT_HAND_JOYSTICK: u32 = 2;
+
+/// The user's commands go through.
+pub const HMI_DRIVING: u32 = 0;
+/// The head joystick calibrates; the chair stands.
+pub const HMI_CALIBRATING: u32 = 1;
+/// The input device is faulty (`tracker_fault` says how); the chair stands.
+pub const HMI_INPUT_FAULT: u32 = 2;
+/// Calibrated or recovered, waiting for the head to rest in the dead zones.
+pub const HMI_REARMING: u32 = 3;
+
+pub const TRACKER_SILENT: u32 = 1;
+pub const TRACKER_FROZEN: u32 = 2;
+pub const TRACKER_NOT_FINITE: u32 = 3;
+pub const TRACKER_OUT_OF_RANGE: u32 = 4;
+
 /// A velocity command (`cmd/user`, `cmd/desired`, `cmd/safe`).
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
@@ -679,6 +732,9 @@ corruptible_message!(
     HeadOrientation => |h, kind, _| {
         (kind == FAULT_NON_FINITE).then(|| h.pitch = f64::NAN).is_some()
     },
+    HandJoystick => |j, kind, _| {
+        (kind == FAULT_NON_FINITE).then(|| j.forward = f64::NAN).is_some()
+    },
 );
 
 message!(
@@ -695,6 +751,7 @@ message!(
     SupervisorStop,
     SupervisorState,
     ClearRequest,
+    HmiStatus,
 );
 
 /// A service name bound to its payload type, so a topic can only be opened with its own type.
@@ -730,6 +787,7 @@ pub mod topics {
     pub const LASER_REAR: Topic<LaserScan> = Topic::new("laser/rear");
     pub const ODOM: Topic<Odometry> = Topic::new("odom");
     pub const IMU_HEAD: Topic<HeadOrientation> = Topic::new("imu/head");
+    pub const JOYSTICK_HAND: Topic<HandJoystick> = Topic::new("joystick/hand");
     pub const GRID_EVIDENCE: Topic<EvidenceGrid> = Topic::new("grid/evidence");
     pub const GRID_DISTANCE: Topic<DistanceGrid> = Topic::new("grid/distance");
     pub const GRAPH_VORONOI: Topic<VoronoiGraph> = Topic::new("graph/voronoi");
@@ -739,6 +797,7 @@ pub mod topics {
     pub const NAV_GOAL: Topic<NavGoal> = Topic::new("nav/goal");
     pub const NAV_TRAJECTORY: Topic<Trajectory> = Topic::new("nav/trajectory");
     pub const HMI_ROUTES: Topic<RouteSet> = Topic::new("hmi/routes");
+    pub const HMI_STATUS: Topic<HmiStatus> = Topic::new("hmi/status");
     pub const SAFETY_CHECK: Topic<SafetyCheck> = Topic::new("safety/check");
     pub const SIM_TRUTH: Topic<SimTruth> = Topic::new("sim/truth");
     pub const SUPERVISOR_STATE: Topic<SupervisorState> = Topic::new("supervisor/state");
@@ -747,11 +806,12 @@ pub mod topics {
     pub const FAULT_INJECT: Topic<FaultOrder> = Topic::new("fault/inject");
 
     /// Every topic's name (heartbeats aside: `<process>/heartbeat`).
-    pub const NAMES: [&str; 19] = [
+    pub const NAMES: [&str; 21] = [
         LASER_FRONT.name,
         LASER_REAR.name,
         ODOM.name,
         IMU_HEAD.name,
+        JOYSTICK_HAND.name,
         GRID_EVIDENCE.name,
         GRID_DISTANCE.name,
         GRAPH_VORONOI.name,
@@ -761,6 +821,7 @@ pub mod topics {
         NAV_GOAL.name,
         NAV_TRAJECTORY.name,
         HMI_ROUTES.name,
+        HMI_STATUS.name,
         SAFETY_CHECK.name,
         SIM_TRUTH.name,
         SUPERVISOR_STATE.name,

@@ -22,8 +22,13 @@ mod tests {
     use rolland_messages::{topics, Census};
 
     /// Topics a process reads from the instant before, not from a process earlier in the
-    /// order: the command the motors execute, and the supervisor's order (the runner's own).
-    const FEEDBACK: [&str; 2] = [topics::CMD_SAFE.name, topics::SUPERVISOR_STOP.name];
+    /// order: the command the motors execute, the supervisor's order (the runner's own), and
+    /// the display the simulated person sees.
+    const FEEDBACK: [&str; 3] = [
+        topics::CMD_SAFE.name,
+        topics::SUPERVISOR_STOP.name,
+        topics::HMI_STATUS.name,
+    ];
 
     #[test]
     fn the_declarations_are_in_data_flow_order_and_every_read_topic_has_a_writer() {

@@ -345,6 +345,9 @@ fn record(topic: &str, bus: &MemoryBus, recorder: &mut Recorder) {
         t if t == topics::SUPERVISOR_STOP.name => {
             on(bus, topics::SUPERVISOR_STOP, |s| recorder.on_stop(s))
         }
+        t if t == topics::HMI_STATUS.name => {
+            on(bus, topics::HMI_STATUS, |s| recorder.on_hmi_status(s))
+        }
         _ => {}
     }
 }

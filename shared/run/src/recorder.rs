@@ -55,6 +55,9 @@ pub struct Recorder {
     faults: Vec<FaultReport>,
     last_check: Option<(u64, u32)>,
     safety: SafetyReport,
+    hmi: HmiReport,
+    /// The newest `hmi/status` (stamp, state).
+    hmi_last: Option<(u64, u32)>,
     latencies_ns: Vec<u64>,
     procs: BTreeMap<String, ProcRecord>,
     navigation: NavigationReport,
@@ -118,6 +121,11 @@ impl Recorder {
             faults: Vec::new(),
             last_check: None,
             safety: SafetyReport::default(),
+            hmi: HmiReport {
+                input: "none".into(),
+                ..Default::default()
+            },
+            hmi_last: None,
             latencies_ns: Vec::new(),
             procs,
             navigation: NavigationReport::default(),
@@ -448,6 +456,46 @@ impl Recorder {
         self.safety.checks += 1;
     }
 
+    pub fn on_hmi_status(&mut self, s: &HmiStatus) {
+        let now = s.header.stamp_ns;
+        let t = self.t_s(now);
+        let h = &mut self.hmi;
+        h.input = match s.input {
+            INPUT_HEAD_JOYSTICK => "head",
+            INPUT_HAND_JOYSTICK => "hand",
+            _ => "script",
+        }
+        .into();
+        let last = self.hmi_last.replace((now, s.state));
+        if let Some((then, state)) = last {
+            // A gap (hmi down) is counted as at most one status period.
+            let dt = now.saturating_sub(then).min(100_000_000) as f64 * 1e-9;
+            match state {
+                HMI_CALIBRATING => h.calibrating_s += dt,
+                HMI_REARMING => h.rearming_s += dt,
+                HMI_INPUT_FAULT => h.input_fault_s += dt,
+                _ => h.driving_s += dt,
+            }
+        }
+        let before = last.map(|(_, state)| state);
+        if s.state == HMI_INPUT_FAULT && before != Some(HMI_INPUT_FAULT) {
+            let cause = match s.tracker_fault {
+                TRACKER_SILENT => "silent",
+                TRACKER_FROZEN => "frozen",
+                TRACKER_NOT_FINITE => "not finite",
+                TRACKER_OUT_OF_RANGE => "out of range",
+                _ => "unknown",
+            };
+            h.input_faults.push(HmiFaultReport {
+                t_s: t,
+                cause: cause.into(),
+            });
+        }
+        if before == Some(HMI_CALIBRATING) && s.state == HMI_REARMING {
+            h.calibrated_t_s.get_or_insert(t);
+        }
+    }
+
     pub fn on_heartbeat(&mut self, process: &str, hb: &Heartbeat) {
         if let Some(p) = self.procs.get_mut(process) {
             let first = !p.instances.contains_key(&hb.pid);
@@ -581,6 +629,7 @@ impl Recorder {
                 scan_to_cmd_safe: Percentiles::of(&self.latencies_ns, 1e-6),
             },
             safety: self.safety,
+            hmi: self.hmi,
             navigation: NavigationReport {
                 final_odom_pose: self.odom_pose,
                 ..self.navigation

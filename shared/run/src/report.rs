@@ -140,6 +140,30 @@ pub struct SafetyReport {
     pub input_faults: Vec<InputFaultReport>,
 }
 
+/// What the user interface did (`hmi/status`).
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct HmiReport {
+    /// `script`, `head` (joystick), `hand` (joystick); `none` if no status was seen.
+    pub input: String,
+    /// When the head joystick's calibration was accepted, s since the run's start.
+    pub calibrated_t_s: Option<f64>,
+    /// Time in each state, s: calibrating, waiting for the head to rest, input device
+    /// faulty, passing the user's commands.
+    pub calibrating_s: f64,
+    pub rearming_s: f64,
+    pub input_fault_s: f64,
+    pub driving_s: f64,
+    /// Each time the input device became faulty: when, and why (`silent`, `frozen`,
+    /// `not finite`, `out of range`).
+    pub input_faults: Vec<HmiFaultReport>,
+}
+
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct HmiFaultReport {
+    pub t_s: f64,
+    pub cause: String,
+}
+
 #[derive(Debug, Clone, Serialize, PartialEq, Default)]
 pub struct InputFaultReport {
     pub t_s: f64,
@@ -197,6 +221,7 @@ pub struct Report {
     pub processes: BTreeMap<String, ProcessReport>,
     pub latency_ms: LatencyReport,
     pub safety: SafetyReport,
+    pub hmi: HmiReport,
     pub navigation: NavigationReport,
     pub soak: SoakReport,
     /// The SVG of the run, if one was written.

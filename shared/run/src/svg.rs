@@ -27,31 +27,7 @@ pub fn render(
         h_m * PX_PER_M + 24.0
     );
     let _ = writeln!(s, r##"<rect width="100%" height="100%" fill="#ffffff"/>"##);
-    // Obstacles as one path of row runs.
-    let mut d = String::new();
-    let cell = world.resolution * PX_PER_M;
-    for row in 0..world.height {
-        let mut col = 0;
-        while col < world.width {
-            if world.is_occupied_cell(col as i64, row as i64) {
-                let start = col;
-                while col < world.width && world.is_occupied_cell(col as i64, row as i64) {
-                    col += 1;
-                }
-                let x = start as f64 * cell;
-                let y = (world.height - 1 - row) as f64 * cell;
-                let _ = write!(
-                    d,
-                    "M{x:.1} {y:.1}h{:.1}v{cell:.1}h-{:.1}z",
-                    (col - start) as f64 * cell,
-                    (col - start) as f64 * cell
-                );
-            } else {
-                col += 1;
-            }
-        }
-    }
-    let _ = writeln!(s, r##"<path d="{d}" fill="#333333"/>"##);
+    obstacles(&mut s, world);
     // Footprint every second, then the trail of base_link.
     let mut last_t = f64::NEG_INFINITY;
     for p in &trace.trail {
@@ -154,4 +130,89 @@ fn xml_escape(s: &str) -> String {
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
+}
+
+/// The world's obstacles as one path of row runs.
+fn obstacles(s: &mut String, world: &OccupancyMap) {
+    let mut d = String::new();
+    let cell = world.resolution * PX_PER_M;
+    for row in 0..world.height {
+        let mut col = 0;
+        while col < world.width {
+            if world.is_occupied_cell(col as i64, row as i64) {
+                let start = col;
+                while col < world.width && world.is_occupied_cell(col as i64, row as i64) {
+                    col += 1;
+                }
+                let x = start as f64 * cell;
+                let y = (world.height - 1 - row) as f64 * cell;
+                let _ = write!(
+                    d,
+                    "M{x:.1} {y:.1}h{:.1}v{cell:.1}h-{:.1}z",
+                    (col - start) as f64 * cell,
+                    (col - start) as f64 * cell
+                );
+            } else {
+                col += 1;
+            }
+        }
+    }
+    let _ = writeln!(s, r##"<path d="{d}" fill="#333333"/>"##);
+}
+
+/// A group of runs' paths: its name, its colour, one polyline (x, y in m) per run.
+pub type PathGroup<'a> = (&'a str, &'a str, Vec<Vec<[f64; 2]>>);
+
+/// Many runs' paths over one world (an experiment's participants), one colour per group.
+pub fn render_paths(world: &OccupancyMap, groups: &[PathGroup], title: &str) -> String {
+    let w_m = world.width as f64 * world.resolution;
+    let h_m = world.height as f64 * world.resolution;
+    let (x0, y0) = (world.origin_x, world.origin_y);
+    let sx = |x: f64| (x - x0) * PX_PER_M;
+    let sy = |y: f64| (y0 + h_m - y) * PX_PER_M;
+    let legend = 18.0 * groups.len() as f64 + 24.0;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{:.0}" height="{:.0}" viewBox="0 0 {:.1} {:.1}">"#,
+        w_m * PX_PER_M,
+        h_m * PX_PER_M + legend,
+        w_m * PX_PER_M,
+        h_m * PX_PER_M + legend
+    );
+    let _ = writeln!(s, r##"<rect width="100%" height="100%" fill="#ffffff"/>"##);
+    obstacles(&mut s, world);
+    for (_, colour, paths) in groups {
+        for path in paths {
+            let mut d = String::new();
+            for (i, p) in path.iter().enumerate() {
+                let _ = write!(
+                    d,
+                    "{}{:.1} {:.1}",
+                    if i == 0 { "M" } else { "L" },
+                    sx(p[0]),
+                    sy(p[1])
+                );
+            }
+            let _ = writeln!(
+                s,
+                r#"<path d="{d}" fill="none" stroke="{colour}" stroke-width="1.2" stroke-opacity="0.7"/>"#
+            );
+        }
+    }
+    let mut y = h_m * PX_PER_M + 16.0;
+    let _ = writeln!(
+        s,
+        r##"<text x="6" y="{y:.0}" font-size="14" font-family="sans-serif">{title}</text>"##
+    );
+    for (name, colour, paths) in groups {
+        y += 18.0;
+        let _ = writeln!(
+            s,
+            r#"<text x="6" y="{y:.0}" font-size="13" font-family="sans-serif" fill="{colour}">{name} ({} runs)</text>"#,
+            paths.len()
+        );
+    }
+    s.push_str("</svg>\n");
+    s
 }

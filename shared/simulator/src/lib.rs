@@ -3,7 +3,8 @@
 //! Rolland III as a differential drive about the rear-axle midpoint, following `cmd/safe`
 //! through the same [`BaseWatchdog`] the real base uses, with wheel slip on the true motion
 //! and encoder noise on odometry; two 190° scanners ray-cast in the world; the head tracker
-//! follows the scenario's scripted head. Ground truth (collisions, clearance, distance) is
+//! follows the scenario's scripted head, or the simulated person ([`person`]) moves the head
+//! tracker or a hand joystick. Ground truth (collisions, clearance, distance) is
 //! published on `sim/truth` for reports only.
 
 use rand::SeedableRng;
@@ -14,6 +15,9 @@ use rolland_messages::*;
 use rolland_process::{Needs, Setting, SetupError, StepError};
 use rolland_world::scenario::Scenario;
 use rolland_world::{Footprint, OccupancyMap};
+
+pub mod person;
+use person::{DeviceInput, Person};
 
 /// How far the simulated world catches up after the simulator was late.
 const MAX_CATCH_UP_NS: u64 = 250_000_000;
@@ -63,6 +67,9 @@ pub struct SimState {
     in_collision: bool,
     /// As a process: publishes the sensor side (`SimParams::sensors`).
     publishes_sensors: bool,
+    /// The simulated person of the scenario, if any, and the display they see.
+    person: Option<Person>,
+    display: Option<HmiStatus>,
 }
 
 /// What one simulator step produced.
@@ -71,6 +78,8 @@ pub struct SimTick {
     pub odom: Odometry,
     pub head: HeadOrientation,
     pub truth: SimTruth,
+    /// The hand joystick, if the scenario's person uses one.
+    pub hand: Option<HandJoystick>,
     /// Which scanners (front, rear) finished a scan this tick; render them with
     /// [`SimState::render_scan`].
     pub scans_due: [bool; 2],
@@ -112,7 +121,21 @@ impl SimState {
             collisions: 0,
             in_collision: false,
             publishes_sensors: true,
+            person: scenario
+                .person
+                .as_ref()
+                .map(|p| Person::new(p, scenario.seed)),
+            display: None,
         }
+    }
+
+    /// What the display (`hmi/status`) shows the simulated person.
+    pub fn set_display(&mut self, status: Option<HmiStatus>) {
+        self.display = status;
+    }
+
+    pub fn person(&self) -> Option<&Person> {
+        self.person.as_ref()
     }
 
     pub fn world(&self) -> &OccupancyMap {
@@ -183,14 +206,29 @@ impl SimState {
             },
         };
         let t = now_ns.saturating_sub(self.scenario_epoch_ns) as f64 * 1e-9;
+        let (x, y, th) = self.pose;
         let (roll, pitch, yaw) = self.scenario.head_at(t);
-        let head = HeadOrientation {
+        let mut head = HeadOrientation {
             header: h,
             roll,
             pitch,
             yaw,
         };
-        let (x, y, th) = self.pose;
+        let mut hand = None;
+        if let Some(p) = self.person.as_mut() {
+            match p.step(t, [x, y, th], self.display.as_ref()) {
+                DeviceInput::Head { pitch, roll, yaw } => {
+                    (head.pitch, head.roll, head.yaw) = (pitch, roll, yaw);
+                }
+                DeviceInput::Hand { forward, left } => {
+                    hand = Some(HandJoystick {
+                        header: h,
+                        forward,
+                        left,
+                    })
+                }
+            }
+        }
         let truth = SimTruth {
             header: h,
             pose: Pose2::new(x, y, th),
@@ -220,6 +258,7 @@ impl SimState {
             odom,
             head,
             truth,
+            hand,
             scans_due,
         }
     }
@@ -310,7 +349,7 @@ impl SimState {
 }
 
 /// A zero-mean Gaussian sample; no noise for a zero (or invalid) deviation.
-fn gauss(rng: &mut ChaCha8Rng, sd: f64) -> f64 {
+pub(crate) fn gauss(rng: &mut ChaCha8Rng, sd: f64) -> f64 {
     match Normal::new(0.0, sd) {
         Ok(n) if sd > 0.0 => n.sample(rng),
         _ => 0.0,
@@ -338,6 +377,8 @@ impl rolland_process::Process for SimState {
         Ok(SimPorts {
             cmd_safe: bus.reader(topics::CMD_SAFE)?,
             stop: bus.reader(topics::SUPERVISOR_STOP)?,
+            display: bus.reader(topics::HMI_STATUS)?,
+            hand: bus.writer(topics::JOYSTICK_HAND)?,
             lasers: [
                 bus.writer(topics::LASER_FRONT)?,
                 bus.writer(topics::LASER_REAR)?,
@@ -356,6 +397,8 @@ impl rolland_process::Process for SimState {
     fn cycle<B: Bus>(&mut self, now: u64, p: &mut SimPorts<B>) -> Result<(), StepError> {
         p.cmd_safe.refresh()?;
         p.stop.refresh()?;
+        p.display.refresh()?;
+        self.set_display(p.display.latest().copied());
         let tick = self.step(now, p.cmd_safe.latest(), p.stop.latest());
         if !self.publishes_sensors {
             return Ok(()); // a replay publishes the sensor side
@@ -367,6 +410,9 @@ impl rolland_process::Process for SimState {
         }
         p.odom.write_copy(&tick.odom)?;
         p.head.write_copy(&tick.head)?;
+        if let Some(hand) = &tick.hand {
+            p.hand.write_copy(hand)?;
+        }
         p.truth.write_copy(&tick.truth)?;
         Ok(())
     }
@@ -376,6 +422,9 @@ impl rolland_process::Process for SimState {
 pub struct SimPorts<B: Bus> {
     cmd_safe: B::Reader<VelocityCommand>,
     stop: B::Reader<SupervisorStop>,
+    /// What the simulated person sees on the display.
+    display: B::Reader<HmiStatus>,
+    hand: B::Writer<HandJoystick>,
     lasers: [B::Writer<LaserScan>; 2],
     odom: B::Writer<Odometry>,
     head: B::Writer<HeadOrientation>,

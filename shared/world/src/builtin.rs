@@ -9,6 +9,7 @@ pub const BUILTIN_WORLDS: &[&str] = &[
     "narrow_door_2",
     "narrow_door_3",
     "narrow_door_4",
+    "lab_course",
 ];
 
 const RES: f64 = 0.025;
@@ -24,6 +25,7 @@ pub fn builtin_world(name: &str) -> Option<OccupancyMap> {
         "narrow_door_2" => Some(narrow_door(1.5, 1.5)),
         "narrow_door_3" => Some(narrow_door(1.0, 2.3)),
         "narrow_door_4" => Some(narrow_door(1.5, 2.3)),
+        "lab_course" => Some(lab_course()),
         _ => None,
     }
 }
@@ -73,6 +75,29 @@ fn office() -> OccupancyMap {
     // A column in the corridor's end bay and a bench against the north wall.
     m.fill_rect(21.8, 5.0, 22.2, 5.3);
     m.fill_rect(10.0, 6.65, 11.5, 7.0);
+    m.finish()
+}
+
+/// The ≈ 25 m s-shaped course of the head-joystick experiments (thesis A.6 §6, A.7 §IV):
+/// open space in a coffee-break area, a 2 m corridor straight for 13 m that turns right at
+/// its end, and a narrow entrance (1.0 m) into the room beyond. 24 m × 8 m.
+fn lab_course() -> OccupancyMap {
+    let mut m = walled_room(0.0, 0.0, 24.0, 8.0);
+    // The coffee area x ∈ [0, 7.5]: a table, a sofa along the north wall, a bin.
+    m.fill_rect(2.6, 4.6, 3.6, 5.6);
+    m.fill_rect(0.5, 7.2, 3.5, 7.9);
+    m.fill_rect(6.6, 0.1, 7.0, 0.5);
+    // Its east wall, open where the corridor y ∈ [3.5, 5.5] begins.
+    m.fill_rect(7.5, 0.0, 7.5 + WALL, 3.5 - WALL);
+    m.fill_rect(7.5, 5.5 + WALL, 7.5 + WALL, 8.0);
+    // The corridor to x = 22.5, turning south at x ∈ [20.5, 22.5] down to y = 2; offices
+    // north of it and a store south are solid.
+    m.fill_rect(7.5, 5.5, 24.0, 8.0);
+    m.fill_rect(7.5, 0.0, 20.5, 3.5);
+    m.fill_rect(22.5, 2.0, 24.0, 5.5);
+    // The end room y ∈ [0, 1.9] behind its wall, the 1.0 m entrance at x ∈ [21.0, 22.0].
+    m.fill_rect(19.0, 1.9, 24.0, 2.0);
+    m.clear_rect(21.0, 1.9, 22.0, 2.0);
     m.finish()
 }
 

@@ -11,6 +11,13 @@
 //! t = 1.0
 //! v = 0.8
 //! omega = 0.0
+//! # … or, instead of the script, a simulated person steering along a course with the head
+//! # tracker (`imu/head`) or a hand joystick (`joystick/hand`):
+//! # [user]
+//! # model = "head"            # or "hand"
+//! # participant = "untrained" # or "trained"
+//! # seed = 3                  # the participant's own (default: the scenario's)
+//! # course = [[1.5, 6.0], [8.0, 6.0], [12.0, 9.0]]   # x, y (m) in the world
 //! [[head]]                    # head orientation tracker (roll, pitch, yaw in rad)
 //! t = 0.0
 //! roll = 0.0
@@ -75,6 +82,73 @@ pub struct HeadPose {
     pub pitch: f64,
     #[serde(default)]
     pub yaw: f64,
+}
+
+/// How the simulated person reaches the chair.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum PersonModel {
+    /// Head movements on the head orientation tracker (`imu/head`).
+    Head,
+    /// A hand joystick (`joystick/hand`): the comparison row of thesis A.6 Table 1.
+    Hand,
+}
+
+/// How practised the simulated person is with the interface.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Participant {
+    Untrained,
+    Trained,
+}
+
+/// A simulated person steering along a reference course (`[user]` as a table).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PersonSpec {
+    pub model: PersonModel,
+    pub participant: Participant,
+    /// The participant's own seed (default: the scenario's).
+    #[serde(default)]
+    pub seed: Option<u64>,
+    /// The reference course, x and y (m) in the world, from the start on.
+    pub course: Vec<[f64; 2]>,
+}
+
+/// `user`: the script (an array of tables) or a simulated person (a table).
+fn parse_user(
+    value: Option<toml::Value>,
+) -> Result<(Vec<UserCommand>, Option<PersonSpec>), (String, String)> {
+    match value {
+        None => Ok((Vec::new(), None)),
+        Some(v @ toml::Value::Array(_)) => v
+            .try_into()
+            .map(|u| (u, None))
+            .map_err(|e: toml::de::Error| ("user".into(), e.message().to_string())),
+        Some(v @ toml::Value::Table(_)) => {
+            let p: PersonSpec = v
+                .try_into()
+                .map_err(|e: toml::de::Error| ("user".into(), e.message().to_string()))?;
+            if p.course.len() < 2 {
+                return Err(("user.course".into(), "needs at least two points".into()));
+            }
+            if let Some(i) = p
+                .course
+                .iter()
+                .position(|c| !pose_in_reach(&[c[0], c[1], 0.0]))
+            {
+                return Err((
+                    format!("user.course[{i}]"),
+                    "x, y must be within ±10000 m".into(),
+                ));
+            }
+            Ok((Vec::new(), Some(p)))
+        }
+        Some(_) => Err((
+            "user".into(),
+            "an array of [[user]] commands or one [user] table of a simulated person".into(),
+        )),
+    }
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
@@ -249,11 +323,12 @@ fn half() -> f64 {
 }
 
 /// Topics a sensor or command fault can corrupt, and the odometry a jump needs.
-const CORRUPTIBLE: [&str; 7] = [
+const CORRUPTIBLE: [&str; 8] = [
     "laser/front",
     "laser/rear",
     "odom",
     "imu/head",
+    "joystick/hand",
     "cmd/user",
     "cmd/desired",
     "cmd/safe",
@@ -270,7 +345,7 @@ struct ScenarioFile {
     world: WorldSpec,
     start: StartSpec,
     #[serde(default)]
-    user: Vec<UserCommand>,
+    user: Option<toml::Value>,
     #[serde(default)]
     head: Vec<HeadPose>,
     #[serde(default)]
@@ -289,6 +364,8 @@ pub struct Scenario {
     pub world: WorldSpec,
     pub start: [f64; 3],
     pub user: Vec<UserCommand>,
+    /// A simulated person in place of the script.
+    pub person: Option<PersonSpec>,
     pub head: Vec<HeadPose>,
     pub goals: Vec<GoalSpec>,
     pub faults: Vec<FaultSpec>,
@@ -340,6 +417,7 @@ impl Scenario {
         if !pose_in_reach(&f.start.pose) {
             return Err(bad("start.pose".into(), POSE_REACH));
         }
+        let (user, person) = parse_user(f.user).map_err(|(field, m)| bad(field, &m))?;
         let check_times = |times: Vec<f64>, table: &str| -> Result<(), ScenarioError> {
             let mut last = -1.0;
             for (i, t) in times.into_iter().enumerate() {
@@ -353,11 +431,11 @@ impl Scenario {
             }
             Ok(())
         };
-        check_times(f.user.iter().map(|u| u.t).collect(), "user")?;
+        check_times(user.iter().map(|u| u.t).collect(), "user")?;
         check_times(f.head.iter().map(|u| u.t).collect(), "head")?;
         check_times(f.goal.iter().map(|u| u.t).collect(), "goal")?;
         check_times(f.fault.iter().map(|u| u.t).collect(), "fault")?;
-        for (i, u) in f.user.iter().enumerate() {
+        for (i, u) in user.iter().enumerate() {
             // Non-finite user commands are allowed on purpose: tests feed them to safety.
             if u.v.abs() > 100.0 || u.omega.abs() > 100.0 {
                 return Err(bad(
@@ -391,7 +469,8 @@ impl Scenario {
             seed: f.seed,
             world: f.world,
             start: f.start.pose,
-            user: f.user,
+            user,
+            person,
             head: f.head,
             goals: f.goal,
             faults: f.fault,
@@ -519,6 +598,35 @@ process = "safety"
             0.0125,
         );
         s.load_world(&fp).unwrap();
+    }
+
+    #[test]
+    fn a_simulated_person_replaces_the_script() {
+        let head = "duration_s = 10\n[world]\nbuiltin = \"office\"\n[start]\npose = [1.5, 6, 0]\n\
+                    [user]\nmodel = \"head\"\nparticipant = \"untrained\"\nseed = 4\n\
+                    course = [[1.5, 6], [8, 6]]\n";
+        let s = Scenario::parse(head, Path::new("p.toml")).unwrap();
+        let p = s.person.as_ref().expect("a person");
+        assert_eq!(
+            (p.model, p.participant, p.seed),
+            (PersonModel::Head, Participant::Untrained, Some(4))
+        );
+        assert!(s.user.is_empty());
+        for (bad, field) in [
+            ("course = [[1.5, 6], [8, 6]]", "course = [[1.5, 6]]"),
+            ("model = \"head\"", "model = \"feet\""),
+            (
+                "course = [[1.5, 6], [8, 6]]",
+                "course = [[1.5, 6], [8e9, 6]]",
+            ),
+        ]
+        .map(|(from, to)| (head.replace(from, to), from))
+        {
+            let e = Scenario::parse(&bad, Path::new("p.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("p.toml") && e.contains("user"), "{field}: {e}");
+        }
     }
 
     #[test]
