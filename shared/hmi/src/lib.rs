@@ -327,4 +327,225 @@ mod tests {
             Some(1)
         );
     }
+
+    fn head_hmi() -> HmiState {
+        let s = Scenario::parse(
+            "duration_s = 60\n[world]\nbuiltin = \"office\"\n[start]\npose = [2, 6, 0]\n\
+             [user]\nmodel = \"head\"\nparticipant = \"trained\"\ncourse = [[2, 6], [9, 6]]\n",
+            Path::new("s.toml"),
+        )
+        .unwrap();
+        let input = Input::choose(&HmiParams::default(), &s).unwrap();
+        assert!(matches!(input, Input::Head(_)));
+        HmiState::with_input(&s, 0, input)
+    }
+
+    const MS: u64 = 1_000_000;
+
+    fn reading(t_ms: u64, pitch_deg: f64, roll_deg: f64) -> HeadOrientation {
+        let jitter = 1e-5 * ((t_ms / 20) % 5) as f64;
+        HeadOrientation {
+            header: Header {
+                seq: t_ms,
+                stamp_ns: t_ms * MS,
+                origin_ns: t_ms * MS,
+            },
+            pitch: pitch_deg.to_radians() + jitter,
+            roll: roll_deg.to_radians() + jitter,
+            yaw: 0.3 + jitter,
+        }
+    }
+
+    /// Drives `h` at 50 Hz from `from_ms` for `ms` with the head at (pitch, roll), the tracker
+    /// at 100 Hz; the last output.
+    fn drive(h: &mut HmiState, from_ms: u64, ms: u64, pitch: f64, roll: f64) -> HmiOutput {
+        let mut out = None;
+        for t in (from_ms..from_ms + ms).step_by(20) {
+            let r = reading(t, pitch, roll);
+            out = Some(h.step(
+                t * MS,
+                &HmiInputs {
+                    head: Some(&r),
+                    hand: None,
+                },
+            ));
+        }
+        out.expect("a step")
+    }
+
+    /// Calibrates (±40°), rests and pitches forward: the chair is asked to drive.
+    fn calibrated_and_driving() -> (HmiState, u64) {
+        let mut h = head_hmi();
+        let mut t = 0;
+        for (pitch, roll) in [(40.0, 0.0), (-40.0, 0.0), (0.0, 40.0), (0.0, -40.0)] {
+            let out = drive(&mut h, t, 2020, pitch, roll);
+            assert_eq!(out.cmd_user.v, 0.0, "no motion while calibrating");
+            t += 2020;
+        }
+        let out = drive(&mut h, t, 600, 0.0, 0.0);
+        assert_eq!(out.status.state, HMI_DRIVING, "{:?}", out.status);
+        let out = drive(&mut h, t + 600, 400, 30.0, 0.0);
+        assert!(out.cmd_user.v > 0.3, "{:?}", out.cmd_user);
+        (h, t + 1000)
+    }
+
+    #[test]
+    fn the_head_joystick_calibrates_then_drives_and_says_what_it_does() {
+        let mut h = head_hmi();
+        let out = drive(&mut h, 0, 500, 30.0, 0.0);
+        assert_eq!(out.cmd_user.v, 0.0, "uncalibrated: no motion");
+        assert_eq!(
+            (
+                out.status.input,
+                out.status.state,
+                out.status.calibration_phase
+            ),
+            (INPUT_HEAD_JOYSTICK, HMI_CALIBRATING, 1)
+        );
+        let (_, _) = calibrated_and_driving();
+    }
+
+    #[test]
+    fn each_tracker_fault_stops_the_chair_and_is_named() {
+        // (fault, what the tracker sends from the fault on, the code on hmi/status)
+        let cases: [(&str, fn(u64) -> Option<HeadOrientation>, u32); 4] = [
+            ("silent", |_| None, TRACKER_SILENT),
+            (
+                "frozen",
+                |t| {
+                    Some(HeadOrientation {
+                        header: Header {
+                            stamp_ns: t * MS,
+                            ..Default::default()
+                        },
+                        pitch: 0.5,
+                        roll: 0.0,
+                        yaw: 0.0,
+                    })
+                },
+                TRACKER_FROZEN,
+            ),
+            (
+                "not finite",
+                |t| {
+                    Some(HeadOrientation {
+                        pitch: f64::NAN,
+                        ..reading(t, 30.0, 0.0)
+                    })
+                },
+                TRACKER_NOT_FINITE,
+            ),
+            (
+                "out of range",
+                |t| {
+                    Some(HeadOrientation {
+                        pitch: 2.0,
+                        ..reading(t, 30.0, 0.0)
+                    })
+                },
+                TRACKER_OUT_OF_RANGE,
+            ),
+        ];
+        for (name, faulty, code) in cases {
+            let (mut h, t0) = calibrated_and_driving();
+            let mut last_good = reading(t0, 30.0, 0.0);
+            let mut out = None;
+            for t in (t0..t0 + 800).step_by(20) {
+                let r = faulty(t);
+                // A silent tracker leaves its last reading in the port.
+                let r = match r {
+                    Some(r) => r,
+                    None => last_good,
+                };
+                last_good = r;
+                out = Some(h.step(
+                    t * MS,
+                    &HmiInputs {
+                        head: Some(&r),
+                        hand: None,
+                    },
+                ));
+            }
+            let out = out.expect("a step");
+            assert_eq!(out.cmd_user.v, 0.0, "{name}: the chair must stop");
+            assert_eq!(
+                (out.status.state, out.status.tracker_fault),
+                (HMI_INPUT_FAULT, code),
+                "{name}"
+            );
+        }
+        // Negative control: the same time with a healthy tracker keeps driving.
+        let (mut h, t0) = calibrated_and_driving();
+        let out = drive(&mut h, t0, 800, 30.0, 0.0);
+        assert!(out.cmd_user.v > 0.3 && out.status.tracker_fault == 0);
+    }
+
+    #[test]
+    fn the_tracker_fault_codes_are_the_libraries() {
+        use rolland_head::TrackerFault as F;
+        for (f, code) in [
+            (F::Silent, TRACKER_SILENT),
+            (F::Frozen, TRACKER_FROZEN),
+            (F::NotFinite, TRACKER_NOT_FINITE),
+            (F::OutOfRange, TRACKER_OUT_OF_RANGE),
+        ] {
+            assert_eq!(f.code(), code, "{f}");
+        }
+    }
+
+    #[test]
+    fn a_faulty_hand_joystick_stops_the_chair() {
+        let p = HandParams::default();
+        let stick = |t_ms: u64, forward: f64| HandJoystick {
+            header: Header {
+                stamp_ns: t_ms * MS,
+                ..Default::default()
+            },
+            forward,
+            left: 0.0,
+        };
+        let mut st = HmiStatus::default();
+        let (v, ..) = hand_request(&p, 10 * MS, Some(&stick(10, 0.5)), &mut st);
+        assert!(
+            v > 0.4 && st.state == HMI_DRIVING,
+            "negative control: a healthy stick drives"
+        );
+        for (s, now_ms, code) in [
+            (None, 10, TRACKER_SILENT),
+            (Some(stick(0, 0.5)), 500, TRACKER_SILENT),
+            (Some(stick(10, f64::NAN)), 10, TRACKER_NOT_FINITE),
+            (Some(stick(10, 3.0)), 10, TRACKER_OUT_OF_RANGE),
+        ] {
+            let mut st = HmiStatus::default();
+            let (v, w, _) = hand_request(&p, now_ms * MS, s.as_ref(), &mut st);
+            assert_eq!(
+                (v, w, st.state, st.tracker_fault),
+                (0.0, 0.0, HMI_INPUT_FAULT, code)
+            );
+        }
+    }
+
+    #[test]
+    fn bad_params_name_the_field() {
+        let s = head_hmi().scenario;
+        let mut p = HmiParams::default();
+        p.head.transfer_omega = "quartic".into();
+        let e = Input::choose(&p, &s).err().expect("refused");
+        assert!(
+            e.contains("params.head.transfer_omega") && e.contains("quartic"),
+            "{e}"
+        );
+        let mut p = HmiParams::default();
+        p.head.dynamic_roll = 1.5;
+        let e = Input::choose(&p, &s).err().expect("refused");
+        assert!(e.contains("params.head.dynamic_roll"), "{e}");
+        let p = HmiParams {
+            input: "feet".into(),
+            ..Default::default()
+        };
+        assert!(Input::choose(&p, &s)
+            .err()
+            .expect("refused")
+            .contains("params.input"));
+    }
 }

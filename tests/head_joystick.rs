@@ -1,0 +1,100 @@
+//! The head joystick end to end: a simulated person on the head tracker calibrates and
+//! drives the real process set over iceoryx2; a tracker that sends non-finite readings stops
+//! it and hmi names the cause (the same run in lockstep without the fault is the negative
+//! control). And the experiment's command runs in its short form.
+
+mod common;
+use common::*;
+
+fn scenario(dir: &std::path::Path, faults: &str) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(repo().join("scenarios/head_joystick.toml"))
+        .unwrap()
+        .replace("duration_s = 75.0", "duration_s = 20.0");
+    write(dir, "head.toml", &(text + faults))
+}
+
+const FAULT: &str = "\n[[fault]]\nt = 15.0\naction = \"non_finite\"\nprocess = \"sim\"\n\
+                     topic = \"imu/head\"\nduration_s = 2.0\n";
+
+#[test]
+fn a_head_joystick_user_calibrates_drives_and_a_faulty_tracker_is_named() {
+    let _g = serial();
+    let dir = tempfile::tempdir().unwrap();
+    let dep = sim_deployment(dir.path(), "sim.toml", &[]);
+    let run = rolland_run(dir.path(), &dep, &scenario(dir.path(), FAULT), &[]);
+    assert!(run.output.status.success(), "{}", run.stderr);
+    let hmi = &run.report["hmi"];
+    assert_eq!(hmi["input"], "head", "{hmi:#}");
+    let calibrated = hmi["calibrated_t_s"].as_f64().expect("calibrated");
+    assert!(calibrated < 12.0, "{hmi:#}");
+    assert!(
+        run.report["distance_m"].as_f64().unwrap() > 2.0,
+        "{:#}",
+        run.report
+    );
+    assert_eq!(run.report["collisions"], 0);
+    let faults = hmi["input_faults"].as_array().unwrap();
+    let named = faults.iter().find(|f| f["cause"] == "not finite");
+    let t = named
+        .and_then(|f| f["t_s"].as_f64())
+        .expect("the fault named");
+    assert!((15.0..15.5).contains(&t), "{hmi:#}");
+
+    // Negative control: the same person without the fault, in lockstep: no input fault.
+    let out = std::process::Command::new(bin("rolland"))
+        .args(["run", "--lockstep", "--quiet", "--report"])
+        .arg(dir.path().join("lockstep.json"))
+        .arg(&dep)
+        .arg("--scenario")
+        .arg(scenario(dir.path(), ""))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("lockstep.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        r["hmi"]["input_faults"].as_array().unwrap().len(),
+        0,
+        "{:#}",
+        r["hmi"]
+    );
+    assert!(r["distance_m"].as_f64().unwrap() > 2.0);
+}
+
+#[test]
+fn the_experiment_runs_in_its_short_form_and_tabulates_every_interface() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = dir.path().join("head.json");
+    let out = std::process::Command::new(bin("rolland"))
+        .args([
+            "experiment",
+            "head-joystick",
+            "--participants",
+            "1",
+            "--report",
+        ])
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rows: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    for r in rows {
+        assert_eq!(r["runs"], 1, "{r:#}");
+        assert!(std::path::Path::new(r["svg"].as_str().unwrap()).exists());
+    }
+    // The hand joystick user gets there (the head users may not: that is a finding).
+    assert_eq!(rows[0]["arrived"], 1, "{:#}", rows[0]);
+    assert!(report.with_extension("txt").exists());
+}
