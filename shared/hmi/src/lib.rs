@@ -408,7 +408,8 @@ mod tests {
     #[test]
     fn each_tracker_fault_stops_the_chair_and_is_named() {
         // (fault, what the tracker sends from the fault on, the code on hmi/status)
-        let cases: [(&str, fn(u64) -> Option<HeadOrientation>, u32); 4] = [
+        type Tracker = fn(u64) -> Option<HeadOrientation>;
+        let cases: [(&str, Tracker, u32); 4] = [
             ("silent", |_| None, TRACKER_SILENT),
             (
                 "frozen",
