@@ -77,16 +77,7 @@ pub fn door(args: &DoorArgs) -> Result<(), String> {
         other => return Err(format!("--planner {other}: expected cbcpp, dwa, nd or all")),
     };
     let base = Deployment::load(&args.deployment).map_err(|e| e.to_string())?;
-    let mut base_table: toml::Table = std::fs::read_to_string(&args.deployment)
-        .map_err(|e| format!("{}: {e}", args.deployment.display()))?
-        .parse()
-        .map_err(|e| format!("{}: {e}", args.deployment.display()))?;
-    // The chair file, which the deployment names relative to itself, by its full path.
-    let chair = std::fs::canonicalize(&base.chair_path)
-        .map_err(|e| format!("{}: {e}", base.chair_path.display()))?;
-    if let Some(toml::Value::Table(d)) = base_table.get_mut("deployment") {
-        d.insert("chair".into(), chair.display().to_string().into());
-    }
+    let base_table = deployment_table(&args.deployment)?;
     let planning = base
         .processes
         .iter()
@@ -103,11 +94,7 @@ pub fn door(args: &DoorArgs) -> Result<(), String> {
         .parent()
         .map(Path::to_path_buf)
         .unwrap_or_default();
-    let stem = args
-        .report
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "door-experiment".into());
+    let stem = stem(&args.report, "door-experiment");
     let mut rows = Vec::new();
     let total = planners.len() * TABLE_4_1.len();
     for planner in &planners {
