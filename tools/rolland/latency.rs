@@ -211,7 +211,10 @@ fn drain(
         p.on_message("nav/trajectory", now);
         p.on_trajectory(now, t);
     })?;
-    ports.imu.drain(|_| p.on_message("imu/head", now))?;
+    ports.imu.drain(|h| {
+        p.on_message("imu/head", now);
+        p.on_head(&h.header);
+    })?;
     ports
         .distance
         .drain(|_| p.on_message("grid/distance", now))?;

@@ -3,7 +3,8 @@
 //! sensor stamp to each link of the chain, matched by `origin_ns`:
 //!
 //! scan → `grid/evidence` → `safety/check` → `cmd/safe` → wheels (the base's odometry names the
-//! `cmd/safe` it executes), `cmd/user` → `cmd/safe`, and `nav/goal` → first trajectory.
+//! `cmd/safe` it executes), `cmd/user` → `cmd/safe`, the head tracker → `cmd/user` →
+//! `cmd/safe` (the head joystick's chain), and `nav/goal` → first trajectory.
 //!
 //! Receipt times are the observer's clock on waking for each publication; the probe itself is
 //! pure (times in, figures out) so the matching is tested without processes.
@@ -78,7 +79,7 @@ pub struct LatencyProfile {
     pub stages: BTreeMap<String, Distribution>,
 }
 
-pub const STAGES: [&str; 7] = [
+pub const STAGES: [&str; 9] = [
     "scan → grid/evidence",
     "grid/evidence → safety/check",
     "safety/check → cmd/safe",
@@ -86,6 +87,8 @@ pub const STAGES: [&str; 7] = [
     "scan → cmd/safe",
     "scan → wheels",
     "cmd/user → cmd/safe",
+    "imu/head → cmd/user",
+    "imu/head → cmd/safe",
 ];
 pub const GOAL_STAGE: &str = "nav/goal → nav/trajectory";
 
@@ -121,6 +124,9 @@ pub struct LatencyProbe {
     checks: VecDeque<(u64, u64)>,
     /// `cmd/user` origins → receipt.
     users: VecDeque<(u64, u64)>,
+    /// Head tracker stamps not yet seen in a `cmd/user` / a `cmd/safe`.
+    heads_to_user: VecDeque<u64>,
+    heads_to_safe: VecDeque<u64>,
     /// `cmd/safe` stamp → (origin, receipt, origin was a scan).
     commands: VecDeque<(u64, u64, u64, bool)>,
     /// Scans whose first `cmd/safe` has not reached the wheels yet: (scan stamp, receipt of
@@ -195,7 +201,32 @@ impl LatencyProbe {
         trim(&mut self.checks, recv_ns);
     }
 
+    /// A head tracker reading: the start of the head joystick's chain.
+    pub fn on_head(&mut self, h: &Header) {
+        for q in [&mut self.heads_to_user, &mut self.heads_to_safe] {
+            q.push_back(h.stamp_ns);
+            while q
+                .front()
+                .is_some_and(|s| h.stamp_ns.saturating_sub(*s) > KEEP_NS)
+            {
+                q.pop_front();
+            }
+        }
+    }
+
+    /// The first message whose origin is a head reading closes that reading's link.
+    fn head_link(q: &mut VecDeque<u64>, origin: u64) -> bool {
+        let found = q.contains(&origin);
+        if found {
+            q.retain(|s| *s != origin);
+        }
+        found
+    }
+
     pub fn on_cmd_user(&mut self, recv_ns: u64, h: &Header) {
+        if Self::head_link(&mut self.heads_to_user, h.origin_ns) {
+            self.stage(STAGES[7], recv_ns.saturating_sub(h.origin_ns));
+        }
         self.users.push_back((h.origin_ns, recv_ns));
         trim(&mut self.users, recv_ns);
     }
@@ -214,6 +245,9 @@ impl LatencyProbe {
         if let Some(&(_, u)) = self.users.iter().find(|(o, _)| *o == h.origin_ns) {
             self.stage(STAGES[6], recv_ns.saturating_sub(u));
             self.users.retain(|(o, _)| *o != h.origin_ns);
+        }
+        if Self::head_link(&mut self.heads_to_safe, h.origin_ns) {
+            self.stage(STAGES[8], recv_ns.saturating_sub(h.origin_ns));
         }
         if scan {
             self.scans_to_wheels.push_back((h.origin_ns, recv_ns));
@@ -519,5 +553,24 @@ mod tests {
         assert_eq!(prof.processes["sim"].overruns, 2);
         assert_eq!(prof.processes["sim"].exec.p50_ms, 2.0);
         assert!(prof.table().contains("scan") || prof.stages.is_empty());
+    }
+
+    #[test]
+    fn the_head_chain_is_matched_by_origin() {
+        let mut p = LatencyProbe::new();
+        let h = |stamp: u64, origin: u64| Header {
+            seq: 1,
+            stamp_ns: stamp,
+            origin_ns: origin,
+        };
+        p.on_head(&h(1_000_000, 1_000_000));
+        p.on_cmd_user(4_000_000, &h(3_000_000, 1_000_000));
+        p.on_cmd_user(24_000_000, &h(23_000_000, 1_000_000)); // the same reading again: once
+        p.on_cmd_safe(9_000_000, &h(8_000_000, 1_000_000));
+        // A command from another origin (a scripted user) is not the head's.
+        p.on_cmd_user(30_000_000, &h(30_000_000, 30_000_000));
+        let d = |name: &str| p.stages.get(name).cloned().unwrap_or_default();
+        assert_eq!(d(STAGES[7]), vec![3_000_000]);
+        assert_eq!(d(STAGES[8]), vec![8_000_000]);
     }
 }
