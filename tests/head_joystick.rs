@@ -1,7 +1,7 @@
 //! The head joystick end to end: a simulated person on the head tracker calibrates and
 //! drives the real process set over iceoryx2; a tracker that sends non-finite readings stops
 //! it and hmi names the cause (the same run in lockstep without the fault is the negative
-//! control). And the experiment's command runs in its short form.
+//! control). And the experiment's command runs in its short form, the gaze user included.
 
 mod common;
 use common::*;
@@ -86,10 +86,15 @@ fn the_experiment_runs_in_its_short_form_and_tabulates_every_interface() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let rows: serde_json::Value =
+    let table: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
-    let rows = rows.as_array().unwrap();
+    let rows = table["quantitative"].as_array().unwrap();
     assert_eq!(rows.len(), 3);
+    // The qualitative head joystick: its confirmed targets are counted as "go" commands.
+    let gaze = &table["qualitative"];
+    assert_eq!(gaze["runs"], 1, "{gaze:#}");
+    let goals = gaze["each"][0]["goals_sent"].as_u64().unwrap();
+    assert!(goals >= 3, "{gaze:#}");
     for r in rows {
         assert_eq!(r["runs"], 1, "{r:#}");
         assert!(std::path::Path::new(r["svg"].as_str().unwrap()).exists());

@@ -117,6 +117,8 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
             let inputs = rolland_hmi::HmiInputs {
                 head: Some(&tick.head),
                 hand: tick.hand.as_ref(),
+                odom: odom.as_ref(),
+                grid: None,
             };
             let (out, n) = counted(|| hmi.step(now, &inputs));
             count[2] = n;

@@ -43,8 +43,12 @@ const COURSE: [[f64; 2]; 8] = [
 ];
 /// The straight corridor section (x range) and its centre line (y).
 const STRAIGHT: (f64, f64, f64) = (9.5, 19.0, 4.5);
-/// Arrived: the chair's reference point this close to the course's end, m.
+/// Arrived: the chair's reference point this close to the course's end, m (a gaze user
+/// stops choosing spots within 0.6 m of it).
 const ARRIVED_M: f64 = 0.5;
+const GAZE_ARRIVED_M: f64 = 0.8;
+/// Thesis A.5 §6: 32 "go" commands for a 127 m route.
+const THESIS_GO_PER_10M: f64 = 32.0 / 12.7;
 const DURATION_S: f64 = 150.0;
 
 /// One interface: its name, the person's device, the hmi's head parameters.
@@ -57,6 +61,14 @@ struct Interface {
     /// Thesis A.6 Table 1: time (s), length (m), speed (m/s), interventions (ms).
     thesis: [f64; 4],
 }
+
+const GAZE: Interface = Interface {
+    name: "qualitative head joystick (gaze)",
+    model: "gaze",
+    head: "",
+    colour: "#9467bd",
+    thesis: [f64::NAN; 4],
+};
 
 const INTERFACES: [Interface; 3] = [
     Interface {
@@ -97,6 +109,8 @@ pub struct HeadRun {
     pub straight_lateral_rms_cm: f64,
     pub straight_heading_rms_deg: f64,
     pub calibration_s: f64,
+    /// Goals the interface sent (the gaze's "go" commands).
+    pub goals_sent: u32,
     /// Where the chair was at the end of the run (world frame).
     pub final_pose: [f64; 3],
 }
@@ -160,83 +174,113 @@ pub fn head_joystick(args: &HeadArgs) -> Result<(), String> {
         .map(Path::to_path_buf)
         .unwrap_or_default();
     let stem = crate::experiment::stem(&args.report, "head-joystick-experiment");
-    let mut rows = Vec::new();
-    let total = INTERFACES.len() as u64 * args.participants;
+    let total = (INTERFACES.len() as u64 + 1) * args.participants;
     let mut done = 0;
+    let mut rows = Vec::new();
     for (k, i) in INTERFACES.iter().enumerate() {
-        let mut table = base.clone();
-        let tag = i.model.to_string() + &k.to_string();
-        if let Some(p) = crate::experiment::params_of(&mut table, "safety") {
-            p.insert("mode".into(), args.safety.clone().into());
-        }
-        if let Some(p) = crate::experiment::params_of(&mut table, "hmi") {
-            let head: toml::Table = toml::from_str(i.head).map_err(|e| e.to_string())?;
-            p.insert("head".into(), head.into());
-        }
-        let deployment = dir.join(format!("{stem}-{tag}.deployment.toml"));
-        write_file(
-            &deployment,
-            &toml::to_string(&table).map_err(|e| e.to_string())?,
-        )?;
-        let mut each = Vec::new();
-        let mut paths = Vec::new();
-        for participant in 1..=args.participants {
-            done += 1;
-            eprint!("[{done}/{total}] {}, participant {participant} … ", i.name);
-            let scenario = dir.join(format!("{stem}-{tag}-{participant}.scenario.toml"));
-            write_file(&scenario, &scenario_text(i, &args.participant, participant))?;
-            let run_args = RunArgs {
-                deployment: deployment.clone(),
-                scenario,
-                report: dir.join(format!("{stem}-{tag}-{participant}.json")),
-                duration: None,
-                lockstep: true,
-                run_id: None,
-                quiet: true,
-            };
-            let prepared = prepare(&run_args)?;
-            let (report, trace) = lockstep::run_lockstep(
-                &prepared.deployment,
-                &prepared.chair,
-                &prepared.scenario,
-                &prepared.world,
-            )?;
-            let run = measure(participant, &trace.trail, &report);
-            eprintln!(
-                "{} in {:.1} s, {:.1} m, {:.0} ms interventions, at ({:.1}, {:.1})",
-                if run.arrived {
-                    "arrived"
-                } else {
-                    "did NOT arrive"
-                },
-                run.time_s,
-                run.length_m,
-                run.safety_interventions_ms,
-                run.final_pose[0],
-                run.final_pose[1]
-            );
-            paths.push(trace.trail.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>());
-            each.push(run);
-        }
-        let svg = dir.join(format!("{stem}-{tag}.svg"));
-        let world = rolland_world::builtin_world("lab_course").ok_or("no lab_course world")?;
-        let title = format!(
-            "{}: {} {} participants",
-            i.name, args.participants, args.participant
-        );
-        write_file(
-            &svg,
-            &rolland_run::svg::render_paths(&world, &[(i.name, i.colour, paths)], &title),
-        )?;
-        rows.push(summarise(i, each, &svg));
+        rows.push(drive_all(
+            args,
+            &base,
+            &dir,
+            &stem,
+            (k, i),
+            (&mut done, total),
+        )?);
     }
-    let text = text_table(&rows, args);
+    let gaze = drive_all(args, &base, &dir, &stem, (3, &GAZE), (&mut done, total))?;
+    let text = text_table(&rows, args) + &gaze_table(&gaze);
     print!("{text}");
     write_file(&args.report.with_extension("txt"), &text)?;
-    let json = serde_json::to_string_pretty(&rows).map_err(|e| e.to_string())?;
+    let json = serde_json::to_string_pretty(&serde_json::json!({
+        "quantitative": rows,
+        "qualitative": gaze,
+        "thesis_go_commands_per_10m": THESIS_GO_PER_10M,
+    }))
+    .map_err(|e| e.to_string())?;
     write_file(&args.report, &(json + "\n"))?;
     println!("table: {}", args.report.display());
     Ok(())
+}
+
+/// Every participant's run with interface `i` (number `k`), summarised.
+fn drive_all(
+    args: &HeadArgs,
+    base: &toml::Table,
+    dir: &Path,
+    stem: &str,
+    (k, i): (usize, &Interface),
+    (done, total): (&mut u64, u64),
+) -> Result<HeadRow, String> {
+    let mut table = base.clone();
+    let tag = i.model.to_string() + &k.to_string();
+    if let Some(p) = crate::experiment::params_of(&mut table, "safety") {
+        p.insert("mode".into(), args.safety.clone().into());
+    }
+    if let Some(p) = crate::experiment::params_of(&mut table, "hmi") {
+        let head: toml::Table = toml::from_str(i.head).map_err(|e| e.to_string())?;
+        p.insert("head".into(), head.into());
+    }
+    let deployment = dir.join(format!("{stem}-{tag}.deployment.toml"));
+    write_file(
+        &deployment,
+        &toml::to_string(&table).map_err(|e| e.to_string())?,
+    )?;
+    let mut each = Vec::new();
+    let mut paths = Vec::new();
+    for participant in 1..=args.participants {
+        *done += 1;
+        eprint!("[{done}/{total}] {}, participant {participant} … ", i.name);
+        let scenario = dir.join(format!("{stem}-{tag}-{participant}.scenario.toml"));
+        write_file(&scenario, &scenario_text(i, &args.participant, participant))?;
+        let run_args = RunArgs {
+            deployment: deployment.clone(),
+            scenario,
+            report: dir.join(format!("{stem}-{tag}-{participant}.json")),
+            duration: None,
+            lockstep: true,
+            run_id: None,
+            quiet: true,
+        };
+        let prepared = prepare(&run_args)?;
+        let (report, trace) = lockstep::run_lockstep(
+            &prepared.deployment,
+            &prepared.chair,
+            &prepared.scenario,
+            &prepared.world,
+        )?;
+        let arrived_m = if i.model == "gaze" {
+            GAZE_ARRIVED_M
+        } else {
+            ARRIVED_M
+        };
+        let run = measure(participant, &trace.trail, &report, arrived_m);
+        eprintln!(
+            "{} in {:.1} s, {:.1} m, {:.0} ms interventions, at ({:.1}, {:.1})",
+            if run.arrived {
+                "arrived"
+            } else {
+                "did NOT arrive"
+            },
+            run.time_s,
+            run.length_m,
+            run.safety_interventions_ms,
+            run.final_pose[0],
+            run.final_pose[1]
+        );
+        paths.push(trace.trail.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>());
+        each.push(run);
+    }
+    let svg = dir.join(format!("{stem}-{tag}.svg"));
+    let world = rolland_world::builtin_world("lab_course").ok_or("no lab_course world")?;
+    let title = format!(
+        "{}: {} {} participants",
+        i.name, args.participants, args.participant
+    );
+    write_file(
+        &svg,
+        &rolland_run::svg::render_paths(&world, &[(i.name, i.colour, paths)], &title),
+    )?;
+    Ok(summarise(i, each, &svg))
 }
 
 fn scenario_text(i: &Interface, participant: &str, seed: u64) -> String {
@@ -262,13 +306,14 @@ fn measure(
     participant: u64,
     trail: &[TrailPoint],
     report: &rolland_run::report::Report,
+    arrived_m: f64,
 ) -> HeadRun {
     let end = COURSE[COURSE.len() - 1];
     let first = trail.iter().position(|p| p.v.abs() > 0.05);
     let arrival = first.and_then(|f| {
         trail[f..]
             .iter()
-            .position(|p| (p.x - end[0]).hypot(p.y - end[1]) < ARRIVED_M)
+            .position(|p| (p.x - end[0]).hypot(p.y - end[1]) < arrived_m)
             .map(|k| f + k)
     });
     let (from, to) = (
@@ -305,6 +350,7 @@ fn measure(
         straight_lateral_rms_cm: 100.0 * rms(&|p| p.y - STRAIGHT.2),
         straight_heading_rms_deg: rms(&|p| rolland_chair::normalize_angle(p.theta)).to_degrees(),
         calibration_s: report.hmi.calibrating_s,
+        goals_sent: report.hmi.goals_sent,
         final_pose: report.final_pose,
     }
 }
@@ -327,6 +373,39 @@ fn summarise(i: &Interface, each: Vec<HeadRun>, svg: &Path) -> HeadRow {
         svg: svg.display().to_string(),
         each,
     }
+}
+
+fn gaze_table(r: &HeadRow) -> String {
+    let goals = Spread::of(
+        &r.each
+            .iter()
+            .filter(|e| e.arrived)
+            .map(|e| e.goals_sent as f64)
+            .collect::<Vec<_>>(),
+    );
+    let per_10m = Spread::of(
+        &r.each
+            .iter()
+            .filter(|e| e.arrived && e.length_m > 0.0)
+            .map(|e| 10.0 * e.goals_sent as f64 / e.length_m)
+            .collect::<Vec<_>>(),
+    );
+    format!(
+        "\n{}: arrived {}/{}, {:.1} ± {:.1} goals (\"go\" commands), {:.2} ± {:.2} per 10 m \
+         [thesis: 32 for 127 m, {THESIS_GO_PER_10M:.2} per 10 m], time {:.1} ± {:.1} s, \
+         length {:.1} ± {:.1} m\n",
+        r.interface,
+        r.arrived,
+        r.runs,
+        goals.mean,
+        goals.sd,
+        per_10m.mean,
+        per_10m.sd,
+        r.time_s.mean,
+        r.time_s.sd,
+        r.length_m.mean,
+        r.length_m.sd
+    )
 }
 
 fn text_table(rows: &[HeadRow], args: &HeadArgs) -> String {

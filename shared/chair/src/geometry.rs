@@ -46,6 +46,15 @@ pub struct Geometry {
     pub footprint: Vec<[f64; 2]>,
     /// Distance between the driven wheels, m.
     pub axle_width_m: f64,
+    /// The user's eye point in `base_link` (x, y) and its height over the floor (z), m: where
+    /// the gaze ray of the qualitative head joystick starts (thesis §3.2.2).
+    #[serde(default = "default_eye")]
+    pub eye: [f64; 3],
+}
+
+/// A seated adult's eyes: 0.25 m ahead of the rear axle, 1.2 m over the floor.
+fn default_eye() -> [f64; 3] {
+    [0.25, 0.0, 1.2]
 }
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -113,6 +122,13 @@ impl ChairConfig {
             return Err(bad(
                 "geometry.footprint",
                 "must be counter-clockwise with positive area",
+            ));
+        }
+        let [ex, ey, ez] = self.geometry.eye;
+        if !(ex.abs() <= 3.0 && ey.abs() <= 3.0 && ez > 0.2 && ez <= 3.0) {
+            return Err(bad(
+                "geometry.eye",
+                "x, y must be within ±3 m and the height within (0.2, 3] m",
             ));
         }
         // (0, upper]: upper bounds far beyond any powered chair, so that a typo (1e30 m/s)

@@ -75,6 +75,12 @@ impl HeadJoystick {
         self.calibration
     }
 
+    /// The pitch beyond its dead zone as a share of the calibrated range (0 uncalibrated).
+    pub fn pitch_share(&self, pitch: f64) -> f64 {
+        self.calibration
+            .map_or(0.0, |c| self.params.pitch_share(&c, pitch))
+    }
+
     /// The speed request (v, ω) and the status for the newest reading. The reading's yaw is
     /// checked for health and otherwise unused.
     pub fn step(&mut self, now_ns: u64, reading: Option<Reading>) -> ((f64, f64), JoystickStatus) {

@@ -6,9 +6,11 @@
 //! does not. Gaze targets, route sets, route descriptions and BCI commands arrive as further
 //! inputs of this step.
 
+pub mod gaze;
 pub mod params;
 
-pub use params::{HandParams, HeadParams, HmiParams};
+use gaze::GazeInput;
+pub use params::{GazeParams, HandParams, HeadParams, HmiParams};
 use rolland_head::{HeadJoystick, JoystickStatus, Reading};
 use rolland_messages::*;
 use rolland_process::{Needs, Setting, SetupError, StepError};
@@ -18,15 +20,22 @@ use rolland_world::scenario::{PersonModel, Scenario};
 pub enum Input {
     Script,
     Head(Box<HeadJoystick>),
+    Gaze(Box<GazeInput>),
     Hand(HandParams),
 }
 
 impl Input {
-    /// The input `params.input` names for `scenario`.
-    pub fn choose(params: &HmiParams, scenario: &Scenario) -> Result<Self, String> {
-        let head = || -> Result<Self, String> {
+    /// The input `params.input` names for `scenario`; `eye` is the chair's eye point.
+    pub fn choose(params: &HmiParams, scenario: &Scenario, eye: [f64; 3]) -> Result<Self, String> {
+        let joystick = || -> Result<HeadJoystick, String> {
             let (j, t, timing) = params.head.joystick()?;
-            Ok(Self::Head(Box::new(HeadJoystick::new(j, t, timing))))
+            Ok(HeadJoystick::new(j, t, timing))
+        };
+        let head = || Ok(Self::Head(Box::new(joystick()?)));
+        let gaze = || -> Result<Self, String> {
+            params.gaze.check()?;
+            let g = GazeInput::new(joystick()?, params.gaze.clone(), eye);
+            Ok(Self::Gaze(Box::new(g)))
         };
         let hand = || -> Result<Self, String> {
             params.hand.check()?;
@@ -35,14 +44,16 @@ impl Input {
         match params.input.as_str() {
             "scenario" => match scenario.person.as_ref().map(|p| p.model) {
                 Some(PersonModel::Head) => head(),
+                Some(PersonModel::Gaze) => gaze(),
                 Some(PersonModel::Hand) => hand(),
                 None => Ok(Self::Script),
             },
             "script" => Ok(Self::Script),
             "head" => head(),
+            "gaze" => gaze(),
             "hand" => hand(),
             other => Err(format!(
-                "params.input: `{other}` is not one of scenario, script, head, hand"
+                "params.input: `{other}` is not one of scenario, script, head, gaze, hand"
             )),
         }
     }
@@ -60,6 +71,9 @@ pub struct HmiState {
 pub struct HmiInputs<'a> {
     pub head: Option<&'a HeadOrientation>,
     pub hand: Option<&'a HandJoystick>,
+    /// For the gaze target: where the chair is, and the distance grid around it.
+    pub odom: Option<&'a Odometry>,
+    pub grid: Option<&'a DistanceGrid>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -105,6 +119,7 @@ impl HmiState {
                 (v, omega, now_ns)
             }
             Input::Head(j) => head_request(j, now_ns, inputs.head, &mut status),
+            Input::Gaze(g) => gaze_request(g, now_ns, inputs, &mut status),
             Input::Hand(p) => hand_request(p, now_ns, inputs.hand, &mut status),
         };
         let header = Header {
@@ -119,9 +134,16 @@ impl HmiState {
             ..Default::default()
         };
         (status.header, status.v, status.omega) = (header, v, omega);
+        let goal = match &self.input {
+            Input::Gaze(g) => g.goal(),
+            _ => self.goal(t, header),
+        };
+        if let Some(g) = goal {
+            (status.goal_id, status.goal_active) = (g.goal_id, g.active);
+        }
         HmiOutput {
             cmd_user,
-            goal: self.goal(t, header),
+            goal,
             status,
         }
     }
@@ -148,6 +170,22 @@ impl HmiState {
     }
 }
 
+/// The gaze input: never a velocity of its own (planning drives), the target and the dwell
+/// on `hmi/status`.
+fn gaze_request(
+    g: &mut GazeInput,
+    now_ns: u64,
+    inputs: &HmiInputs,
+    status: &mut HmiStatus,
+) -> (f64, f64, u64) {
+    let (joystick, out) = g.step(now_ns, inputs.head, inputs.odom, inputs.grid);
+    set_head_status(status, joystick);
+    status.input = INPUT_GAZE;
+    [status.gaze_x, status.gaze_y] = out.target.unwrap_or([f64::NAN; 2]);
+    status.dwell = out.dwell;
+    (0.0, 0.0, inputs.head.map_or(now_ns, |h| h.header.origin_ns))
+}
+
 /// The head joystick's request and status for the newest tracker reading.
 fn head_request(
     j: &mut HeadJoystick,
@@ -163,6 +201,11 @@ fn head_request(
     });
     let ((v, omega), s) = j.step(now_ns, reading);
     status.input = INPUT_HEAD_JOYSTICK;
+    set_head_status(status, s);
+    (v, omega, head.map_or(now_ns, |h| h.header.origin_ns))
+}
+
+fn set_head_status(status: &mut HmiStatus, s: JoystickStatus) {
     match s {
         JoystickStatus::Driving => status.state = HMI_DRIVING,
         JoystickStatus::Rearming => status.state = HMI_REARMING,
@@ -185,7 +228,6 @@ fn head_request(
             };
         }
     }
-    (v, omega, head.map_or(now_ns, |h| h.header.origin_ns))
 }
 
 /// The hand joystick's request: a silent, stale, non-finite or out-of-travel stick stops.
@@ -246,6 +288,8 @@ impl rolland_process::Process for HmiState {
         Ok(HmiPorts {
             head: bus.reader(topics::IMU_HEAD)?,
             hand: bus.reader(topics::JOYSTICK_HAND)?,
+            odom: bus.reader(topics::ODOM)?,
+            grid: bus.reader(topics::GRID_DISTANCE)?,
             user: bus.writer(topics::CMD_USER)?,
             goal: bus.writer(topics::NAV_GOAL)?,
             status: bus.writer(topics::HMI_STATUS)?,
@@ -253,13 +297,13 @@ impl rolland_process::Process for HmiState {
     }
     fn check(params: &HmiParams, setting: &Setting) -> Result<(), SetupError> {
         let scenario = setting.scenario()?;
-        Input::choose(params, scenario)
+        Input::choose(params, scenario, setting.chair.geometry.eye)
             .map(|_| ())
             .map_err(|e| SetupError::Params(format!("processes.{}.{e}", setting.name)))
     }
     fn set_up(params: &HmiParams, setting: &Setting, (): ()) -> Result<Self, SetupError> {
         let scenario = setting.scenario()?;
-        let input = Input::choose(params, scenario)
+        let input = Input::choose(params, scenario, setting.chair.geometry.eye)
             .map_err(|e| SetupError::Params(format!("processes.{}.{e}", setting.name)))?;
         let mut hmi = HmiState::with_input(scenario, setting.epoch_ns, input);
         hmi.resume_at(setting.now_ns);
@@ -268,9 +312,16 @@ impl rolland_process::Process for HmiState {
     fn cycle<B: Bus>(&mut self, now_ns: u64, p: &mut HmiPorts<B>) -> Result<(), StepError> {
         p.head.refresh()?;
         p.hand.refresh()?;
+        let gaze = matches!(self.input, Input::Gaze(_));
+        if gaze {
+            p.odom.refresh()?;
+            p.grid.refresh()?;
+        }
         let inputs = HmiInputs {
             head: p.head.latest(),
             hand: p.hand.latest(),
+            odom: p.odom.latest().filter(|_| gaze),
+            grid: p.grid.latest().filter(|_| gaze),
         };
         let out = self.step(now_ns, &inputs);
         p.user.write_copy(&out.cmd_user)?;
@@ -286,6 +337,8 @@ impl rolland_process::Process for HmiState {
 pub struct HmiPorts<B: Bus> {
     head: B::Reader<HeadOrientation>,
     hand: B::Reader<HandJoystick>,
+    odom: B::Reader<Odometry>,
+    grid: B::Reader<DistanceGrid>,
     user: B::Writer<VelocityCommand>,
     goal: B::Writer<NavGoal>,
     status: B::Writer<HmiStatus>,
@@ -335,7 +388,7 @@ mod tests {
             Path::new("s.toml"),
         )
         .unwrap();
-        let input = Input::choose(&HmiParams::default(), &s).unwrap();
+        let input = Input::choose(&HmiParams::default(), &s, [0.25, 0.0, 1.2]).unwrap();
         assert!(matches!(input, Input::Head(_)));
         HmiState::with_input(&s, 0, input)
     }
@@ -366,7 +419,7 @@ mod tests {
                 t * MS,
                 &HmiInputs {
                     head: Some(&r),
-                    hand: None,
+                    ..Default::default()
                 },
             ));
         }
@@ -463,7 +516,7 @@ mod tests {
                     t * MS,
                     &HmiInputs {
                         head: Some(&r),
-                        hand: None,
+                        ..Default::default()
                     },
                 ));
             }
@@ -531,20 +584,24 @@ mod tests {
         let s = head_hmi().scenario;
         let mut p = HmiParams::default();
         p.head.transfer_omega = "quartic".into();
-        let e = Input::choose(&p, &s).err().expect("refused");
+        let e = Input::choose(&p, &s, [0.25, 0.0, 1.2])
+            .err()
+            .expect("refused");
         assert!(
             e.contains("params.head.transfer_omega") && e.contains("quartic"),
             "{e}"
         );
         let mut p = HmiParams::default();
         p.head.dynamic_roll = 1.5;
-        let e = Input::choose(&p, &s).err().expect("refused");
+        let e = Input::choose(&p, &s, [0.25, 0.0, 1.2])
+            .err()
+            .expect("refused");
         assert!(e.contains("params.head.dynamic_roll"), "{e}");
         let p = HmiParams {
             input: "feet".into(),
             ..Default::default()
         };
-        assert!(Input::choose(&p, &s)
+        assert!(Input::choose(&p, &s, [0.25, 0.0, 1.2])
             .err()
             .expect("refused")
             .contains("params.input"));

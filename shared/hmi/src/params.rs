@@ -1,6 +1,7 @@
 //! `[processes.hmi.params]`: which input the user drives with, and the head and hand
 //! joystick's parameters (angles in degrees, speeds in m/s and rad/s).
 
+use rolland_head::gaze::DwellParams;
 use rolland_head::{deg, JoystickParams, Timing, TrackerParams, Transfer};
 use serde::Deserialize;
 
@@ -8,10 +9,75 @@ use serde::Deserialize;
 #[serde(deny_unknown_fields, default)]
 pub struct HmiParams {
     /// `scenario` (whatever the scenario's user uses: its script, or its simulated person's
-    /// head tracker or hand joystick), `script`, `head` or `hand`.
+    /// head tracker or hand joystick), `script`, `head`, `gaze` or `hand`.
     pub input: String,
     pub head: HeadParams,
+    pub gaze: GazeParams,
     pub hand: HandParams,
+}
+
+/// `[processes.hmi.params.gaze]`: the qualitative head joystick (the head joystick's
+/// calibration and tracker parameters come from `head`).
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct GazeParams {
+    /// A target nearer than this (the footrest, the lap) is not meant, m.
+    pub min_distance_m: f64,
+    /// … nor one further than this: the local grid is 7.5 m across (thesis: 7 × 7 m), m.
+    pub max_distance_m: f64,
+    /// The gaze held this long within `dwell_radius_m` confirms the target.
+    pub dwell_ms: f64,
+    pub dwell_radius_m: f64,
+    /// No new target this long after one.
+    pub refractory_ms: f64,
+    /// The target must be this far from every obstacle (half the chair's width and a margin), m.
+    pub clearance_m: f64,
+    /// The head tilted back beyond this share of its range stops the chair.
+    pub cancel_pitch_share: f64,
+}
+
+impl Default for GazeParams {
+    fn default() -> Self {
+        Self {
+            min_distance_m: 1.0,
+            max_distance_m: 3.5,
+            dwell_ms: 2000.0,
+            dwell_radius_m: 0.25,
+            refractory_ms: 3000.0,
+            clearance_m: 0.4,
+            cancel_pitch_share: 0.3,
+        }
+    }
+}
+
+impl GazeParams {
+    pub fn check(&self) -> Result<(), String> {
+        for (f, v, lo, hi) in [
+            ("min_distance_m", self.min_distance_m, 0.0, 3.0),
+            ("max_distance_m", self.max_distance_m, 0.5, 3.75),
+            ("dwell_ms", self.dwell_ms, 300.0, 10_000.0),
+            ("dwell_radius_m", self.dwell_radius_m, 0.05, 1.0),
+            ("refractory_ms", self.refractory_ms, 0.0, 60_000.0),
+            ("clearance_m", self.clearance_m, 0.0, 2.0),
+            ("cancel_pitch_share", self.cancel_pitch_share, 0.05, 1.0),
+        ] {
+            if !(lo..=hi).contains(&v) {
+                return Err(format!("params.gaze.{f}: must be within {lo}..={hi}"));
+            }
+        }
+        if self.min_distance_m >= self.max_distance_m {
+            return Err("params.gaze.min_distance_m: must be below max_distance_m".into());
+        }
+        Ok(())
+    }
+
+    pub fn dwell(&self) -> DwellParams {
+        DwellParams {
+            dwell_ns: ms(self.dwell_ms),
+            radius: self.dwell_radius_m,
+            refractory_ns: ms(self.refractory_ms),
+        }
+    }
 }
 
 impl Default for HmiParams {
@@ -19,6 +85,7 @@ impl Default for HmiParams {
         Self {
             input: "scenario".into(),
             head: HeadParams::default(),
+            gaze: GazeParams::default(),
             hand: HandParams::default(),
         }
     }

@@ -250,11 +250,20 @@ pub struct HmiStatus {
     /// The request published on `cmd/user`.
     pub v: f64,
     pub omega: f64,
+    /// The qualitative head joystick: where the gaze meets the floor (odometry frame; NaN:
+    /// nowhere it could go), the share of the dwell done, and the newest goal sent (0: none).
+    pub gaze_x: f64,
+    pub gaze_y: f64,
+    pub dwell: f64,
+    pub goal_id: u32,
+    /// 1 while that goal is active (not withdrawn by a stop or a fault).
+    pub goal_active: u32,
 }
 
 pub const INPUT_SCRIPT: u32 = 0;
 pub const INPUT_HEAD_JOYSTICK: u32 = 1;
 pub const INPUT_HAND_JOYSTICK: u32 = 2;
+pub const INPUT_GAZE: u32 = 3;
 
 /// The user's commands go through.
 pub const HMI_DRIVING: u32 = 0;

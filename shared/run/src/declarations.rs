@@ -8,8 +8,9 @@ use rolland_process::{Declaration, Declared};
 pub fn declarations<B: rolland_messages::Bus + 'static>() -> Vec<Box<dyn Declared<B>>> {
     vec![
         Box::new(Declaration::<rolland_simulator::SimState>::new()),
-        Box::new(Declaration::<rolland_hmi::HmiState>::new()),
         Box::new(Declaration::<rolland_mapping::MappingState>::new()),
+        // After mapping: the gaze target is found on the distance grid.
+        Box::new(Declaration::<rolland_hmi::HmiState>::new()),
         Box::new(Declaration::<rolland_navigation::planning::PlanningState>::new()),
         Box::new(Declaration::<rolland_navigation::control::ControlState>::new()),
         Box::new(Declaration::<rolland_safety::SafetyState>::new()),

@@ -5,7 +5,7 @@
 //!
 //! Time advances in 1 ms ticks. Each process runs at its period, and a process with trigger
 //! topics also runs in the tick in which one of them was written; within a tick processes run
-//! in the data-flow order of [`crate::declarations`] (sim, hmi, mapping, planning,
+//! in the data-flow order of [`crate::declarations`] (sim, mapping, hmi, planning,
 //! control, safety), so a scan reaches `cmd/safe` in the tick it was taken. Faults act on the
 //! simulated processes: `kill` drops a process's state and ports (the supervision restarts it
 //! from scratch), `stop`/`cont` suspend and resume it. There is no real timing here: execution

@@ -463,9 +463,13 @@ impl Recorder {
         h.input = match s.input {
             INPUT_HEAD_JOYSTICK => "head",
             INPUT_HAND_JOYSTICK => "hand",
+            INPUT_GAZE => "gaze",
             _ => "script",
         }
         .into();
+        if s.input == INPUT_GAZE {
+            h.goals_sent = h.goals_sent.max(s.goal_id);
+        }
         let last = self.hmi_last.replace((now, s.state));
         if let Some((then, state)) = last {
             // A gap (hmi down) is counted as at most one status period.

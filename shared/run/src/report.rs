@@ -143,8 +143,12 @@ pub struct SafetyReport {
 /// What the user interface did (`hmi/status`).
 #[derive(Debug, Clone, Serialize, PartialEq, Default)]
 pub struct HmiReport {
-    /// `script`, `head` (joystick), `hand` (joystick); `none` if no status was seen.
+    /// `script`, `head` (joystick), `gaze` (the qualitative head joystick), `hand`
+    /// (joystick); `none` if no status was seen.
     pub input: String,
+    /// Navigation goals the interface sent (the gaze's confirmed targets: the thesis's "go"
+    /// commands).
+    pub goals_sent: u32,
     /// When the head joystick's calibration was accepted, s since the run's start.
     pub calibrated_t_s: Option<f64>,
     /// Time in each state, s: calibrating, waiting for the head to rest, input device

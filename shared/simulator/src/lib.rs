@@ -124,7 +124,7 @@ impl SimState {
             person: scenario
                 .person
                 .as_ref()
-                .map(|p| Person::new(p, scenario.seed)),
+                .map(|p| Person::new(p, scenario.seed, chair.geometry.eye)),
             display: None,
         }
     }

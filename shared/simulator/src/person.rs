@@ -25,6 +25,8 @@ const V_TOP: f64 = 1.0;
 const OMEGA_TOP: f64 = 0.8;
 /// The dead zone the person has learnt to get past (the joystick's is 10°).
 const BELIEVED_DEAD_ZONE: f64 = 0.21;
+/// How far ahead along the course a gaze user looks, m (the hmi takes up to 3.5 m).
+const GAZE_REACH_M: f64 = 3.0;
 
 /// The person's traits, drawn per participant from the seed.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,8 +59,12 @@ impl Traits {
         let (reaction_s, head_damping, tremor) = match (model, untrained) {
             (PersonModel::Hand, true) => (u(0.18, 0.28), 0.8, 0.0),
             (PersonModel::Hand, false) => (u(0.12, 0.2), 0.8, 0.0),
-            (PersonModel::Head, true) => (u(0.35, 0.6), u(0.35, 0.55), deg(u(0.5, 1.5))),
-            (PersonModel::Head, false) => (u(0.2, 0.3), u(0.6, 0.8), deg(u(0.3, 0.8))),
+            (PersonModel::Head | PersonModel::Gaze, true) => {
+                (u(0.35, 0.6), u(0.35, 0.55), deg(u(0.5, 1.5)))
+            }
+            (PersonModel::Head | PersonModel::Gaze, false) => {
+                (u(0.2, 0.3), u(0.6, 0.8), deg(u(0.3, 0.8)))
+            }
         };
         let intermittent = model == PersonModel::Head && untrained;
         Self {
@@ -134,10 +140,27 @@ pub struct Person {
     pitch: Axis,
     roll: Axis,
     arrived: bool,
+    eye: [f64; 3],
+    gaze: GazeChoice,
+}
+
+/// A gaze user's choice of spot (the qualitative head joystick).
+#[derive(Debug, Clone, Copy, Default)]
+struct GazeChoice {
+    /// The spot looked at, world frame.
+    spot: Option<[f64; 2]>,
+    /// The newest goal the display showed as sent, and since when the person waits for the
+    /// chair to get there.
+    goal_id: u32,
+    waiting_since: Option<f64>,
+    still_since: Option<f64>,
+    /// How far ahead the person looks, m (shortened after a spot the chair did not reach).
+    reach: f64,
 }
 
 impl Person {
-    pub fn new(spec: &PersonSpec, scenario_seed: u64) -> Self {
+    /// `eye`: the chair's eye point (x, y in base_link, height), where the gaze starts.
+    pub fn new(spec: &PersonSpec, scenario_seed: u64, eye: [f64; 3]) -> Self {
         let seed = spec.seed.unwrap_or(scenario_seed);
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x9e15_0002);
         let traits = Traits::draw(spec.model, spec.participant, &mut rng);
@@ -168,6 +191,11 @@ impl Person {
                 rate: 0.0,
             },
             arrived: false,
+            eye,
+            gaze: GazeChoice {
+                reach: GAZE_REACH_M,
+                ..Default::default()
+            },
         }
     }
 
@@ -192,6 +220,7 @@ impl Person {
         let (v_want, aim) = self.intent(seen);
         let want = self.unless_stuck(t, v_want, aim, seen_motion);
         match self.model {
+            PersonModel::Gaze => self.gaze(t, pose, seen_motion, dt, display),
             PersonModel::Hand => self.hand(want, seen_motion, dt),
             PersonModel::Head => self.head(t, want, seen_motion, dt, pose[2], aim, display),
         }
@@ -262,6 +291,11 @@ impl Person {
 
     /// The point a lookahead ahead of the chair's projection on the course.
     fn lookahead_point(&mut self, p: [f64; 3]) -> [f64; 2] {
+        self.course_point_ahead(p, self.traits.lookahead_m)
+    }
+
+    /// The point `ahead` m along the course from the chair's projection on it.
+    fn course_point_ahead(&mut self, p: [f64; 3], ahead: f64) -> [f64; 2] {
         // Move on along the course once past a segment's end.
         while self.segment + 2 < self.course.len() {
             let (a, b) = (self.course[self.segment], self.course[self.segment + 1]);
@@ -272,7 +306,7 @@ impl Person {
             }
             self.segment += 1;
         }
-        let mut left = self.traits.lookahead_m;
+        let mut left = ahead;
         let mut from = project(p, self.course[self.segment], self.course[self.segment + 1]);
         for i in self.segment + 1..self.course.len() {
             let to = self.course[i];
@@ -389,6 +423,122 @@ impl Person {
             // Looking toward where they are going: free, never an input.
             yaw: normalize_angle(heading + 0.7 * aim),
         }
+    }
+
+    /// A gaze user: looks at a spot on the course `reach` ahead and holds the gaze there
+    /// until the display shows the goal sent; then looks ahead at rest (no spot) until the
+    /// chair is within 0.8 m of the spot or has stopped short of it (then the next spot is
+    /// nearer).
+    fn gaze(
+        &mut self,
+        t: f64,
+        pose: [f64; 3],
+        seen: Motion,
+        dt: f64,
+        display: Option<&HmiStatus>,
+    ) -> DeviceInput {
+        let driving = display.filter(|d| d.state == HMI_DRIVING);
+        let spot = driving.and_then(|d| self.gaze_spot(t, pose, seen, d));
+        let tr = self.traits;
+        let (pitch_target, yaw) = match spot {
+            Some(s) => {
+                let (sn, cs) = pose[2].sin_cos();
+                let e = [
+                    pose[0] + cs * self.eye[0] - sn * self.eye[1],
+                    pose[1] + sn * self.eye[0] + cs * self.eye[1],
+                ];
+                let d = (s[0] - e[0]).hypot(s[1] - e[1]);
+                (
+                    tr.rest_pitch + self.eye[2].atan2(d),
+                    (s[1] - e[1]).atan2(s[0] - e[0]),
+                )
+            }
+            None => {
+                // Calibrating: the posture asked; otherwise at rest, looking ahead.
+                let share = match display.map(|d| (d.state, d.calibration_phase)) {
+                    Some((HMI_CALIBRATING, 1)) => (1.0, 0.0),
+                    Some((HMI_CALIBRATING, 2)) => (-1.0, 0.0),
+                    Some((HMI_CALIBRATING, 3)) => (0.0, 1.0),
+                    Some((HMI_CALIBRATING, 4)) => (0.0, -1.0),
+                    _ => (0.0, 0.0),
+                };
+                self.roll.follow(
+                    tr.rest_roll + share.1 * tr.roll_range,
+                    tr.head_hz,
+                    tr.head_damping,
+                    dt,
+                );
+                (tr.rest_pitch + share.0 * tr.pitch_range, pose[2])
+            }
+        };
+        let pitch = self
+            .pitch
+            .follow(pitch_target, tr.head_hz, tr.head_damping, dt);
+        let roll = if spot.is_some() {
+            self.roll
+                .follow(tr.rest_roll, tr.head_hz, tr.head_damping, dt)
+        } else {
+            self.roll.angle
+        };
+        let tremor = tr.tremor * (std::f64::consts::TAU * 5.0 * t + self.tremor_phase).sin();
+        DeviceInput::Head {
+            pitch: (pitch + 0.3 * tremor + gauss(&mut self.rng, tr.noise)).clamp(-1.5, 1.5),
+            roll: (roll + tremor + gauss(&mut self.rng, tr.noise)).clamp(-3.0, 3.0),
+            yaw: normalize_angle(yaw + 0.3 * tremor + gauss(&mut self.rng, tr.noise)),
+        }
+    }
+
+    /// The spot to look at now, if any.
+    fn gaze_spot(
+        &mut self,
+        t: f64,
+        pose: [f64; 3],
+        seen: Motion,
+        d: &HmiStatus,
+    ) -> Option<[f64; 2]> {
+        let end = self.course[self.course.len() - 1];
+        if (end[0] - pose[0]).hypot(end[1] - pose[1]) < 0.6 {
+            self.arrived = true;
+        }
+        if self.arrived {
+            return None;
+        }
+        if d.goal_id > self.gaze.goal_id {
+            self.gaze.goal_id = d.goal_id;
+            self.gaze.waiting_since = Some(t);
+        }
+        if let Some(since) = self.gaze.waiting_since {
+            let spot = self.gaze.spot.unwrap_or(end);
+            let near = (spot[0] - pose[0]).hypot(spot[1] - pose[1]) < 0.8;
+            let still = seen.v.abs() < 0.03 && seen.omega.abs() < 0.03;
+            let still_for = match (still, self.gaze.still_since) {
+                (false, _) => {
+                    self.gaze.still_since = None;
+                    0.0
+                }
+                (true, None) => {
+                    self.gaze.still_since = Some(t);
+                    0.0
+                }
+                (true, Some(s)) => t - s,
+            };
+            let gave_up = (t - since > 3.0 && still_for > 2.0) || t - since > 30.0;
+            if !(near || gave_up) {
+                return None;
+            }
+            self.gaze.reach = if near {
+                GAZE_REACH_M
+            } else {
+                (self.gaze.reach - 0.5).max(1.5)
+            };
+            self.gaze.waiting_since = None;
+            self.gaze.spot = None;
+        }
+        if self.gaze.spot.is_none() {
+            let seen_pose = self.seen(self.traits.reaction_s);
+            self.gaze.spot = Some(self.course_point_ahead(seen_pose, self.gaze.reach));
+        }
+        self.gaze.spot
     }
 
     /// The roll share: in a curve, continuous; on a straight, an untrained person corrects

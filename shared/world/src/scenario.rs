@@ -14,7 +14,7 @@
 //! # … or, instead of the script, a simulated person steering along a course with the head
 //! # tracker (`imu/head`) or a hand joystick (`joystick/hand`):
 //! # [user]
-//! # model = "head"            # or "hand"
+//! # model = "head"            # or "hand", or "gaze"
 //! # participant = "untrained" # or "trained"
 //! # seed = 3                  # the participant's own (default: the scenario's)
 //! # course = [[1.5, 6.0], [8.0, 6.0], [12.0, 9.0]]   # x, y (m) in the world
@@ -92,6 +92,9 @@ pub enum PersonModel {
     Head,
     /// A hand joystick (`joystick/hand`): the comparison row of thesis A.6 Table 1.
     Hand,
+    /// Looking at spots on the floor along the course and holding the gaze there (the
+    /// qualitative head joystick).
+    Gaze,
 }
 
 /// How practised the simulated person is with the interface.
