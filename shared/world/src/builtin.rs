@@ -197,7 +197,10 @@ mod tests {
     #[test]
     fn narrow_door_scene_has_the_thesis_start_and_goal_free() {
         let fp = chair();
-        for name in &BUILTIN_WORLDS[2..] {
+        for name in BUILTIN_WORLDS
+            .iter()
+            .filter(|n| n.starts_with("narrow_door"))
+        {
             let m = builtin_world(name).unwrap();
             assert!(!m.footprint_collides(&fp, 0.0, 0.75, 0.0), "{name}: start");
             assert!(
@@ -208,5 +211,22 @@ mod tests {
             assert!(m.is_occupied(0.0, -0.05));
             assert!(!m.is_occupied(2.4, -0.05));
         }
+    }
+
+    #[test]
+    fn the_lab_course_has_its_corridor_and_narrow_entrance() {
+        let fp = chair();
+        let m = builtin_world("lab_course").unwrap();
+        assert!(!m.footprint_collides(&fp, 1.5, 1.5, 0.0), "start");
+        assert!(!m.footprint_collides(&fp, 14.0, 4.5, 0.0), "the corridor");
+        assert!(
+            !m.footprint_collides(&fp, 21.5, 1.0, -std::f64::consts::FRAC_PI_2),
+            "the end"
+        );
+        // The corridor is 2 m wide, the entrance 1.0 m.
+        assert!(m.is_occupied(14.0, 3.45) && m.is_occupied(14.0, 5.55));
+        assert!(!m.is_occupied(14.0, 3.55) && !m.is_occupied(14.0, 5.45));
+        assert!(m.is_occupied(20.95, 1.95) && m.is_occupied(22.05, 1.95));
+        assert!(!m.is_occupied(21.05, 1.95) && !m.is_occupied(21.95, 1.95));
     }
 }
