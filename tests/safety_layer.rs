@@ -153,3 +153,45 @@ fn in_assist_mode_the_chair_gets_through_a_door_when_steered_roughly_at_it() {
         "slowed at the door frame"
     );
 }
+
+#[test]
+fn in_steer_mode_the_reckless_users_never_collide_either() {
+    // The steering Drive Assistant grants only commands the same virtual sensors call clear:
+    // no new way to collide (the negative control without the check is above).
+    let d = deployment(&[("mode = \"assist\"", "mode = \"steer\"")]);
+    let mut distance = 0.0;
+    for world in ["office", "clutter"] {
+        for seed in 1..=6 {
+            let s = reckless_user(world, starts(world, seed), seed, 25.0);
+            let r = run(&d, &s, Some(table()));
+            assert_eq!(r["safety"]["mode"], "steer");
+            assert_eq!(r["collisions"], 0, "{world} seed {seed}: {r:#}");
+            distance += f(&r["distance_m"]);
+        }
+    }
+    assert!(distance > 30.0, "{distance} m");
+}
+
+#[test]
+fn in_steer_mode_a_user_drifting_at_a_wall_is_turned_along_it_and_keeps_going() {
+    // Down the office corridor east of the bench at 1 m/s, 5° towards its north wall (y = 7).
+    let text =
+        "duration_s = 14\n[world]\nbuiltin = \"office\"\n[start]\npose = [12.0, 6.0, 0.09]\n\
+                [[user]]\nt = 2.0\nv = 1.0\nomega = 0.0\n";
+    let s = Scenario::parse(text, Path::new("wall.toml")).unwrap();
+    let mut driven = Vec::new();
+    for mode in ["assist", "steer"] {
+        let d = deployment(&[("mode = \"assist\"", &format!("mode = \"{mode}\""))]);
+        let r = run(&d, &s, Some(table()));
+        eprintln!(
+            "{mode}: {:.2} m, final pose {}, interventions {} ms",
+            f(&r["distance_m"]),
+            r["final_pose"],
+            r["safety"]["interventions_ms"]
+        );
+        assert_eq!(r["collisions"], 0, "{mode}");
+        driven.push(f(&r["distance_m"]));
+    }
+    // Assist slows the chair to a crawl at the wall; steer turns it along and keeps going.
+    assert!(driven[1] > 1.3 * driven[0] && driven[1] > 9.0, "{driven:?}");
+}

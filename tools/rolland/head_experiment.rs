@@ -20,7 +20,9 @@ pub struct HeadArgs {
     /// `untrained` (the thesis's participants) or `trained`.
     #[arg(long, default_value = "untrained")]
     pub participant: String,
-    /// Safety mode of the runs: `brake` (the thesis's safety layer) or `assist`.
+    /// Safety mode of the runs: `brake` (the thesis's safety layer), `assist` (slows along
+    /// the curvature), `steer` (the steering Drive Assistant), or `all`: every interface with
+    /// `brake`, then the head joysticks with `assist` and `steer` as further rows.
     #[arg(long, default_value = "brake")]
     pub safety: String,
     /// Table file (JSON); the text table and the SVGs are written beside it.
@@ -142,6 +144,8 @@ impl Spread {
 #[derive(Debug, Clone, Serialize)]
 pub struct HeadRow {
     pub interface: String,
+    /// The safety layer's mode: brake, assist, steer.
+    pub safety: String,
     pub runs: usize,
     pub arrived: usize,
     pub collisions: u32,
@@ -164,9 +168,15 @@ pub fn head_joystick(args: &HeadArgs) -> Result<(), String> {
     if !["untrained", "trained"].contains(&args.participant.as_str()) {
         return Err("--participant: expected untrained or trained".into());
     }
-    if !["brake", "assist"].contains(&args.safety.as_str()) {
-        return Err("--safety: expected brake or assist".into());
-    }
+    let modes: Vec<&str> = match args.safety.as_str() {
+        "all" => vec!["brake", "assist", "steer"],
+        m @ ("brake" | "assist" | "steer") => vec![m],
+        other => {
+            return Err(format!(
+                "--safety {other}: expected brake, assist, steer or all"
+            ))
+        }
+    };
     let base = crate::experiment::deployment_table(&args.deployment)?;
     let dir = args
         .report
@@ -174,20 +184,29 @@ pub fn head_joystick(args: &HeadArgs) -> Result<(), String> {
         .map(Path::to_path_buf)
         .unwrap_or_default();
     let stem = crate::experiment::stem(&args.report, "head-joystick-experiment");
-    let total = (INTERFACES.len() as u64 + 1) * args.participants;
+    // The first mode drives every interface; further modes only the head joysticks.
+    let runs = INTERFACES.len() + 1 + 2 * (modes.len() - 1);
+    let total = runs as u64 * args.participants;
     let mut done = 0;
     let mut rows = Vec::new();
-    for (k, i) in INTERFACES.iter().enumerate() {
-        rows.push(drive_all(
-            args,
-            &base,
-            &dir,
-            &stem,
-            (k, i),
-            (&mut done, total),
-        )?);
+    for (m, mode) in modes.iter().enumerate() {
+        for (k, i) in INTERFACES.iter().enumerate() {
+            if m > 0 && i.model != "head" {
+                continue;
+            }
+            let which = (k + 4 * m, i, *mode);
+            rows.push(drive_all(
+                args,
+                &base,
+                &dir,
+                &stem,
+                which,
+                (&mut done, total),
+            )?);
+        }
     }
-    let gaze = drive_all(args, &base, &dir, &stem, (3, &GAZE), (&mut done, total))?;
+    let which = (3, &GAZE, modes[0]);
+    let gaze = drive_all(args, &base, &dir, &stem, which, (&mut done, total))?;
     let text = text_table(&rows, args) + &gaze_table(&gaze);
     print!("{text}");
     write_file(&args.report.with_extension("txt"), &text)?;
@@ -202,19 +221,19 @@ pub fn head_joystick(args: &HeadArgs) -> Result<(), String> {
     Ok(())
 }
 
-/// Every participant's run with interface `i` (number `k`), summarised.
+/// Every participant's run with interface `i` (number `k`) in safety `mode`, summarised.
 fn drive_all(
     args: &HeadArgs,
     base: &toml::Table,
     dir: &Path,
     stem: &str,
-    (k, i): (usize, &Interface),
+    (k, i, mode): (usize, &Interface, &str),
     (done, total): (&mut u64, u64),
 ) -> Result<HeadRow, String> {
     let mut table = base.clone();
     let tag = i.model.to_string() + &k.to_string();
     if let Some(p) = crate::experiment::params_of(&mut table, "safety") {
-        p.insert("mode".into(), args.safety.clone().into());
+        p.insert("mode".into(), mode.into());
     }
     if let Some(p) = crate::experiment::params_of(&mut table, "hmi") {
         let head: toml::Table = toml::from_str(i.head).map_err(|e| e.to_string())?;
@@ -229,7 +248,10 @@ fn drive_all(
     let mut paths = Vec::new();
     for participant in 1..=args.participants {
         *done += 1;
-        eprint!("[{done}/{total}] {}, participant {participant} … ", i.name);
+        eprint!(
+            "[{done}/{total}] {} ({mode}), participant {participant} … ",
+            i.name
+        );
         let scenario = dir.join(format!("{stem}-{tag}-{participant}.scenario.toml"));
         write_file(&scenario, &scenario_text(i, &args.participant, participant))?;
         let run_args = RunArgs {
@@ -273,14 +295,14 @@ fn drive_all(
     let svg = dir.join(format!("{stem}-{tag}.svg"));
     let world = rolland_world::builtin_world("lab_course").ok_or("no lab_course world")?;
     let title = format!(
-        "{}: {} {} participants",
+        "{} (safety {mode}): {} {} participants",
         i.name, args.participants, args.participant
     );
     write_file(
         &svg,
         &rolland_run::svg::render_paths(&world, &[(i.name, i.colour, paths)], &title),
     )?;
-    Ok(summarise(i, each, &svg))
+    Ok(summarise(i, mode, each, &svg))
 }
 
 fn scenario_text(i: &Interface, participant: &str, seed: u64) -> String {
@@ -355,11 +377,12 @@ fn measure(
     }
 }
 
-fn summarise(i: &Interface, each: Vec<HeadRun>, svg: &Path) -> HeadRow {
+fn summarise(i: &Interface, mode: &str, each: Vec<HeadRun>, svg: &Path) -> HeadRow {
     let arrived: Vec<&HeadRun> = each.iter().filter(|r| r.arrived).collect();
     let of = |f: fn(&HeadRun) -> f64| Spread::of(&arrived.iter().map(|r| f(r)).collect::<Vec<_>>());
     HeadRow {
         interface: i.name.into(),
+        safety: mode.into(),
         runs: each.len(),
         arrived: arrived.len(),
         collisions: each.iter().map(|r| r.collisions).sum(),
@@ -413,14 +436,15 @@ fn text_table(rows: &[HeadRow], args: &HeadArgs) -> String {
         "head-joystick experiment: {} {} participants per interface, safety {} (thesis A.6 Table 1 in brackets)\n",
         args.participants, args.participant, args.safety
     );
-    s += "interface              arrived  time s               length m            speed m/s          interventions ms        straight: lateral cm  heading deg\n";
+    s += "interface              safety arrived  time s               length m            speed m/s          interventions ms        straight: lateral cm  heading deg\n";
     for r in rows {
         let c = |x: &Spread, t: f64, p: usize| {
             format!("{:.p$} ± {:.p$} [{t:.p$}]", x.mean, x.sd, p = p)
         };
         s += &format!(
-            "{:<22} {:>3}/{:<3} {:<20} {:<19} {:<18} {:<23} {:>8.1} ± {:<6.1} {:>5.1} ± {:.1}\n",
+            "{:<22} {:<6} {:>3}/{:<3} {:<20} {:<19} {:<18} {:<23} {:>8.1} ± {:<6.1} {:>5.1} ± {:.1}\n",
             r.interface,
+            r.safety,
             r.arrived,
             r.runs,
             c(&r.time_s, r.thesis[0], 1),

@@ -26,6 +26,10 @@ pub enum SafetyMode {
     Brake,
     /// The Drive Assistant: an unsafe command is slowed along its curvature until it is safe.
     Assist,
+    /// The steering Drive Assistant (A.7 §IV-B): an unsafe command becomes the nearest safe
+    /// one, a small change of curvature first (around an obstacle, along a wall) and a loss of
+    /// speed only after that.
+    Steer,
 }
 
 impl SafetyMode {
@@ -33,6 +37,7 @@ impl SafetyMode {
         match self {
             SafetyMode::Brake => "brake",
             SafetyMode::Assist => "assist",
+            SafetyMode::Steer => "steer",
         }
     }
 }
@@ -53,6 +58,8 @@ pub struct SafetyParams {
     pub margin_m: f64,
     /// Clear checks in a row before an unsafe verdict is released.
     pub release_cycles: u32,
+    /// `steer`: the largest change of ω tried before slowing down, rad/s.
+    pub steer_omega_max: f64,
     pub theta_buckets: usize,
     pub v_step: f64,
     pub omega_step: f64,
@@ -81,6 +88,7 @@ impl Default for SafetyParams {
             reaction_time_s: s.reaction_time_s,
             margin_m: s.margin_m,
             release_cycles: 5,
+            steer_omega_max: 0.3,
             theta_buckets: s.theta_buckets,
             v_step: s.v_step,
             omega_step: s.omega_step,
@@ -137,6 +145,7 @@ impl SafetyParams {
             ("stop_timeout_ms", self.stop_timeout_ms),
             ("odom_jump_m", self.odom_jump_m),
             ("odom_jump_hold_ms", self.odom_jump_hold_ms),
+            ("steer_omega_max", self.steer_omega_max),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("params.{f}: must be a positive number"));
@@ -166,6 +175,7 @@ pub struct SafetyState {
     limits: Limits,
     timeouts_ns: [u64; 4],
     mode: SafetyMode,
+    steer_omega_max: f64,
     table: Option<Arc<VirtualSensorTable>>,
     hold: Hold,
     v: f64,
@@ -183,6 +193,55 @@ pub struct SafetyState {
 
 /// Scales tried along the requested curvature in `assist` mode, largest first.
 const ASSIST_SCALES: [f64; 11] = [1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.15, 0.1];
+/// `steer`: the changes of ω tried at each speed, as shares of `steer_omega_max`, nearest
+/// first (each to both sides, the side the user already turns to first).
+const STEER_SHARES: [f64; 4] = [0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0];
+const STEER_OFFSETS: usize = 2 * STEER_SHARES.len() - 1;
+
+/// The commands tried for a request, best first: rank 0 is the request itself. Held verdicts
+/// are kept as a quality in (0, 1] (1 − rank / len; 0 is the braking manoeuvre), so the
+/// hysteresis compares any mode's candidates alike.
+#[derive(Debug, Clone, Copy)]
+struct Candidates {
+    mode: SafetyMode,
+    request: (f64, f64),
+    steer_omega_max: f64,
+}
+
+impl Candidates {
+    fn len(&self) -> usize {
+        match self.mode {
+            SafetyMode::Brake => 1,
+            SafetyMode::Assist => ASSIST_SCALES.len(),
+            // Turning on the spot has no curvature to change.
+            SafetyMode::Steer if self.request.0.abs() < 0.05 => ASSIST_SCALES.len(),
+            SafetyMode::Steer => ASSIST_SCALES.len() * STEER_OFFSETS,
+        }
+    }
+
+    fn quality(&self, rank: usize) -> f64 {
+        1.0 - rank as f64 / self.len() as f64
+    }
+
+    fn rank(&self, quality: f64) -> usize {
+        (((1.0 - quality) * self.len() as f64).round() as usize).min(self.len() - 1)
+    }
+
+    /// The command of `rank`: a speed scale, then (steer) a change of ω at that scale.
+    fn get(&self, rank: usize) -> (f64, f64) {
+        let (cv, cw) = self.request;
+        let per_scale = self.len() / ASSIST_SCALES.len().min(self.len());
+        let scale = ASSIST_SCALES[(rank / per_scale).min(ASSIST_SCALES.len() - 1)];
+        let k = rank % per_scale;
+        let side = if cw < 0.0 { -1.0 } else { 1.0 };
+        let offset = match k {
+            0 => 0.0,
+            k if k % 2 == 1 => side * STEER_SHARES[k.div_ceil(2)],
+            k => -side * STEER_SHARES[k / 2],
+        } * self.steer_omega_max;
+        (cv * scale, (cw + offset) * scale)
+    }
+}
 
 impl SafetyState {
     /// Builds the state and its virtual-sensor table (about 1.5 s on one core).
@@ -206,6 +265,7 @@ impl SafetyState {
                 ms(params.stop_timeout_ms),
             ],
             mode: params.mode,
+            steer_omega_max: params.steer_omega_max,
             table,
             hold: Hold {
                 scale: 1.0,
@@ -377,10 +437,10 @@ impl SafetyState {
         }
     }
 
-    /// The virtual sensor of command `c` (v, ω) on the grid at the chair's pose: the largest
-    /// clear speed scale along its curvature (`assist`; only 1 in `brake`), held by the
-    /// hysteresis; braking if none is clear, and an input fault if the grid does not hold the
-    /// chair.
+    /// The virtual sensor of command `c` (v, ω) on the grid at the chair's pose: the best
+    /// clear candidate ([`Candidates`]: the request in `brake`, slower along its curvature in
+    /// `assist`, a small change of curvature then slower in `steer`), held by the hysteresis;
+    /// braking if none is clear, and an input fault if the grid does not hold the chair.
     fn check_obstacles(
         &mut self,
         grid: &EvidenceGrid,
@@ -414,33 +474,36 @@ impl SafetyState {
             occupied: EVIDENCE_OCCUPIED,
         };
         let pose = (odom.pose.x, odom.pose.y, odom.pose.theta);
+        let candidates = Candidates {
+            mode: self.mode,
+            request: (cv, cw),
+            steer_omega_max: self.steer_omega_max,
+        };
         let (limits, from, scratch) = (&self.limits, (self.v, self.omega), &mut self.scratch);
-        let mut check = |scale: f64| {
-            let (rv, rw) = ramp(limits, from, (cv * scale, cw * scale), dt);
+        let mut check = |rank: usize| {
+            let (rv, rw) = ramp(limits, from, candidates.get(rank), dt);
             table.check(&view, pose, rv, rw, scratch)
         };
-        let full = check(1.0);
-        let scales: &[f64] = match self.mode {
-            SafetyMode::Brake => &ASSIST_SCALES[..1],
-            SafetyMode::Assist => &ASSIST_SCALES,
-        };
-        // The largest clear scale now (0: only the braking manoeuvre is safe).
-        let best = scales.iter().find_map(|&sc| {
-            let c = if sc == 1.0 { full } else { check(sc) };
-            c.clear.then_some((sc, Some(c)))
+        let full = check(0);
+        // The best clear candidate now (none: only the braking manoeuvre is safe).
+        let best = (0..candidates.len()).find_map(|rank| {
+            let c = if rank == 0 { full } else { check(rank) };
+            c.clear.then_some((candidates.quality(rank), Some(c)))
         });
-        let (scale, granted) = self.hold.grant(best.unwrap_or((0.0, None)), check);
-        let (verdict, limited) = match scale {
-            s if s >= 1.0 => (VERDICT_CLEAR, 0),
-            s if s > 0.0 => (VERDICT_ASSIST, LIMIT_OBSTACLE),
+        let (quality, granted) = self
+            .hold
+            .grant(best.unwrap_or((0.0, None)), |q| check(candidates.rank(q)));
+        let (verdict, limited) = match quality {
+            q if q >= 1.0 => (VERDICT_CLEAR, 0),
+            q if q > 0.0 => (VERDICT_ASSIST, LIMIT_OBSTACLE),
             _ => (VERDICT_BRAKE, LIMIT_OBSTACLE),
         };
         Sensed {
             verdict,
             limited,
             stale: 0,
-            granted: if scale > 0.0 {
-                (cv * scale, cw * scale)
+            granted: if quality > 0.0 {
+                candidates.get(candidates.rank(quality))
             } else {
                 (0.0, 0.0)
             },
@@ -889,6 +952,74 @@ mod tests {
             let (_, c) = run(&mut s, k * 20 * MS, &fresh(k * 20 * MS, 1.5, 0.0));
             assert_eq!(c.verdict, VERDICT_CLEAR);
         }
+    }
+
+    /// Drives at 1 m/s straight at a box 1.2 m ahead whose edge is 3.5 cm inside the chair's
+    /// width on the right, for 3 s with the chair held in place; the last second's outputs.
+    fn at_a_box_on_the_right(mode: SafetyMode) -> Vec<(VelocityCommand, SafetyCheck)> {
+        let mut s = state(mode);
+        let mut out = Vec::new();
+        for k in 1..=150u64 {
+            let now = k * 20 * MS;
+            let mut f = fresh(now, 1.0, 0.0);
+            for r in 150 - 24..150 - 11 {
+                for c in 150 + 44..150 + 52 {
+                    f.grid.cells[r * GRID_SIDE + c] = 255;
+                }
+            }
+            out.push(run(&mut s, now, &f));
+        }
+        out.split_off(100)
+    }
+
+    #[test]
+    fn steer_mode_turns_around_an_obstacle_before_it_slows_and_grants_only_clear_commands() {
+        let brake = at_a_box_on_the_right(SafetyMode::Brake);
+        let assist = at_a_box_on_the_right(SafetyMode::Assist);
+        let steer = at_a_box_on_the_right(SafetyMode::Steer);
+        // Brake brakes, assist keeps the heading and slows: neither reaches the speed asked.
+        assert!(brake.iter().any(|(_, c)| c.verdict == VERDICT_BRAKE));
+        assert!(brake
+            .iter()
+            .chain(&assist)
+            .all(|(o, _)| o.v < 0.95 && o.omega == 0.0));
+        // Steer keeps the speed and turns a little to the left, away from the box (the ramp of
+        // ω back towards the request is itself checked, and may be clear).
+        for (o, c) in &steer {
+            assert!(
+                o.v > 0.99 && o.omega > 0.05 && o.omega <= 0.3 + 1e-9,
+                "{o:?} {c:?}"
+            );
+            assert_ne!(c.verdict, VERDICT_BRAKE);
+        }
+        assert!(steer.iter().any(|(_, c)| c.verdict == VERDICT_ASSIST));
+        let steer = steer[steer.len() - 1].0;
+        // The granted command is one the same virtual sensors call clear.
+        let t = table().expect("a table");
+        let f = {
+            let mut f = fresh(3_000 * MS, 1.0, 0.0);
+            for r in 150 - 24..150 - 11 {
+                for c in 150 + 44..150 + 52 {
+                    f.grid.cells[r * GRID_SIDE + c] = 255;
+                }
+            }
+            f
+        };
+        let view = GridView {
+            cells: &f.grid.cells,
+            side: f.grid.side as usize,
+            origin_x: f.grid.origin_x,
+            origin_y: f.grid.origin_y,
+            occupied: EVIDENCE_OCCUPIED,
+        };
+        let pose = (f.odom.pose.x, f.odom.pose.y, f.odom.pose.theta);
+        let mut scratch = CheckScratch::default();
+        assert!(
+            t.check(&view, pose, steer.v, steer.omega, &mut scratch)
+                .clear
+        );
+        // Negative control: the request itself is not clear there.
+        assert!(!t.check(&view, pose, 1.0, 0.0, &mut scratch).clear);
     }
 
     #[test]
