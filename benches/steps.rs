@@ -1,11 +1,12 @@
 //! Hot paths of the step functions (`cargo bench --bench steps`): the simulator's step and
-//! scan ray casting, laying a scan into the evidence grid, and the safety check.
+//! scan ray casting, laying a scan into the evidence grid, and the safety check (and its
+//! steering mode's worst case, every candidate tried).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rolland_chair::ChairConfig;
 use rolland_mapping::{MappingParams, MappingState};
 use rolland_messages::*;
-use rolland_safety::{SafetyInputs, SafetyParams, SafetyState};
+use rolland_safety::{SafetyInputs, SafetyMode, SafetyParams, SafetyState};
 use rolland_simulator::SimState;
 use rolland_world::scenario::Scenario;
 use rolland_world::Footprint;
@@ -101,6 +102,38 @@ fn bench(c: &mut Criterion) {
                         desired: Some(&desired),
                         odom: Some(&odom),
                         grid: Some(&grid),
+                        stop: Some(&stop),
+                    },
+                )
+            })
+        },
+    );
+    // A wall 1 cm in front of the footprint: the request and every steering candidate are
+    // unsafe, so the steer mode tries all of them before it brakes.
+    let mut walled: Box<EvidenceGrid> = Box::new(unsafe { core::mem::zeroed() });
+    mapping.write_grid(&mut walled);
+    walled.header = h;
+    let res = walled.resolution as f64;
+    let col = ((0.85 - walled.origin_x) / res).floor() as usize;
+    for row in 0..GRID_SIDE {
+        walled.cells[row * GRID_SIDE + col] = 255;
+    }
+    let p = SafetyParams {
+        mode: SafetyMode::Steer,
+        ..Default::default()
+    };
+    let mut steer = SafetyState::new(&chair, &p).unwrap();
+    let fast = VelocityCommand { v: 1.5, ..desired };
+    c.bench_function(
+        "safety step, steer mode, blocked (every candidate tried)",
+        |b| {
+            b.iter(|| {
+                steer.step(
+                    1_000_000,
+                    &SafetyInputs {
+                        desired: Some(&fast),
+                        odom: Some(&odom),
+                        grid: Some(&walled),
                         stop: Some(&stop),
                     },
                 )

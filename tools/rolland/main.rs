@@ -12,6 +12,7 @@
 //! ```
 
 mod attach;
+mod drive;
 mod exact_replay;
 mod experiment;
 mod fault;
@@ -80,6 +81,8 @@ struct Cli {
 enum Command {
     /// Start the supervisor with a deployment and a scenario; write the report and an SVG.
     Run(RunArgs),
+    /// Be the head tracker from the keyboard, against the running simulation.
+    Drive(drive::DriveArgs),
     /// Reproducible experiments from the thesis.
     #[command(subcommand)]
     Experiment(Experiment),
@@ -152,6 +155,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run(&args),
+        Command::Drive(args) => drive::command(&args),
         Command::Clear { run_id } => realtime::clear(&run_id),
         Command::Fault(args) => fault::command(&args),
         Command::Latency(args) => latency::command(&args),

@@ -33,11 +33,16 @@ pub struct SimParams {
     /// Publish the scans, odometry, head tracker and ground truth; `false` for a replay,
     /// where `rolland replay` publishes the recorded sensor side instead.
     pub sensors: bool,
+    /// Publish the head tracker; `false` when a person at the keyboard is it (`rolland drive`).
+    pub head_tracker: bool,
 }
 
 impl Default for SimParams {
     fn default() -> Self {
-        Self { sensors: true }
+        Self {
+            sensors: true,
+            head_tracker: true,
+        }
     }
 }
 
@@ -65,8 +70,9 @@ pub struct SimState {
     min_clearance_m: f64,
     collisions: u32,
     in_collision: bool,
-    /// As a process: publishes the sensor side (`SimParams::sensors`).
+    /// As a process: publishes the sensor side (`SimParams::sensors`) and the head tracker.
     publishes_sensors: bool,
+    publishes_head: bool,
     /// The simulated person of the scenario, if any, and the display they see.
     person: Option<Person>,
     display: Option<HmiStatus>,
@@ -121,6 +127,7 @@ impl SimState {
             collisions: 0,
             in_collision: false,
             publishes_sensors: true,
+            publishes_head: true,
             person: scenario
                 .person
                 .as_ref()
@@ -392,6 +399,7 @@ impl rolland_process::Process for SimState {
         let world = setting.world()?.clone();
         let mut sim = SimState::new(world, setting.chair, setting.scenario()?, setting.epoch_ns);
         sim.publishes_sensors = params.sensors;
+        sim.publishes_head = params.head_tracker;
         Ok(sim)
     }
     fn cycle<B: Bus>(&mut self, now: u64, p: &mut SimPorts<B>) -> Result<(), StepError> {
@@ -409,7 +417,9 @@ impl rolland_process::Process for SimState {
             }
         }
         p.odom.write_copy(&tick.odom)?;
-        p.head.write_copy(&tick.head)?;
+        if self.publishes_head {
+            p.head.write_copy(&tick.head)?;
+        }
         if let Some(hand) = &tick.hand {
             p.hand.write_copy(hand)?;
         }
