@@ -25,7 +25,12 @@ fn openpty() -> (std::fs::File, OwnedFd) {
     };
     assert_eq!(r, 0, "openpty");
     // SAFETY: both descriptors are open and owned by nobody else.
-    unsafe { (std::fs::File::from_raw_fd(master), OwnedFd::from_raw_fd(slave)) }
+    unsafe {
+        (
+            std::fs::File::from_raw_fd(master),
+            OwnedFd::from_raw_fd(slave),
+        )
+    }
 }
 
 /// The newest status line on the screen.
@@ -48,7 +53,10 @@ impl Screen {
             if f(&line) {
                 return line;
             }
-            assert!(Instant::now() < until, "waited for {what}; the screen: {line}");
+            assert!(
+                Instant::now() < until,
+                "waited for {what}; the screen: {line}"
+            );
             std::thread::sleep(Duration::from_millis(50));
         }
     }
@@ -86,7 +94,9 @@ fn a_person_at_the_keyboard_calibrates_and_drives_the_simulated_chair() {
             if n == 0 {
                 break;
             }
-            sink.lock().unwrap().push_str(&String::from_utf8_lossy(&buf[..n]));
+            sink.lock()
+                .unwrap()
+                .push_str(&String::from_utf8_lossy(&buf[..n]));
         }
     });
     let screen = Screen(screen);

@@ -124,7 +124,7 @@ pub struct LatencyProbe {
     checks: VecDeque<(u64, u64)>,
     /// `cmd/user` origins → receipt.
     users: VecDeque<(u64, u64)>,
-    /// Head tracker stamps not yet seen in a `cmd/user` / a `cmd/safe`.
+    /// Head tracker stamps not yet seen in a `cmd/user`; those seen, not yet in a `cmd/safe`.
     heads_to_user: VecDeque<u64>,
     heads_to_safe: VecDeque<u64>,
     /// `cmd/safe` stamp → (origin, receipt, origin was a scan).
@@ -203,8 +203,8 @@ impl LatencyProbe {
 
     /// A head tracker reading: the start of the head joystick's chain.
     pub fn on_head(&mut self, h: &Header) {
+        self.heads_to_user.push_back(h.stamp_ns);
         for q in [&mut self.heads_to_user, &mut self.heads_to_safe] {
-            q.push_back(h.stamp_ns);
             while q
                 .front()
                 .is_some_and(|s| h.stamp_ns.saturating_sub(*s) > KEEP_NS)
@@ -226,6 +226,9 @@ impl LatencyProbe {
     pub fn on_cmd_user(&mut self, recv_ns: u64, h: &Header) {
         if Self::head_link(&mut self.heads_to_user, h.origin_ns) {
             self.stage(STAGES[7], recv_ns.saturating_sub(h.origin_ns));
+            // Only a reading that became a request goes on to `cmd/safe` (a scan taken in the
+            // same simulator tick carries the same stamp).
+            self.heads_to_safe.push_back(h.origin_ns);
         }
         self.users.push_back((h.origin_ns, recv_ns));
         trim(&mut self.users, recv_ns);
@@ -267,6 +270,12 @@ impl LatencyProbe {
     /// The base's odometry: the first one executing a command closes that command's chain.
     pub fn on_odometry(&mut self, o: &Odometry) {
         let c = o.cmd_stamp_ns;
+        if c == 0 && o.flags != 0 {
+            // The base brakes on its own (start-up stop, stale command): the scans waiting
+            // for the wheels never reach them; counting them when it drives again would time
+            // the stop, not the chain.
+            self.scans_to_wheels.clear();
+        }
         if c == 0 || c == self.last_wheels_cmd {
             return;
         }
@@ -569,8 +578,45 @@ mod tests {
         p.on_cmd_safe(9_000_000, &h(8_000_000, 1_000_000));
         // A command from another origin (a scripted user) is not the head's.
         p.on_cmd_user(30_000_000, &h(30_000_000, 30_000_000));
+        // A reading that never became a request (a scan of the same instant reached
+        // cmd/safe) is not the head's chain.
+        p.on_head(&h(40_000_000, 40_000_000));
+        p.on_cmd_safe(45_000_000, &h(45_000_000, 40_000_000));
         let d = |name: &str| p.stages.get(name).cloned().unwrap_or_default();
         assert_eq!(d(STAGES[7]), vec![3_000_000]);
         assert_eq!(d(STAGES[8]), vec![8_000_000]);
+    }
+
+    #[test]
+    fn a_scan_held_by_the_bases_own_stop_is_not_timed_to_the_wheels() {
+        let mut p = LatencyProbe::new();
+        let h = |stamp: u64, origin: u64| Header {
+            seq: 1,
+            stamp_ns: stamp,
+            origin_ns: origin,
+        };
+        let odom = |stamp: u64, cmd: u64, flags: u32| Odometry {
+            header: h(stamp, stamp),
+            cmd_stamp_ns: cmd,
+            flags,
+            ..Default::default()
+        };
+        p.on_scan(&h(1_000_000, 1_000_000));
+        p.on_cmd_safe(2_000_000, &h(2_000_000, 1_000_000));
+        // The base brakes on its own for a second, then executes a new command.
+        p.on_odometry(&odom(3_000_000, 0, BASE_SUPERVISOR_STOP));
+        p.on_cmd_safe(1_002_000_000, &h(1_002_000_000, 1_001_000_000));
+        p.on_odometry(&odom(1_003_000_000, 1_002_000_000, 0));
+        assert!(
+            p.stages.get(STAGES[5]).is_none_or(|v| v.is_empty()),
+            "{:?}",
+            p.stages
+        );
+        // Negative control: without the stop, the scan is timed at the first executed command.
+        let mut p = LatencyProbe::new();
+        p.on_scan(&h(1_000_000, 1_000_000));
+        p.on_cmd_safe(2_000_000, &h(2_000_000, 1_000_000));
+        p.on_odometry(&odom(3_000_000, 2_000_000, 0));
+        assert_eq!(p.stages[STAGES[5]], vec![2_000_000]);
     }
 }
