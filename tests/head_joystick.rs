@@ -41,22 +41,16 @@ fn a_head_joystick_user_calibrates_drives_and_a_faulty_tracker_is_named() {
     assert!((15.0..15.5).contains(&t), "{hmi:#}");
 
     // Negative control: the same person without the fault, in lockstep: no input fault.
-    let out = std::process::Command::new(bin("rolland"))
-        .args(["run", "--lockstep", "--quiet", "--report"])
-        .arg(dir.path().join("lockstep.json"))
-        .arg(&dep)
-        .arg("--scenario")
-        .arg(scenario(dir.path(), ""))
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let r: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("lockstep.json")).unwrap())
-            .unwrap();
+    let lockstep = scenario(dir.path(), "");
+    let args: [&std::ffi::OsStr; 6] = [
+        "run".as_ref(),
+        "--lockstep".as_ref(),
+        "--quiet".as_ref(),
+        dep.as_ref(),
+        "--scenario".as_ref(),
+        lockstep.as_ref(),
+    ];
+    let r = rolland_report(&args, &dir.path().join("lockstep.json"));
     assert_eq!(
         r["hmi"]["input_faults"].as_array().unwrap().len(),
         0,
@@ -70,24 +64,8 @@ fn a_head_joystick_user_calibrates_drives_and_a_faulty_tracker_is_named() {
 fn the_experiment_runs_in_its_short_form_and_tabulates_every_interface() {
     let dir = tempfile::tempdir().unwrap();
     let report = dir.path().join("head.json");
-    let out = std::process::Command::new(bin("rolland"))
-        .args([
-            "experiment",
-            "head-joystick",
-            "--participants",
-            "1",
-            "--report",
-        ])
-        .arg(&report)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let table: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    let args = ["experiment", "head-joystick", "--participants", "1"].map(std::ffi::OsStr::new);
+    let table = rolland_report(&args, &report);
     let rows = table["quantitative"].as_array().unwrap();
     assert_eq!(rows.len(), 3);
     // The qualitative head joystick: its confirmed targets are counted as "go" commands.

@@ -64,6 +64,22 @@ pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
+/// `rolland ARGS… --report REPORT`, which must succeed; the report it wrote.
+pub fn rolland_report(args: &[&std::ffi::OsStr], report: &Path) -> serde_json::Value {
+    let out = Command::new(bin("rolland"))
+        .args(args)
+        .arg("--report")
+        .arg(report)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "rolland {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_str(&std::fs::read_to_string(report).unwrap()).unwrap()
+}
+
 pub struct Run {
     pub output: Output,
     pub report: serde_json::Value,
