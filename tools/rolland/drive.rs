@@ -176,7 +176,10 @@ pub fn status_line(
             _ if s.input == INPUT_GAZE && s.dwell > 0.0 => {
                 format!("looking at a spot: {:.0}% held", 100.0 * s.dwell)
             }
-            _ if s.input == INPUT_GAZE => format!("driving (goal {})", s.goal_id),
+            _ if s.input == INPUT_GAZE => format!(
+                "driving (goal {}, {} directional commands)",
+                s.goal_id, s.directions
+            ),
             _ => format!("driving: asks v {:+.2} ω {:+.2}", s.v, s.omega),
         },
     };

@@ -9,6 +9,7 @@
 
 pub mod calibration;
 pub mod gaze;
+pub mod gesture;
 pub mod head_joystick;
 pub mod joystick;
 pub mod tracker;

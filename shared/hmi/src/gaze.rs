@@ -7,6 +7,7 @@
 use crate::params::GazeParams;
 use rolland_chair::normalize_angle;
 use rolland_head::gaze::{floor_point, target_heading, Dwell, DwellDetector, EyePoint};
+use rolland_head::gesture::{Direction, NodDetector};
 use rolland_head::{HeadJoystick, JoystickStatus, Reading};
 use rolland_messages::*;
 
@@ -15,6 +16,10 @@ pub struct GazeInput {
     p: GazeParams,
     eye: EyePoint,
     dwell: DwellDetector,
+    nod: NodDetector,
+    /// The newest directional command (a nod facing a direction) and how many were given.
+    direction: Option<Direction>,
+    directions: u32,
     /// Tracker yaw minus the chair's odometry heading while the user looked ahead at rest
     /// (the thesis's "sync"): taken each time the joystick is armed.
     yaw_offset: Option<f64>,
@@ -27,6 +32,9 @@ pub struct GazeInput {
 pub struct GazeOutcome {
     pub target: Option<[f64; 2]>,
     pub dwell: f64,
+    /// The newest directional command, and the count so far (a new one raises it).
+    pub direction: Option<Direction>,
+    pub directions: u32,
 }
 
 impl GazeInput {
@@ -34,6 +42,9 @@ impl GazeInput {
         Self {
             joystick,
             dwell: DwellDetector::new(p.dwell()),
+            nod: NodDetector::new(p.nod()),
+            direction: None,
+            directions: 0,
             p,
             eye: EyePoint {
                 x: eye[0],
@@ -88,10 +99,23 @@ impl GazeInput {
         }
         let chair = [o.pose.x, o.pose.y, o.pose.theta];
         let yaw = normalize_angle(h.yaw - offset - o.pose.theta);
+        let share = self.joystick.pitch_share(h.pitch);
+        if let Some(d) = self
+            .nod
+            .step(now_ns, share, yaw)
+            .and_then(Direction::of_yaw)
+        {
+            (self.direction, self.directions) = (Some(d), self.directions + 1);
+        }
         let pitch_down = h.pitch - cal.pitch_rest();
         let target = floor_point(chair, self.eye, pitch_down, yaw, self.p.max_distance_m)
             .filter(|t| self.reachable(chair, *t, grid));
-        let mut out = GazeOutcome { target, dwell: 0.0 };
+        let mut out = GazeOutcome {
+            target,
+            dwell: 0.0,
+            direction: self.direction,
+            directions: self.directions,
+        };
         match self.dwell.step(now_ns, target) {
             Dwell::Idle => {}
             Dwell::Holding { fraction, .. } => out.dwell = fraction,
@@ -264,5 +288,30 @@ mod tests {
         let (s, _) = g.step((t + 5800) * MS, None, Some(&odom()), Some(&grid));
         assert!(matches!(s, JoystickStatus::TrackerFault(_)));
         assert_eq!(g.goal().map(|g| g.active), Some(0));
+    }
+
+    #[test]
+    fn a_nod_facing_a_direction_is_a_directional_command() {
+        let grid = wall_grid();
+        let mut g = input();
+        let t = ready(&mut g, &grid);
+        // Facing 90° left, a nod: down to 35° beyond rest (share 0.83) for 0.3 s and back.
+        look(&mut g, &grid, t, 200, 0.0, 0.0, 90.0);
+        look(&mut g, &grid, t + 200, 300, 35.0, 0.0, 90.0);
+        let (_, o) = look(&mut g, &grid, t + 500, 100, 0.0, 0.0, 90.0);
+        assert_eq!((o.direction, o.directions), (Some(Direction::Left), 1));
+        // Looking down at the floor for 2 s is no command (and no second one).
+        look(&mut g, &grid, t + 600, 2000, 35.0, 0.0, 0.0);
+        let (_, o) = look(&mut g, &grid, t + 2600, 100, 0.0, 0.0, 0.0);
+        assert_eq!(o.directions, 1);
+        for (d, code) in [
+            (Direction::Left, DIRECTION_LEFT),
+            (Direction::FrontLeft, DIRECTION_FRONT_LEFT),
+            (Direction::Front, DIRECTION_FRONT),
+            (Direction::FrontRight, DIRECTION_FRONT_RIGHT),
+            (Direction::Right, DIRECTION_RIGHT),
+        ] {
+            assert_eq!(d.code(), code);
+        }
     }
 }

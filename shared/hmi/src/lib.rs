@@ -183,6 +183,8 @@ fn gaze_request(
     status.input = INPUT_GAZE;
     [status.gaze_x, status.gaze_y] = out.target.unwrap_or([f64::NAN; 2]);
     status.dwell = out.dwell;
+    status.direction = out.direction.map_or(0, |d| d.code());
+    status.directions = out.directions;
     (0.0, 0.0, inputs.head.map_or(now_ns, |h| h.header.origin_ns))
 }
 

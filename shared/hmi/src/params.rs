@@ -2,6 +2,7 @@
 //! joystick's parameters (angles in degrees, speeds in m/s and rad/s).
 
 use rolland_head::gaze::DwellParams;
+use rolland_head::gesture::NodParams;
 use rolland_head::{deg, JoystickParams, Timing, TrackerParams, Transfer};
 use serde::Deserialize;
 
@@ -34,6 +35,11 @@ pub struct GazeParams {
     pub clearance_m: f64,
     /// The head tilted back beyond this share of its range stops the chair.
     pub cancel_pitch_share: f64,
+    /// A directional command: a nod beyond this share of the forward range, down and back to
+    /// rest within `nod_min_ms`..=`nod_max_ms`, facing the direction.
+    pub nod_depth: f64,
+    pub nod_min_ms: f64,
+    pub nod_max_ms: f64,
 }
 
 impl Default for GazeParams {
@@ -46,6 +52,9 @@ impl Default for GazeParams {
             refractory_ms: 3000.0,
             clearance_m: 0.4,
             cancel_pitch_share: 0.3,
+            nod_depth: 0.5,
+            nod_min_ms: 150.0,
+            nod_max_ms: 800.0,
         }
     }
 }
@@ -60,15 +69,29 @@ impl GazeParams {
             ("refractory_ms", self.refractory_ms, 0.0, 60_000.0),
             ("clearance_m", self.clearance_m, 0.0, 2.0),
             ("cancel_pitch_share", self.cancel_pitch_share, 0.05, 1.0),
+            ("nod_depth", self.nod_depth, 0.1, 1.0),
+            ("nod_min_ms", self.nod_min_ms, 0.0, 1000.0),
+            ("nod_max_ms", self.nod_max_ms, 100.0, 3000.0),
         ] {
             if !(lo..=hi).contains(&v) {
                 return Err(format!("params.gaze.{f}: must be within {lo}..={hi}"));
             }
         }
+        if self.nod_min_ms >= self.nod_max_ms {
+            return Err("params.gaze.nod_min_ms: must be below nod_max_ms".into());
+        }
         if self.min_distance_m >= self.max_distance_m {
             return Err("params.gaze.min_distance_m: must be below max_distance_m".into());
         }
         Ok(())
+    }
+
+    pub fn nod(&self) -> NodParams {
+        NodParams {
+            depth: self.nod_depth,
+            min_ns: ms(self.nod_min_ms),
+            max_ns: ms(self.nod_max_ms),
+        }
     }
 
     pub fn dwell(&self) -> DwellParams {

@@ -258,7 +258,17 @@ pub struct HmiStatus {
     pub goal_id: u32,
     /// 1 while that goal is active (not withdrawn by a stop or a fault).
     pub goal_active: u32,
+    /// The newest directional command by head gesture (`DIRECTION_*`, 0: none yet) and how
+    /// many were given (a new one raises it), for the route graph's Alg. 4.
+    pub direction: u32,
+    pub directions: u32,
 }
+
+pub const DIRECTION_LEFT: u32 = 1;
+pub const DIRECTION_FRONT_LEFT: u32 = 2;
+pub const DIRECTION_FRONT: u32 = 3;
+pub const DIRECTION_FRONT_RIGHT: u32 = 4;
+pub const DIRECTION_RIGHT: u32 = 5;
 
 pub const INPUT_SCRIPT: u32 = 0;
 pub const INPUT_HEAD_JOYSTICK: u32 = 1;
