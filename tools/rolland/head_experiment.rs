@@ -236,8 +236,14 @@ fn drive_all(
         p.insert("mode".into(), mode.into());
     }
     if let Some(p) = crate::experiment::params_of(&mut table, "hmi") {
-        let head: toml::Table = toml::from_str(i.head).map_err(|e| e.to_string())?;
-        p.insert("head".into(), head.into());
+        // The interface's head parameters over the deployment's.
+        let over: toml::Table = toml::from_str(i.head).map_err(|e| e.to_string())?;
+        let head = p
+            .entry("head")
+            .or_insert_with(|| toml::Value::Table(Default::default()));
+        if let Some(head) = head.as_table_mut() {
+            head.extend(over);
+        }
     }
     let deployment = dir.join(format!("{stem}-{tag}.deployment.toml"));
     write_file(
