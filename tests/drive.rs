@@ -1,6 +1,7 @@
 //! `rolland drive` through a pseudo-terminal: a person at the keyboard is the head tracker.
 //! The keys answer the display's calibration prompts, rest the head, pitch it forward — and
-//! the chair drives; `q` ends the session and brings the set down.
+//! the chair drives; `c` asks for a new calibration; `q` ends the session and brings the set
+//! down.
 
 mod common;
 use common::*;
@@ -123,6 +124,9 @@ fn a_person_at_the_keyboard_calibrates_and_drives_the_simulated_chair() {
     // Back to rest: it stops.
     keys(" ");
     screen.wait("the chair stopping", |l| cmd_safe_v(l) < 0.05);
+    // `c`: the carer's button asks for a new calibration.
+    keys("c");
+    screen.wait("a new calibration", |l| l.contains("calibrating 1/4"));
     keys("q");
     let until = Instant::now() + Duration::from_secs(15);
     let status = loop {

@@ -81,3 +81,43 @@ fn the_experiment_runs_in_its_short_form_and_tabulates_every_interface() {
     assert_eq!(rows[0]["arrived"], 1, "{:#}", rows[0]);
     assert!(report.with_extension("txt").exists());
 }
+
+#[test]
+fn a_carer_asks_a_running_set_for_a_new_calibration() {
+    let _g = serial();
+    warm_table_cache();
+    let dir = tempfile::tempdir().unwrap();
+    let dep = sim_deployment(dir.path(), "sim.toml", &[]);
+    let id = run_id("cal");
+    let mut run = std::process::Command::new(bin("rolland"))
+        .args(["run", "--quiet", "--run-id", &id, "--report"])
+        .arg(dir.path().join("r.json"))
+        .arg(&dep)
+        .arg("--scenario")
+        .arg(scenario(dir.path(), ""))
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Calibrated by 10 s (8 s of postures); then the request.
+    std::thread::sleep(std::time::Duration::from_secs(12));
+    let out = std::process::Command::new(bin("rolland"))
+        .args(["calibrate", "--run-id", &id])
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&out.stdout).to_string();
+    let _ = run.wait();
+    assert!(
+        out.status.success(),
+        "{said} {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(said.contains("calibrating 1/4"), "{said}");
+    // The report holds the second calibration too: more than the first one's 8 s.
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("r.json")).unwrap()).unwrap();
+    assert!(
+        report["hmi"]["calibrating_s"].as_f64().unwrap() > 9.0,
+        "{:#}",
+        report["hmi"]
+    );
+}

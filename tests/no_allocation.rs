@@ -119,6 +119,7 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
                 hand: tick.hand.as_ref(),
                 odom: odom.as_ref(),
                 grid: None,
+                request: None,
             };
             let (out, n) = counted(|| hmi.step(now, &inputs));
             count[2] = n;

@@ -1,6 +1,6 @@
 //! `rolland drive`: a person at a laptop is the head tracker. The arrow keys tilt the head
 //! (up/down: pitch forward/back, left/right: roll), `,` and `.` turn it (yaw), space brings it
-//! to rest, `q` ends; the tool publishes `imu/head` at 100 Hz into the running simulation (the
+//! to rest, `c` asks for a new calibration, `q` ends; the tool publishes `imu/head` at 100 Hz into the running simulation (the
 //! simulator's own head tracker is switched off) and shows what the display says and what the
 //! chair does on one terminal line. `--input gaze` drives with the qualitative head joystick.
 
@@ -61,12 +61,13 @@ pub fn command(args: &DriveArgs) -> Result<(), String> {
     result
 }
 
-/// The head the keys hold, degrees.
+/// The head the keys hold, degrees, and whether `c` asked for a calibration.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct KeyHead {
     pub pitch: f64,
     pub roll: f64,
     pub yaw: f64,
+    pub calibrate: bool,
 }
 
 impl KeyHead {
@@ -88,6 +89,7 @@ impl KeyHead {
                 }
                 [b'q' | 3, ..] => return false,
                 [b' ', ..] => *self = Self::default(),
+                [b'c', ..] => self.calibrate = true,
                 [b',', ..] => self.yaw += YAW_STEP_DEG,
                 [b'.', ..] => self.yaw -= YAW_STEP_DEG,
                 _ => {}
@@ -107,6 +109,7 @@ fn drive(ipc: &Ipc, epoch: u64, end_after: u64) -> Result<(), String> {
     let mut status = ipc.subscriber(topics::HMI_STATUS).map_err(e)?;
     let mut safe = ipc.subscriber(topics::CMD_SAFE).map_err(e)?;
     let mut truth = ipc.subscriber(topics::SIM_TRUTH).map_err(e)?;
+    let mut request = ipc.publisher(topics::HMI_REQUEST).map_err(e)?;
     let mut head = KeyHead::default();
     let mut stdin = NonBlockingStdin::new();
     let (mut seq, mut next_line) = (0u64, 0u64);
@@ -116,6 +119,11 @@ fn drive(ipc: &Ipc, epoch: u64, end_after: u64) -> Result<(), String> {
             break;
         }
         let now = monotonic_ns();
+        if std::mem::take(&mut head.calibrate) {
+            request
+                .publish_with(now, now, |r| r.request = HMI_REQUEST_CALIBRATE)
+                .map_err(e)?;
+        }
         seq += 1;
         // A real tracker's reading always moves a little (a frozen one is a fault).
         let jitter = 1e-4 * (seq % 3) as f64;
@@ -142,6 +150,40 @@ fn drive(ipc: &Ipc, epoch: u64, end_after: u64) -> Result<(), String> {
         std::thread::sleep(Duration::from_millis(10));
     }
     Ok(())
+}
+
+/// `rolland calibrate`: asks the running set's hmi for a new calibration of the head
+/// joystick (the carer's button).
+pub fn calibrate(run_id: &str) -> Result<(), String> {
+    let ipc = crate::attach::attach(run_id, "calibrate")?;
+    let e = |e: rolland_runtime::IpcError| e.to_string();
+    let mut status = ipc.subscriber(topics::HMI_STATUS).map_err(e)?;
+    let mut request = ipc.publisher(topics::HMI_REQUEST).map_err(e)?;
+    let now = monotonic_ns();
+    let deadline = now + 2_000_000_000;
+    while monotonic_ns() < deadline {
+        // Published until heard: a subscriber may connect after the first sample.
+        request
+            .publish_with(now, now, |r| r.request = HMI_REQUEST_CALIBRATE)
+            .map_err(e)?;
+        std::thread::sleep(Duration::from_millis(50));
+        status.drain(|_| {}).map_err(e)?;
+        if let Some(s) = status.get().filter(|s| s.header.stamp_ns > now) {
+            if s.state == HMI_CALIBRATING {
+                println!(
+                    "calibrating: {}",
+                    status_line(&KeyHead::default(), Some(s), None, None)
+                );
+                return Ok(());
+            }
+            if s.input != INPUT_HEAD_JOYSTICK && s.input != INPUT_GAZE {
+                return Err("the hmi drives no head joystick: nothing to calibrate".into());
+            }
+        }
+    }
+    Err(format!(
+        "run `{run_id}`: the hmi did not start a calibration"
+    ))
 }
 
 /// What the display says and what the chair does, on one line.
@@ -269,6 +311,8 @@ mod tests {
         assert_eq!((h.pitch, h.roll, h.yaw), (5.0, -5.0, 0.0));
         assert!(h.keys(b" "));
         assert_eq!(h, KeyHead::default());
+        assert!(h.keys(b"c") && h.calibrate);
+        h.calibrate = false;
         for _ in 0..20 {
             h.keys(b"\x1b[A");
         }

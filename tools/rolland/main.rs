@@ -83,6 +83,11 @@ enum Command {
     Run(RunArgs),
     /// Be the head tracker from the keyboard, against the running simulation.
     Drive(drive::DriveArgs),
+    /// Ask a running set's hmi to calibrate the head joystick again.
+    Calibrate {
+        #[arg(long)]
+        run_id: String,
+    },
     /// Reproducible experiments from the thesis.
     #[command(subcommand)]
     Experiment(Experiment),
@@ -156,6 +161,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => run(&args),
         Command::Drive(args) => drive::command(&args),
+        Command::Calibrate { run_id } => drive::calibrate(&run_id),
         Command::Clear { run_id } => realtime::clear(&run_id),
         Command::Fault(args) => fault::command(&args),
         Command::Latency(args) => latency::command(&args),

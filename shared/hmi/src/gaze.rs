@@ -57,6 +57,12 @@ impl GazeInput {
         }
     }
 
+    /// Calibrates again; the goal is withdrawn meanwhile.
+    pub fn calibrate(&mut self) {
+        self.joystick.calibrate();
+        self.withdraw();
+    }
+
     /// The goal being driven to, if any (republished every cycle).
     pub fn goal(&self) -> Option<NavGoal> {
         self.goal

@@ -64,6 +64,8 @@ pub struct HmiState {
     epoch_ns: u64,
     goals_sent: usize,
     input: Input,
+    /// `header.stamp_ns` of the newest request acted on.
+    request_stamp_ns: u64,
 }
 
 /// The newest reading of each input device, or `None`.
@@ -74,6 +76,9 @@ pub struct HmiInputs<'a> {
     /// For the gaze target: where the chair is, and the distance grid around it.
     pub odom: Option<&'a Odometry>,
     pub grid: Option<&'a DistanceGrid>,
+    /// The newest request (`hmi/request`); acted on once per new `header.stamp_ns` (a new
+    /// requester's publisher starts its `seq` again).
+    pub request: Option<&'a HmiRequest>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -96,6 +101,7 @@ impl HmiState {
             epoch_ns,
             goals_sent: 0,
             input,
+            request_stamp_ns: 0,
         }
     }
 
@@ -110,6 +116,7 @@ impl HmiState {
     }
 
     pub fn step(&mut self, now_ns: u64, inputs: &HmiInputs) -> HmiOutput {
+        self.on_request(inputs.request);
         let t = self.t(now_ns);
         let mut status = HmiStatus::default();
         // The input device's reading is the sensor stamp of the request.
@@ -145,6 +152,21 @@ impl HmiState {
             cmd_user,
             goal,
             status,
+        }
+    }
+
+    /// A new calibration request starts the head joystick's calibration again.
+    fn on_request(&mut self, request: Option<&HmiRequest>) {
+        let Some(r) = request.filter(|r| r.header.stamp_ns != self.request_stamp_ns) else {
+            return;
+        };
+        self.request_stamp_ns = r.header.stamp_ns;
+        if r.request == HMI_REQUEST_CALIBRATE {
+            match &mut self.input {
+                Input::Head(j) => j.calibrate(),
+                Input::Gaze(g) => g.calibrate(),
+                Input::Script | Input::Hand(_) => {}
+            }
         }
     }
 
@@ -292,6 +314,7 @@ impl rolland_process::Process for HmiState {
             hand: bus.reader(topics::JOYSTICK_HAND)?,
             odom: bus.reader(topics::ODOM)?,
             grid: bus.reader(topics::GRID_DISTANCE)?,
+            request: bus.reader(topics::HMI_REQUEST)?,
             user: bus.writer(topics::CMD_USER)?,
             goal: bus.writer(topics::NAV_GOAL)?,
             status: bus.writer(topics::HMI_STATUS)?,
@@ -314,6 +337,7 @@ impl rolland_process::Process for HmiState {
     fn cycle<B: Bus>(&mut self, now_ns: u64, p: &mut HmiPorts<B>) -> Result<(), StepError> {
         p.head.refresh()?;
         p.hand.refresh()?;
+        p.request.refresh()?;
         let gaze = matches!(self.input, Input::Gaze(_));
         if gaze {
             p.odom.refresh()?;
@@ -324,6 +348,7 @@ impl rolland_process::Process for HmiState {
             hand: p.hand.latest(),
             odom: p.odom.latest().filter(|_| gaze),
             grid: p.grid.latest().filter(|_| gaze),
+            request: p.request.latest(),
         };
         let out = self.step(now_ns, &inputs);
         p.user.write_copy(&out.cmd_user)?;
@@ -341,6 +366,7 @@ pub struct HmiPorts<B: Bus> {
     hand: B::Reader<HandJoystick>,
     odom: B::Reader<Odometry>,
     grid: B::Reader<DistanceGrid>,
+    request: B::Reader<HmiRequest>,
     user: B::Writer<VelocityCommand>,
     goal: B::Writer<NavGoal>,
     status: B::Writer<HmiStatus>,
@@ -534,6 +560,50 @@ mod tests {
         let (mut h, t0) = calibrated_and_driving();
         let out = drive(&mut h, t0, 800, 30.0, 0.0);
         assert!(out.cmd_user.v > 0.3 && out.status.tracker_fault == 0);
+    }
+
+    #[test]
+    fn a_calibration_request_stops_the_chair_and_calibrates_again() {
+        let (mut h, t0) = calibrated_and_driving();
+        let req = |seq: u64| HmiRequest {
+            header: Header {
+                seq,
+                stamp_ns: t0 * MS,
+                origin_ns: t0 * MS,
+            },
+            request: HMI_REQUEST_CALIBRATE,
+            _pad: 0,
+        };
+        let r = reading(t0, 30.0, 0.0);
+        let q = req(1);
+        let inputs = HmiInputs {
+            head: Some(&r),
+            request: Some(&q),
+            ..Default::default()
+        };
+        let out = h.step(t0 * MS, &inputs);
+        assert_eq!(out.cmd_user.v, 0.0);
+        assert_eq!(
+            (out.status.state, out.status.calibration_phase),
+            (HMI_CALIBRATING, 1)
+        );
+        // The same request, seen again, does not start it over; a calibration follows.
+        let mut t = t0 + 20;
+        for (pitch, roll) in [(40.0, 0.0), (-40.0, 0.0), (0.0, 40.0), (0.0, -40.0)] {
+            for k in (t..t + 2020).step_by(20) {
+                let r = reading(k, pitch, roll);
+                let inp = HmiInputs {
+                    head: Some(&r),
+                    request: Some(&q),
+                    ..Default::default()
+                };
+                h.step(k * MS, &inp);
+            }
+            t += 2020;
+        }
+        let out = drive(&mut h, t, 600, 0.0, 0.0);
+        assert_eq!(out.status.state, HMI_DRIVING, "{:?}", out.status);
+        // Negative control: without a request the chair kept driving (calibrated_and_driving).
     }
 
     #[test]

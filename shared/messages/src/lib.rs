@@ -264,6 +264,21 @@ pub struct HmiStatus {
     pub directions: u32,
 }
 
+/// A request to the user interface (`hmi/request`) from the display or a carer's button
+/// (`rolland calibrate`, the `c` key of `rolland drive`).
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v1.HmiRequest")]
+pub struct HmiRequest {
+    pub header: Header,
+    /// `HMI_REQUEST_*`.
+    pub request: u32,
+    pub _pad: u32,
+}
+
+/// Calibrate the head joystick again (the chair stands until it is done and the head rests).
+pub const HMI_REQUEST_CALIBRATE: u32 = 1;
+
 pub const DIRECTION_LEFT: u32 = 1;
 pub const DIRECTION_FRONT_LEFT: u32 = 2;
 pub const DIRECTION_FRONT: u32 = 3;
@@ -771,6 +786,7 @@ message!(
     SupervisorState,
     ClearRequest,
     HmiStatus,
+    HmiRequest,
 );
 
 /// A service name bound to its payload type, so a topic can only be opened with its own type.
@@ -817,6 +833,7 @@ pub mod topics {
     pub const NAV_TRAJECTORY: Topic<Trajectory> = Topic::new("nav/trajectory");
     pub const HMI_ROUTES: Topic<RouteSet> = Topic::new("hmi/routes");
     pub const HMI_STATUS: Topic<HmiStatus> = Topic::new("hmi/status");
+    pub const HMI_REQUEST: Topic<HmiRequest> = Topic::new("hmi/request");
     pub const SAFETY_CHECK: Topic<SafetyCheck> = Topic::new("safety/check");
     pub const SIM_TRUTH: Topic<SimTruth> = Topic::new("sim/truth");
     pub const SUPERVISOR_STATE: Topic<SupervisorState> = Topic::new("supervisor/state");
@@ -825,7 +842,7 @@ pub mod topics {
     pub const FAULT_INJECT: Topic<FaultOrder> = Topic::new("fault/inject");
 
     /// Every topic's name (heartbeats aside: `<process>/heartbeat`).
-    pub const NAMES: [&str; 21] = [
+    pub const NAMES: [&str; 22] = [
         LASER_FRONT.name,
         LASER_REAR.name,
         ODOM.name,
@@ -841,6 +858,7 @@ pub mod topics {
         NAV_TRAJECTORY.name,
         HMI_ROUTES.name,
         HMI_STATUS.name,
+        HMI_REQUEST.name,
         SAFETY_CHECK.name,
         SIM_TRUTH.name,
         SUPERVISOR_STATE.name,

@@ -23,12 +23,13 @@ mod tests {
     use rolland_messages::{topics, Census};
 
     /// Topics a process reads from the instant before, not from a process earlier in the
-    /// order: the command the motors execute, the supervisor's order (the runner's own), and
-    /// the display the simulated person sees.
-    const FEEDBACK: [&str; 3] = [
+    /// order: the command the motors execute, the supervisor's order (the runner's own), the
+    /// display the simulated person sees, and a carer's request (from outside the set).
+    const FEEDBACK: [&str; 4] = [
         topics::CMD_SAFE.name,
         topics::SUPERVISOR_STOP.name,
         topics::HMI_STATUS.name,
+        topics::HMI_REQUEST.name,
     ];
 
     #[test]
