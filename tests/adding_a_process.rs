@@ -35,16 +35,22 @@ impl Process for Cruise {
 fn deployment(extra: &str) -> Deployment {
     let path = Path::new("rt_config/sim.toml");
     let text = std::fs::read_to_string(path).unwrap();
-    let (head, tail) = text.split_once("[processes.hmi]").unwrap();
-    let rest = tail.split_once("\n[").map_or("", |(_, r)| r);
+    // The deployment without hmi (its section and its params tables), with cruise instead.
+    let mut kept = String::new();
+    let mut in_hmi = false;
+    for line in text.lines() {
+        if line.starts_with('[') {
+            in_hmi = line.starts_with("[processes.hmi]") || line.starts_with("[processes.hmi.");
+        }
+        if !in_hmi {
+            kept += line;
+            kept.push('\n');
+        }
+    }
     let cruise = format!(
         "[processes.cruise]\nbinary = \"rolland-cruise\"\ncritical = true\nperiod_ms = 50\ndeadline_ms = 40\n{extra}\n"
     );
-    let text = match rest.is_empty() {
-        true => format!("{head}{cruise}"),
-        false => format!("{head}{cruise}\n[{rest}"),
-    };
-    Deployment::parse(&text, path).unwrap()
+    Deployment::parse(&format!("{kept}\n{cruise}"), path).unwrap()
 }
 
 fn run(extra: &str) -> Result<rolland_run::report::Report, String> {
