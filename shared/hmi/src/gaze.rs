@@ -8,7 +8,7 @@ use crate::params::GazeParams;
 use rolland_chair::normalize_angle;
 use rolland_head::gaze::{floor_point, target_heading, Dwell, DwellDetector, EyePoint};
 use rolland_head::gesture::{Direction, NodDetector};
-use rolland_head::{HeadJoystick, JoystickStatus, Reading};
+use rolland_head::{HeadJoystick, JoystickStatus};
 use rolland_messages::*;
 
 pub struct GazeInput {
@@ -75,13 +75,7 @@ impl GazeInput {
         odom: Option<&Odometry>,
         grid: Option<&DistanceGrid>,
     ) -> (JoystickStatus, GazeOutcome) {
-        let reading = head.map(|h| Reading {
-            stamp_ns: h.header.stamp_ns,
-            pitch: h.pitch,
-            roll: h.roll,
-            yaw: h.yaw,
-        });
-        let (_, status) = self.joystick.step(now_ns, reading);
+        let (_, status) = self.joystick.step(now_ns, head.map(crate::reading));
         let (Some(h), Some(cal), JoystickStatus::Driving) =
             (head, self.joystick.calibration(), status)
         else {

@@ -1,10 +1,10 @@
 //! The user interfaces: the scenario's scripted user (who asks for `(v, ω)` at given times
 //! and names navigation targets), the quantitative head joystick on the head tracker
 //! (`imu/head`, thesis Alg. 3, through [`rolland_head`]) and a proportional hand joystick
-//! (`joystick/hand`). Whatever the input, `cmd/user` is published every cycle and
-//! `hmi/status` says what the interface is doing and why the chair does not move, if it
-//! does not. Gaze targets, route sets, route descriptions and BCI commands arrive as further
-//! inputs of this step.
+//! (`joystick/hand`), and the qualitative head joystick's gaze targets ([`gaze`]). Whatever
+//! the input, `cmd/user` is published every cycle and `hmi/status` says what the interface is
+//! doing and why the chair does not move, if it does not. Route sets, route descriptions and
+//! BCI commands arrive as further inputs of this step.
 
 pub mod gaze;
 pub mod params;
@@ -210,6 +210,16 @@ fn gaze_request(
     (0.0, 0.0, inputs.head.map_or(now_ns, |h| h.header.origin_ns))
 }
 
+/// A tracker message as the head joystick reads it.
+pub(crate) fn reading(h: &HeadOrientation) -> Reading {
+    Reading {
+        stamp_ns: h.header.stamp_ns,
+        pitch: h.pitch,
+        roll: h.roll,
+        yaw: h.yaw,
+    }
+}
+
 /// The head joystick's request and status for the newest tracker reading.
 fn head_request(
     j: &mut HeadJoystick,
@@ -217,13 +227,7 @@ fn head_request(
     head: Option<&HeadOrientation>,
     status: &mut HmiStatus,
 ) -> (f64, f64, u64) {
-    let reading = head.map(|h| Reading {
-        stamp_ns: h.header.stamp_ns,
-        pitch: h.pitch,
-        roll: h.roll,
-        yaw: h.yaw,
-    });
-    let ((v, omega), s) = j.step(now_ns, reading);
+    let ((v, omega), s) = j.step(now_ns, head.map(reading));
     status.input = INPUT_HEAD_JOYSTICK;
     set_head_status(status, s);
     (v, omega, head.map_or(now_ns, |h| h.header.origin_ns))

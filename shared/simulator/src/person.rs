@@ -383,10 +383,7 @@ impl Person {
         let tr = self.traits;
         let (pitch_share, roll_share) = match display.map(|d| (d.state, d.calibration_phase)) {
             // The display asks for a posture: the person takes it fully.
-            Some((HMI_CALIBRATING, 1)) => (1.0, 0.0),
-            Some((HMI_CALIBRATING, 2)) => (-1.0, 0.0),
-            Some((HMI_CALIBRATING, 3)) => (0.0, 1.0),
-            Some((HMI_CALIBRATING, 4)) => (0.0, -1.0),
+            Some((HMI_CALIBRATING, _)) => calibration_posture(display),
             Some((HMI_DRIVING, _)) => {
                 let p = self.speed_share(&want, seen, dt);
                 (p, self.roll_intent(&want, seen, dt))
@@ -455,13 +452,7 @@ impl Person {
             }
             None => {
                 // Calibrating: the posture asked; otherwise at rest, looking ahead.
-                let share = match display.map(|d| (d.state, d.calibration_phase)) {
-                    Some((HMI_CALIBRATING, 1)) => (1.0, 0.0),
-                    Some((HMI_CALIBRATING, 2)) => (-1.0, 0.0),
-                    Some((HMI_CALIBRATING, 3)) => (0.0, 1.0),
-                    Some((HMI_CALIBRATING, 4)) => (0.0, -1.0),
-                    _ => (0.0, 0.0),
-                };
+                let share = calibration_posture(display);
                 self.roll.follow(
                     tr.rest_roll + share.1 * tr.roll_range,
                     tr.head_hz,
@@ -556,6 +547,18 @@ impl Person {
             self.correcting = 0.0;
         }
         self.correcting * tr.correction_share
+    }
+}
+
+/// The posture the display asks for while calibrating, as (pitch, roll) shares of the
+/// person's range (forward, back, left, right); (0, 0) otherwise.
+fn calibration_posture(display: Option<&HmiStatus>) -> (f64, f64) {
+    match display.map(|d| (d.state, d.calibration_phase)) {
+        Some((HMI_CALIBRATING, 1)) => (1.0, 0.0),
+        Some((HMI_CALIBRATING, 2)) => (-1.0, 0.0),
+        Some((HMI_CALIBRATING, 3)) => (0.0, 1.0),
+        Some((HMI_CALIBRATING, 4)) => (0.0, -1.0),
+        _ => (0.0, 0.0),
     }
 }
 
