@@ -163,6 +163,7 @@ impl PlanningParams {
             alpha_max: self.alpha_max.min(l.alpha_max),
             clearance_gain: self.clearance_gain,
             v_start: 0.0,
+            stop: StopSweep::NONE,
         };
         Ok(PlannerConfig {
             space: SearchSpace {

@@ -17,6 +17,23 @@ pub trait DistanceField {
     fn distance(&self, x: f64, y: f64) -> f64;
 }
 
+/// A distance field with every distance less `by`: a footprint free on it keeps `by` from
+/// every occupied cell centre (the clearance the planner leaves for the safety layer).
+pub struct Inflated<'a, F: DistanceField> {
+    pub field: &'a F,
+    pub by: f64,
+}
+
+impl<F: DistanceField> DistanceField for Inflated<'_, F> {
+    fn resolution(&self) -> f64 {
+        self.field.resolution()
+    }
+    #[inline]
+    fn distance(&self, x: f64, y: f64) -> f64 {
+        self.field.distance(x, y) - self.by
+    }
+}
+
 const COVER_CIRCLES: usize = 4;
 
 /// The footprint outline, sampled in order, and its enclosing circle.

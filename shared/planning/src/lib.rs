@@ -9,6 +9,7 @@ mod bezier;
 mod collision;
 mod dwa;
 mod field;
+mod manoeuvre;
 mod nd;
 mod planner;
 mod profile;
@@ -16,13 +17,17 @@ mod search;
 
 pub use bezier::CubicBezier;
 pub use collision::{
-    curve_is_free, first_collision, first_collision_naive, ContourChecker, DistanceField,
+    curve_is_free, first_collision, first_collision_naive, ContourChecker, DistanceField, Inflated,
 };
 pub use dwa::{arc_pose, dwa_command, DwaConfig};
 pub use field::MillimetreGrid;
+pub use manoeuvre::{
+    poses_are_free, Manoeuvre, ManoeuvreConfig, ManoeuvrePlanner, ManoeuvrePose, ManoeuvreSegment,
+    ManoeuvreStats,
+};
 pub use nd::{nd_command, NdConfig, NdSituation};
 pub use planner::{ExtendedSpace, Plan, PlanStats, Planner, PlannerConfig};
-pub use profile::{speed_profile, travel_time, ProfileLimits, TrajectorySample};
+pub use profile::{speed_profile, travel_time, ProfileLimits, StopSweep, TrajectorySample};
 pub use search::{candidate_curves, Direction, SearchSpace};
 
 /// A world map as a distance field, for the tests of the planners.

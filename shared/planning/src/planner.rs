@@ -15,7 +15,7 @@ use crate::profile::{speed_profile_into, Speeds};
 use crate::search::Ends;
 use crate::{
     curve_is_free, first_collision, ContourChecker, CubicBezier, Direction, DistanceField,
-    ProfileLimits, SearchSpace, TrajectorySample,
+    Inflated, ProfileLimits, SearchSpace, StopSweep, TrajectorySample,
 };
 
 /// The extended search space (A.5 §5.2.2, eq. 7): the goal shifted sideways by ±l3, used when
@@ -48,6 +48,9 @@ pub struct PlannerConfig {
     pub forward: ProfileLimits,
     /// Limits driving backwards (v_max is the reverse speed limit); `None`: forwards only.
     pub backward: Option<ProfileLimits>,
+    /// Clearance every pose of a curve keeps from the occupied cells' centres, m (0: the
+    /// thesis's footprint test; see [`crate::Inflated`]).
+    pub clearance_m: f64,
 }
 
 impl Default for PlannerConfig {
@@ -62,6 +65,7 @@ impl Default for PlannerConfig {
             alpha_max: 1.0,
             clearance_gain: 1.5,
             v_start: 0.0,
+            stop: StopSweep::NONE,
         };
         Self {
             space: SearchSpace::default(),
@@ -72,6 +76,7 @@ impl Default for PlannerConfig {
                 ..forward.clone()
             }),
             forward,
+            clearance_m: 0.0,
         }
     }
 }
@@ -327,7 +332,11 @@ impl Planner {
                 continue;
             }
             stats.collision_tests += 1;
-            if !curve_is_free(&c, k.dir, self.config.samples, &self.checker, field) {
+            let inflated = Inflated {
+                field,
+                by: self.config.clearance_m,
+            };
+            if !curve_is_free(&c, k.dir, self.config.samples, &self.checker, &inflated) {
                 continue;
             }
             stats.free += 1;
@@ -354,7 +363,12 @@ impl Planner {
                 continue;
             }
             stats.collision_tests += 1;
-            if first_collision(&c, k.dir, self.config.samples, &self.checker, field).is_some() {
+            let inflated = Inflated {
+                field,
+                by: self.config.clearance_m,
+            };
+            let hit = first_collision(&c, k.dir, self.config.samples, &self.checker, &inflated);
+            if hit.is_some() {
                 continue;
             }
             stats.free += 1;
@@ -385,10 +399,22 @@ impl Planner {
         };
         let checker = &self.checker;
         let mut prev = (1.0, 0.0);
+        // Where the room for the full stop bounds the speed, the footprint's own clearance
+        // (the circle cover's would cost speed for its overhang of a few centimetres).
+        let exact_below = if limits.stop == StopSweep::NONE {
+            0.0
+        } else {
+            limits.stop.keep_m + limits.stop.distance(limits.v_max, f64::INFINITY)
+        };
         let clearance = |lam: f64, p: [f64; 2]| {
             let h = heading_on(c, dir, lam).unwrap_or(prev);
             prev = h;
-            checker.cover_clearance(field, p[0], p[1], h.0, h.1)
+            let cover = checker.cover_clearance(field, p[0], p[1], h.0, h.1);
+            if cover >= exact_below {
+                return cover;
+            }
+            let own = checker.clearance(field, p[0], p[1], h.0, h.1, exact_below);
+            own.max(cover)
         };
         self.speeds.travel_time_bounded(
             c,

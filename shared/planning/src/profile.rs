@@ -18,6 +18,68 @@ pub struct ProfileLimits {
     /// Speed at the first point, m/s: 0 from rest; the chair's speed when replanning on
     /// the move, so that a new trajectory does not begin by stopping.
     pub v_start: f64,
+    /// The safety layer's full stop, which the speed must leave room for.
+    pub stop: StopSweep,
+}
+
+/// The full stop the safety layer checks every command with (its virtual sensor): the
+/// reaction time at the command, then braking at the chair's limits. A planned speed is kept
+/// so low that, stopping from it, no point of the footprint moves further than the clearance
+/// the pose has beyond `keep_m` — so the stop's sweep stays clear wherever the plan is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StopSweep {
+    pub reaction_s: f64,
+    /// Braking deceleration, m/s², and angular deceleration, rad/s².
+    pub decel: f64,
+    pub alpha: f64,
+    /// Distance of the footprint's farthest point from the reference point, m.
+    pub reach_m: f64,
+    /// Clearance that must remain after the stop, m (the planner's own clearance).
+    pub keep_m: f64,
+}
+
+impl StopSweep {
+    /// No stop to leave room for (the thesis's profile).
+    pub const NONE: StopSweep = StopSweep {
+        reaction_s: 0.0,
+        decel: f64::INFINITY,
+        alpha: f64::INFINITY,
+        reach_m: 0.0,
+        keep_m: 0.0,
+    };
+
+    /// How far any footprint point moves, at most, in the full stop from speed `v` along a
+    /// curve of radius `r` (ω = v / r): translation plus reach × rotation, each during the
+    /// reaction time and the braking.
+    pub fn distance(&self, v: f64, r: f64) -> f64 {
+        let (a, b) = self.coefficients(r);
+        a * v * v + b * v
+    }
+
+    fn coefficients(&self, r: f64) -> (f64, f64) {
+        let k = if r.is_finite() && r > 0.0 {
+            1.0 / r
+        } else {
+            0.0
+        };
+        let a = 1.0 / (2.0 * self.decel) + self.reach_m * k * k / (2.0 * self.alpha);
+        let b = self.reaction_s * (1.0 + self.reach_m * k);
+        (a, b)
+    }
+
+    /// The largest speed on a curve of radius `r` whose stop moves no point further than the
+    /// clearance `c` less `keep_m`: the positive root of a·v² + b·v = room.
+    pub fn speed_within(&self, c: f64, r: f64) -> f64 {
+        let room = c - self.keep_m;
+        if room <= 0.0 {
+            return 0.0;
+        }
+        let (a, b) = self.coefficients(r);
+        if a <= 0.0 && b <= 0.0 {
+            return f64::INFINITY;
+        }
+        2.0 * room / (b + (b * b + 4.0 * a * room).sqrt())
+    }
 }
 
 /// One sample of a trajectory: pose, speeds, and the time it is reached.
@@ -147,7 +209,10 @@ impl Speeds {
         // Here the curvature is kept as the radius of curvature r = 1/|κ| (∞ on a straight),
         // which turns the turn and acceleration bounds into products: this is the
         // planner's innermost loop.
-        let cap = |r: f64, c: f64| l.v_max.min(l.clearance_gain * c).min(l.omega_max * r);
+        let cap = |r: f64, c: f64| {
+            let v = l.v_max.min(l.clearance_gain * c).min(l.omega_max * r);
+            v.min(l.stop.speed_within(c, r))
+        };
         let rot = |a: f64, r: f64| a.min(l.alpha_max * r);
         let (pts, radius, ds, v, used) = (
             &mut self.pts,
@@ -230,12 +295,13 @@ impl Speeds {
             kappa.push(k);
             // Upper bound: speed limit, clearance, and ω = v·κ within ω_max.
             let c = clearance.get(i).copied().unwrap_or(0.0).max(0.0);
-            let by_turn = if k.abs() > 1e-9 {
-                l.omega_max / k.abs()
+            let r = if k.abs() > 1e-9 {
+                1.0 / k.abs()
             } else {
                 f64::INFINITY
             };
-            v.push(l.v_max.min(l.clearance_gain * c).min(by_turn));
+            let cap = l.v_max.min(l.clearance_gain * c).min(l.omega_max * r);
+            v.push(cap.min(l.stop.speed_within(c, r)));
         }
         v[0] = v[0].min(l.v_start.max(0.0));
         v[n] = 0.0;
@@ -305,6 +371,7 @@ mod tests {
             alpha_max: 2.0,
             clearance_gain: 2.0,
             v_start: 0.0,
+            stop: StopSweep::NONE,
         }
     }
 

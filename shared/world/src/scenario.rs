@@ -4,7 +4,8 @@
 //! duration_s = 30.0
 //! seed = 1
 //! [world]
-//! builtin = "office"          # or: map = "maps/floor.yaml" (relative to this file)
+//! builtin = "office"          # or: map = "maps/floor.yaml" (relative to this file), or a
+//!                             # generated [world.door] / [world.clutter] (see `generated`)
 //! [start]
 //! pose = [1.5, 6.0, 0.0]      # x, y (m), θ (rad) in the world
 //! [[user]]                    # from t on, the user asks for (v, ω)
@@ -44,6 +45,7 @@
 //! process = "safety"
 //! ```
 
+use crate::generated::{ClutterWorld, DoorWorld};
 use crate::{builtin_world, load_ros_map, Footprint, OccupancyMap, BUILTIN_WORLDS};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -56,6 +58,10 @@ pub type ScenarioError = rolland_chair::ConfigError;
 pub struct WorldSpec {
     pub builtin: Option<String>,
     pub map: Option<String>,
+    /// A generated corridor with a door (see [`crate::generated`]).
+    pub door: Option<DoorWorld>,
+    /// A generated room with seeded clutter.
+    pub clutter: Option<ClutterWorld>,
 }
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -397,25 +403,35 @@ impl Scenario {
         if !(f.duration_s.is_finite() && f.duration_s > 0.0 && f.duration_s <= 86_400.0) {
             return Err(bad("duration_s".into(), "must be in (0, 86400] s"));
         }
-        match (&f.world.builtin, &f.world.map) {
-            (Some(b), None) => {
-                if !BUILTIN_WORLDS.contains(&b.as_str()) {
-                    return Err(bad(
-                        "world.builtin".into(),
-                        &format!(
-                            "unknown world `{b}`; built-ins: {}",
-                            BUILTIN_WORLDS.join(", ")
-                        ),
-                    ));
-                }
-            }
-            (None, Some(_)) => {}
-            _ => {
+        let w = &f.world;
+        let given = [
+            w.builtin.is_some(),
+            w.map.is_some(),
+            w.door.is_some(),
+            w.clutter.is_some(),
+        ];
+        if given.iter().filter(|g| **g).count() != 1 {
+            return Err(bad(
+                "world".into(),
+                "give exactly one of `builtin`, `map`, `door` or `clutter`",
+            ));
+        }
+        if let Some(b) = &w.builtin {
+            if !BUILTIN_WORLDS.contains(&b.as_str()) {
                 return Err(bad(
-                    "world".into(),
-                    "give exactly one of `builtin` or `map`",
-                ))
+                    "world.builtin".into(),
+                    &format!(
+                        "unknown world `{b}`; built-ins: {}",
+                        BUILTIN_WORLDS.join(", ")
+                    ),
+                ));
             }
+        }
+        if let Some(Err((field, m))) = w.door.map(|d| d.check()) {
+            return Err(bad(format!("world.door.{field}"), &m));
+        }
+        if let Some(Err((field, m))) = w.clutter.map(|c| c.check()) {
+            return Err(bad(format!("world.clutter.{field}"), &m));
         }
         if !pose_in_reach(&f.start.pose) {
             return Err(bad("start.pose".into(), POSE_REACH));
@@ -507,13 +523,14 @@ impl Scenario {
     /// Loads the world and checks the chair starts free in it.
     pub fn load_world(&self, footprint: &Footprint) -> Result<OccupancyMap, ScenarioError> {
         let p = self.path.display().to_string();
-        let world = match (&self.world.builtin, &self.world.map) {
-            (Some(b), _) => builtin_world(b).ok_or_else(|| ScenarioError::Invalid {
+        let w = &self.world;
+        let world = match (&w.builtin, &w.map, &w.door, &w.clutter) {
+            (Some(b), ..) => builtin_world(b).ok_or_else(|| ScenarioError::Invalid {
                 path: p.clone(),
                 field: "world.builtin".into(),
                 message: format!("unknown world `{b}`"),
             })?,
-            (None, Some(m)) => {
+            (None, Some(m), ..) => {
                 let mp = Path::new(m);
                 let mp = if mp.is_absolute() {
                     mp.to_path_buf()
@@ -526,7 +543,9 @@ impl Scenario {
                     message: e.to_string(),
                 })?
             }
-            (None, None) => {
+            (None, None, Some(d), _) => d.map(),
+            (None, None, None, Some(c)) => c.map(),
+            (None, None, None, None) => {
                 return Err(ScenarioError::Invalid {
                     path: p,
                     field: "world".into(),
