@@ -152,6 +152,7 @@ impl GazeInput {
             pose: Pose2::new(at[0], at[1], heading),
             goal_id: self.next_goal_id,
             active: 1,
+            speed: 0.0,
         });
         self.next_goal_id += 1;
     }

@@ -187,6 +187,7 @@ impl HmiState {
                 pose: Pose2::new(x, y, theta),
                 goal_id: i as u32 + 1,
                 active: 1,
+                speed: g.speed,
             }
         })
     }

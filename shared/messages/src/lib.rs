@@ -401,7 +401,8 @@ pub struct VoronoiGraph {
     pub edges: [GraphEdge; MAX_GRAPH_EDGES],
 }
 
-/// A navigation target (`nav/goal`): reach `pose` (position and heading).
+/// A navigation target (`nav/goal`): reach `pose` (position and heading) at `speed` — the
+/// thesis's goal state: 0 stops there, more passes through it (one target of several in a row).
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
 #[type_name("rolland.v1.NavGoal")]
@@ -411,6 +412,8 @@ pub struct NavGoal {
     pub goal_id: u32,
     /// 1 = drive to `pose`, 0 = cancel.
     pub active: u32,
+    /// Speed to pass the goal with, m/s (0: stop there).
+    pub speed: f64,
 }
 
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
@@ -425,7 +428,8 @@ pub struct TrajectoryPoint {
 }
 
 /// A timed path (`nav/trajectory`): poses with speeds, in the odometry frame. Published every
-/// planning cycle; only `status == TRAJ_FOLLOW` carries points to drive (`count` > 0).
+/// planning cycle; `status == TRAJ_FOLLOW` carries points to drive (`count` > 0), and so does
+/// `TRAJ_REACHED` for a goal passed at speed (the run-out along its heading).
 #[derive(Debug, ZeroCopySend)]
 #[repr(C)]
 #[type_name("rolland.v1.Trajectory")]
@@ -437,6 +441,10 @@ pub struct Trajectory {
     pub count: u32,
     /// Planned time of travel, s.
     pub duration_s: f32,
+    /// What planning is doing for the goal: `NAV_*`.
+    pub activity: u32,
+    /// How long the chair has made no progress towards the goal, s (0 while it does).
+    pub stalled_s: f32,
     pub points: [TrajectoryPoint; MAX_TRAJECTORY_POINTS],
 }
 
@@ -444,12 +452,25 @@ pub struct Trajectory {
 pub const TRAJ_IDLE: u32 = 0;
 /// Drive along `points`.
 pub const TRAJ_FOLLOW: u32 = 1;
-/// The goal is reached within the tolerances: stand still.
+/// The goal is reached within the tolerances: stand still (or, passed at speed, follow the
+/// run-out until the next goal).
 pub const TRAJ_REACHED: u32 = 2;
 /// No free curve to the goal: stand still.
 pub const TRAJ_NO_PATH: u32 = 3;
 /// An input of planning (odometry, distance grid) is missing, stale or invalid: stand still.
 pub const TRAJ_INPUT_FAULT: u32 = 4;
+/// The way is blocked where the chair stands — ahead and behind — by something new (the
+/// safety layer holds it): stand still and try again (`stalled_s` says for how long).
+pub const TRAJ_BLOCKED: u32 = 5;
+
+/// Planning has no goal, or the goal needs nothing more.
+pub const NAV_NONE: u32 = 0;
+/// Following one CBCPP curve to the goal (the thesis's method).
+pub const NAV_CURVE: u32 = 1;
+/// Following a manoeuvre: segments forwards and backwards where no single curve fits.
+pub const NAV_MANOEUVRE: u32 = 2;
+/// Backing off along the chair's own way, after it made no progress.
+pub const NAV_BACKING_OFF: u32 = 3;
 
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]

@@ -57,6 +57,9 @@ impl Default for ControlParams {
     }
 }
 
+/// A radian of heading counts as this far when following a turn on the spot, m.
+const TURN_WEIGHT_M: f64 = 0.5;
+
 /// What control did this cycle (for tests and logs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ControlVerdict {
@@ -173,7 +176,9 @@ impl ControlState {
             out.omega = u.omega;
             return (out, ControlVerdict::Forwarded);
         };
-        if t.status != TRAJ_FOLLOW || t.count == 0 {
+        // A goal passed at speed is reached with its run-out to follow until the next one.
+        let drive = t.status == TRAJ_FOLLOW || t.status == TRAJ_REACHED;
+        if !drive || t.count == 0 {
             self.reset_tracking();
             return (out, ControlVerdict::Holding);
         }
@@ -215,7 +220,13 @@ impl ControlState {
             Some((stamp, i)) if stamp == t.header.stamp_ns => i.min(n - 1),
             _ => 0,
         };
-        let d2 = |p: &TrajectoryPoint| (p.x - pose.x).powi(2) + (p.y - pose.y).powi(2);
+        // A turn on the spot (all points at one place) is followed by its heading.
+        let turning = n > 1 && (pts[0].x - pts[n - 1].x).hypot(pts[0].y - pts[n - 1].y) < 1e-6;
+        let w = if turning { TURN_WEIGHT_M } else { 0.0 };
+        let d2 = |p: &TrajectoryPoint| {
+            let turn = normalize_angle(p.theta - pose.theta) * w;
+            (p.x - pose.x).powi(2) + (p.y - pose.y).powi(2) + turn * turn
+        };
         let mut k = from;
         for (i, p) in pts.iter().enumerate().skip(from) {
             if d2(p) < d2(&pts[k]) {
@@ -227,7 +238,8 @@ impl ControlState {
         // and a chair at rest at its start must be given the speed of the way ahead.
         let mut ahead = 0.0;
         while k + 1 < n && ahead < self.p.lookahead_m {
-            ahead += ((pts[k + 1].x - pts[k].x).powi(2) + (pts[k + 1].y - pts[k].y).powi(2)).sqrt();
+            ahead += (pts[k + 1].x - pts[k].x).hypot(pts[k + 1].y - pts[k].y)
+                + w * normalize_angle(pts[k + 1].theta - pts[k].theta).abs();
             k += 1;
         }
         let r = pts[k];

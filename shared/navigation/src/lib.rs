@@ -4,3 +4,4 @@
 
 pub mod control;
 pub mod planning;
+pub mod recovery;

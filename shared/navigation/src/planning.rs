@@ -4,11 +4,13 @@
 //! goal is reached, there is no path, there is no goal, or an input is missing or stale — a
 //! trajectory is never left standing for control to drive on.
 
+use crate::recovery::{write_plan, Decision, Recovery, RecoveryConfig};
 use rolland_chair::{normalize_angle, ChairConfig};
 use rolland_messages::*;
 use rolland_planning::{
-    arc_pose, dwa_command, nd_command, ContourChecker, DwaConfig, ExtendedSpace, MillimetreGrid,
-    NdConfig, PlanStats, Planner, PlannerConfig, ProfileLimits, SearchSpace,
+    arc_pose, dwa_command, nd_command, ContourChecker, DwaConfig, ExtendedSpace, ManoeuvreConfig,
+    MillimetreGrid, NdConfig, PlanStats, Planner, PlannerConfig, ProfileLimits, SearchSpace,
+    StopSweep,
 };
 use rolland_process::age_ns;
 use rolland_process::{Setting, SetupError, StepError};
@@ -18,7 +20,12 @@ use serde::Deserialize;
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum PlannerKind {
+    /// The CBCPP with the safety layer's clearance, manoeuvres where no curve fits, and
+    /// backing off when the chair makes no progress ([`crate::recovery`]).
     #[default]
+    Combined,
+    /// The thesis's CBCPP alone, as the thesis plans (no clearance beyond the footprint, no
+    /// manoeuvre): the Table 4.1 reproduction.
     Cbcpp,
     /// Dynamic Window Approach (Fox, Burgard, Thrun 1997).
     Dwa,
@@ -29,6 +36,7 @@ pub enum PlannerKind {
 impl PlannerKind {
     pub fn name(self) -> &'static str {
         match self {
+            PlannerKind::Combined => "combined",
             PlannerKind::Cbcpp => "cbcpp",
             PlannerKind::Dwa => "dwa",
             PlannerKind::Nd => "nd",
@@ -70,6 +78,19 @@ pub struct PlanningParams {
     /// A distance grid older than this is stale, ms (the grid arrives every 20 ms).
     pub grid_timeout_ms: f64,
     pub odom_timeout_ms: f64,
+    /// The safety layer's margin and reaction time (at least its `margin_m` and
+    /// `reaction_time_s`): the combined planner leaves room for its full stop.
+    pub safety_margin_m: f64,
+    pub reaction_time_s: f64,
+    /// How far the chair may stray from a planned pose while tracking it, m.
+    pub tracking_allowance_m: f64,
+    /// Following without moving on for this long starts a back-off, s.
+    pub stalled_after_s: f64,
+    pub back_off_m: f64,
+    /// Speed limit of manoeuvres and backing off, m/s.
+    pub manoeuvre_v_max: f64,
+    /// The manoeuvre search gives up after this many expansions.
+    pub manoeuvre_expansions: usize,
 }
 
 impl Default for PlanningParams {
@@ -78,7 +99,7 @@ impl Default for PlanningParams {
         let b = p.backward.clone().unwrap_or(p.forward.clone());
         let nd = NdConfig::default();
         Self {
-            planner: PlannerKind::Cbcpp,
+            planner: PlannerKind::Combined,
             nd_radius_m: nd.radius,
             nd_security_m: nd.security,
             l1_max: p.space.l1_max,
@@ -100,6 +121,13 @@ impl Default for PlanningParams {
             heading_tolerance_deg: 4.0,
             grid_timeout_ms: 200.0,
             odom_timeout_ms: 100.0,
+            safety_margin_m: 0.01,
+            reaction_time_s: 0.1,
+            tracking_allowance_m: 0.02,
+            stalled_after_s: 2.0,
+            back_off_m: 0.4,
+            manoeuvre_v_max: 0.3,
+            manoeuvre_expansions: ManoeuvreConfig::default().max_expansions,
         }
     }
 }
@@ -125,6 +153,9 @@ impl PlanningParams {
             ("odom_timeout_ms", self.odom_timeout_ms),
             ("nd_radius_m", self.nd_radius_m),
             ("nd_security_m", self.nd_security_m),
+            ("stalled_after_s", self.stalled_after_s),
+            ("back_off_m", self.back_off_m),
+            ("manoeuvre_v_max", self.manoeuvre_v_max),
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -133,7 +164,13 @@ impl PlanningParams {
                 ));
             }
         }
-        for (name, v) in [("l3_max", self.l3_max), ("l3_step", self.l3_step)] {
+        for (name, v) in [
+            ("l3_max", self.l3_max),
+            ("l3_step", self.l3_step),
+            ("safety_margin_m", self.safety_margin_m),
+            ("reaction_time_s", self.reaction_time_s),
+            ("tracking_allowance_m", self.tracking_allowance_m),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!(
                     "processes.{process}.params.{name}: must be ≥ 0, not {v}"
@@ -154,7 +191,28 @@ impl PlanningParams {
                 MAX_TRAJECTORY_POINTS - 1
             ));
         }
+        if !(1..=1_000_000).contains(&self.manoeuvre_expansions) {
+            return Err(format!(
+                "processes.{process}.params.manoeuvre_expansions: {} outside 1..=1000000",
+                self.manoeuvre_expansions
+            ));
+        }
         let l = &chair.limits;
+        let combined = self.planner == PlannerKind::Combined;
+        let clearance_m = if combined { self.clearance_m() } else { 0.0 };
+        let stop = if combined {
+            // The stop may use the tracking allowance: where a curve is tightest the chair is
+            // slow and on it.
+            StopSweep {
+                reaction_s: self.reaction_time_s,
+                decel: l.decel_max,
+                alpha: l.alpha_max,
+                reach_m: reach(chair),
+                keep_m: clearance_m - self.tracking_allowance_m,
+            }
+        } else {
+            StopSweep::NONE
+        };
         let forward = ProfileLimits {
             v_max: self.v_max.min(l.v_max),
             omega_max: self.omega_max.min(l.omega_max),
@@ -163,7 +221,8 @@ impl PlanningParams {
             alpha_max: self.alpha_max.min(l.alpha_max),
             clearance_gain: self.clearance_gain,
             v_start: 0.0,
-            stop: StopSweep::NONE,
+            stop,
+            v_end: 0.0,
         };
         Ok(PlannerConfig {
             space: SearchSpace {
@@ -182,8 +241,58 @@ impl PlanningParams {
                 ..forward.clone()
             }),
             forward,
+            clearance_m,
         })
     }
+
+    /// The clearance the combined planner keeps from occupied cell centres, m: the safety
+    /// layer's margin (plus half its 2 mm sampling), what a cell-centre distance may
+    /// overstate the distance to a cell's square (a cell diagonal), half the contour's point
+    /// spacing, and the tracking allowance.
+    pub fn clearance_m(&self) -> f64 {
+        let res = GRID_RESOLUTION_M as f64;
+        self.safety_margin_m
+            + 0.001
+            + res * std::f64::consts::SQRT_2
+            + res / 2.0
+            + self.tracking_allowance_m
+    }
+
+    /// The recovery's settings, beside the planner's `config`.
+    pub fn recovery(&self, config: &PlannerConfig) -> RecoveryConfig {
+        let slow = |l: &ProfileLimits| ProfileLimits {
+            v_max: l.v_max.min(self.manoeuvre_v_max),
+            ..l.clone()
+        };
+        let backward = config.backward.as_ref().unwrap_or(&config.forward);
+        RecoveryConfig {
+            manoeuvre: ManoeuvreConfig {
+                clearance_m: config.clearance_m,
+                max_expansions: self.manoeuvre_expansions,
+                ..ManoeuvreConfig::default()
+            },
+            forward: slow(&config.forward),
+            backward: slow(backward),
+            turn: ProfileLimits {
+                omega_max: config.forward.omega_max.min(TURN_OMEGA_MAX),
+                alpha_max: config.forward.alpha_max.min(TURN_ALPHA_MAX),
+                ..config.forward.clone()
+            },
+            stalled_after_s: self.stalled_after_s,
+            back_off_m: self.back_off_m,
+            retry_s: 1.0,
+        }
+    }
+}
+
+/// Turns on the spot are gentle: the footprint's far end moves at ≤ 0.45 m/s.
+const TURN_OMEGA_MAX: f64 = 0.5;
+const TURN_ALPHA_MAX: f64 = 0.8;
+
+/// Distance of the footprint's farthest point from base_link, m.
+fn reach(chair: &ChairConfig) -> f64 {
+    let fp = &chair.geometry.footprint;
+    fp.iter().map(|p| p[0].hypot(p[1])).fold(0.0, f64::max)
 }
 
 /// The newest message of each input, or `None`.
@@ -197,6 +306,8 @@ pub struct PlanningInputs<'a> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlanningOutcome {
     pub status: u32,
+    /// `NAV_*`: curve, manoeuvre, backing off.
+    pub activity: u32,
     pub stats: PlanStats,
     /// Distance and heading error to the goal, m and rad (when there is one).
     pub position_error: f64,
@@ -205,7 +316,8 @@ pub struct PlanningOutcome {
 
 /// How the trajectory is found.
 enum Method {
-    Cbcpp(Box<Planner>),
+    /// The CBCPP, with the recovery of the combined planner (`None`: the thesis's alone).
+    Cbcpp(Box<Planner>, Option<Box<Recovery>>),
     /// Reactive baselines: one (v, ω) per cycle, sent as the arc it drives for `ARC_S`.
     Dwa(DwaConfig, Box<ContourChecker>),
     Nd(NdConfig),
@@ -222,9 +334,11 @@ pub struct PlanningState {
     heading_tolerance: f64,
     grid_timeout_ns: u64,
     odom_timeout_ns: u64,
-    /// The goal being driven to (id, pose), and whether it has been reached.
-    goal: Option<(u32, Pose2)>,
+    /// The goal being driven to (id, pose, speed), and whether it has been reached.
+    goal: Option<(u32, Pose2, f64)>,
     reached: bool,
+    /// Braking deceleration of a goal passed at speed (its run-out), m/s².
+    run_out_decel: f64,
 }
 
 impl PlanningState {
@@ -232,12 +346,17 @@ impl PlanningState {
         // The contour at the grid's cell size (thesis: 132 points at 2.5 cm).
         let res = GRID_RESOLUTION_M as f64;
         let f = &config.forward;
+        let curves = || Box::new(Planner::new(config.clone(), &chair.geometry.footprint, res));
         let method = match params.planner {
-            PlannerKind::Cbcpp => Method::Cbcpp(Box::new(Planner::new(
-                config.clone(),
-                &chair.geometry.footprint,
-                res,
-            ))),
+            PlannerKind::Combined => Method::Cbcpp(
+                curves(),
+                Some(Box::new(Recovery::new(
+                    params.recovery(&config),
+                    &chair.geometry.footprint,
+                    res,
+                ))),
+            ),
+            PlannerKind::Cbcpp => Method::Cbcpp(curves(), None),
             PlannerKind::Dwa => Method::Dwa(
                 DwaConfig {
                     v_max: f.v_max,
@@ -270,6 +389,7 @@ impl PlanningState {
             odom_timeout_ns: (params.odom_timeout_ms * 1e6) as u64,
             goal: None,
             reached: false,
+            run_out_decel: f.decel_max,
         }
     }
 
@@ -287,22 +407,33 @@ impl PlanningState {
         };
         out.count = 0;
         out.duration_s = 0.0;
+        out.activity = NAV_NONE;
+        out.stalled_s = 0.0;
         let mut outcome = PlanningOutcome {
             status: TRAJ_IDLE,
+            activity: NAV_NONE,
             stats: PlanStats::default(),
             position_error: f64::NAN,
             heading_error: f64::NAN,
         };
         if let Some(g) = inputs.goal {
-            let known = self.goal.map(|(id, _)| id);
+            let known = self.goal.map(|(id, ..)| id);
             if g.active == 0 {
                 self.goal = None;
             } else if known != Some(g.goal_id) && pose_finite(&g.pose) {
-                self.goal = Some((g.goal_id, g.pose));
+                let speed = if g.speed.is_finite() {
+                    g.speed.max(0.0)
+                } else {
+                    0.0
+                };
+                self.goal = Some((g.goal_id, g.pose, speed));
                 self.reached = false;
+                if let Method::Cbcpp(_, Some(r)) = &mut self.method {
+                    r.reset();
+                }
             }
         }
-        let Some((goal_id, goal)) = self.goal else {
+        let Some((goal_id, goal, goal_speed)) = self.goal else {
             out.goal_id = 0;
             out.status = TRAJ_IDLE;
             return outcome;
@@ -326,20 +457,35 @@ impl PlanningState {
         outcome.heading_error = normalize_angle(goal.theta - pose.theta);
         // The reactive baselines do not steer the heading: for them arrival is the position.
         let heading_ok = match self.method {
-            Method::Cbcpp(_) => outcome.heading_error.abs() <= self.heading_tolerance,
+            Method::Cbcpp(..) => outcome.heading_error.abs() <= self.heading_tolerance,
             _ => true,
         };
+        // A goal passed at speed is reached on the way through it, a little more loosely,
+        // and the chair runs out straight along its heading until the next goal comes.
+        if goal_speed > 0.0 {
+            let passed = outcome.position_error <= self.position_tolerance.max(PASS_TOLERANCE_M)
+                && outcome.heading_error.abs() <= self.heading_tolerance.max(PASS_HEADING_RAD);
+            if self.reached || passed {
+                self.reached = true;
+                let v = odom.v.abs();
+                let from = [pose.x, pose.y, goal.theta];
+                out.count = run_out(from, v, self.run_out_decel, &mut out.points, 0) as u32;
+                out.header.origin_ns = odom.header.origin_ns;
+                status(out, &mut outcome, TRAJ_REACHED);
+                return outcome;
+            }
+        }
         // Arrived: within the tolerances and at rest. A chair that enters the tolerances still
         // moving is given the goal itself, at standstill, to settle on (a new curve from a
         // few centimetres away would be all loops; a bare stop would overshoot).
         let within = outcome.position_error <= self.position_tolerance && heading_ok;
         let at_rest = odom.v.abs() <= 0.02 && odom.omega.abs() <= 0.05;
-        if self.reached || (within && at_rest) {
+        if goal_speed <= 0.0 && (self.reached || (within && at_rest)) {
             self.reached = true;
             status(out, &mut outcome, TRAJ_REACHED);
             return outcome;
         }
-        if within {
+        if within && goal_speed <= 0.0 {
             out.points[0] = TrajectoryPoint {
                 x: goal.x,
                 y: goal.y,
@@ -373,7 +519,7 @@ impl PlanningState {
         out.header.origin_ns = grid_origin.min(odom.header.origin_ns);
         let start = [pose.x, pose.y, pose.theta];
         let command = match &mut self.method {
-            Method::Cbcpp(_) => None,
+            Method::Cbcpp(..) => None,
             Method::Dwa(cfg, checker) => Some(dwa_command(
                 cfg,
                 checker,
@@ -405,32 +551,88 @@ impl PlanningState {
             status(out, &mut outcome, TRAJ_FOLLOW);
             return outcome;
         }
-        let Method::Cbcpp(planner) = &mut self.method else {
+        let Method::Cbcpp(planner, recovery) = &mut self.method else {
             return outcome;
         };
-        let (plan, stats) =
-            planner.plan_moving(&field, start, odom.v, [goal.x, goal.y, goal.theta]);
-        outcome.stats = stats;
-        let Some(plan) = plan else {
-            status(out, &mut outcome, TRAJ_NO_PATH);
-            return outcome;
+        let goal3 = [goal.x, goal.y, goal.theta];
+        planner.config.forward.v_end = goal_speed.min(planner.config.forward.v_max);
+        let decision = match recovery {
+            Some(r) => {
+                let d = r.step(now_ns, planner, &field, start, odom.v, goal3, out);
+                out.stalled_s = r.stalled_s(now_ns) as f32;
+                d
+            }
+            None => {
+                let (plan, stats) = planner.plan_moving(&field, start, odom.v, goal3);
+                outcome.stats = stats;
+                match plan {
+                    Some(plan) => {
+                        write_plan(&plan, out);
+                        planner.recycle(plan);
+                        Decision::Follow(NAV_CURVE)
+                    }
+                    None => Decision::NoPath,
+                }
+            }
         };
-        let n = plan.trajectory.len().min(MAX_TRAJECTORY_POINTS);
-        for (dst, s) in out.points.iter_mut().zip(&plan.trajectory[..n]) {
-            *dst = TrajectoryPoint {
-                x: s.x,
-                y: s.y,
-                theta: s.theta,
-                v: s.v,
-                omega: s.omega,
-            };
+        match decision {
+            Decision::Follow(activity) => {
+                if goal_speed > 0.0 && activity == NAV_CURVE {
+                    let n = out.count as usize;
+                    let last = out.points[n.saturating_sub(1)];
+                    let from = [last.x, last.y, last.theta];
+                    let more = run_out(from, last.v, self.run_out_decel, &mut out.points, n);
+                    out.count = more as u32;
+                }
+                out.activity = activity;
+                outcome.activity = activity;
+                status(out, &mut outcome, TRAJ_FOLLOW);
+            }
+            Decision::NoPath => status(out, &mut outcome, TRAJ_NO_PATH),
+            Decision::Blocked => status(out, &mut outcome, TRAJ_BLOCKED),
         }
-        out.count = n as u32;
-        out.duration_s = plan.cost as f32;
-        planner.recycle(plan);
-        status(out, &mut outcome, TRAJ_FOLLOW);
         outcome
     }
+}
+
+/// A goal passed at speed is reached within this (or the planning tolerance if larger).
+const PASS_TOLERANCE_M: f64 = 0.15;
+const PASS_HEADING_RAD: f64 = 0.175;
+/// Spacing of a run-out's points, m.
+const RUN_OUT_STEP_M: f64 = 0.05;
+
+/// The run-out past a goal passed at speed `v`: straight along its heading from `from`,
+/// braking at `decel` to rest, written into `points` from index `first` on (the point at
+/// `first` is `from` itself when `first` is 0). Returns the new count.
+fn run_out(
+    from: [f64; 3],
+    v: f64,
+    decel: f64,
+    points: &mut [TrajectoryPoint; MAX_TRAJECTORY_POINTS],
+    first: usize,
+) -> usize {
+    let v = v.abs();
+    let length = v * v / (2.0 * decel.max(0.1));
+    let steps = ((length / RUN_OUT_STEP_M).ceil() as usize).max(1);
+    let (s, c) = from[2].sin_cos();
+    let mut n = first;
+    let start = if first == 0 { 0 } else { 1 };
+    for k in start..=steps {
+        if n >= MAX_TRAJECTORY_POINTS {
+            break;
+        }
+        let d = length * k as f64 / steps as f64;
+        let left = (v * v - 2.0 * decel.max(0.1) * d).max(0.0).sqrt();
+        points[n] = TrajectoryPoint {
+            x: from[0] + d * c,
+            y: from[1] + d * s,
+            theta: from[2],
+            v: left,
+            omega: 0.0,
+        };
+        n += 1;
+    }
+    n
 }
 
 fn pose_finite(p: &Pose2) -> bool {

@@ -23,11 +23,14 @@ pub use dwa::{arc_pose, dwa_command, DwaConfig};
 pub use field::MillimetreGrid;
 pub use manoeuvre::{
     poses_are_free, Manoeuvre, ManoeuvreConfig, ManoeuvrePlanner, ManoeuvrePose, ManoeuvreSegment,
-    ManoeuvreStats,
+    ManoeuvreStats, Motion,
 };
 pub use nd::{nd_command, NdConfig, NdSituation};
 pub use planner::{ExtendedSpace, Plan, PlanStats, Planner, PlannerConfig};
-pub use profile::{speed_profile, travel_time, ProfileLimits, StopSweep, TrajectorySample};
+pub use profile::{
+    poses_profile_into, speed_profile, travel_time, turn_profile_into, ProfileLimits, StopSweep,
+    TrajectorySample,
+};
 pub use search::{candidate_curves, Direction, SearchSpace};
 
 /// A world map as a distance field, for the tests of the planners.

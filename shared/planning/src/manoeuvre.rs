@@ -35,6 +35,8 @@ pub struct ManoeuvreConfig {
     pub half_extent_m: f64,
     /// Points per finishing curve.
     pub samples: usize,
+    /// Turns on the spot by this much, rad (0: none), where the footprint allows.
+    pub turn_rad: f64,
 }
 
 impl Default for ManoeuvreConfig {
@@ -51,17 +53,27 @@ impl Default for ManoeuvreConfig {
             clearance_m: 0.0,
             half_extent_m: 3.7,
             samples: 60,
+            turn_rad: std::f64::consts::FRAC_PI_8,
         }
     }
 }
 
-/// One pose of a manoeuvre: x, y, θ and the curvature of the way there (1/m, signed).
+/// One pose of a manoeuvre: x, y, θ and the curvature of the way there (1/m, signed; 0 on
+/// a turn on the spot).
 pub type ManoeuvrePose = [f64; 4];
 
-/// A stretch of a manoeuvre in one direction of motion, ending at rest.
-#[derive(Debug, Clone, Default, PartialEq)]
+/// How the chair moves along a stretch of a manoeuvre.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Motion {
+    Drive(Direction),
+    /// Turning on the spot.
+    Turn,
+}
+
+/// A stretch of a manoeuvre in one kind of motion, ending at rest.
+#[derive(Debug, Clone, PartialEq)]
 pub struct ManoeuvreSegment {
-    pub direction: Option<Direction>,
+    pub motion: Motion,
     pub poses: Vec<ManoeuvrePose>,
 }
 
@@ -72,6 +84,9 @@ pub struct Manoeuvre {
     /// Length driven, m, and the number of changes of direction.
     pub length_m: f64,
     pub cusps: usize,
+    /// It ends short of the goal, as near as the search got (the goal lies beyond the grid's
+    /// edge or out of reach from here): drive it and search again from its end.
+    pub partial: bool,
 }
 
 /// What the last search did.
@@ -87,7 +102,7 @@ struct Node {
     kappa: f64,
     g: f64,
     parent: u32,
-    dir: Direction,
+    motion: Motion,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -114,6 +129,9 @@ const START_RELIEF_M: f64 = 0.4;
 /// The base_link of a chair whose footprint is free lies at least this far from an obstacle
 /// (the footprint's nearest edge to it); the heuristic's grid passes cells this clear.
 const PASSABLE_M: f64 = 0.18;
+/// A search that does not reach the goal drives to the nearest pose it found if that is at
+/// least this much nearer than the start (by the heuristic's distance), m.
+const PARTIAL_GAIN_M: f64 = 0.5;
 
 pub struct ManoeuvrePlanner {
     pub config: ManoeuvreConfig,
@@ -198,9 +216,11 @@ impl ManoeuvrePlanner {
             kappa: 0.0,
             g: 0.0,
             parent: NO_NODE,
-            dir: Direction::Forward,
+            motion: Motion::Drive(Direction::Forward),
         });
         self.open.push(Open { f: 0.0, node: 0 });
+        let h0 = self.h(start, start);
+        let mut nearest = (h0, 0);
         while let Some(Open { node, .. }) = self.open.pop() {
             if stats.expansions >= self.config.max_expansions {
                 break;
@@ -208,15 +228,27 @@ impl ManoeuvrePlanner {
             stats.expansions += 1;
             let n = self.nodes[node as usize];
             let h = self.h(start, n.pose);
+            if h < nearest.0 {
+                nearest = (h, node);
+            }
+            if self.finishing_turn(field, n.pose, goal) {
+                self.build(node, Some(Finish::Turn(goal)), out);
+                return (true, stats);
+            }
             let try_finish = h < 1.0 || stats.expansions % 8 == 1;
             if try_finish && h < 4.0 {
                 stats.finishing_curves += 1;
                 if let Some((dir, l1, l2)) = self.finishing_curve(field, n.pose, goal) {
-                    self.build(node, Some((dir, l1, l2, goal)), out);
+                    self.build(node, Some(Finish::Curve(dir, l1, l2, goal)), out);
                     return (true, stats);
                 }
             }
             self.expand(field, start, node, relief);
+        }
+        if nearest.0 <= h0 - PARTIAL_GAIN_M {
+            self.build(nearest.1, None, out);
+            out.partial = true;
+            return (true, stats);
         }
         (false, stats)
     }
@@ -287,47 +319,67 @@ impl ManoeuvrePlanner {
     fn expand(&mut self, field: &impl DistanceField, start: [f64; 3], node: u32, relief: f64) {
         let n = self.nodes[node as usize];
         let k = self.config.curvature_steps;
-        for dir in [Direction::Forward, Direction::Backward] {
-            for i in 0..=2 * k {
-                let kappa = self.config.max_curvature * (i as f64 - k as f64) / k.max(1) as f64;
-                let Some(end) = self.primitive_free(field, start, n.pose, dir, kappa, relief)
-                else {
-                    continue;
-                };
-                let mut g = n.g
-                    + self.config.step_m
-                        * if dir == Direction::Backward {
-                            self.config.reverse_factor
-                        } else {
-                            1.0
-                        };
-                if node != 0 && dir != n.dir {
-                    g += self.config.cusp_cost_m;
-                }
-                let h = self.h(start, end);
-                if !h.is_finite() {
-                    continue;
-                }
-                let Some(key) = self.key(start, end) else {
-                    continue;
-                };
-                let (gen, best) = self.seen[key];
-                if gen == self.generation && best as f64 <= g {
-                    continue;
-                }
-                self.seen[key] = (self.generation, g as f32);
-                self.nodes.push(Node {
-                    pose: end,
-                    kappa,
-                    g,
-                    parent: node,
-                    dir,
-                });
-                self.open.push(Open {
-                    f: g + h,
-                    node: self.nodes.len() as u32 - 1,
-                });
+        let drives = [Direction::Forward, Direction::Backward]
+            .into_iter()
+            .flat_map(|dir| {
+                (0..=2 * k)
+                    .map(move |i| (Motion::Drive(dir), (i as f64 - k as f64) / k.max(1) as f64))
+            });
+        let turns = [(Motion::Turn, 1.0), (Motion::Turn, -1.0)]
+            .into_iter()
+            .filter(|_| self.config.turn_rad > 0.0);
+        for (motion, share) in drives.chain(turns).collect::<SmallList>().iter() {
+            let (motion, share) = (*motion, *share);
+            let kappa = self.config.max_curvature * share;
+            let Some(end) = self.primitive_free(field, start, n.pose, motion, kappa, share, relief)
+            else {
+                continue;
+            };
+            let mut g = n.g + self.primitive_cost(motion);
+            if node != 0 && motion != n.motion {
+                g += self.config.cusp_cost_m;
             }
+            if let Motion::Drive(_) = motion {
+                // Steering, and changing it, cost a little: paths that do not weave.
+                let before = if n.motion == motion { n.kappa } else { 0.0 };
+                let c = &self.config;
+                g += STEER_COST * c.step_m * share.abs()
+                    + STEER_CHANGE_COST * (kappa - before).abs() / c.max_curvature.max(1e-9);
+            }
+            let h = self.h(start, end);
+            if !h.is_finite() {
+                continue;
+            }
+            let Some(key) = self.key(start, end) else {
+                continue;
+            };
+            let (gen, best) = self.seen[key];
+            if gen == self.generation && best as f64 <= g {
+                continue;
+            }
+            self.seen[key] = (self.generation, g as f32);
+            self.nodes.push(Node {
+                pose: end,
+                kappa: if motion == Motion::Turn { share } else { kappa },
+                g,
+                parent: node,
+                motion,
+            });
+            self.open.push(Open {
+                f: g + h,
+                node: self.nodes.len() as u32 - 1,
+            });
+        }
+    }
+
+    /// Cost of one primitive in metres driven forwards.
+    fn primitive_cost(&self, motion: Motion) -> f64 {
+        let c = &self.config;
+        match motion {
+            Motion::Drive(Direction::Forward) => c.step_m,
+            Motion::Drive(Direction::Backward) => c.step_m * c.reverse_factor,
+            // As far as the footprint's far end moves, and as slow as reversing.
+            Motion::Turn => c.turn_rad * self.checker.reach() * c.reverse_factor,
         }
     }
 
@@ -339,18 +391,19 @@ impl ManoeuvrePlanner {
     }
 
     /// The end pose of the primitive from `p`, if its footprint stays free all along.
+    #[allow(clippy::too_many_arguments)]
     fn primitive_free(
         &mut self,
         field: &impl DistanceField,
         start: [f64; 3],
         p: [f64; 3],
-        dir: Direction,
+        motion: Motion,
         kappa: f64,
+        share: f64,
         relief: f64,
     ) -> Option<[f64; 3]> {
         let spacing = field.resolution();
-        let n = (self.config.step_m / spacing).ceil().max(1.0) as usize;
-        arc_poses(p, dir, kappa, self.config.step_m, n, &mut self.primitive);
+        let n = self.primitive_poses(p, motion, kappa, share, spacing);
         let near_start = |q: &[f64; 3]| (q[0] - start[0]).hypot(q[1] - start[1]) < START_RELIEF_M;
         let by = if self.primitive.iter().all(near_start) {
             relief
@@ -358,7 +411,57 @@ impl ManoeuvrePlanner {
             self.config.clearance_m
         };
         let inflated = Inflated { field, by };
-        poses_are_free(&self.primitive, &self.checker, &inflated).then(|| self.primitive[n])
+        poses_are_free(self.primitive.iter().copied(), &self.checker, &inflated)
+            .then(|| self.primitive[n])
+    }
+
+    /// The poses of a primitive from `p` into `primitive`, at most `spacing` apart at the
+    /// footprint's far end; returns the index of the last.
+    fn primitive_poses(
+        &mut self,
+        p: [f64; 3],
+        motion: Motion,
+        kappa: f64,
+        share: f64,
+        spacing: f64,
+    ) -> usize {
+        match motion {
+            Motion::Drive(dir) => {
+                let n = (self.config.step_m / spacing).ceil().max(1.0) as usize;
+                arc_poses(p, dir, kappa, self.config.step_m, n, &mut self.primitive);
+                n
+            }
+            Motion::Turn => {
+                let turn = self.config.turn_rad * share;
+                turn_poses(
+                    p,
+                    p[2] + turn,
+                    self.checker.reach(),
+                    spacing,
+                    &mut self.primitive,
+                )
+            }
+        }
+    }
+
+    /// Whether the chair is on the goal's position and can turn there to its heading.
+    fn finishing_turn(&mut self, field: &impl DistanceField, p: [f64; 3], goal: [f64; 3]) -> bool {
+        if self.config.turn_rad <= 0.0 || (goal[0] - p[0]).hypot(goal[1] - p[1]) > FINISH_TURN_M {
+            return false;
+        }
+        let at = [goal[0], goal[1], p[2]];
+        turn_poses(
+            at,
+            goal[2],
+            self.checker.reach(),
+            field.resolution(),
+            &mut self.primitive,
+        );
+        let inflated = Inflated {
+            field,
+            by: self.config.clearance_m,
+        };
+        poses_are_free(self.primitive.iter().copied(), &self.checker, &inflated)
     }
 
     /// A free CBCPP curve from `p` to the goal among a few control-point lengths.
@@ -378,7 +481,7 @@ impl ManoeuvrePlanner {
             for (a, b) in [(0.4, 0.4), (0.25, 0.6), (0.6, 0.25), (0.6, 0.6)] {
                 let (l1, l2) = ((a * d).max(0.05), (b * d).max(0.05));
                 let c = ends.curve(dir, l1, l2, 0.0);
-                if c.has_cusp(self.config.samples) {
+                if c.has_cusp(self.config.samples) || !self.drivable(&c, p, goal) {
                     continue;
                 }
                 if curve_is_free(&c, dir, self.config.samples, &self.checker, &inflated) {
@@ -389,13 +492,27 @@ impl ManoeuvrePlanner {
         None
     }
 
-    /// The segments of the node chain ending at `last`, then the finishing curve.
-    fn build(
-        &mut self,
-        last: u32,
-        finish: Option<(Direction, f64, f64, [f64; 3])>,
-        out: &mut Manoeuvre,
-    ) {
+    /// A finishing curve the chair can follow: no sharper than twice the primitives, and
+    /// turning in all no more than a quarter turn beyond the heading change it makes.
+    fn drivable(&self, c: &crate::CubicBezier, p: [f64; 3], goal: [f64; 3]) -> bool {
+        let n = self.config.samples;
+        let mut turned = 0.0;
+        let mut prev = c.heading(0.0);
+        for i in 1..=n {
+            let l = i as f64 / n as f64;
+            if c.curvature(l).abs() > 2.0 * self.config.max_curvature {
+                return false;
+            }
+            let h = c.heading(l);
+            turned += rolland_chair::normalize_angle(h - prev).abs();
+            prev = h;
+        }
+        let needed = rolland_chair::normalize_angle(goal[2] - p[2]).abs();
+        turned <= needed + std::f64::consts::FRAC_PI_2
+    }
+
+    /// The segments of the node chain ending at `last`, then the finish.
+    fn build(&mut self, last: u32, finish: Option<Finish>, out: &mut Manoeuvre) {
         self.chain.clear();
         let mut i = last;
         while i != NO_NODE {
@@ -405,70 +522,146 @@ impl ManoeuvrePlanner {
         self.chain.reverse();
         out.length_m = 0.0;
         out.cusps = 0;
-        let push = |out: &mut Manoeuvre, dir: Direction, pose: ManoeuvrePose| {
-            if out.segments.last().and_then(|s| s.direction) != Some(dir) {
-                let from = out.segments.last().and_then(|s| s.poses.last().copied());
-                if !out.segments.is_empty() {
-                    out.cusps += 1;
-                }
-                let mut s = ManoeuvreSegment {
-                    direction: Some(dir),
-                    poses: Vec::new(),
-                };
-                s.poses.extend(from);
-                out.segments.push(s);
-            }
-            let seg = out.segments.last_mut().map(|s| &mut s.poses);
-            if let Some(poses) = seg {
-                if let Some(q) = poses.last() {
-                    out.length_m += (pose[0] - q[0]).hypot(pose[1] - q[1]);
-                }
-                poses.push(pose);
-            }
-        };
-        let step = self.config.step_m;
+        out.partial = false;
+        let res = 0.025;
         for w in 1..self.chain.len() {
             let (a, b) = (
                 self.nodes[self.chain[w - 1] as usize],
                 self.nodes[self.chain[w] as usize],
             );
-            let n = (step / 0.025).ceil() as usize;
-            arc_poses(a.pose, b.dir, b.kappa, step, n, &mut self.primitive);
-            if w == 1 {
-                let p = self.primitive[0];
-                push(out, b.dir, [p[0], p[1], p[2], b.kappa]);
-            }
-            for p in &self.primitive[1..] {
-                push(out, b.dir, [p[0], p[1], p[2], b.kappa]);
+            let share = b.kappa;
+            let kappa = if b.motion == Motion::Turn {
+                0.0
+            } else {
+                b.kappa
+            };
+            self.primitive_poses(a.pose, b.motion, b.kappa, share, res);
+            for p in &self.primitive {
+                push_pose(out, b.motion, [p[0], p[1], p[2], kappa]);
             }
         }
-        if let Some((dir, l1, l2, goal)) = finish {
-            let from = self.nodes[last as usize].pose;
-            let c = Ends::new(from, goal).curve(dir, l1, l2, 0.0);
-            let n = self.config.samples;
-            for i in 0..=n {
-                let l = i as f64 / n as f64;
-                if i == 0
-                    && !out.segments.is_empty()
-                    && out.segments.last().and_then(|s| s.direction) == Some(dir)
-                {
-                    continue;
+        let from = self.nodes[last as usize].pose;
+        match finish {
+            Some(Finish::Curve(dir, l1, l2, goal)) => {
+                let c = Ends::new(from, goal).curve(dir, l1, l2, 0.0);
+                let n = self.config.samples;
+                for i in 0..=n {
+                    let l = i as f64 / n as f64;
+                    let (p, h) = (c.point(l), c.heading(l));
+                    let th = match dir {
+                        Direction::Forward => h,
+                        Direction::Backward => h + std::f64::consts::PI,
+                    };
+                    let th = rolland_chair::normalize_angle(th);
+                    push_pose(out, Motion::Drive(dir), [p[0], p[1], th, c.curvature(l)]);
                 }
-                let p = c.point(l);
-                let h = c.heading(l);
-                let th = match dir {
-                    Direction::Forward => h,
-                    Direction::Backward => h + std::f64::consts::PI,
-                };
-                let k = c.curvature(l);
-                push(
-                    out,
-                    dir,
-                    [p[0], p[1], rolland_chair::normalize_angle(th), k],
-                );
             }
+            Some(Finish::Turn(goal)) => {
+                if (goal[0] - from[0]).hypot(goal[1] - from[1]) > 1e-6 {
+                    let toward = [goal[0], goal[1], from[2], 0.0];
+                    push_pose(out, Motion::Drive(Direction::Forward), toward);
+                }
+                let at = [goal[0], goal[1], from[2]];
+                turn_poses(at, goal[2], self.checker.reach(), res, &mut self.primitive);
+                for p in &self.primitive {
+                    push_pose(out, Motion::Turn, [p[0], p[1], p[2], 0.0]);
+                }
+            }
+            None => {}
         }
     }
+}
+
+/// How a search reached the goal after its last node.
+#[derive(Debug, Clone, Copy)]
+enum Finish {
+    Curve(Direction, f64, f64, [f64; 3]),
+    /// On the goal's position: turn on the spot to its heading.
+    Turn([f64; 3]),
+}
+
+/// Cost of steering at the sharpest curvature, per metre driven, and of a full change of
+/// steering, m.
+const STEER_COST: f64 = 0.3;
+const STEER_CHANGE_COST: f64 = 0.1;
+
+/// A goal within this of an expanded pose's position is finished by turning on the spot, m.
+const FINISH_TURN_M: f64 = 0.04;
+
+/// The primitives of one expansion, without allocating.
+struct SmallList([(Motion, f64); 16], usize);
+
+impl FromIterator<(Motion, f64)> for SmallList {
+    fn from_iter<I: IntoIterator<Item = (Motion, f64)>>(it: I) -> Self {
+        let mut l = SmallList([(Motion::Turn, 0.0); 16], 0);
+        for x in it.into_iter().take(16) {
+            l.0[l.1] = x;
+            l.1 += 1;
+        }
+        l
+    }
+}
+
+impl SmallList {
+    fn iter(&self) -> impl Iterator<Item = &(Motion, f64)> {
+        self.0[..self.1].iter()
+    }
+}
+
+impl Manoeuvre {
+    /// Empties it, keeping the buffers.
+    pub fn clear(&mut self) {
+        self.segments.iter_mut().for_each(|s| s.poses.clear());
+        self.segments.clear();
+        self.length_m = 0.0;
+        self.cusps = 0;
+        self.partial = false;
+    }
+
+    /// Appends a pose (see [`push_pose`]).
+    pub fn push(&mut self, motion: Motion, pose: ManoeuvrePose) {
+        push_pose(self, motion, pose);
+    }
+}
+
+/// Appends a pose to the manoeuvre: to its last segment if the motion is the same (a pose
+/// equal to the last one is not repeated), else to a new segment that starts where the last
+/// one ended.
+fn push_pose(out: &mut Manoeuvre, motion: Motion, pose: ManoeuvrePose) {
+    let last_motion = out.segments.last().map(|s| s.motion);
+    if last_motion != Some(motion) {
+        let from = out.segments.last().and_then(|s| s.poses.last().copied());
+        if !out.segments.is_empty() {
+            out.cusps += 1;
+        }
+        let mut poses = Vec::new();
+        poses.extend(from);
+        out.segments.push(ManoeuvreSegment { motion, poses });
+    }
+    if let Some(seg) = out.segments.last_mut() {
+        if let Some(q) = seg.poses.last() {
+            let same = (pose[0] - q[0]).hypot(pose[1] - q[1]) < 1e-9
+                && rolland_chair::normalize_angle(pose[2] - q[2]).abs() < 1e-9;
+            if same {
+                return;
+            }
+            out.length_m += (pose[0] - q[0]).hypot(pose[1] - q[1]);
+        }
+        seg.poses.push(pose);
+    }
+}
+
+/// Poses turning on the spot at `p` to heading `to`, the footprint's far end (at `reach`)
+/// moving at most `spacing` between two; returns the index of the last.
+fn turn_poses(p: [f64; 3], to: f64, reach: f64, spacing: f64, out: &mut Vec<[f64; 3]>) -> usize {
+    out.clear();
+    let turn = rolland_chair::normalize_angle(to - p[2]);
+    let n = ((turn.abs() * reach / spacing).ceil() as usize).max(1);
+    for i in 0..=n {
+        let th = p[2] + turn * i as f64 / n as f64;
+        out.push([p[0], p[1], rolland_chair::normalize_angle(th)]);
+    }
+    n
 }
 
 const NEIGHBOURS: [(i64, i64, f64); 8] = [
@@ -507,13 +700,13 @@ fn arc_poses(p: [f64; 3], dir: Direction, kappa: f64, len: f64, n: usize, out: &
 /// Whether the footprint is free at every pose of a dense sequence, skipping the poses that
 /// the last tested one's free margin proves free (as [`curve_is_free`] does along a curve).
 pub fn poses_are_free(
-    poses: &[[f64; 3]],
+    poses: impl IntoIterator<Item = [f64; 3]>,
     checker: &ContourChecker,
     field: &impl DistanceField,
 ) -> bool {
     let mut budget = -1.0;
     let mut prev: Option<[f64; 3]> = None;
-    for &p in poses {
+    for p in poses {
         if let Some(q) = prev {
             let turn = rolland_chair::normalize_angle(p[2] - q[2]).abs();
             budget -= (p[0] - q[0]).hypot(p[1] - q[1]) + checker.reach() * turn;

@@ -66,6 +66,7 @@ impl Default for PlannerConfig {
             clearance_gain: 1.5,
             v_start: 0.0,
             stop: StopSweep::NONE,
+            v_end: 0.0,
         };
         Self {
             space: SearchSpace::default(),
@@ -500,8 +501,8 @@ fn polyline_length(c: &CubicBezier, n: usize) -> f64 {
 /// limits: a lower bound of any profile's time over that length.
 fn min_time(len: f64, l: &ProfileLimits) -> f64 {
     let (a, d, v) = (l.accel_max, l.decel_max, l.v_max);
-    if l.v_start > 0.0 {
-        return len / v; // on the move: no ramp up to count
+    if l.v_start > 0.0 || l.v_end > 0.0 {
+        return len / v; // on the move: no ramp to count
     }
     let ramp = v * v / (2.0 * a) + v * v / (2.0 * d);
     if len >= ramp {

@@ -20,6 +20,8 @@ pub struct ProfileLimits {
     pub v_start: f64,
     /// The safety layer's full stop, which the speed must leave room for.
     pub stop: StopSweep,
+    /// Speed at the last point, m/s: 0 stops at the goal; more passes it (the goal speed).
+    pub v_end: f64,
 }
 
 /// The full stop the safety layer checks every command with (its virtual sensor): the
@@ -146,6 +148,120 @@ pub(crate) fn speed_profile_into(
     }));
 }
 
+/// The speed profile along a sequence of poses (x, y, θ, curvature of the way there) — a
+/// manoeuvre's segment — into `out`: the bounds of a curve's profile (speed limit, clearance
+/// `clearance[i]`, turn, the stop's room), then the acceleration passes from `l.v_start` to
+/// `l.v_end`. Allocates nothing once `out` has grown.
+pub fn poses_profile_into(
+    poses: &[[f64; 4]],
+    clearance: &[f64],
+    dir: Direction,
+    l: &ProfileLimits,
+    out: &mut Vec<TrajectorySample>,
+) {
+    let sign = match dir {
+        Direction::Forward => 1.0,
+        Direction::Backward => -1.0,
+    };
+    out.clear();
+    for (i, p) in poses.iter().enumerate() {
+        let c = clearance.get(i).copied().unwrap_or(0.0).max(0.0);
+        let r = if p[3].abs() > 1e-9 {
+            1.0 / p[3].abs()
+        } else {
+            f64::INFINITY
+        };
+        let cap = l.v_max.min(l.clearance_gain * c).min(l.omega_max * r);
+        out.push(TrajectorySample {
+            x: p[0],
+            y: p[1],
+            theta: normalize_angle(p[2]),
+            v: cap.min(l.stop.speed_within(c, r)),
+            omega: 0.0,
+            t: 0.0,
+        });
+    }
+    let n = out.len();
+    if n == 0 {
+        return;
+    }
+    out[0].v = out[0].v.min(l.v_start.max(0.0));
+    out[n - 1].v = out[n - 1].v.min(l.v_end.max(0.0));
+    let ds = |out: &[TrajectorySample], i: usize| {
+        (out[i + 1].x - out[i].x).hypot(out[i + 1].y - out[i].y)
+    };
+    for i in 0..n.saturating_sub(1) {
+        let a = rot_limited(l.accel_max, l.alpha_max, poses[i + 1][3]);
+        let d = ds(out, i);
+        out[i + 1].v = out[i + 1].v.min((out[i].v * out[i].v + 2.0 * a * d).sqrt());
+    }
+    for i in (0..n.saturating_sub(1)).rev() {
+        let a = rot_limited(l.decel_max, l.alpha_max, poses[i + 1][3]);
+        let d = ds(out, i);
+        out[i].v = out[i]
+            .v
+            .min((out[i + 1].v * out[i + 1].v + 2.0 * a * d).sqrt());
+    }
+    let mut t = 0.0;
+    for i in 0..n {
+        if i > 0 {
+            t += segment_time(ds(out, i - 1), out[i - 1].v, out[i].v);
+        }
+        let k = poses[i][3].clamp(-1e6, 1e6);
+        out[i].omega = out[i].v * k;
+        out[i].v *= sign;
+        out[i].t = t;
+    }
+}
+
+/// The profile of a turn on the spot through `poses` (equal x, y; θ changing monotonically):
+/// ω within `l.omega_max` and `l.alpha_max`, from rest to rest; v = 0.
+pub fn turn_profile_into(poses: &[[f64; 4]], l: &ProfileLimits, out: &mut Vec<TrajectorySample>) {
+    out.clear();
+    out.extend(poses.iter().map(|p| TrajectorySample {
+        x: p[0],
+        y: p[1],
+        theta: normalize_angle(p[2]),
+        v: 0.0,
+        omega: l.omega_max,
+        t: 0.0,
+    }));
+    let n = out.len();
+    if n == 0 {
+        return;
+    }
+    out[0].omega = 0.0;
+    out[n - 1].omega = 0.0;
+    let dth = |out: &[TrajectorySample], i: usize| normalize_angle(out[i + 1].theta - out[i].theta);
+    for i in 0..n - 1 {
+        let d = dth(out, i).abs();
+        out[i + 1].omega = out[i + 1]
+            .omega
+            .min((out[i].omega.powi(2) + 2.0 * l.alpha_max * d).sqrt());
+    }
+    for i in (0..n - 1).rev() {
+        let d = dth(out, i).abs();
+        out[i].omega = out[i]
+            .omega
+            .min((out[i + 1].omega.powi(2) + 2.0 * l.alpha_max * d).sqrt());
+    }
+    let mut t = 0.0;
+    let sign = if n > 1 && dth(out, 0) < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
+    for i in 0..n {
+        if i > 0 {
+            t += segment_time(dth(out, i - 1).abs(), out[i - 1].omega, out[i].omega);
+        }
+        out[i].t = t;
+    }
+    for s in out.iter_mut() {
+        s.omega *= sign;
+    }
+}
+
 /// The time of travel of [`speed_profile`]'s trajectory (the planner's cost), s.
 pub fn travel_time(curve: &CubicBezier, clearance: &[f64], l: &ProfileLimits) -> f64 {
     Speeds::default().travel_time(curve, clearance, l)
@@ -232,7 +348,7 @@ impl Speeds {
         radius[n] = curve.radius_at(1.0, t);
         let mut c_hi = clearance(1.0, pts[n]).max(0.0);
         used[n] = c_hi;
-        v[n] = 0.0;
+        v[n] = l.v_end.max(0.0).min(cap(radius[n], c_hi));
         let mut tail = 0.0;
         let mut hi = n;
         while hi > 0 {
@@ -304,7 +420,7 @@ impl Speeds {
             v.push(cap.min(l.stop.speed_within(c, r)));
         }
         v[0] = v[0].min(l.v_start.max(0.0));
-        v[n] = 0.0;
+        v[n] = v[n].min(l.v_end.max(0.0));
         // Forward: accelerate within accel_max and (through κ) alpha_max; backward: decelerate.
         for i in 0..n {
             let a = rot_limited(l.accel_max, l.alpha_max, kappa[i]);
@@ -372,6 +488,7 @@ mod tests {
             clearance_gain: 2.0,
             v_start: 0.0,
             stop: StopSweep::NONE,
+            v_end: 0.0,
         }
     }
 

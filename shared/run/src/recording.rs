@@ -112,7 +112,7 @@ pub fn goal(g: &NavGoal) -> Vec<u8> {
         "pose": pose3(g.pose.x, g.pose.y, g.pose.theta),
         "rolland": {
             "header": header(&g.header), "x": g.pose.x, "y": g.pose.y, "theta": g.pose.theta,
-            "goal_id": g.goal_id, "active": g.active
+            "goal_id": g.goal_id, "active": g.active, "speed": g.speed
         }
     }))
 }
@@ -124,7 +124,8 @@ pub fn trajectory(t: &Trajectory) -> Vec<u8> {
         "poses": pts.iter().map(|p| pose3(p.x, p.y, p.theta)).collect::<Vec<_>>(),
         "rolland": {
             "header": header(&t.header), "goal_id": t.goal_id, "status": t.status,
-            "count": t.count, "duration_s": t.duration_s,
+            "count": t.count, "duration_s": t.duration_s, "activity": t.activity,
+            "stalled_s": t.stalled_s,
             "v": pts.iter().map(|p| p.v).collect::<Vec<_>>(),
             "omega": pts.iter().map(|p| p.omega).collect::<Vec<_>>()
         }
@@ -443,6 +444,7 @@ pub fn decode_goal(data: &[u8]) -> Result<NavGoal, DecodeError> {
         ),
         goal_id: f.u32("rolland.goal_id")?,
         active: f.u32("rolland.active")?,
+        speed: f.f64("rolland.speed")?,
     })
 }
 

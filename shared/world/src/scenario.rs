@@ -27,6 +27,7 @@
 //! [[goal]]                    # nav/goal at t
 //! t = 5.0
 //! pose = [10.0, 6.0, 0.0]
+//! speed = 0.0                 # pass it at this speed, m/s (default 0: stop there)
 //! [[fault]]                   # kill (SIGKILL), stop (SIGSTOP), cont (SIGCONT), clear
 //! t = 8.0
 //! action = "kill"
@@ -165,6 +166,9 @@ fn parse_user(
 pub struct GoalSpec {
     pub t: f64,
     pub pose: [f64; 3],
+    /// Speed to pass the goal with, m/s (default 0: stop there).
+    #[serde(default)]
+    pub speed: f64,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
@@ -471,6 +475,12 @@ impl Scenario {
         for (i, g) in f.goal.iter().enumerate() {
             if !pose_in_reach(&g.pose) {
                 return Err(bad(format!("goal[{i}].pose"), POSE_REACH));
+            }
+            if !(g.speed.is_finite() && (0.0..=1.5).contains(&g.speed)) {
+                return Err(bad(
+                    format!("goal[{i}].speed"),
+                    "must be within 0..=1.5 m/s",
+                ));
             }
         }
         for (i, fl) in f.fault.iter().enumerate() {
