@@ -11,7 +11,8 @@ use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Clone)]
 pub struct DoorArgs {
-    /// Planner: cbcpp, dwa, nd, or all three side by side.
+    /// Planner: combined (the default planner), cbcpp (the thesis's alone), dwa, nd, or all
+    /// four side by side.
     #[arg(long, default_value = "cbcpp")]
     pub planner: String,
     /// Table file (JSON); the text table and one SVG per run are written beside it.
@@ -71,11 +72,7 @@ pub struct DoorRow {
 }
 
 pub fn door(args: &DoorArgs) -> Result<(), String> {
-    let planners: Vec<&str> = match args.planner.as_str() {
-        "all" => vec!["cbcpp", "dwa", "nd"],
-        p @ ("cbcpp" | "dwa" | "nd") => vec![p],
-        other => return Err(format!("--planner {other}: expected cbcpp, dwa, nd or all")),
-    };
+    let planners = crate::doors::planners(&args.planner, &["combined", "cbcpp", "dwa", "nd"])?;
     let base = Deployment::load(&args.deployment).map_err(|e| e.to_string())?;
     let base_table = deployment_table(&args.deployment)?;
     let planning = base

@@ -12,6 +12,7 @@
 //! ```
 
 mod attach;
+mod doors;
 mod drive;
 mod exact_replay;
 mod experiment;
@@ -111,6 +112,10 @@ enum Command {
 enum Experiment {
     /// Thesis Table 4.1: entering a narrow door from a corridor, four configurations.
     Door(experiment::DoorArgs),
+    /// The door benchmark: door width × corridor width × wall × start distance, per planner.
+    Doors(doors::DoorsArgs),
+    /// Seeded cluttered rooms (boxes and table legs) between start and goal.
+    Clutter(doors::ClutterArgs),
     /// Thesis A.6 Table 1: simulated participants on the s-shaped course with a hand
     /// joystick, the basic and the refined head joystick.
     HeadJoystick(head_experiment::HeadArgs),
@@ -169,6 +174,8 @@ fn main() -> ExitCode {
         Command::Replay(args) if args.exact => exact_replay::replay(&args),
         Command::Replay(args) => record::replay(&args),
         Command::Experiment(Experiment::Door(args)) => experiment::door(&args),
+        Command::Experiment(Experiment::Doors(args)) => doors::doors(&args),
+        Command::Experiment(Experiment::Clutter(args)) => doors::clutter(&args),
         Command::Experiment(Experiment::HeadJoystick(args)) => {
             head_experiment::head_joystick(&args)
         }

@@ -122,7 +122,9 @@ impl Recovery {
             manoeuvre: Manoeuvre::default(),
             backing_off: false,
             mode: Mode::Curve,
-            trail: Trail::default(),
+            trail: Trail {
+                poses: Vec::with_capacity(TRAIL_POSES),
+            },
             progress: None,
             search_after_ns: 0,
             reached: 0,

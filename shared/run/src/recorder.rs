@@ -54,6 +54,9 @@ pub struct Recorder {
     scans: BTreeSet<u64>,
     faults: Vec<FaultReport>,
     last_check: Option<(u64, u32)>,
+    /// The newest trajectory has points to drive (autonomous driving).
+    autonomous: bool,
+    was_backing_off: bool,
     safety: SafetyReport,
     hmi: HmiReport,
     /// The newest `hmi/status` (stamp, state).
@@ -120,6 +123,8 @@ impl Recorder {
             scans: BTreeSet::new(),
             faults: Vec::new(),
             last_check: None,
+            autonomous: false,
+            was_backing_off: false,
             safety: SafetyReport::default(),
             hmi: HmiReport {
                 input: "none".into(),
@@ -229,10 +234,36 @@ impl Recorder {
             n.goal_id = t.goal_id;
             n.reached_t_s = None;
         }
+        self.autonomous = t.count > 0 && matches!(t.status, TRAJ_FOLLOW | TRAJ_REACHED);
+        n.max_stalled_s = n.max_stalled_s.max(t.stalled_s as f64);
+        let backing_off = t.status == TRAJ_FOLLOW && t.activity == NAV_BACKING_OFF;
+        if backing_off && !self.was_backing_off {
+            n.back_offs += 1;
+        }
+        self.was_backing_off = backing_off;
+        n.final_status = match t.status {
+            TRAJ_IDLE => "idle",
+            TRAJ_FOLLOW => "follow",
+            TRAJ_REACHED => "reached",
+            TRAJ_NO_PATH => "no path",
+            TRAJ_INPUT_FAULT => "input fault",
+            TRAJ_BLOCKED => "blocked",
+            _ => "unknown",
+        }
+        .into();
         match t.status {
-            TRAJ_FOLLOW => n.follow_cycles += 1,
+            TRAJ_FOLLOW => {
+                n.follow_cycles += 1;
+                match t.activity {
+                    NAV_CURVE => n.curve_cycles += 1,
+                    NAV_MANOEUVRE => n.manoeuvre_cycles += 1,
+                    NAV_BACKING_OFF => n.backing_off_cycles += 1,
+                    _ => {}
+                }
+            }
             TRAJ_NO_PATH => n.no_path_cycles += 1,
             TRAJ_INPUT_FAULT => n.input_fault_cycles += 1,
+            TRAJ_BLOCKED => n.blocked_cycles += 1,
             TRAJ_REACHED if n.reached_t_s.is_none() => {
                 let t_s = t.header.stamp_ns.saturating_sub(self.epoch_ns) as f64 * 1e-9;
                 self.navigation.reached_t_s = Some(t_s);
@@ -416,6 +447,9 @@ impl Recorder {
                 VERDICT_BRAKE => {
                     self.safety.interventions_ms += dt_ms;
                     self.safety.braking_ms += dt_ms;
+                    if self.autonomous {
+                        self.navigation.autonomous_braking_ms += dt_ms;
+                    }
                 }
                 VERDICT_ASSIST => self.safety.interventions_ms += dt_ms,
                 VERDICT_INPUT_FAULT => self.safety.input_fault_ms += dt_ms,

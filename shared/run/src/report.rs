@@ -113,6 +113,22 @@ pub struct NavigationReport {
     pub follow_cycles: u64,
     pub no_path_cycles: u64,
     pub input_fault_cycles: u64,
+    /// Cycles blocked where the chair stands (`TRAJ_BLOCKED`).
+    pub blocked_cycles: u64,
+    /// Following cycles by what planning did: one curve, a manoeuvre, backing off.
+    pub curve_cycles: u64,
+    pub manoeuvre_cycles: u64,
+    pub backing_off_cycles: u64,
+    /// Times a back-off began (the chair had made no progress for `stalled_after_s`).
+    pub back_offs: u32,
+    /// The longest time planning reported no progress, s.
+    pub max_stalled_s: f64,
+    /// Time the safety layer braked while the chair drove autonomously, ms: the planner
+    /// and the safety layer disagree, or something new was in the way.
+    pub autonomous_braking_ms: f64,
+    /// Planning's last word: `idle`, `follow`, `reached`, `no path`, `input fault`,
+    /// `blocked`.
+    pub final_status: String,
     /// When planning first reported the newest goal reached, s since the run's start.
     pub reached_t_s: Option<f64>,
     /// The newest goal's id (0: none).

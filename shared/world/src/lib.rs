@@ -4,12 +4,14 @@
 //! scenarios that are run in them (`scenario`: world, start pose, scripted user, goals, faults).
 
 mod builtin;
+pub mod fits;
 pub mod generated;
 mod map;
 mod ros;
 pub mod scenario;
 
 pub use builtin::{builtin_world, BUILTIN_WORLDS};
+pub use fits::fits;
 pub use generated::{ClutterWorld, DoorSide, DoorWorld};
 pub use map::{Footprint, OccupancyMap};
 pub use ros::{load_ros_map, MapError};
