@@ -7,11 +7,12 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rolland_chair::ChairConfig;
+use rolland_navigation::planning::PlanningParams;
 use rolland_planning::{
-    dwa_command, nd_command, ContourChecker, DwaConfig, MillimetreGrid, NdConfig, Planner,
-    PlannerConfig, SearchSpace,
+    dwa_command, nd_command, ContourChecker, DwaConfig, Manoeuvre, ManoeuvrePlanner,
+    MillimetreGrid, NdConfig, Planner, PlannerConfig, SearchSpace,
 };
-use rolland_world::{builtin_world, OccupancyMap};
+use rolland_world::{builtin_world, DoorSide, DoorWorld, OccupancyMap};
 
 /// The world's exact distances as the mapping would publish them (mm per cell).
 fn distance_grid(m: &OccupancyMap) -> Vec<u16> {
@@ -103,6 +104,62 @@ fn bench(c: &mut Criterion) {
     pct("ND cycle", 300, &mut || {
         nd_command(&nd, &world, start, goal2).is_some()
     });
+    // The default (combined) planner: the same scene with the safety layer's clearance and
+    // the room for its full stop; then its manoeuvre search in the 90 cm door off a 1.3 m
+    // corridor, from the thesis's start and from 1 m further back (partial: the goal is at
+    // the grid's edge), against the default CBCPP cycle of the same run.
+    let params = PlanningParams::default();
+    let config = params.config(&chair, "planning").unwrap();
+    let mut combined = Planner::new(config.clone(), &chair.geometry.footprint, 0.025);
+    let kept = pct(
+        "combined planner's CBCPP, Table 4.1 run 1",
+        300,
+        &mut || combined.plan(&world, start, goal).0.is_some(),
+    );
+    println!(
+        "combined CBCPP / default CBCPP (medians): {:.2}×",
+        kept / fast
+    );
+    let door = DoorWorld {
+        door_m: 0.9,
+        corridor_m: 1.3,
+        side: DoorSide::Right,
+        door_x_m: 2.0,
+        dead_end_x_m: None,
+    }
+    .map();
+    let door_cells = distance_grid(&door);
+    let door_field = MillimetreGrid::new(
+        &door_cells,
+        door.width,
+        door.height,
+        [door.origin_x, door.origin_y],
+        door.resolution,
+    )
+    .unwrap();
+    let recovery = params.recovery(&config).manoeuvre;
+    let mut search = ManoeuvrePlanner::new(recovery, &chair.geometry.footprint, 0.025);
+    let mut m = Manoeuvre::default();
+    let door_goal = [2.45, -1.0, -std::f64::consts::FRAC_PI_2];
+    for (name, from) in [
+        ("thesis start", [0.0, 0.65, 0.0]),
+        ("1 m back", [-1.0, 0.65, 0.0]),
+    ] {
+        let (found, stats) = search.plan(&door_field, from, door_goal, &mut m);
+        println!(
+            "manoeuvre search, {name}: found {found}, {stats:?}, {} changes of motion",
+            m.cusps
+        );
+        let t = pct(
+            &format!("manoeuvre search, door 90 cm / 1.3 m, {name}"),
+            40,
+            &mut || search.plan(&door_field, from, door_goal, &mut m).0,
+        );
+        println!(
+            "manoeuvre search ({name}) / default CBCPP cycle (medians): {:.1}×",
+            t / fast
+        );
+    }
     let mut g = c.benchmark_group("cbcpp door scene");
     g.sample_size(20);
     g.bench_function("planning cycle, default search (δ 75 mm)", |b| {

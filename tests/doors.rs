@@ -73,12 +73,12 @@ fn negative_control_the_thesis_cbcpp_alone_finds_no_path_from_further_back() {
     assert!(r.distance_m < 0.05, "it never moved: {}", r.distance_m);
 }
 
-/// A 1.1 m corridor closed at x = 5 m (too narrow to turn in), a door to a room at 2–2.9 m;
-/// the chair at 3.8 m facing the dead end.
+/// A 1.6 m corridor closed at x = 5 m (too narrow to turn on the spot: that takes 1.74 m),
+/// a door to a room at 2–2.9 m; the chair at 3.8 m facing the dead end, 36 cm from it.
 fn dead_end(goal: [f64; 3]) -> String {
     format!(
-        "duration_s = 60\nseed = 2\n[world.door]\ndoor_m = 0.9\ncorridor_m = 1.1\n\
-         dead_end_x_m = 5.0\n[start]\npose = [3.8, 0.55, 0.0]\n[[goal]]\nt = 0.5\n\
+        "duration_s = 60\nseed = 2\n[world.door]\ndoor_m = 0.9\ncorridor_m = 1.6\n\
+         dead_end_x_m = 5.0\n[start]\npose = [3.8, 0.8, 0.0]\n[[goal]]\nt = 0.5\n\
          pose = [{}, {}, {}]\n",
         goal[0], goal[1], goal[2]
     )
@@ -86,15 +86,16 @@ fn dead_end(goal: [f64; 3]) -> String {
 
 #[test]
 fn a_chair_facing_a_dead_end_backs_out_and_turns_where_there_is_room() {
-    // Back the way it came, facing the other way: it must back out to the door to turn.
-    let goal = [0.5, 0.55, std::f64::consts::PI];
+    // Back the way it came, facing the other way: it must back and turn, back and turn.
+    let goal = [0.5, 0.8, std::f64::consts::PI];
     let r = drive("combined", &dead_end(goal));
     let n = &r.navigation;
     println!("{n:?}, collisions {}", r.collisions);
     assert_eq!(r.collisions, 0);
     assert!(reached(&r, [0.5 - 3.8, 0.0]), "{n:?}");
     assert!(n.reversals >= 1, "it backed out: {n:?}");
-    // Negative control: one curve cannot turn it round in the corridor.
+    // Negative control: one curve cannot turn it round in the corridor (no path; it never
+    // moves).
     let r = drive("cbcpp", &dead_end(goal));
     assert_eq!(r.collisions, 0);
     assert!(!reached(&r, [0.5 - 3.8, 0.0]), "{:?}", r.navigation);
@@ -102,7 +103,7 @@ fn a_chair_facing_a_dead_end_backs_out_and_turns_where_there_is_room() {
 
 #[test]
 fn a_goal_beyond_the_dead_end_is_no_path_once_no_manoeuvre_exists() {
-    let r = drive("combined", &dead_end([6.0, 0.55, 0.0]));
+    let r = drive("combined", &dead_end([6.0, 0.8, 0.0]));
     let n = &r.navigation;
     assert_eq!(r.collisions, 0);
     assert_eq!(n.final_status, "no path", "{n:?}");

@@ -69,7 +69,7 @@ pub struct DoorCell {
     pub door_m: f64,
     pub corridor_m: f64,
     pub side: String,
-    /// From base_link to the door's near jamb along the corridor, m.
+    /// From the chair's front to the door's near jamb along the corridor, m.
     pub start_m: f64,
     /// Whether the chair fits from the start to the goal at all (the fit test).
     pub fits: bool,
@@ -91,11 +91,17 @@ struct Case {
     planner: String,
     world: DoorWorld,
     start_m: f64,
+    /// How far the footprint reaches ahead of base_link, m.
+    front_m: f64,
 }
 
 impl Case {
+    /// The chair's front `start_m` before the door's near jamb, on the corridor's centre line
+    /// (so the jambs are in the front scanner's view from the start: beside the chair they
+    /// would be in neither scanner's, and a chair switched on there would not know them).
     fn start(&self) -> [f64; 3] {
-        [DOOR_X_M - self.start_m, self.world.corridor_m / 2.0, 0.0]
+        let x = DOOR_X_M - self.start_m - self.front_m;
+        [x, self.world.corridor_m / 2.0, 0.0]
     }
     fn goal(&self) -> [f64; 3] {
         let (face, into) = self.world.wall();
@@ -153,6 +159,8 @@ pub fn doors(args: &DoorsArgs) -> Result<(), String> {
             &STARTS_M,
         )
     };
+    let chair = Deployment::chair_of(&args.deployment)?;
+    let front_m = chair.footprint_bounds()[1];
     let mut cases = Vec::new();
     for planner in &planners {
         for &door_m in doors {
@@ -169,6 +177,7 @@ pub fn doors(args: &DoorsArgs) -> Result<(), String> {
                                 dead_end_x_m: None,
                             },
                             start_m,
+                            front_m,
                         });
                     }
                 }
@@ -176,12 +185,20 @@ pub fn doors(args: &DoorsArgs) -> Result<(), String> {
         }
     }
     let out = Output::new(&args.report, "doors-experiment")?;
-    let chair = Deployment::chair_of(&args.deployment)?;
     let fp = Footprint::new(&chair.geometry.footprint, 0.025);
-    let fits: Vec<bool> = cases
-        .iter()
-        .map(|c| rolland_world::fits(&c.world.map(), &fp, c.start(), c.goal(), FIT_MARGIN_M))
-        .collect();
+    // The geometry decides the fit, not the planner: once per geometry.
+    let geometries = cases.len() / planners.len().max(1);
+    let fit_of = run_parallel(args.jobs, &cases[..geometries], |_, c| {
+        let map = c.world.map();
+        Ok(rolland_world::fits(
+            &map,
+            &fp,
+            c.start(),
+            c.goal(),
+            FIT_MARGIN_M,
+        ))
+    })?;
+    let fits: Vec<bool> = (0..cases.len()).map(|i| fit_of[i % geometries]).collect();
     let total = cases.len();
     let done = AtomicUsize::new(0);
     let cells = run_parallel(args.jobs, &cases, |i, c| {

@@ -415,7 +415,12 @@ impl Recovery {
         }
         let dir = match motion {
             Motion::Turn => {
-                turn_profile_into(rest, &self.config.turn, &mut self.samples);
+                self.clearance.clear();
+                self.clearance
+                    .extend(rest.iter().map(|p| {
+                        checker.clearance(field, p[0], p[1], p[2].cos(), p[2].sin(), 1.0)
+                    }));
+                turn_profile_into(rest, &self.clearance, &self.config.turn, &mut self.samples);
                 write_samples(&self.samples, out);
                 return true;
             }

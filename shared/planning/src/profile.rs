@@ -69,6 +69,23 @@ impl StopSweep {
         (a, b)
     }
 
+    /// The largest turn rate on the spot whose stop moves no point further than the
+    /// clearance `c` less `keep_m`: reach · (ω·t_r + ω²/2α) = room.
+    pub fn turn_rate_within(&self, c: f64) -> f64 {
+        let room = c - self.keep_m;
+        if room <= 0.0 {
+            return 0.0;
+        }
+        let (a, b) = (
+            self.reach_m / (2.0 * self.alpha),
+            self.reach_m * self.reaction_s,
+        );
+        if a <= 0.0 && b <= 0.0 {
+            return f64::INFINITY;
+        }
+        2.0 * room / (b + (b * b + 4.0 * a * room).sqrt())
+    }
+
     /// The largest speed on a curve of radius `r` whose stop moves no point further than the
     /// clearance `c` less `keep_m`: the positive root of a·v² + b·v = room.
     pub fn speed_within(&self, c: f64, r: f64) -> f64 {
@@ -215,16 +232,25 @@ pub fn poses_profile_into(
 }
 
 /// The profile of a turn on the spot through `poses` (equal x, y; θ changing monotonically):
-/// ω within `l.omega_max` and `l.alpha_max`, from rest to rest; v = 0.
-pub fn turn_profile_into(poses: &[[f64; 4]], l: &ProfileLimits, out: &mut Vec<TrajectorySample>) {
+/// ω within `l.omega_max`, the room for the full stop at the clearance `clearance[i]`, and
+/// `l.alpha_max`, from rest to rest; v = 0.
+pub fn turn_profile_into(
+    poses: &[[f64; 4]],
+    clearance: &[f64],
+    l: &ProfileLimits,
+    out: &mut Vec<TrajectorySample>,
+) {
     out.clear();
-    out.extend(poses.iter().map(|p| TrajectorySample {
-        x: p[0],
-        y: p[1],
-        theta: normalize_angle(p[2]),
-        v: 0.0,
-        omega: l.omega_max,
-        t: 0.0,
+    out.extend(poses.iter().enumerate().map(|(i, p)| {
+        let c = clearance.get(i).copied().unwrap_or(0.0).max(0.0);
+        TrajectorySample {
+            x: p[0],
+            y: p[1],
+            theta: normalize_angle(p[2]),
+            v: 0.0,
+            omega: l.omega_max.min(l.stop.turn_rate_within(c)),
+            t: 0.0,
+        }
     }));
     let n = out.len();
     if n == 0 {
