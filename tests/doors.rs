@@ -102,10 +102,17 @@ fn a_chair_facing_a_dead_end_backs_out_and_turns_where_there_is_room() {
 }
 
 #[test]
-fn a_goal_beyond_the_dead_end_is_no_path_once_no_manoeuvre_exists() {
-    let r = drive("combined", &dead_end([6.0, 0.8, 0.0]));
+fn a_goal_the_dead_end_leaves_no_room_for_is_no_path_once_no_manoeuvre_exists() {
+    // 70 cm before the dead end, facing it: the chair's front would be inside the wall. The
+    // goal's cell is free, so the search runs — and finds nothing.
+    let r = drive("combined", &dead_end([4.3, 0.8, 0.0]));
     let n = &r.navigation;
     assert_eq!(r.collisions, 0);
     assert_eq!(n.final_status, "no path", "{n:?}");
     assert!(n.reached_t_s.is_none());
+    assert!(
+        r.distance_m < 0.6,
+        "it went nowhere it need not: {}",
+        r.distance_m
+    );
 }

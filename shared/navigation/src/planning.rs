@@ -815,6 +815,59 @@ mod tests {
     }
 
     #[test]
+    fn a_goal_passed_at_speed_is_approached_at_speed_and_run_out_past() {
+        let mut s = state();
+        let mut out = Trajectory::boxed();
+        let now = 1_000_000_000;
+        let grid = open_grid(now);
+        let o = odom(now);
+        let moving = NavGoal {
+            speed: 0.5,
+            ..goal(3, 2.0)
+        };
+        let inputs = PlanningInputs {
+            goal: Some(&moving),
+            odom: Some(&o),
+            grid: Some(&grid),
+        };
+        assert_eq!(s.step(now, &inputs, &mut out).status, TRAJ_FOLLOW);
+        let pts = &out.points[..out.count as usize];
+        let at_goal = pts
+            .iter()
+            .position(|p| (p.x - 2.0).abs() < 1e-9 && (p.y - 0.5).abs() < 1e-9)
+            .expect("the goal is on the way");
+        assert!(pts[at_goal].v > 0.3, "passed at speed: {:?}", pts[at_goal]);
+        let last = pts[pts.len() - 1];
+        assert!(
+            last.x > 2.05 && last.v == 0.0,
+            "a run-out past it: {last:?}"
+        );
+        // Passing it counts as reached, with the run-out still to follow.
+        let there = Odometry {
+            pose: Pose2::new(2.02, 0.5, 0.0),
+            v: 0.5,
+            ..odom(now)
+        };
+        let inputs = PlanningInputs {
+            odom: Some(&there),
+            ..inputs
+        };
+        assert_eq!(s.step(now, &inputs, &mut out).status, TRAJ_REACHED);
+        assert!(out.count > 1 && out.points[0].v > 0.3);
+        // Negative control: a goal to stop at is approached to rest.
+        let mut s = state();
+        let stop = goal(4, 2.0);
+        let inputs = PlanningInputs {
+            goal: Some(&stop),
+            odom: Some(&o),
+            grid: Some(&grid),
+        };
+        assert_eq!(s.step(now, &inputs, &mut out).status, TRAJ_FOLLOW);
+        let last = out.points[out.count as usize - 1];
+        assert!((last.x - 2.0).abs() < 1e-9 && last.v == 0.0, "{last:?}");
+    }
+
+    #[test]
     fn bad_parameters_name_their_field() {
         let chair = ChairConfig::rolland3();
         let e = PlanningParams {

@@ -101,6 +101,8 @@ pub struct Recovery {
     mode: Mode,
     trail: Trail,
     progress: Option<Progress>,
+    /// The last cycle sent something to follow.
+    following: bool,
     /// No search before this (one found nothing).
     search_after_ns: u64,
     /// The index reached on the segment driven (the chair only moves on along it).
@@ -126,6 +128,7 @@ impl Recovery {
                 poses: Vec::with_capacity(TRAIL_POSES),
             },
             progress: None,
+            following: false,
             search_after_ns: 0,
             reached: 0,
             samples: Vec::new(),
@@ -176,7 +179,27 @@ impl Recovery {
         out: &mut Trajectory,
     ) -> Decision {
         self.trail.record(pose);
+        // A stall is counted only while there is something to follow.
+        if !self.following {
+            self.progress = None;
+        }
         self.note_progress(now_ns, pose);
+        let d = self.decide(now_ns, curves, field, pose, v, goal, out);
+        self.following = matches!(d, Decision::Follow(_));
+        d
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn decide(
+        &mut self,
+        now_ns: u64,
+        curves: &mut Planner,
+        field: &impl DistanceField,
+        pose: [f64; 3],
+        v: f64,
+        goal: [f64; 3],
+        out: &mut Trajectory,
+    ) -> Decision {
         if self.stalled_s(now_ns) >= self.config.stalled_after_s {
             self.progress = None;
             if self.backing_off {

@@ -132,6 +132,8 @@ const PASSABLE_M: f64 = 0.18;
 /// A search that does not reach the goal drives to the nearest pose it found if that is at
 /// least this much nearer than the start (by the heuristic's distance), m.
 const PARTIAL_GAIN_M: f64 = 0.5;
+/// … and ends no nearer to the goal than this, m.
+const PARTIAL_SHORT_M: f64 = 0.3;
 
 pub struct ManoeuvrePlanner {
     pub config: ManoeuvreConfig,
@@ -220,6 +222,7 @@ impl ManoeuvrePlanner {
         });
         self.open.push(Open { f: 0.0, node: 0 });
         let h0 = self.h(start, start);
+        let beyond = self.cell(start, goal[0], goal[1]).is_none();
         let mut nearest = (h0, 0);
         while let Some(Open { node, .. }) = self.open.pop() {
             if stats.expansions >= self.config.max_expansions {
@@ -228,15 +231,15 @@ impl ManoeuvrePlanner {
             stats.expansions += 1;
             let n = self.nodes[node as usize];
             let h = self.h(start, n.pose);
-            if h < nearest.0 {
+            if h < nearest.0 && h >= PARTIAL_SHORT_M {
                 nearest = (h, node);
             }
-            if self.finishing_turn(field, n.pose, goal) {
+            if !beyond && self.finishing_turn(field, n.pose, goal) {
                 self.build(node, Some(Finish::Turn(goal)), out);
                 return (true, stats);
             }
             let try_finish = h < 1.0 || stats.expansions % 8 == 1;
-            if try_finish && h < 4.0 {
+            if try_finish && h < 4.0 && !beyond {
                 stats.finishing_curves += 1;
                 if let Some((dir, l1, l2)) = self.finishing_curve(field, n.pose, goal) {
                     self.build(node, Some(Finish::Curve(dir, l1, l2, goal)), out);
@@ -245,6 +248,7 @@ impl ManoeuvrePlanner {
             }
             self.expand(field, start, node, relief);
         }
+        // Not a partial path that ends on the goal's place (its heading would be wrong).
         if nearest.0 <= h0 - PARTIAL_GAIN_M {
             self.build(nearest.1, None, out);
             out.partial = true;
@@ -263,9 +267,6 @@ impl ManoeuvrePlanner {
         let side = self.side();
         self.to_goal.clear();
         self.to_goal.resize(side * side, f32::INFINITY);
-        let Some(g) = self.cell(start, goal[0], goal[1]) else {
-            return false;
-        };
         let cm = self.config.cell_m;
         let h = self.config.half_extent_m;
         let centre = |i: usize| {
@@ -276,11 +277,33 @@ impl ManoeuvrePlanner {
             )
         };
         self.dijkstra.clear();
-        self.to_goal[g] = 0.0;
-        self.dijkstra.push(Open {
-            f: 0.0,
-            node: g as u32,
-        });
+        if let Some(g) = self.cell(start, goal[0], goal[1]) {
+            self.to_goal[g] = 0.0;
+            self.dijkstra.push(Open {
+                f: 0.0,
+                node: g as u32,
+            });
+        } else {
+            // A goal beyond the search's square: through the passable cells of a ring half a
+            // metre inside its edge (the grid's edge itself counts as occupied), each at its
+            // straight distance to the goal.
+            let m = ((0.5 / cm) as usize).min(side / 2 - 1);
+            let (lo, hi) = (m, side - 1 - m);
+            for k in lo..=hi {
+                for i in [lo * side + k, hi * side + k, k * side + lo, k * side + hi] {
+                    let (x, y) = centre(i);
+                    if field.distance(x, y) < PASSABLE_M {
+                        continue;
+                    }
+                    let d = (goal[0] - x).hypot(goal[1] - y) as f32;
+                    if d < self.to_goal[i] {
+                        self.to_goal[i] = d;
+                        let f = d as f64;
+                        self.dijkstra.push(Open { f, node: i as u32 });
+                    }
+                }
+            }
+        }
         while let Some(Open { f, node }) = self.dijkstra.pop() {
             let i = node as usize;
             if f > self.to_goal[i] as f64 {
