@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 
 #[derive(clap::Args, Clone)]
 pub struct DoorArgs {
-    /// Planner: combined (the default planner), cbcpp (the thesis's alone), dwa, nd, or all
-    /// four side by side.
+    /// Planner: cbcpp (the thesis's alone), dwa, nd, all three side by side, or combined
+    /// (the default planner).
     #[arg(long, default_value = "cbcpp")]
     pub planner: String,
     /// Table file (JSON); the text table and one SVG per run are written beside it.
@@ -72,7 +72,11 @@ pub struct DoorRow {
 }
 
 pub fn door(args: &DoorArgs) -> Result<(), String> {
-    let planners = crate::doors::planners(&args.planner, &["combined", "cbcpp", "dwa", "nd"])?;
+    // `all`: the thesis's comparison (its CBCPP and the two baselines); `combined` on its own.
+    let planners = match args.planner.as_str() {
+        "combined" => vec!["combined".to_string()],
+        p => crate::doors::planners(p, &["cbcpp", "dwa", "nd"])?,
+    };
     let base = Deployment::load(&args.deployment).map_err(|e| e.to_string())?;
     let base_table = deployment_table(&args.deployment)?;
     let planning = base
