@@ -4,7 +4,7 @@
 //! with the time per cell; every cell first asks whether the chair fits at all
 //! ([`rolland_world::fits`]). `rolland experiment clutter` drives seeded cluttered rooms.
 
-use crate::experiment::{params_of, stem};
+use crate::experiment::{params_of, stem, GOAL_AT_S, REACHED_HEADING_DEG, REACHED_POSITION_M};
 use crate::{prepare, write_file, write_svg, RunArgs};
 use rolland_run::lockstep;
 use rolland_world::{DoorSide, DoorWorld, Footprint};
@@ -56,11 +56,8 @@ const QUICK_STARTS_M: [f64; 3] = [0.0, 2.0, 4.0];
 const DOOR_X_M: f64 = 2.0;
 /// The goal: 1 m into the room, on the door's centre line, facing into the room.
 const GOAL_DEPTH_M: f64 = 1.0;
-const GOAL_AT_S: f64 = 0.5;
 /// The margin the fit test keeps: the safety layer's.
 const FIT_MARGIN_M: f64 = 0.01;
-const REACHED_POSITION_M: f64 = 0.10;
-const REACHED_HEADING_DEG: f64 = 5.0;
 
 /// One cell of the matrix for one planner.
 #[derive(Debug, Clone, Serialize)]

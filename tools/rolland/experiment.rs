@@ -41,11 +41,11 @@ const WORLDS: [&str; 4] = [
     "narrow_door_4",
 ];
 const START: [f64; 3] = [0.0, 0.75, 0.0];
-const GOAL_AT_S: f64 = 0.5;
+pub const GOAL_AT_S: f64 = 0.5;
 const DURATION_S: f64 = 45.0;
 /// Reached: planning reported arrival, and the final odometry pose is within these.
-const REACHED_POSITION_M: f64 = 0.10;
-const REACHED_HEADING_DEG: f64 = 5.0;
+pub const REACHED_POSITION_M: f64 = 0.10;
+pub const REACHED_HEADING_DEG: f64 = 5.0;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct DoorRow {
