@@ -428,11 +428,14 @@ fn matrix_text(cells: &[DoorCell]) -> String {
     let mut s = String::from(
         "R reached, S stuck, N no path, C collision; x: the chair does not fit; time s\n",
     );
-    let mut keys: Vec<(String, String, f64)> = cells
-        .iter()
-        .map(|c| (c.planner.clone(), c.side.clone(), c.start_m))
-        .collect();
-    keys.dedup();
+    // One table per planner, side and start, in the order the cells came (first seen).
+    let mut keys: Vec<(String, String, f64)> = Vec::new();
+    for c in cells {
+        let key = (c.planner.clone(), c.side.clone(), c.start_m);
+        if !keys.contains(&key) {
+            keys.push(key);
+        }
+    }
     let mut doors: Vec<f64> = cells.iter().map(|c| c.door_m).collect();
     doors.sort_by(f64::total_cmp);
     doors.dedup();
@@ -623,4 +626,43 @@ pub struct ClutterRow {
     pub collisions: u32,
     pub autonomous_braking_ms: f64,
     pub svg: Option<String>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cell(door_m: f64, start_m: f64, outcome: &str) -> DoorCell {
+        DoorCell {
+            planner: "combined".into(),
+            door_m,
+            corridor_m: 1.3,
+            side: "right".into(),
+            start_m,
+            fits: true,
+            outcome: outcome.into(),
+            time_s: 12.0,
+            collisions: 0,
+            reversals: 0,
+            back_offs: 0,
+            manoeuvre_cycles: 0,
+            autonomous_braking_ms: 0.0,
+            min_clearance_m: 0.1,
+            svg: None,
+        }
+    }
+
+    #[test]
+    fn the_text_has_one_table_per_planner_side_and_start() {
+        // Cells in the sweep's order: door outermost, start innermost.
+        let cells = [
+            cell(0.8, 0.0, "stuck"),
+            cell(0.8, 2.0, "reached"),
+            cell(0.9, 0.0, "reached"),
+            cell(0.9, 2.0, "no path"),
+        ];
+        let text = matrix_text(&cells);
+        assert_eq!(text.matches("door on the right").count(), 2, "{text}");
+        assert!(text.contains("S 12") && text.contains("N 12"), "{text}");
+    }
 }

@@ -10,7 +10,7 @@ use rolland_messages::*;
 use rolland_planning::{
     arc_pose, dwa_command, nd_command, ContourChecker, DwaConfig, ExtendedSpace, ManoeuvreConfig,
     MillimetreGrid, NdConfig, PlanStats, Planner, PlannerConfig, ProfileLimits, SearchSpace,
-    StopSweep,
+    Squares, StopSweep,
 };
 use rolland_process::age_ns;
 use rolland_process::{Setting, SetupError, StepError};
@@ -201,14 +201,13 @@ impl PlanningParams {
         let combined = self.planner == PlannerKind::Combined;
         let clearance_m = if combined { self.clearance_m() } else { 0.0 };
         let stop = if combined {
-            // The stop may use the tracking allowance: where a curve is tightest the chair is
-            // slow and on it.
             StopSweep {
                 reaction_s: self.reaction_time_s,
                 decel: l.decel_max,
                 alpha: l.alpha_max,
                 reach_m: reach(chair),
-                keep_m: clearance_m - self.tracking_allowance_m,
+                // Contour points keep half a spacing more: the footprint between them.
+                keep_m: self.stop_keep_m() + GRID_RESOLUTION_M as f64 / 2.0,
             }
         } else {
             StopSweep::NONE
@@ -245,17 +244,23 @@ impl PlanningParams {
         })
     }
 
-    /// The clearance the combined planner keeps from occupied cell centres, m: the safety
-    /// layer's margin (plus half its 2 mm sampling), what a cell-centre distance may
-    /// overstate the distance to a cell's square (a cell diagonal), half the contour's point
-    /// spacing, and the tracking allowance.
+    /// The clearance the combined planner keeps from the occupied cells' squares on a
+    /// footprint's contour points (on [`Squares`], which bounds the distance to the squares
+    /// from below): the safety layer's margin (plus half its 2 mm sampling) and the tracking
+    /// allowance, `k`, kept by every point between two contour points too — one at most `h`
+    /// (a cell) from the nearer and off their line by at least √(d² − h²/4) when both keep
+    /// d, so they keep √(k² + h²/4).
     pub fn clearance_m(&self) -> f64 {
-        let res = GRID_RESOLUTION_M as f64;
-        self.safety_margin_m
-            + 0.001
-            + res * std::f64::consts::SQRT_2
-            + res / 2.0
-            + self.tracking_allowance_m
+        let k = self.stop_keep_m() + self.tracking_allowance_m;
+        let h = GRID_RESOLUTION_M as f64;
+        (k * k + h * h / 4.0).sqrt()
+    }
+
+    /// The clearance to the squares every point of the footprint keeps after any stop: the
+    /// margin and half the 2 mm sampling. (The stop may use the tracking allowance: where a
+    /// curve is tightest the chair is slow and on it.)
+    fn stop_keep_m(&self) -> f64 {
+        self.safety_margin_m + 0.001
     }
 
     /// The recovery's settings, beside the planner's `config`.
@@ -558,7 +563,9 @@ impl PlanningState {
         planner.config.forward.v_end = goal_speed.min(planner.config.forward.v_max);
         let decision = match recovery {
             Some(r) => {
-                let d = r.step(now_ns, planner, &field, start, odom.v, goal3, out);
+                // The combined planner measures to the cells' squares, as the safety layer.
+                let squares = Squares(&field);
+                let d = r.step(now_ns, planner, &squares, start, odom.v, goal3, out);
                 out.stalled_s = r.stalled_s(now_ns) as f32;
                 d
             }

@@ -15,10 +15,37 @@ pub trait DistanceField {
     /// as occupied, so the distance is at most the distance to the nearest cell outside it
     /// (the shortcuts rely on this).
     fn distance(&self, x: f64, y: f64) -> f64;
+    /// A lower bound on the distance from (x, y) to every occupied cell taken as the square
+    /// it is (the safety layer's view: the obstacle may lie anywhere in it), m. By default
+    /// the worst case: (x, y) and the obstacle each up to half a cell diagonal from the
+    /// centres `distance` measures between.
+    fn square_distance(&self, x: f64, y: f64) -> f64 {
+        self.distance(x, y) - self.resolution() * std::f64::consts::SQRT_2
+    }
+}
+
+/// A distance field seen as its [`DistanceField::square_distance`]: a footprint that keeps a
+/// clearance on it keeps it from the occupied cells' squares, as the safety layer measures.
+/// It keeps the shortcuts' premise: between two points its value falls by at most their
+/// distance plus a cell diagonal.
+pub struct Squares<'a, F: DistanceField>(pub &'a F);
+
+impl<F: DistanceField> DistanceField for Squares<'_, F> {
+    fn resolution(&self) -> f64 {
+        self.0.resolution()
+    }
+    #[inline]
+    fn distance(&self, x: f64, y: f64) -> f64 {
+        self.0.square_distance(x, y)
+    }
+    fn square_distance(&self, x: f64, y: f64) -> f64 {
+        self.0.square_distance(x, y)
+    }
 }
 
 /// A distance field with every distance less `by`: a footprint free on it keeps `by` from
-/// every occupied cell centre (the clearance the planner leaves for the safety layer).
+/// every occupied cell as the field measures it (on [`Squares`]: from the cells' squares —
+/// the clearance the planner leaves for the safety layer).
 pub struct Inflated<'a, F: DistanceField> {
     pub field: &'a F,
     pub by: f64,

@@ -18,6 +18,7 @@ mod search;
 pub use bezier::CubicBezier;
 pub use collision::{
     curve_is_free, first_collision, first_collision_naive, ContourChecker, DistanceField, Inflated,
+    Squares,
 };
 pub use dwa::{arc_pose, dwa_command, DwaConfig};
 pub use field::MillimetreGrid;

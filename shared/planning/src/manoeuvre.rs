@@ -10,7 +10,7 @@
 //! The search keeps its buffers between calls: planning allocates nothing once they have grown.
 
 use crate::search::Ends;
-use crate::{curve_is_free, ContourChecker, Direction, DistanceField, Inflated};
+use crate::{curve_is_free, ContourChecker, Direction, DistanceField, Inflated, Squares};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -181,8 +181,22 @@ impl ManoeuvrePlanner {
         (c >= 0.0 && r >= 0.0 && c < n && r < n).then(|| r as usize * self.side() + c as usize)
     }
 
-    /// The manoeuvre from `start` to `goal` into `out`, or `false` ("no path").
+    /// The manoeuvre from `start` to `goal` into `out`, or `false` ("no path"). With a
+    /// clearance, every distance is measured to the occupied cells' squares ([`Squares`]).
     pub fn plan(
+        &mut self,
+        field: &impl DistanceField,
+        start: [f64; 3],
+        goal: [f64; 3],
+        out: &mut Manoeuvre,
+    ) -> (bool, ManoeuvreStats) {
+        if self.config.clearance_m > 0.0 {
+            return self.plan_on(&Squares(field), start, goal, out);
+        }
+        self.plan_on(field, start, goal, out)
+    }
+
+    fn plan_on(
         &mut self,
         field: &impl DistanceField,
         start: [f64; 3],

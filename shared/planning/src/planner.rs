@@ -15,7 +15,7 @@ use crate::profile::{speed_profile_into, Speeds};
 use crate::search::Ends;
 use crate::{
     curve_is_free, first_collision, ContourChecker, CubicBezier, Direction, DistanceField,
-    Inflated, ProfileLimits, SearchSpace, StopSweep, TrajectorySample,
+    Inflated, ProfileLimits, SearchSpace, Squares, StopSweep, TrajectorySample,
 };
 
 /// The extended search space (A.5 §5.2.2, eq. 7): the goal shifted sideways by ±l3, used when
@@ -48,8 +48,9 @@ pub struct PlannerConfig {
     pub forward: ProfileLimits,
     /// Limits driving backwards (v_max is the reverse speed limit); `None`: forwards only.
     pub backward: Option<ProfileLimits>,
-    /// Clearance every pose of a curve keeps from the occupied cells' centres, m (0: the
-    /// thesis's footprint test; see [`crate::Inflated`]).
+    /// Clearance every contour point of every pose of a curve keeps from the occupied cells'
+    /// squares, m; when positive, every distance the planner measures is to the squares
+    /// ([`crate::Squares`]). 0: the thesis's footprint test on the cell centres.
     pub clearance_m: f64,
 }
 
@@ -180,6 +181,9 @@ impl Planner {
         start: [f64; 3],
         goal: [f64; 3],
     ) -> (Option<Plan>, PlanStats) {
+        if self.config.clearance_m > 0.0 {
+            return self.staged(&Squares(field), start, goal, Self::search);
+        }
         self.staged(field, start, goal, Self::search)
     }
 
@@ -196,7 +200,7 @@ impl Planner {
         if let Some(b) = self.config.backward.as_mut() {
             b.v_start = (-v).max(0.0);
         }
-        let out = self.staged(field, start, goal, Self::search);
+        let out = self.plan(field, start, goal);
         self.config.forward.v_start = 0.0;
         if let Some(b) = self.config.backward.as_mut() {
             b.v_start = 0.0;
@@ -212,6 +216,9 @@ impl Planner {
         start: [f64; 3],
         goal: [f64; 3],
     ) -> (Option<Plan>, PlanStats) {
+        if self.config.clearance_m > 0.0 {
+            return self.staged(&Squares(field), start, goal, Self::search_all);
+        }
         self.staged(field, start, goal, Self::search_all)
     }
 
