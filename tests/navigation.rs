@@ -5,7 +5,7 @@ mod common;
 use common::*;
 use rolland_chair::ChairConfig;
 use rolland_messages::*;
-use rolland_navigation::control::{ControlInputs, ControlParams, ControlState};
+use rolland_navigation::control::{ControlInputs, ControlParams, ControlState, VelocityLoop};
 use rolland_planning::{speed_profile, CubicBezier, Direction, PlannerConfig};
 use rolland_simulator::SimState;
 use rolland_world::scenario::Scenario;
@@ -83,6 +83,18 @@ fn path(y0: f64, rise: f64) -> Box<Trajectory> {
 /// tracking `traj` for 12 s; returns the largest and the final distance of the true pose
 /// from the path, over the second half of the run.
 fn track(params: &ControlParams, traj: &mut Trajectory) -> (f64, f64) {
+    let t = track_to_end(params, traj);
+    (t.worst, t.last)
+}
+
+/// What [`track`] measured, and how far the chair ended from the path's end.
+struct Tracked {
+    worst: f64,
+    last: f64,
+    short_of_end: f64,
+}
+
+fn track_to_end(params: &ControlParams, traj: &mut Trajectory) -> Tracked {
     let s = Scenario::parse(
         "duration_s = 20\nseed = 3\n[world]\nbuiltin = \"office\"\n[start]\npose = [0.0, 0.0, 0.0]\n",
         Path::new("tracking.toml"),
@@ -111,7 +123,8 @@ fn track(params: &ControlParams, traj: &mut Trajectory) -> (f64, f64) {
             })
             .fold(f64::INFINITY, f64::min)
     };
-    let (mut worst, mut last) = (0.0f64, 0.0);
+    let end = path.last().copied().unwrap_or_default();
+    let (mut worst, mut last, mut short_of_end) = (0.0f64, 0.0, 0.0);
     for k in 0..1200u64 {
         let now = k * 10_000_000;
         let stop = SupervisorStop {
@@ -152,8 +165,13 @@ fn track(params: &ControlParams, traj: &mut Trajectory) -> (f64, f64) {
             last = off_path(tick.truth.pose.x, tick.truth.pose.y);
             worst = worst.max(last);
         }
+        short_of_end = (tick.truth.pose.x - end[0]).hypot(tick.truth.pose.y - end[1]);
     }
-    (worst, last)
+    Tracked {
+        worst,
+        last,
+        short_of_end,
+    }
 }
 
 #[test]
@@ -161,6 +179,57 @@ fn tracking_holds_the_chair_on_an_s_bend_under_slip() {
     let (worst, last) = track(&ControlParams::default(), &mut path(0.0, 1.0));
     println!("S-bend: worst {worst:.3} m, final {last:.3} m off the path in the second half");
     assert!(worst < 0.05, "worst {worst}");
+}
+
+/// Issue 13 item 6: the project's tracking (reference 5 cm past the closest point, eq. 4.5 on
+/// top of a feed-forward) against eq. 4.4 at the closest point and eq. 4.5 as printed, same
+/// gains, same S-bend and slip. The README quotes these figures.
+#[test]
+fn the_projects_tracking_holds_the_s_bend_where_the_printed_equations_do_not() {
+    let project = ControlParams::default();
+    let closest = ControlParams {
+        lookahead_m: 0.0,
+        ..project.clone()
+    };
+    let printed_pid = ControlParams {
+        velocity_loop: VelocityLoop::Printed,
+        ..project.clone()
+    };
+    let printed = ControlParams {
+        velocity_loop: VelocityLoop::Printed,
+        ..closest.clone()
+    };
+    let runs = [
+        ("project", &project),
+        ("eq. 4.4 at the closest point", &closest),
+        ("eq. 4.5 as printed", &printed_pid),
+        ("both as printed", &printed),
+    ]
+    .map(|(name, p)| (name, track_to_end(p, &mut path(0.0, 1.0))));
+    for (name, t) in &runs {
+        println!(
+            "S-bend, {name}: second half worst {:.3} m, final {:.3} m off the path; {:.3} m short of its end",
+            t.worst, t.last, t.short_of_end
+        );
+    }
+    // The project's ends within the goal tolerance of the path's end (its speed falls to 0
+    // there; planning would have replanned from where the chair is).
+    let p = &runs[0].1;
+    assert!(
+        p.worst < 0.05 && p.short_of_end < 0.15,
+        "project: {:.3}, {:.3}",
+        p.worst,
+        p.short_of_end
+    );
+    // A law that stops short or strays further is worse; each printed form is one or the other.
+    for (name, t) in &runs[1..] {
+        assert!(
+            t.short_of_end > 0.5 || t.worst > p.worst,
+            "{name} tracks as well as the project's: worst {:.3}, short {:.3}",
+            t.worst,
+            t.short_of_end
+        );
+    }
 }
 
 #[test]

@@ -56,6 +56,8 @@ const QUICK_STARTS_M: [f64; 3] = [0.0, 2.0, 4.0];
 const DOOR_X_M: f64 = 2.0;
 /// The goal: 1 m into the room, on the door's centre line, facing into the room.
 const GOAL_DEPTH_M: f64 = 1.0;
+/// A run ends this long after planning reports the goal reached (the chair at rest on it).
+const END_AFTER_REACHED_S: f64 = 2.0;
 /// The margin the fit test keeps: the safety layer's.
 const FIT_MARGIN_M: f64 = 0.01;
 
@@ -106,8 +108,9 @@ impl Case {
         let heading = into * std::f64::consts::FRAC_PI_2;
         [x, face + into * GOAL_DEPTH_M, heading]
     }
+    /// Time enough for a door that takes manoeuvres (the runs end once the goal is reached).
     fn duration_s(&self) -> f64 {
-        40.0 + 5.0 * self.start_m
+        90.0 + 10.0 * self.start_m
     }
     fn name(&self) -> String {
         format!(
@@ -378,11 +381,12 @@ pub fn drive(
         quiet: true,
     };
     let prepared = prepare(&run_args)?;
-    let (report, mut trace) = lockstep::run_lockstep(
+    let (report, mut trace) = lockstep::run_lockstep_until_reached(
         &prepared.deployment,
         &prepared.chair,
         &prepared.scenario,
         &prepared.world,
+        END_AFTER_REACHED_S,
     )?;
     let goal_odom = rolland_hmi::world_to_odom(start, goal);
     let reached = report.navigation.reached_t_s.is_some()

@@ -35,6 +35,20 @@ pub struct ControlParams {
     pub kp_w: f64,
     pub ki_w: f64,
     pub kd_w: f64,
+    /// Which form of eq. 4.5 corrects the velocities (eq. 4.4 as printed, at the closest
+    /// point, is `lookahead_m = 0`).
+    pub velocity_loop: VelocityLoop,
+}
+
+/// Eq. 4.5, the velocity loop: the project's form or the thesis's as printed.
+#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum VelocityLoop {
+    /// The PID corrects on top of the feed-forward of (v̂, ŵ), its integral bounded.
+    #[default]
+    FeedForward,
+    /// As printed: the PID's output alone is the command, its integral unbounded.
+    Printed,
 }
 
 impl Default for ControlParams {
@@ -53,6 +67,7 @@ impl Default for ControlParams {
             kp_w: 0.3,
             ki_w: 0.5,
             kd_w: 0.0,
+            velocity_loop: VelocityLoop::FeedForward,
         }
     }
 }
@@ -91,10 +106,13 @@ struct Pid {
     last_error: Option<f64>,
 }
 
+/// The project's bound on a PID integral: a blocked chair does not wind up a lurch.
+const INTEGRAL_BOUND: f64 = 0.5;
+
 impl Pid {
-    fn step(&mut self, error: f64, dt: f64, kp: f64, ki: f64, kd: f64) -> f64 {
-        // The integral is bounded so that a blocked chair does not wind up a lurch.
-        self.integral = (self.integral + error * dt).clamp(-0.5, 0.5);
+    fn step(&mut self, error: f64, dt: f64, gains: [f64; 3], bound: f64) -> f64 {
+        let [kp, ki, kd] = gains;
+        self.integral = (self.integral + error * dt).clamp(-bound, bound);
         let derivative = match self.last_error {
             Some(e) if dt > 0.0 => (error - e) / dt,
             _ => 0.0,
@@ -209,11 +227,38 @@ impl ControlState {
         self.pid_w = Pid::default();
     }
 
-    /// Eq. 4.4 at the trajectory point closest to the chair, then eq. 4.5.
+    /// Eq. 4.4 at the reference point, then eq. 4.5 (see [`VelocityLoop`]).
     fn track(&mut self, t: &Trajectory, odom: &Odometry, dt: f64) -> (f64, f64) {
+        let pose = odom.pose;
+        let r = self.reference(t, pose, self.p.lookahead_m);
+        let (s, c) = pose.theta.sin_cos();
+        let heading_error = normalize_angle(r.theta - pose.theta);
+        let lateral = (r.y - pose.y) * c - (r.x - pose.x) * s;
+        let v_hat = r.v * heading_error.cos();
+        let sgn = if r.v > 0.0 {
+            1.0
+        } else if r.v < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        let w_hat = r.omega + self.p.c2 * sgn * lateral + self.p.c3 * heading_error;
+        let p = &self.p;
+        let (feed_forward, bound) = match p.velocity_loop {
+            VelocityLoop::FeedForward => (1.0, INTEGRAL_BOUND),
+            VelocityLoop::Printed => (0.0, f64::INFINITY),
+        };
+        let gains_v = [p.kp_v, p.ki_v, p.kd_v];
+        let gains_w = [p.kp_w, p.ki_w, p.kd_w];
+        let v = feed_forward * v_hat + self.pid_v.step(v_hat - odom.v, dt, gains_v, bound);
+        let w = feed_forward * w_hat + self.pid_w.step(w_hat - odom.omega, dt, gains_w, bound);
+        (v, w)
+    }
+
+    /// The trajectory point `lookahead_m` past the one closest to the chair.
+    fn reference(&mut self, t: &Trajectory, pose: Pose2, lookahead_m: f64) -> TrajectoryPoint {
         let n = (t.count as usize).min(MAX_TRAJECTORY_POINTS);
         let pts = &t.points[..n];
-        let pose = odom.pose;
         // On the same trajectory the search goes on from the point reached (a path that
         // passes near itself must not send the chair back); a new one is searched whole.
         let from = match self.tracked {
@@ -234,34 +279,16 @@ impl ControlState {
             }
         }
         self.tracked = Some((t.header.stamp_ns, k));
-        // The reference is a little ahead of the closest point: a trajectory starts at rest,
-        // and a chair at rest at its start must be given the speed of the way ahead.
+        // The project's reference is a little ahead of the closest point: a trajectory starts
+        // at rest, and a chair at rest at its start must be given the speed of the way ahead
+        // (at the closest point, as eq. 4.4 is printed, it never leaves the start).
         let mut ahead = 0.0;
-        while k + 1 < n && ahead < self.p.lookahead_m {
+        while k + 1 < n && ahead < lookahead_m {
             ahead += (pts[k + 1].x - pts[k].x).hypot(pts[k + 1].y - pts[k].y)
                 + w * normalize_angle(pts[k + 1].theta - pts[k].theta).abs();
             k += 1;
         }
-        let r = pts[k];
-        let (s, c) = pose.theta.sin_cos();
-        let heading_error = normalize_angle(r.theta - pose.theta);
-        let lateral = (r.y - pose.y) * c - (r.x - pose.x) * s;
-        let v_hat = r.v * heading_error.cos();
-        let sgn = if r.v > 0.0 {
-            1.0
-        } else if r.v < 0.0 {
-            -1.0
-        } else {
-            0.0
-        };
-        let w_hat = r.omega + self.p.c2 * sgn * lateral + self.p.c3 * heading_error;
-        let p = &self.p;
-        let v = v_hat + self.pid_v.step(v_hat - odom.v, dt, p.kp_v, p.ki_v, p.kd_v);
-        let w = w_hat
-            + self
-                .pid_w
-                .step(w_hat - odom.omega, dt, p.kp_w, p.ki_w, p.kd_w);
-        (v, w)
+        pts[k]
     }
 }
 

@@ -26,7 +26,8 @@ pub struct RecoveryConfig {
     pub stalled_after_s: f64,
     /// How far to back off along the chair's own way, m.
     pub back_off_m: f64,
-    /// A search that found nothing is tried again after this long, s.
+    /// Where neither a curve nor a manoeuvre was found, both are tried again after this
+    /// long, s.
     pub retry_s: f64,
 }
 
@@ -218,6 +219,9 @@ impl Recovery {
         };
         match self.mode {
             Mode::Manoeuvre(i) => self.manoeuvre_step(now_ns, curves, &c, i, out),
+            // Neither a curve nor a manoeuvre a moment ago: both are tried again once the
+            // retry time is up (a planning cycle that finds nothing costs the most).
+            Mode::Curve if now_ns < self.search_after_ns => Decision::NoPath,
             Mode::Curve => match self.curve(curves, &c, out) {
                 Some(d) => d,
                 None => self.search(now_ns, curves, &c, out),
@@ -256,15 +260,17 @@ impl Recovery {
             }
         };
         if seg.poses.last().copied().is_some_and(finished) {
-            // At a change of motion, at rest: a curve from here if there is one now.
-            if !self.backing_off {
-                if let Some(d) = self.curve(curves, c, out) {
-                    return d;
-                }
-            }
+            // A manoeuvre to the goal is driven to its end (a curve tried at every change of
+            // motion took the chair back and forth between the two in tight doors).
             self.mode = Mode::Manoeuvre(i + 1);
             self.reached = 0;
             return self.manoeuvre_step(now_ns, curves, c, i + 1, out);
+        }
+        // One that only gets nearer gives way to the first curve.
+        if self.manoeuvre.partial && !self.backing_off {
+            if let Some(d) = self.curve(curves, c, out) {
+                return d;
+            }
         }
         let segments = std::mem::take(&mut self.manoeuvre.segments);
         let seg = &segments[i];

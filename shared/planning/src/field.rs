@@ -39,6 +39,31 @@ impl<'a> MillimetreGrid<'a> {
     }
 }
 
+impl MillimetreGrid<'_> {
+    /// The cell (x, y) lies in: its distance (never further than the way out of the grid,
+    /// beyond whose edge is occupied too) and the offset of (x, y) from its centre, in cells.
+    /// `None` outside (or NaN). Truncation is floor for the non-negative values kept (`floor`
+    /// is a library call on the baseline x86-64 target, and this is the planner's innermost
+    /// operation).
+    #[inline]
+    fn cell(&self, x: f64, y: f64) -> Option<(f64, f64, f64)> {
+        let c = (x - self.origin[0]) * self.inv_resolution;
+        let r = (y - self.origin[1]) * self.inv_resolution;
+        if !(c >= 0.0 && r >= 0.0 && c < self.width as f64 && r < self.height as f64) {
+            return None;
+        }
+        let (ci, ri) = (c as usize, r as usize);
+        let d = self.cells[ri * self.width + ci] as f64 * 1e-3;
+        let edge = ci
+            .min(ri)
+            .min(self.width - 1 - ci)
+            .min(self.height - 1 - ri)
+            + 1;
+        let offset = (c - ci as f64 - 0.5, r - ri as f64 - 0.5);
+        Some((d.min(edge as f64 * self.resolution), offset.0, offset.1))
+    }
+}
+
 impl DistanceField for MillimetreGrid<'_> {
     fn resolution(&self) -> f64 {
         self.resolution
@@ -46,33 +71,19 @@ impl DistanceField for MillimetreGrid<'_> {
 
     #[inline]
     fn distance(&self, x: f64, y: f64) -> f64 {
-        // Truncation is floor for the non-negative values kept (`floor` is a library call on
-        // the baseline x86-64 target, and this is the planner's innermost operation).
-        let c = (x - self.origin[0]) * self.inv_resolution;
-        let r = (y - self.origin[1]) * self.inv_resolution;
-        if !(c >= 0.0 && r >= 0.0 && c < self.width as f64 && r < self.height as f64) {
-            return 0.0; // outside (or NaN): unknown ground counts as occupied
-        }
-        let (c, r) = (c as usize, r as usize);
-        let d = self.cells[r * self.width + c] as f64 * 1e-3;
-        // Beyond the grid's edge is occupied too: never further than the way out.
-        let edge = c.min(r).min(self.width - 1 - c).min(self.height - 1 - r) + 1;
-        d.min(edge as f64 * self.resolution)
+        // Outside (or NaN): unknown ground counts as occupied.
+        self.cell(x, y).map_or(0.0, |(d, _, _)| d)
     }
 
     /// The cell-centre distance less how far (x, y) is from its cell's centre (exact) and
     /// half a cell diagonal (the obstacle anywhere in its square).
     #[inline]
     fn square_distance(&self, x: f64, y: f64) -> f64 {
-        let c = (x - self.origin[0]) * self.inv_resolution;
-        let r = (y - self.origin[1]) * self.inv_resolution;
-        let (fc, fr) = (c - c.floor() - 0.5, r - r.floor() - 0.5);
-        let off = fc.hypot(fr) * self.resolution;
         let half_diagonal = self.resolution * std::f64::consts::FRAC_1_SQRT_2;
-        if !off.is_finite() {
-            return -2.0 * half_diagonal; // not a place (NaN, ∞): occupied
+        match self.cell(x, y) {
+            None => -2.0 * half_diagonal, // outside (or NaN): occupied
+            Some((d, fc, fr)) => d - (fc * fc + fr * fr).sqrt() * self.resolution - half_diagonal,
         }
-        self.distance(x, y) - off - half_diagonal
     }
 }
 

@@ -123,9 +123,10 @@ impl PartialOrd for Open {
 }
 
 const NO_NODE: u32 = u32::MAX;
-/// The start pose keeps the clearance it has, up to the full one, within this of itself: a
-/// chair left close to a wall may still get away from it.
-const START_RELIEF_M: f64 = 0.4;
+/// The clearance asked of a pose grows from what the start pose has (up to the full one) to
+/// the full one over this distance from the start: a chair left close to a wall, or a little
+/// off its plan in a door, may still get away — as the tracker brings it back gradually.
+const RELIEF_RAMP_M: f64 = 1.2;
 /// The base_link of a chair whose footprint is free lies at least this far from an obstacle
 /// (the footprint's nearest edge to it); the heuristic's grid passes cells this clear.
 const PASSABLE_M: f64 = 0.18;
@@ -441,12 +442,13 @@ impl ManoeuvrePlanner {
     ) -> Option<[f64; 3]> {
         let spacing = field.resolution();
         let n = self.primitive_poses(p, motion, kappa, share, spacing);
-        let near_start = |q: &[f64; 3]| (q[0] - start[0]).hypot(q[1] - start[1]) < START_RELIEF_M;
-        let by = if self.primitive.iter().all(near_start) {
-            relief
-        } else {
-            self.config.clearance_m
-        };
+        let far = self
+            .primitive
+            .iter()
+            .map(|q| (q[0] - start[0]).hypot(q[1] - start[1]))
+            .fold(0.0, f64::max);
+        let full = self.config.clearance_m;
+        let by = relief + (full - relief) * (far / RELIEF_RAMP_M).min(1.0);
         let inflated = Inflated { field, by };
         poses_are_free(self.primitive.iter().copied(), &self.checker, &inflated)
             .then(|| self.primitive[n])

@@ -104,6 +104,8 @@ pub struct PlanStats {
     pub collision_tests: usize,
     pub free: usize,
     pub extended: bool,
+    /// The goal's pose itself is not free: no curve was tried.
+    pub goal_blocked: bool,
 }
 
 /// One search over the collected candidates (ordered or exhaustive).
@@ -230,6 +232,21 @@ impl Planner {
         search: SearchFn<F>,
     ) -> (Option<Plan>, PlanStats) {
         let mut stats = PlanStats::default();
+        // Every curve ends on the goal's pose: where that is not free, none is (a goal beyond
+        // the grid's edge, or in a wall), and testing them all would only take time.
+        let inflated = Inflated {
+            field,
+            by: self.config.clearance_m,
+        };
+        let (s, c) = goal[2].sin_cos();
+        if self
+            .checker
+            .free_margin(&inflated, goal[0], goal[1], c, s)
+            .is_none()
+        {
+            stats.goal_blocked = true;
+            return (None, stats);
+        }
         let dirs: &[Direction] = match (&self.config.backward, preferred_direction(start, goal)) {
             (None, _) => &[Direction::Forward],
             (Some(_), Direction::Forward) => &[Direction::Forward, Direction::Backward],

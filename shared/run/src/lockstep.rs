@@ -96,6 +96,28 @@ pub fn run_lockstep_with(
     run_lockstep_declared(deployment, chair, scenario, world, table, declarations)
 }
 
+/// As [`run_lockstep`], ending `after_s` after planning reports the scenario's last goal
+/// reached (or at its duration): many runs of a benchmark, none longer than it needs. The
+/// report's duration is the time run.
+pub fn run_lockstep_until_reached(
+    deployment: &Deployment,
+    chair: &ChairConfig,
+    scenario: &Scenario,
+    world: &OccupancyMap,
+    after_s: f64,
+) -> Result<(Report, RunTrace), String> {
+    let declarations = crate::declarations();
+    run(
+        deployment,
+        chair,
+        scenario,
+        world,
+        None,
+        declarations,
+        Some(after_s),
+    )
+}
+
 /// As [`run_lockstep_with`], with the processes it can run given: `declarations`, in
 /// data-flow order (a process of one's own beside those of [`crate::declarations`]).
 pub fn run_lockstep_declared(
@@ -105,6 +127,26 @@ pub fn run_lockstep_declared(
     world: &OccupancyMap,
     table: Option<Arc<VirtualSensorTable>>,
     declarations: Vec<Box<dyn Declared<MemoryBus>>>,
+) -> Result<(Report, RunTrace), String> {
+    run(
+        deployment,
+        chair,
+        scenario,
+        world,
+        table,
+        declarations,
+        None,
+    )
+}
+
+fn run(
+    deployment: &Deployment,
+    chair: &ChairConfig,
+    scenario: &Scenario,
+    world: &OccupancyMap,
+    table: Option<Arc<VirtualSensorTable>>,
+    declarations: Vec<Box<dyn Declared<MemoryBus>>>,
+    end_after_reached_s: Option<f64>,
 ) -> Result<(Report, RunTrace), String> {
     let w = World {
         chair,
@@ -133,8 +175,17 @@ pub fn run_lockstep_declared(
     let mut faults = scenario.faults.iter().peekable();
     let mut next_pid = 1000u32;
     let end = EPOCH_NS + (scenario.duration_s * 1e9) as u64;
+    // The last goal's reached counts once a trajectory for it can have come (a second on).
+    let last_goal_s = scenario.goals.last().map_or(0.0, |g| g.t) + 1.0;
     let mut now = EPOCH_NS;
     while now <= end {
+        let t_s = (now - EPOCH_NS) as f64 * 1e-9;
+        let reached = recorder.reached_t_s().filter(|_| t_s >= last_goal_s);
+        if let (Some(after), Some(at)) = (end_after_reached_s, reached) {
+            if t_s >= at + after {
+                break;
+            }
+        }
         while let Some(f) = faults.next_if(|f| EPOCH_NS + (f.t * 1e9) as u64 <= now) {
             inject(f, now, &mut procs, &mut supervision, &mut recorder);
         }
@@ -164,7 +215,7 @@ pub fn run_lockstep_declared(
         &deployment.deployment.name,
         "lockstep",
         scenario.seed,
-        scenario.duration_s,
+        ((now.min(end) - EPOCH_NS) as f64 * 1e-9).min(scenario.duration_s),
     );
     report.safety.mode = safety_mode(deployment).into();
     Ok((report, trace))

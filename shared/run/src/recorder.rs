@@ -577,6 +577,11 @@ impl Recorder {
         m.growth_kb = rss_kb as i64 - m.baseline_kb as i64;
     }
 
+    /// When planning reported the current goal reached, s from the epoch.
+    pub fn reached_t_s(&self) -> Option<f64> {
+        self.navigation.reached_t_s
+    }
+
     pub fn truth(&self) -> Option<&SimTruth> {
         self.truth.as_ref()
     }
