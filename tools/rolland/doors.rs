@@ -6,6 +6,7 @@
 
 use crate::experiment::{params_of, stem, GOAL_AT_S, REACHED_HEADING_DEG, REACHED_POSITION_M};
 use crate::{prepare, write_file, write_svg, RunArgs};
+use rolland_navigation::planning::PlanningParams;
 use rolland_run::lockstep;
 use rolland_world::{DoorSide, DoorWorld, Footprint};
 use serde::Serialize;
@@ -72,6 +73,9 @@ pub struct DoorCell {
     pub start_m: f64,
     /// Whether the chair fits from the start to the goal at all (the fit test).
     pub fits: bool,
+    /// Whether it fits keeping the default planner's clearance (3.34 cm) instead of the
+    /// safety layer's 1 cm: where not, the default planner cannot be expected through.
+    pub fits_with_clearance: bool,
     /// `reached`, `stuck` (not reached by the end, no collision), `no path` (planning's last
     /// word), `collision`.
     pub outcome: String,
@@ -188,17 +192,14 @@ pub fn doors(args: &DoorsArgs) -> Result<(), String> {
     let fp = Footprint::new(&chair.geometry.footprint, 0.025);
     // The geometry decides the fit, not the planner: once per geometry.
     let geometries = cases.len() / planners.len().max(1);
+    let clearance = PlanningParams::default().clearance_m();
     let fit_of = run_parallel(args.jobs, &cases[..geometries], |_, c| {
         let map = c.world.map();
-        Ok(rolland_world::fits(
-            &map,
-            &fp,
-            c.start(),
-            c.goal(),
-            FIT_MARGIN_M,
-        ))
+        let fits = |margin| rolland_world::fits(&map, &fp, c.start(), c.goal(), margin);
+        let physically = fits(FIT_MARGIN_M);
+        Ok((physically, physically && fits(clearance)))
     })?;
-    let fits: Vec<bool> = (0..cases.len()).map(|i| fit_of[i % geometries]).collect();
+    let fits: Vec<(bool, bool)> = (0..cases.len()).map(|i| fit_of[i % geometries]).collect();
     let total = cases.len();
     let done = AtomicUsize::new(0);
     let cells = run_parallel(args.jobs, &cases, |i, c| {
@@ -313,7 +314,13 @@ pub fn run_parallel<T: Sync, R: Send>(
         .collect()
 }
 
-fn run_case(args: &DoorsArgs, out: &Output, c: &Case, fits: bool) -> Result<DoorCell, String> {
+/// `fits`: physically, and keeping the default planner's clearance.
+fn run_case(
+    args: &DoorsArgs,
+    out: &Output,
+    c: &Case,
+    fits: (bool, bool),
+) -> Result<DoorCell, String> {
     let deployment = deployment_for(&args.deployment, out, &c.planner)?;
     let (start, goal) = (c.start(), c.goal());
     let w = &c.world;
@@ -340,7 +347,8 @@ fn run_case(args: &DoorsArgs, out: &Output, c: &Case, fits: bool) -> Result<Door
         corridor_m: w.corridor_m,
         side: side_name(w.side).into(),
         start_m: c.start_m,
-        fits,
+        fits: fits.0,
+        fits_with_clearance: fits.1,
         outcome: run.outcome,
         time_s: run.time_s,
         collisions: run.report.collisions,
@@ -430,7 +438,8 @@ pub fn drive(
 /// each cell the outcome's letter and the time; then the narrowest door reached per corridor.
 fn matrix_text(cells: &[DoorCell]) -> String {
     let mut s = String::from(
-        "R reached, S stuck, N no path, C collision; x: the chair does not fit; time s\n",
+        "R reached, S stuck, N no path, C collision; x: the chair does not fit, ~: it fits, but \
+         not keeping the default planner's clearance; time s\n",
     );
     // One table per planner, side and start, in the order the cells came (first seen).
     let mut keys: Vec<(String, String, f64)> = Vec::new();
@@ -468,7 +477,11 @@ fn matrix_text(cells: &[DoorCell]) -> String {
                         format!(
                             "{}{} {:.0}",
                             letter(&x.outcome),
-                            if x.fits { "" } else { "x" },
+                            match (x.fits, x.fits_with_clearance) {
+                                (false, _) => "x",
+                                (true, false) => "~",
+                                (true, true) => "",
+                            },
                             x.time_s
                         )
                     ),
@@ -497,11 +510,16 @@ fn letter(outcome: &str) -> &'static str {
 fn summary(cells: &[DoorCell]) -> String {
     let mut planners: Vec<&str> = cells.iter().map(|c| c.planner.as_str()).collect();
     planners.dedup();
-    let mut s = String::from("\nplanner   fits reached collisions stuck no_path  narrowest door reached from every start, per corridor\n");
+    let mut s = String::from(
+        "\nplanner   fits reached collisions stuck no_path  fits_3.3cm reached  \
+         narrowest door reached from every start, per corridor\n",
+    );
     for p in planners {
         let of: Vec<&DoorCell> = cells.iter().filter(|c| c.planner == p).collect();
         let fit: Vec<&&DoorCell> = of.iter().filter(|c| c.fits).collect();
         let count = |o: &str| fit.iter().filter(|c| c.outcome == o).count();
+        let roomy: Vec<&&DoorCell> = of.iter().filter(|c| c.fits_with_clearance).collect();
+        let roomy_reached = roomy.iter().filter(|c| c.outcome == "reached").count();
         let collisions = of.iter().filter(|c| c.outcome == "collision").count();
         let mut corridors: Vec<f64> = of.iter().map(|c| c.corridor_m).collect();
         corridors.sort_by(f64::total_cmp);
@@ -528,12 +546,14 @@ fn summary(cells: &[DoorCell]) -> String {
             })
             .collect();
         s += &format!(
-            "{p:<8} {:>5} {:>7} {:>10} {:>5} {:>7}  {}\n",
+            "{p:<8} {:>5} {:>7} {:>10} {:>5} {:>7}  {:>10} {:>7}  {}\n",
             fit.len(),
             count("reached"),
             collisions,
             count("stuck"),
             count("no path"),
+            roomy.len(),
+            roomy_reached,
             narrowest.join(", ")
         );
     }
@@ -644,6 +664,7 @@ mod tests {
             side: "right".into(),
             start_m,
             fits: true,
+            fits_with_clearance: true,
             outcome: outcome.into(),
             time_s: 12.0,
             collisions: 0,
