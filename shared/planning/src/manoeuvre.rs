@@ -94,6 +94,10 @@ pub struct Manoeuvre {
 pub struct ManoeuvreStats {
     pub expansions: usize,
     pub finishing_curves: usize,
+    /// Entries the heuristic's Dijkstra popped (bounded: see [`HEURISTIC_POPS`]), and the
+    /// cells it settled from them (each at most once).
+    pub heuristic_pops: usize,
+    pub heuristic_settled: usize,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -123,6 +127,20 @@ impl PartialOrd for Open {
 }
 
 const NO_NODE: u32 = u32::MAX;
+
+/// The heuristic's relaxation: the distance `d` through a neighbour, as stored, if it is
+/// shorter than the one `stored`. Compared as stored (f32): an entry is pushed only when the
+/// stored value falls, so no two entries of a cell carry the same value and each cell is
+/// settled once. (Compared in f64, a distance that rounds up to the stored one pushed a twin,
+/// each twin pushed its neighbours' twins, and the heap grew without end: a planning cycle
+/// that never ended, in a cluttered room.)
+fn relaxed(d: f64, stored: f32) -> Option<f32> {
+    let d = d as f32;
+    (d < stored).then_some(d)
+}
+/// The heuristic's Dijkstra pops at most this many entries per cell: a cell is pushed only
+/// when its stored distance falls, by at most its 8 neighbours and once as a seed.
+const HEURISTIC_POPS: usize = 9;
 /// The clearance asked of a pose grows from what the start pose has (up to the full one) to
 /// the full one over this distance from the start: a chair left close to a wall, or a little
 /// off its plan in a door, may still get away — as the tracker brings it back gradually.
@@ -207,7 +225,7 @@ impl ManoeuvrePlanner {
         let mut stats = ManoeuvreStats::default();
         out.segments.iter_mut().for_each(|s| s.poses.clear());
         out.segments.clear();
-        if !self.fill_heuristic(field, start, goal) {
+        if !self.fill_heuristic(field, start, goal, &mut stats) {
             return (false, stats);
         }
         let start_clear = self.checker.clearance(
@@ -272,12 +290,25 @@ impl ManoeuvrePlanner {
         (false, stats)
     }
 
-    /// The heuristic's distances from the goal; `false` if the start cannot reach it.
+    /// The heuristic's distances from the goal; `false` if the start cannot reach it (or,
+    /// never expected, the search ran past its bound).
     fn fill_heuristic(
         &mut self,
         field: &impl DistanceField,
         start: [f64; 3],
         goal: [f64; 3],
+        stats: &mut ManoeuvreStats,
+    ) -> bool {
+        self.fill_heuristic_by(field, start, goal, stats, relaxed)
+    }
+
+    fn fill_heuristic_by(
+        &mut self,
+        field: &impl DistanceField,
+        start: [f64; 3],
+        goal: [f64; 3],
+        stats: &mut ManoeuvreStats,
+        relax: fn(f64, f32) -> Option<f32>,
     ) -> bool {
         let side = self.side();
         self.to_goal.clear();
@@ -319,11 +350,17 @@ impl ManoeuvrePlanner {
                 }
             }
         }
+        let bound = HEURISTIC_POPS * side * side;
         while let Some(Open { f, node }) = self.dijkstra.pop() {
+            stats.heuristic_pops += 1;
+            if stats.heuristic_pops > bound {
+                return false; // a planning cycle must end
+            }
             let i = node as usize;
             if f > self.to_goal[i] as f64 {
                 continue;
             }
+            stats.heuristic_settled += 1;
             let (c, r) = ((i % side) as i64, (i / side) as i64);
             for (dc, dr, w) in NEIGHBOURS {
                 let (nc, nr) = (c + dc, r + dr);
@@ -331,18 +368,18 @@ impl ManoeuvrePlanner {
                     continue;
                 }
                 let j = nr as usize * side + nc as usize;
-                let d = f + w * cm;
-                if d >= self.to_goal[j] as f64 {
+                let Some(d) = relax(f + w * cm, self.to_goal[j]) else {
                     continue;
-                }
+                };
                 let (x, y) = centre(j);
                 if field.distance(x, y) < PASSABLE_M {
                     continue;
                 }
-                // Kept as stored, so that the pop compares equal values.
-                self.to_goal[j] = d as f32;
-                let f = self.to_goal[j] as f64;
-                self.dijkstra.push(Open { f, node: j as u32 });
+                self.to_goal[j] = d;
+                self.dijkstra.push(Open {
+                    f: d as f64,
+                    node: j as u32,
+                });
             }
         }
         self.cell(start, start[0], start[1])
@@ -777,6 +814,57 @@ mod tests {
             &ChairConfig::rolland3().geometry.footprint,
             0.025,
         )
+    }
+
+    /// Random blocked cells on a 10 cm lattice around the origin (outside: blocked).
+    struct Blobs(Vec<bool>);
+    impl DistanceField for Blobs {
+        fn resolution(&self) -> f64 {
+            0.1
+        }
+        fn distance(&self, x: f64, y: f64) -> f64 {
+            let (c, r) = ((x + 10.0) / 0.1, (y + 10.0) / 0.1);
+            if !(c >= 0.0 && r >= 0.0 && c < 200.0 && r < 200.0) {
+                return 0.0;
+            }
+            if self.0[r as usize * 200 + c as usize] {
+                0.0
+            } else {
+                1.0
+            }
+        }
+    }
+
+    /// Over random rooms and goals (in the search's square and beyond it): how many cells
+    /// were settled more often than once, in all, with `relax` as the heuristic's rule.
+    fn twice_settled(relax: fn(f64, f32) -> Option<f32>) -> usize {
+        use rand::{Rng, SeedableRng};
+        let mut p = planner(0.0);
+        let mut twice = 0;
+        for seed in 0..300u64 {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            let density = rng.gen_range(0.0..0.3);
+            let field = Blobs((0..40_000).map(|_| rng.gen_bool(density)).collect());
+            let start = [rng.gen_range(-2.0..2.0), rng.gen_range(-2.0..2.0), 0.0];
+            let to = [rng.gen_range(-5.0..5.0), rng.gen_range(-5.0..5.0)];
+            let goal = [start[0] + to[0], start[1] + to[1], 0.0];
+            let mut stats = ManoeuvreStats::default();
+            p.fill_heuristic_by(&field, start, goal, &mut stats, relax);
+            let reached = p.to_goal.iter().filter(|d| d.is_finite()).count();
+            assert!(stats.heuristic_pops <= HEURISTIC_POPS * p.to_goal.len());
+            twice += stats.heuristic_settled.saturating_sub(reached);
+        }
+        twice
+    }
+
+    #[test]
+    fn the_heuristic_settles_every_cell_once() {
+        assert_eq!(twice_settled(relaxed), 0);
+        // Negative control: compared in f64, twins of a cell are settled again (and each
+        // pushes its neighbours' twins: the planning cycle that never ended).
+        let in_f64: fn(f64, f32) -> Option<f32> =
+            |d, stored| (d < stored as f64).then_some(d as f32);
+        assert!(twice_settled(in_f64) > 0);
     }
 
     fn door(door_m: f64, corridor_m: f64, dead_end: Option<f64>) -> World {
