@@ -560,6 +560,11 @@ fn summary(cells: &[DoorCell]) -> String {
     s
 }
 
+/// The clutter room's start and goal: each in a free end, 0.5 m or more of floor between
+/// the chair and the wall before and behind it (the task is the clutter, not parking).
+const CLUTTER_START: [f64; 3] = [1.0, 2.5, 0.0];
+const CLUTTER_GOAL: [f64; 3] = [8.5, 2.5, 0.0];
+
 /// `rolland experiment clutter`: seeded rooms with boxes and table legs between the start
 /// (one free end) and the goal (the other).
 pub fn clutter(args: &ClutterArgs) -> Result<(), String> {
@@ -582,13 +587,19 @@ pub fn clutter(args: &ClutterArgs) -> Result<(), String> {
             length_m: 10.0,
             width_m: 5.0,
         };
-        let (start, goal) = ([1.0, 2.5, 0.0], [9.0, 2.5, 0.0]);
+        let (start, goal) = (CLUTTER_START, CLUTTER_GOAL);
         let fits = rolland_world::fits(&room.map(), &fp, start, goal, FIT_MARGIN_M);
         let name = format!("{planner}-seed{seed}");
         let scenario = format!(
             "name = \"{name}\"\nduration_s = 60\nseed = {seed}\n[world.clutter]\nseed = {seed}\n\
-             boxes = 5\nlegs = 8\nlength_m = 10.0\nwidth_m = 5.0\n[start]\npose = [1.0, 2.5, 0.0]\n\
-             [[goal]]\nt = {GOAL_AT_S}\npose = [9.0, 2.5, 0.0]\n"
+             boxes = 5\nlegs = 8\nlength_m = 10.0\nwidth_m = 5.0\n[start]\npose = [{}, {}, {}]\n\
+             [[goal]]\nt = {GOAL_AT_S}\npose = [{}, {}, {}]\n",
+            start[0],
+            start[1],
+            start[2],
+            goal[0],
+            goal[1],
+            goal[2]
         );
         let run = drive(&deployment, &out, &name, &scenario, start, goal)?;
         let n = done.fetch_add(1, Ordering::Relaxed) + 1;
