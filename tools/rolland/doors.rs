@@ -241,7 +241,8 @@ impl Output {
     }
 }
 
-/// The deployment with `planner` set, written into the output folder (once per planner).
+/// The deployment with `planner` set, written into the output folder (once per planner; safe
+/// to call from the runs' threads at once).
 pub fn deployment_for(deployment: &Path, out: &Output, planner: &str) -> Result<PathBuf, String> {
     let path = out
         .dir
@@ -255,7 +256,13 @@ pub fn deployment_for(deployment: &Path, out: &Output, planner: &str) -> Result<
         params.insert("planner".into(), planner.to_string().into());
     }
     let text = toml::to_string(&table).map_err(|e| e.to_string())?;
-    write_file(&path, &text)?;
+    // Written beside it and renamed into place: runs on other threads that find it see it
+    // whole (they read a half-written one before).
+    static WRITER: AtomicUsize = AtomicUsize::new(0);
+    let n = WRITER.fetch_add(1, Ordering::Relaxed);
+    let partial = path.with_extension(format!("toml.{n}.part"));
+    write_file(&partial, &text)?;
+    std::fs::rename(&partial, &path).map_err(|e| format!("{}: {e}", path.display()))?;
     Ok(path)
 }
 
@@ -594,12 +601,7 @@ pub fn clutter(args: &ClutterArgs) -> Result<(), String> {
             "name = \"{name}\"\nduration_s = 60\nseed = {seed}\n[world.clutter]\nseed = {seed}\n\
              boxes = 5\nlegs = 8\nlength_m = 10.0\nwidth_m = 5.0\n[start]\npose = [{}, {}, {}]\n\
              [[goal]]\nt = {GOAL_AT_S}\npose = [{}, {}, {}]\n",
-            start[0],
-            start[1],
-            start[2],
-            goal[0],
-            goal[1],
-            goal[2]
+            start[0], start[1], start[2], goal[0], goal[1], goal[2]
         );
         let run = drive(&deployment, &out, &name, &scenario, start, goal)?;
         let n = done.fetch_add(1, Ordering::Relaxed) + 1;
