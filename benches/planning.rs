@@ -56,8 +56,9 @@ fn bench(c: &mut Criterion) {
         let (plan, fast) = p.plan(&world, start, goal);
         let (reference, slow) = p.plan_exhaustive(&world, start, goal);
         println!(
-            "{name}: {} curves; planner tested {}, thesis method {} ({} free); time of travel {:.3} s vs {:.3} s",
+            "{name}: {} curves; planner costed {}, tested {}, thesis method {} ({} free); time of travel {:.3} s vs {:.3} s",
             fast.curves,
+            fast.costed,
             fast.collision_tests,
             slow.collision_tests,
             slow.free,

@@ -101,6 +101,8 @@ pub struct Plan {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct PlanStats {
     pub curves: usize,
+    /// Curves whose time of travel was computed (before or without a collision test).
+    pub costed: usize,
     pub collision_tests: usize,
     pub free: usize,
     pub extended: bool,
@@ -345,6 +347,7 @@ impl Planner {
                 break; // no later curve can be faster
             }
             let c = ends.curve(k.dir, k.l1, k.l2, k.l3);
+            stats.costed += 1;
             // The cost (∞ for a curve with a cusp) is cheaper than the collision test: only a curve that would be the new
             // best is tested.
             let cost = self.cost(
@@ -397,6 +400,7 @@ impl Planner {
                 continue;
             }
             stats.free += 1;
+            stats.costed += 1;
             let cost = self.cost(field, &c, k.dir, f64::INFINITY);
             if best.as_ref().is_none_or(|b| cost < b.cost) {
                 best = Some(Plan::new(k, c, cost));
