@@ -375,7 +375,11 @@ pub struct GraphNode {
     pub y: f32,
     /// Distance to the nearest obstacle, m.
     pub clearance: f32,
+    /// Route segments that meet here: 1 ends a line, 3 or more are a junction.
     pub degree: u32,
+    /// 1: the place ends a line at the edge of what the grid knows (its edge, unknown cells),
+    /// where the way goes on; 0: a junction or a dead end.
+    pub frontier: u32,
 }
 
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]

@@ -399,6 +399,9 @@ fn record(topic: &str, bus: &MemoryBus, recorder: &mut Recorder) {
         t if t == topics::HMI_STATUS.name => {
             on(bus, topics::HMI_STATUS, |s| recorder.on_hmi_status(s))
         }
+        t if t == topics::GRAPH_VORONOI.name => {
+            on(bus, topics::GRAPH_VORONOI, |g| recorder.on_voronoi(g))
+        }
         _ => {}
     }
 }

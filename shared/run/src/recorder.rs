@@ -74,6 +74,18 @@ pub struct Recorder {
     last_stop_ns: u64,
     /// Per process: (pid, series) of resident-set samples.
     memory: BTreeMap<String, (u32, MemoryReport)>,
+    voronoi: Vec<VoronoiFrame>,
+}
+
+/// One `graph/voronoi` as published, with the chair's odometry and true pose when it came:
+/// its places (odometry frame) can be put on the world (`world = truth · odom⁻¹ · place`).
+#[derive(Debug, Clone)]
+pub struct VoronoiFrame {
+    pub t_s: f64,
+    pub odom: [f64; 3],
+    pub truth: [f64; 3],
+    pub places: Vec<GraphNode>,
+    pub segments: Vec<GraphEdge>,
 }
 
 #[derive(Debug, Clone)]
@@ -141,6 +153,7 @@ impl Recorder {
             desired_moving: false,
             last_stop_ns: 0,
             memory: BTreeMap::new(),
+            voronoi: Vec::new(),
         }
     }
 
@@ -212,6 +225,21 @@ impl Recorder {
                 _ => {}
             }
         }
+    }
+
+    pub fn on_voronoi(&mut self, g: &VoronoiGraph) {
+        let (Some(odom), Some(truth)) = (self.odom_pose, self.truth.as_ref()) else {
+            return;
+        };
+        let n = (g.node_count as usize).min(MAX_GRAPH_NODES);
+        let e = (g.edge_count as usize).min(MAX_GRAPH_EDGES);
+        self.voronoi.push(VoronoiFrame {
+            t_s: g.header.stamp_ns.saturating_sub(self.epoch_ns) as f64 * 1e-9,
+            odom,
+            truth: [truth.pose.x, truth.pose.y, truth.pose.theta],
+            places: g.nodes[..n].to_vec(),
+            segments: g.edges[..e].to_vec(),
+        });
     }
 
     pub fn on_odometry(&mut self, o: &Odometry) {
@@ -684,6 +712,7 @@ impl Recorder {
             trail: self.trail,
             goals: Vec::new(),
             collisions: self.collision_points,
+            voronoi: self.voronoi,
             stops: self
                 .stops
                 .into_iter()
@@ -702,6 +731,8 @@ pub struct RunTrace {
     pub goals: Vec<[f64; 3]>,
     pub collisions: Vec<[f64; 2]>,
     pub stops: Vec<(String, [f64; 3])>,
+    /// Every `graph/voronoi` of the run.
+    pub voronoi: Vec<VoronoiFrame>,
 }
 
 #[cfg(test)]

@@ -1,0 +1,175 @@
+//! The route graph (thesis chapter 2): today its Voronoi layer of the chair's surroundings,
+//! built from every distance grid and published on `graph/voronoi`.
+//!
+//! Its own process rather than part of mapping: mapping's evidence grid feeds the safety layer
+//! every scan, and nothing the graph costs may delay it; the graph is not safety-relevant
+//! (planning checks every curve on the grid itself), so `routegraph` is not critical either.
+
+pub mod stability;
+pub mod voronoi;
+
+use rolland_messages::*;
+use rolland_process::{Setting, SetupError, StepError};
+pub use stability::{stability, KnownPlace, Observed, Stability, StabilityParams};
+pub use voronoi::{GridView, Place, Segment, VoronoiBuilder, VoronoiParams};
+
+/// `[processes.routegraph.params]`.
+#[derive(Debug, Clone, Default, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RouteGraphParams {
+    pub voronoi: VoronoiParams,
+}
+
+/// The `routegraph` process: the Voronoi graph of each new distance grid.
+pub struct RouteGraphState {
+    params: RouteGraphParams,
+    builder: VoronoiBuilder,
+    /// The evidence grid moved onto the distance grid's window (they can be a scan apart).
+    evidence: Vec<u8>,
+    last_grid: u64,
+}
+
+impl RouteGraphState {
+    pub fn new(params: RouteGraphParams) -> Self {
+        Self {
+            params,
+            builder: VoronoiBuilder::new(),
+            evidence: vec![EVIDENCE_UNKNOWN; GRID_CELLS],
+            last_grid: 0,
+        }
+    }
+
+    /// The graph of `grid`, its cells known from `evidence`, into `out`; `None` if `grid` is
+    /// the one seen last, else how many places did not fit into the message.
+    pub fn step(
+        &mut self,
+        grid: &DistanceGrid,
+        evidence: &EvidenceGrid,
+        out: &mut VoronoiGraph,
+    ) -> Option<usize> {
+        if grid.header.seq == self.last_grid {
+            return None;
+        }
+        self.last_grid = grid.header.seq;
+        align(evidence, grid, &mut self.evidence);
+        let view = GridView {
+            side: GRID_SIDE,
+            resolution: grid.resolution as f64,
+            origin: [grid.origin_x, grid.origin_y],
+            dist_mm: &grid.cells_mm,
+            nearest: &grid.nearest,
+            evidence: &self.evidence,
+        };
+        let (places, segments) = self.builder.build(&view, &self.params.voronoi);
+        Some(write_graph(places, segments, out))
+    }
+}
+
+/// `evidence` re-indexed onto `grid`'s window (unknown where it does not reach).
+fn align(evidence: &EvidenceGrid, grid: &DistanceGrid, out: &mut [u8]) {
+    let res = grid.resolution as f64;
+    let dx = ((grid.origin_x - evidence.origin_x) / res).round() as i64;
+    let dy = ((grid.origin_y - evidence.origin_y) / res).round() as i64;
+    let side = GRID_SIDE as i64;
+    let usable =
+        evidence.side as i64 == side && (evidence.resolution - grid.resolution).abs() < 1e-6;
+    for row in 0..side {
+        let (r, line) = (row + dy, (row * side) as usize);
+        let dst = &mut out[line..line + GRID_SIDE];
+        if !usable || !(0..side).contains(&r) {
+            dst.fill(EVIDENCE_UNKNOWN);
+            continue;
+        }
+        for (col, d) in dst.iter_mut().enumerate() {
+            let c = col as i64 + dx;
+            *d = match (0..side).contains(&c) {
+                true => evidence.cells[(r * side + c) as usize],
+                false => EVIDENCE_UNKNOWN,
+            };
+        }
+    }
+}
+
+/// The graph into the message (as many places as fit, and the segments between them); the
+/// number of places left out.
+pub fn write_graph(places: &[Place], segments: &[Segment], out: &mut VoronoiGraph) -> usize {
+    let n = places.len().min(MAX_GRAPH_NODES);
+    for (o, p) in out.nodes.iter_mut().zip(&places[..n]) {
+        *o = GraphNode {
+            x: p.x as f32,
+            y: p.y as f32,
+            clearance: p.clearance as f32,
+            degree: p.degree,
+            frontier: p.frontier as u32,
+        };
+    }
+    let mut e = 0;
+    for s in segments.iter().filter(|s| s.from < n && s.to < n) {
+        if e == MAX_GRAPH_EDGES {
+            break;
+        }
+        out.edges[e] = GraphEdge {
+            from: s.from as u16,
+            to: s.to as u16,
+            length: s.length as f32,
+            min_clearance: s.min_clearance as f32,
+        };
+        e += 1;
+    }
+    out.node_count = n as u32;
+    out.edge_count = e as u32;
+    places.len() - n
+}
+
+impl rolland_process::Process for RouteGraphState {
+    const BINARY: &'static str = "rolland-routegraph";
+    type Params = RouteGraphParams;
+    type Resource = ();
+    type Ports<B: Bus> = RouteGraphPorts<B>;
+
+    fn check(params: &RouteGraphParams, setting: &Setting) -> Result<(), SetupError> {
+        let section = format!("processes.{}.params.voronoi", setting.name);
+        params
+            .voronoi
+            .validate(&section)
+            .map_err(SetupError::Params)
+    }
+    fn open<B: Bus>(bus: &mut B) -> Result<RouteGraphPorts<B>, PortError> {
+        Ok(RouteGraphPorts {
+            distance: bus.reader(topics::GRID_DISTANCE)?,
+            evidence: bus.reader(topics::GRID_EVIDENCE)?,
+            graph: bus.writer(topics::GRAPH_VORONOI)?,
+        })
+    }
+    fn set_up(params: &RouteGraphParams, _: &Setting, (): ()) -> Result<Self, SetupError> {
+        Ok(RouteGraphState::new(params.clone()))
+    }
+    fn cycle<B: Bus>(&mut self, _now_ns: u64, p: &mut RouteGraphPorts<B>) -> Result<(), StepError> {
+        p.distance.refresh()?;
+        p.evidence.refresh()?;
+        let (Some(grid), Some(evidence)) = (p.distance.latest(), p.evidence.latest()) else {
+            return Ok(());
+        };
+        if grid.header.seq == self.last_grid {
+            return Ok(());
+        }
+        let stamps = (grid.header.stamp_ns, grid.header.origin_ns);
+        let mut left_out = 0;
+        p.graph.write(Some(stamps), |g| {
+            left_out = self.step(grid, evidence, g).unwrap_or(0);
+        })?;
+        match left_out {
+            0 => Ok(()),
+            n => Err(StepError::Refused(format!(
+                "graph/voronoi: {n} places beyond the message's {MAX_GRAPH_NODES} left out"
+            ))),
+        }
+    }
+}
+
+/// The ports of [`RouteGraphState`] as a process.
+pub struct RouteGraphPorts<B: Bus> {
+    distance: B::Reader<DistanceGrid>,
+    evidence: B::Reader<EvidenceGrid>,
+    graph: B::Writer<VoronoiGraph>,
+}

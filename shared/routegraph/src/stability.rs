@@ -1,0 +1,184 @@
+//! How stable the Voronoi graph is from grid to grid: the thesis lost 3 of 15 route-selection
+//! runs to a diagram whose places came and went (A.8 §IV), so it is measured.
+//!
+//! Places are compared in the world frame, frame by frame: a place matched to one of the frame
+//! before (the nearest within `match_m`) has moved by its *jitter*; one without is *new*, one
+//! of the frame before without a successor *gone*. Against a world's known places (a junction
+//! at each door, a dead end at a corridor's end) a place in the region looked at that is none
+//! of them is *spurious*; how many frames in a row the same one lasts is the figure the issue's
+//! target is on. A known place within `view_m` of the chair that is missing is *missed*.
+
+/// A known place of the world: a place found within `radius_m` of `at` is it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KnownPlace {
+    pub at: [f64; 2],
+    pub radius_m: f64,
+}
+
+/// One graph: the chair's position and its places that are not frontiers, world frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observed {
+    pub chair: [f64; 2],
+    pub places: Vec<[f64; 2]>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StabilityParams {
+    /// A place within this of one of the frame before is that one, m.
+    pub match_m: f64,
+    /// Known places this near the chair are expected in its graph, m.
+    pub view_m: f64,
+}
+
+impl Default for StabilityParams {
+    fn default() -> Self {
+        Self {
+            match_m: 0.3,
+            view_m: 3.0,
+        }
+    }
+}
+
+/// What a sequence of graphs did.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct Stability {
+    pub frames: usize,
+    pub places_per_frame: f64,
+    /// Movement of matched places between consecutive graphs, m.
+    pub jitter_p50_m: f64,
+    pub jitter_p99_m: f64,
+    pub jitter_max_m: f64,
+    pub new_places: usize,
+    pub gone_places: usize,
+    /// Frames with a spurious place in the region looked at.
+    pub spurious_frames: usize,
+    /// The most frames in a row one spurious place lasted (target: ≤ 1).
+    pub longest_spurious_frames: usize,
+    /// Known places in view, summed over frames; of them, missing.
+    pub known_in_view: usize,
+    pub known_missed: usize,
+    /// The most frames in a row a known place in view was missing.
+    pub longest_missed_frames: usize,
+}
+
+/// The stability of `frames` against `known`, spurious places counted where `looked_at`.
+pub fn stability(
+    frames: &[Observed],
+    known: &[KnownPlace],
+    looked_at: impl Fn([f64; 2]) -> bool,
+    p: &StabilityParams,
+) -> Stability {
+    let mut s = Stability {
+        frames: frames.len(),
+        ..Stability::default()
+    };
+    let mut jitter = Vec::new();
+    // Spurious places of the frame before, with how many frames each has lasted.
+    let mut spurious: Vec<([f64; 2], usize)> = Vec::new();
+    let mut missing_run = vec![0usize; known.len()];
+    for (k, f) in frames.iter().enumerate() {
+        s.places_per_frame += f.places.len() as f64;
+        if k > 0 {
+            let before = &frames[k - 1].places;
+            for q in &f.places {
+                match nearest(before, *q).filter(|&d| d <= p.match_m) {
+                    Some(d) => jitter.push(d),
+                    None => s.new_places += 1,
+                }
+            }
+            s.gone_places += before
+                .iter()
+                .filter(|q| nearest(&f.places, **q).is_none_or(|d| d > p.match_m))
+                .count();
+        }
+        let is_known = |q: [f64; 2]| known.iter().any(|kp| dist(kp.at, q) <= kp.radius_m);
+        let now: Vec<([f64; 2], usize)> = f
+            .places
+            .iter()
+            .filter(|&&q| looked_at(q) && !is_known(q))
+            .map(|&q| {
+                let lasted = spurious
+                    .iter()
+                    .filter(|(b, _)| dist(*b, q) <= p.match_m)
+                    .map(|(_, n)| *n)
+                    .max()
+                    .unwrap_or(0);
+                (q, lasted + 1)
+            })
+            .collect();
+        s.spurious_frames += usize::from(!now.is_empty());
+        let longest = now.iter().map(|(_, n)| *n).max().unwrap_or(0);
+        s.longest_spurious_frames = s.longest_spurious_frames.max(longest);
+        spurious = now;
+        for (kp, run) in known.iter().zip(missing_run.iter_mut()) {
+            if dist(kp.at, f.chair) > p.view_m {
+                *run = 0;
+                continue;
+            }
+            s.known_in_view += 1;
+            if f.places.iter().any(|&q| dist(kp.at, q) <= kp.radius_m) {
+                *run = 0;
+            } else {
+                s.known_missed += 1;
+                *run += 1;
+                s.longest_missed_frames = s.longest_missed_frames.max(*run);
+            }
+        }
+    }
+    s.places_per_frame /= frames.len().max(1) as f64;
+    jitter.sort_by(f64::total_cmp);
+    let q = |x: f64| match jitter.len() {
+        0 => 0.0,
+        n => jitter[((x * n as f64).ceil() as usize).clamp(1, n) - 1],
+    };
+    (s.jitter_p50_m, s.jitter_p99_m, s.jitter_max_m) = (q(0.5), q(0.99), q(1.0));
+    s
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+fn nearest(of: &[[f64; 2]], q: [f64; 2]) -> Option<f64> {
+    of.iter().map(|&b| dist(b, q)).min_by(f64::total_cmp)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frame(chair: f64, places: &[[f64; 2]]) -> Observed {
+        Observed {
+            chair: [chair, 0.0],
+            places: places.to_vec(),
+        }
+    }
+
+    #[test]
+    fn a_place_that_flickers_counts_once_per_run_and_a_known_one_missing_is_missed() {
+        let known = [KnownPlace {
+            at: [2.0, 0.0],
+            radius_m: 0.4,
+        }];
+        let frames = [
+            frame(0.0, &[[2.0, 0.0]]),
+            frame(0.1, &[[2.05, 0.0], [4.0, 0.0]]),
+            frame(0.2, &[[2.0, 0.0], [4.1, 0.0]]),
+            frame(0.3, &[[4.0, 0.0]]),
+            frame(0.4, &[]),
+            frame(0.5, &[[2.0, 0.0]]),
+        ];
+        let s = stability(&frames, &known, |_| true, &StabilityParams::default());
+        assert_eq!(s.longest_spurious_frames, 3, "{s:?}");
+        assert_eq!(s.spurious_frames, 3);
+        assert_eq!(
+            (s.known_in_view, s.known_missed, s.longest_missed_frames),
+            (6, 2, 2)
+        );
+        assert_eq!((s.new_places, s.gone_places), (2, 2), "{s:?}");
+        assert!((s.jitter_max_m - 0.1).abs() < 1e-9, "{s:?}");
+        // Outside the region looked at, nothing is spurious.
+        let s = stability(&frames, &known, |q| q[0] < 3.0, &StabilityParams::default());
+        assert_eq!(s.longest_spurious_frames, 0);
+    }
+}
