@@ -22,6 +22,7 @@ mod latency;
 mod realtime;
 mod record;
 mod taps;
+mod voronoi_experiment;
 
 use clap::{Parser, Subcommand};
 use rolland_process::params::parse_params;
@@ -116,6 +117,8 @@ enum Experiment {
     Doors(doors::DoorsArgs),
     /// Seeded cluttered rooms (boxes and table legs) between start and goal.
     Clutter(doors::ClutterArgs),
+    /// The local Voronoi graph's stability, standing and driving along the office corridor.
+    Voronoi(voronoi_experiment::VoronoiArgs),
     /// Thesis A.6 Table 1: simulated participants on the s-shaped course with a hand
     /// joystick, the basic and the refined head joystick.
     HeadJoystick(head_experiment::HeadArgs),
@@ -176,6 +179,7 @@ fn main() -> ExitCode {
         Command::Experiment(Experiment::Door(args)) => experiment::door(&args),
         Command::Experiment(Experiment::Doors(args)) => doors::doors(&args),
         Command::Experiment(Experiment::Clutter(args)) => doors::clutter(&args),
+        Command::Experiment(Experiment::Voronoi(args)) => voronoi_experiment::voronoi(&args),
         Command::Experiment(Experiment::HeadJoystick(args)) => {
             head_experiment::head_joystick(&args)
         }

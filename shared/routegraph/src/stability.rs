@@ -6,7 +6,9 @@
 //! of the frame before without a successor *gone*. Against a world's known places (a junction
 //! at each door, a dead end at a corridor's end) a place in the region looked at that is none
 //! of them is *spurious*; how many frames in a row the same one lasts is the figure the issue's
-//! target is on. A known place within `view_m` of the chair that is missing is *missed*.
+//! target is on. A known place within `view_m` of the chair that has been found and is then
+//! missing has *vanished* (before it is first found it is only not seen yet: a door far ahead
+//! along a corridor shows no room behind it).
 
 /// A known place of the world: a place found within `radius_m` of `at` is it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,11 +56,14 @@ pub struct Stability {
     pub spurious_frames: usize,
     /// The most frames in a row one spurious place lasted (target: ≤ 1).
     pub longest_spurious_frames: usize,
-    /// Known places in view, summed over frames; of them, missing.
+    /// Known places in view, summed over frames, once found; of them, missing.
     pub known_in_view: usize,
-    pub known_missed: usize,
-    /// The most frames in a row a known place in view was missing.
-    pub longest_missed_frames: usize,
+    pub known_vanished: usize,
+    /// The most frames in a row a known place in view, once found, was missing.
+    pub longest_vanished_frames: usize,
+    /// Known places found at all, of those that came into view.
+    pub known_found: usize,
+    pub known_viewed: usize,
 }
 
 /// The stability of `frames` against `known`, spurious places counted where `looked_at`.
@@ -76,6 +81,8 @@ pub fn stability(
     // Spurious places of the frame before, with how many frames each has lasted.
     let mut spurious: Vec<([f64; 2], usize)> = Vec::new();
     let mut missing_run = vec![0usize; known.len()];
+    let mut found = vec![false; known.len()];
+    let mut viewed = vec![false; known.len()];
     for (k, f) in frames.iter().enumerate() {
         s.places_per_frame += f.places.len() as f64;
         if k > 0 {
@@ -110,21 +117,25 @@ pub fn stability(
         let longest = now.iter().map(|(_, n)| *n).max().unwrap_or(0);
         s.longest_spurious_frames = s.longest_spurious_frames.max(longest);
         spurious = now;
-        for (kp, run) in known.iter().zip(missing_run.iter_mut()) {
+        for (i, kp) in known.iter().enumerate() {
             if dist(kp.at, f.chair) > p.view_m {
-                *run = 0;
+                missing_run[i] = 0;
+                continue;
+            }
+            viewed[i] = true;
+            let here = f.places.iter().any(|&q| dist(kp.at, q) <= kp.radius_m);
+            found[i] |= here;
+            if !found[i] {
                 continue;
             }
             s.known_in_view += 1;
-            if f.places.iter().any(|&q| dist(kp.at, q) <= kp.radius_m) {
-                *run = 0;
-            } else {
-                s.known_missed += 1;
-                *run += 1;
-                s.longest_missed_frames = s.longest_missed_frames.max(*run);
-            }
+            missing_run[i] = if here { 0 } else { missing_run[i] + 1 };
+            s.known_vanished += usize::from(!here);
+            s.longest_vanished_frames = s.longest_vanished_frames.max(missing_run[i]);
         }
     }
+    s.known_found = found.iter().filter(|&&f| f).count();
+    s.known_viewed = viewed.iter().filter(|&&v| v).count();
     s.places_per_frame /= frames.len().max(1) as f64;
     jitter.sort_by(f64::total_cmp);
     let q = |x: f64| match jitter.len() {
@@ -172,9 +183,15 @@ mod tests {
         assert_eq!(s.longest_spurious_frames, 3, "{s:?}");
         assert_eq!(s.spurious_frames, 3);
         assert_eq!(
-            (s.known_in_view, s.known_missed, s.longest_missed_frames),
+            (s.known_in_view, s.known_vanished, s.longest_vanished_frames),
             (6, 2, 2)
         );
+        assert_eq!((s.known_found, s.known_viewed), (1, 1));
+        // Not yet found is not vanished.
+        let late = [frame(0.0, &[]), frame(0.1, &[[2.0, 0.0]])];
+        let s = stability(&late, &known, |_| true, &StabilityParams::default());
+        assert_eq!((s.known_in_view, s.known_vanished), (1, 0), "{s:?}");
+        let s = stability(&frames, &known, |_| true, &StabilityParams::default());
         assert_eq!((s.new_places, s.gone_places), (2, 2), "{s:?}");
         assert!((s.jitter_max_m - 0.1).abs() < 1e-9, "{s:?}");
         // Outside the region looked at, nothing is spurious.

@@ -3,6 +3,7 @@
 //! whole set's step code in one process on simulated time and feeds the same recorder.
 
 pub mod declarations;
+pub mod graph_stability;
 pub mod latency;
 pub mod lockstep;
 pub mod memory_bus;

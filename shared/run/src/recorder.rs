@@ -88,6 +88,27 @@ pub struct VoronoiFrame {
     pub segments: Vec<GraphEdge>,
 }
 
+impl VoronoiFrame {
+    /// Its places that are not frontiers, and the chair, on the world: `truth · odom⁻¹ · p`.
+    pub fn observed(&self) -> rolland_routegraph::Observed {
+        let (o, t) = (self.odom, self.truth);
+        let (s, c) = (t[2] - o[2]).sin_cos();
+        let places = self
+            .places
+            .iter()
+            .filter(|p| p.frontier == 0)
+            .map(|p| {
+                let (dx, dy) = (p.x as f64 - o[0], p.y as f64 - o[1]);
+                [t[0] + c * dx - s * dy, t[1] + s * dx + c * dy]
+            })
+            .collect();
+        rolland_routegraph::Observed {
+            chair: [t[0], t[1]],
+            places,
+        }
+    }
+}
+
 #[derive(Debug, Clone)]
 struct WatchedFault {
     index: usize,

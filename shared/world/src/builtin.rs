@@ -41,6 +41,25 @@ fn walled_room(x0: f64, y0: f64, w: f64, h: f64) -> OccupancyMap {
     m
 }
 
+/// The office's north doors: widths, each 2.5 m into its 6 m room.
+const OFFICE_NORTH_DOORS_M: [f64; 4] = [0.80, 0.90, 1.00, 0.85];
+/// The office's south doors: widths, each 3.5 m into its 8 m room.
+const OFFICE_SOUTH_DOORS_M: [f64; 3] = [1.00, 0.80, 0.90];
+
+/// The centres of the office's doors on its corridor's centre line (y = 6), west to east
+/// along each wall: where the corridor's Voronoi graph has a junction.
+pub fn office_door_centres() -> Vec<[f64; 2]> {
+    let north = OFFICE_NORTH_DOORS_M
+        .iter()
+        .enumerate()
+        .map(|(i, w)| [6.0 * i as f64 + 2.5 + w / 2.0, 6.0]);
+    let south = OFFICE_SOUTH_DOORS_M
+        .iter()
+        .enumerate()
+        .map(|(i, w)| [8.0 * i as f64 + 3.5 + w / 2.0, 6.0]);
+    north.chain(south).collect()
+}
+
 /// An office floor, 24 m × 12 m: a 2 m corridor along x at y ∈ [5, 7], four rooms to the
 /// north and three to the south, doors 0.80–1.00 m wide, desks, cabinets and a column.
 fn office() -> OccupancyMap {
@@ -50,7 +69,7 @@ fn office() -> OccupancyMap {
     m.fill_rect(0.0, 5.0 - WALL, w, 5.0);
     m.fill_rect(0.0, 7.0, w, 7.0 + WALL);
     // North rooms: x ∈ [0,6), [6,12), [12,18), [18,24); doors in the corridor wall.
-    for (i, door_w) in [0.80, 0.90, 1.00, 0.85].iter().enumerate() {
+    for (i, door_w) in OFFICE_NORTH_DOORS_M.iter().enumerate() {
         let x0 = 6.0 * i as f64;
         if i > 0 {
             m.fill_rect(x0 - WALL / 2.0, 7.0, x0 + WALL / 2.0, h);
@@ -62,7 +81,7 @@ fn office() -> OccupancyMap {
         m.fill_rect(x0 + 4.6, 8.0, x0 + 5.4, 8.5);
     }
     // South rooms: x ∈ [0,8), [8,16), [16,24).
-    for (i, door_w) in [1.00, 0.80, 0.90].iter().enumerate() {
+    for (i, door_w) in OFFICE_SOUTH_DOORS_M.iter().enumerate() {
         let x0 = 8.0 * i as f64;
         if i > 0 {
             m.fill_rect(x0 - WALL / 2.0, 0.0, x0 + WALL / 2.0, 5.0);

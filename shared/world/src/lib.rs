@@ -10,7 +10,7 @@ mod map;
 mod ros;
 pub mod scenario;
 
-pub use builtin::{builtin_world, BUILTIN_WORLDS};
+pub use builtin::{builtin_world, office_door_centres, BUILTIN_WORLDS};
 pub use fits::fits;
 pub use generated::{ClutterWorld, DoorSide, DoorWorld};
 pub use map::{Footprint, OccupancyMap};

@@ -1,0 +1,89 @@
+//! The local Voronoi graph (`cargo bench --bench voronoi`): one graph from a distance grid
+//! that mapping built from a second of scans in the office world — at a door off the
+//! corridor, and in a room with furniture — the routegraph process's whole step (the
+//! evidence grid moved onto the distance grid's window, the graph, the message); target
+//! ≤ 1 ms per grid. Prints p50 and p99 of single builds too.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use rolland_chair::ChairConfig;
+use rolland_mapping::{MappingParams, MappingState};
+use rolland_messages::*;
+use rolland_routegraph::{RouteGraphParams, RouteGraphState};
+use rolland_simulator::SimState;
+use rolland_world::scenario::Scenario;
+use rolland_world::Footprint;
+use std::path::Path;
+
+/// The evidence and distance grids after a second of scans at `pose` in the office.
+fn office_grids(pose: [f64; 3]) -> (Box<EvidenceGrid>, Box<DistanceGrid>) {
+    let chair = ChairConfig::rolland3();
+    let text = format!(
+        "duration_s = 10\n[world]\nbuiltin = \"office\"\n[start]\npose = [{}, {}, {}]\n",
+        pose[0], pose[1], pose[2]
+    );
+    let scenario = Scenario::parse(&text, Path::new("bench.toml")).expect("the scenario parses");
+    let world = scenario
+        .load_world(&Footprint::new(&chair.geometry.footprint, 0.0125))
+        .expect("the office world loads");
+    let mut sim = SimState::new(world, &chair, &scenario, 0);
+    let mut mapping = MappingState::new(&chair, &MappingParams::default());
+    let mut scan = LaserScan::boxed();
+    let odom = Pose2::new(0.0, 0.0, 0.0);
+    for k in 0..50u64 {
+        for i in 0..2 {
+            sim.render_scan(i, k * 20_000_000, &mut scan);
+            mapping
+                .integrate(&scan, &odom)
+                .expect("a simulated scan is valid");
+        }
+    }
+    mapping.update_distance();
+    let mut evidence = EvidenceGrid::boxed();
+    let mut distance = DistanceGrid::boxed();
+    mapping.write_grid(&mut evidence);
+    mapping.write_distance(&mut distance);
+    evidence.header.seq = 1;
+    distance.header.seq = 1;
+    (evidence, distance)
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("voronoi graph");
+    for (name, pose) in [
+        ("corridor at a door", [8.5, 6.0, 0.0]),
+        ("room with furniture", [3.0, 9.5, 0.5]),
+    ] {
+        let (evidence, mut distance) = office_grids(pose);
+        let mut state = RouteGraphState::new(RouteGraphParams::default());
+        let mut out = VoronoiGraph::boxed();
+        let mut seq = 1;
+        let mut step = |out: &mut VoronoiGraph| {
+            seq += 1;
+            distance.header.seq = seq; // a new grid each time
+            state.step(&distance, &evidence, out)
+        };
+        step(&mut out);
+        println!(
+            "{name}: {} places, {} route segments",
+            out.node_count, out.edge_count
+        );
+        let mut t: Vec<f64> = (0..500)
+            .map(|_| {
+                let s = std::time::Instant::now();
+                step(&mut out);
+                s.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        t.sort_by(f64::total_cmp);
+        println!(
+            "{name}: p50 {:.3} ms, p99 {:.3} ms over 500 grids",
+            t[250],
+            t[(0.99 * 500.0) as usize - 1]
+        );
+        g.bench_function(name, |b| b.iter(|| step(&mut out)));
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
