@@ -1,6 +1,6 @@
 //! No heap allocation in any step's steady-state cycle: a counting global allocator watches
-//! every step of the process set — simulator, hmi, mapping (with both grids), planning (its
-//! search, collision test and speed profile reuse their buffers),
+//! every step of the process set — simulator, hmi, mapping (with both grids), the route
+//! graph, planning (its search, collision test and speed profile reuse their buffers),
 //! control, safety — over many cycles after a warm-up, driving the office demo's route.
 //! A real-time cycle that allocates can stall on the allocator's lock or on a page fault.
 
@@ -10,6 +10,7 @@ use rolland_mapping::{MappingParams, MappingState};
 use rolland_messages::*;
 use rolland_navigation::control::{ControlInputs, ControlParams, ControlState};
 use rolland_navigation::planning::{PlanningInputs, PlanningParams, PlanningState};
+use rolland_routegraph::{RouteGraphParams, RouteGraphState};
 use rolland_safety::{SafetyInputs, SafetyParams, SafetyState};
 use rolland_simulator::SimState;
 use rolland_world::scenario::Scenario;
@@ -56,8 +57,15 @@ fn counted<R>(f: impl FnOnce() -> R) -> (R, u64) {
     (r, ALLOCATIONS.with(Cell::get))
 }
 
-const STEPS: [&str; 7] = [
-    "sim", "scan", "hmi", "mapping", "planning", "control", "safety",
+const STEPS: [&str; 8] = [
+    "sim",
+    "scan",
+    "hmi",
+    "mapping",
+    "planning",
+    "control",
+    "safety",
+    "routegraph",
 ];
 
 /// Driving autonomously: the thesis's narrow door (Table 4.1), so planning plans and re-plans.
@@ -67,7 +75,7 @@ const GOALS: &str =
 
 /// Runs the set on `scenario` for `cycles` 10 ms ticks (after `warm_up`); allocations per
 /// step, and how many planning cycles had a trajectory to follow.
-fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64; 7], u64) {
+fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64; 8], u64) {
     let chair = ChairConfig::rolland3();
     let world = scenario
         .load_world(&Footprint::new(&chair.geometry.footprint, 0.0125))
@@ -87,10 +95,12 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
         DistanceGrid::boxed(),
     );
     let mut trajectory = Trajectory::boxed();
+    let mut routegraph = RouteGraphState::new(RouteGraphParams::default());
+    let mut graph = VoronoiGraph::boxed();
     let (mut cmd_safe, mut user, mut goal) = (None, None, None);
     let mut odom = None;
     let mut seq = 0u64;
-    let mut total = [0u64; 7];
+    let mut total = [0u64; 8];
     let mut following = 0;
     for k in 0..warm_up + cycles {
         let now = epoch + k * 10_000_000;
@@ -102,7 +112,7 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
             },
             ..Default::default()
         };
-        let mut count = [0u64; 7];
+        let mut count = [0u64; 8];
         let (tick, n) = counted(|| sim.step(now, cmd_safe.as_ref(), Some(&stop)));
         count[0] = n;
         odom = Some(tick.odom);
@@ -144,7 +154,9 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
             out
         });
         count[3] = n;
-        let _ = out;
+        if out.distance {
+            count[7] = counted(|| routegraph.step(&distance, &grid, &mut graph)).1;
+        }
         if k % 10 == 0 {
             let inputs = PlanningInputs {
                 goal: goal.as_ref(),
@@ -185,7 +197,7 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
     (total, following)
 }
 
-fn report(total: &[u64; 7]) -> String {
+fn report(total: &[u64; 8]) -> String {
     let steps = STEPS.iter().zip(total).map(|(s, n)| format!("{s} {n}"));
     steps.collect::<Vec<_>>().join(", ")
 }
@@ -193,7 +205,7 @@ fn report(total: &[u64; 7]) -> String {
 mod common;
 
 /// Both scenarios: (manual, autonomous) allocations per step.
-fn both_scenarios() -> ([u64; 7], [u64; 7]) {
+fn both_scenarios() -> ([u64; 8], [u64; 8]) {
     // The demo: manual driving through the office (the grid window re-centres as it goes).
     let demo = Scenario::load(&common::repo().join("scenarios/office_demo.toml"))
         .expect("the office demo scenario");
@@ -213,7 +225,7 @@ fn both_scenarios() -> ([u64; 7], [u64; 7]) {
 #[test]
 fn no_step_allocates_in_its_steady_state_cycle() {
     let (manual, auto) = both_scenarios();
-    let none = |t: &[u64; 7]| t.iter().all(|&n| n == 0);
+    let none = |t: &[u64; 8]| t.iter().all(|&n| n == 0);
     assert!(
         none(&manual) && none(&auto),
         "{} / {}",

@@ -40,7 +40,8 @@ impl RouteGraphState {
     }
 
     /// The graph of `grid`, its cells known from `evidence`, into `out`; `None` if `grid` is
-    /// the one seen last, else how many places did not fit into the message.
+    /// the one seen last, else how many places did not fit into the message (at least 1 when
+    /// the graph itself was cut at its limits).
     pub fn step(
         &mut self,
         grid: &DistanceGrid,
@@ -61,7 +62,8 @@ impl RouteGraphState {
             evidence: &self.evidence,
         };
         let (places, segments) = self.builder.build(&view, &self.params.voronoi);
-        Some(write_graph(places, segments, out))
+        let left_out = write_graph(places, segments, out);
+        Some(left_out + usize::from(self.builder.truncated()))
     }
 }
 

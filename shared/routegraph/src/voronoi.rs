@@ -99,6 +99,10 @@ const THINNING_PASSES: usize = 8;
 /// Rounds of spur removal at most (each can uncover the next spur of a tree).
 const PRUNE_ROUNDS: usize = 8;
 const UNKNOWN: u8 = 127;
+/// Places and route segments a graph holds at most (the message carries 256 and 512): their
+/// buffers are reserved once, so that no build allocates.
+pub const MAX_PLACES: usize = 2048;
+pub const MAX_SEGMENTS: usize = 4096;
 
 /// Builds the Voronoi graph of grid after grid, keeping its buffers.
 #[derive(Debug, Default)]
@@ -117,11 +121,19 @@ pub struct VoronoiBuilder {
     alive: Vec<bool>,
     /// The grid's resolution, m.
     res: f64,
+    /// The last build had more places or segments than [`MAX_PLACES`], [`MAX_SEGMENTS`].
+    truncated: bool,
 }
 
 impl VoronoiBuilder {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// Whether the last build left places or segments out (beyond [`MAX_PLACES`],
+    /// [`MAX_SEGMENTS`]).
+    pub fn truncated(&self) -> bool {
+        self.truncated
     }
 
     /// The graph of `grid`: its places and route segments (valid until the next build).
@@ -140,11 +152,18 @@ impl VoronoiBuilder {
     fn reset(&mut self, side: usize) {
         let n = side * side;
         if self.side != side || self.marks.len() != n {
+            // Every buffer at its largest, once: a build never allocates.
             self.side = side;
             self.marks = vec![0; n];
             self.place_of = vec![NONE; n];
-            self.cells.clear();
+            self.cells = Vec::with_capacity(n);
+            self.scratch = Vec::with_capacity(n.max(MAX_PLACES));
+            self.stack = Vec::with_capacity(n);
+            self.places = Vec::with_capacity(MAX_PLACES);
+            self.alive = Vec::with_capacity(MAX_PLACES);
+            self.segments = Vec::with_capacity(MAX_SEGMENTS);
         }
+        self.truncated = false;
         // Only what the last build touched.
         for &c in &self.cells {
             self.marks[c as usize] = 0;
@@ -235,6 +254,10 @@ impl VoronoiBuilder {
         for &c in &on {
             if self.place_of[c as usize] != NONE {
                 continue;
+            }
+            if self.places.len() == MAX_PLACES {
+                self.truncated = true;
+                break;
             }
             let crossings = crossings(self.ring(c));
             if crossings == 1 {
@@ -389,6 +412,10 @@ impl VoronoiBuilder {
     }
 
     fn push_segment(&mut self, from: usize, to: usize, length: f64, min_clearance: f64) {
+        if self.segments.len() == MAX_SEGMENTS {
+            self.truncated = true;
+            return;
+        }
         self.segments.push(Segment {
             from,
             to,
