@@ -5,9 +5,11 @@
 //! every scan, and nothing the graph costs may delay it; the graph is not safety-relevant
 //! (planning checks every curve on the grid itself), so `routegraph` is not critical either.
 
+pub mod global;
 pub mod stability;
 pub mod voronoi;
 
+pub use global::GlobalVoronoi;
 use rolland_messages::*;
 use rolland_process::{Setting, SetupError, StepError};
 pub use stability::{stability, KnownPlace, Observed, Stability, StabilityParams};
@@ -54,7 +56,8 @@ impl RouteGraphState {
         self.last_grid = grid.header.seq;
         align(evidence, grid, &mut self.evidence);
         let view = GridView {
-            side: GRID_SIDE,
+            width: GRID_SIDE,
+            height: GRID_SIDE,
             resolution: grid.resolution as f64,
             origin: [grid.origin_x, grid.origin_y],
             dist_mm: &grid.cells_mm,

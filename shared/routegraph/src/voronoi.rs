@@ -53,10 +53,12 @@ impl VoronoiParams {
     }
 }
 
-/// One distance grid as the graph reads it: `side × side` cells of `resolution` from `origin`.
+/// One distance grid as the graph reads it: `width × height` cells of `resolution` from
+/// `origin`, row by row.
 #[derive(Debug, Clone, Copy)]
 pub struct GridView<'a> {
-    pub side: usize,
+    pub width: usize,
+    pub height: usize,
     pub resolution: f64,
     pub origin: [f64; 2],
     /// Distance to the nearest occupied cell, mm.
@@ -107,7 +109,8 @@ pub const MAX_SEGMENTS: usize = 4096;
 /// Builds the Voronoi graph of grid after grid, keeping its buffers.
 #[derive(Debug, Default)]
 pub struct VoronoiBuilder {
-    side: usize,
+    width: usize,
+    height: usize,
     /// Per cell: ON (diagram), VISITED (traced).
     marks: Vec<u8>,
     /// Per cell: the place it belongs to, or NONE.
@@ -138,7 +141,7 @@ impl VoronoiBuilder {
 
     /// The graph of `grid`: its places and route segments (valid until the next build).
     pub fn build(&mut self, grid: &GridView, params: &VoronoiParams) -> (&[Place], &[Segment]) {
-        self.reset(grid.side);
+        self.reset(grid.width, grid.height);
         self.res = grid.resolution;
         self.mark(grid, params);
         self.thin();
@@ -149,11 +152,11 @@ impl VoronoiBuilder {
         (&self.places, &self.segments)
     }
 
-    fn reset(&mut self, side: usize) {
-        let n = side * side;
-        if self.side != side || self.marks.len() != n {
+    fn reset(&mut self, width: usize, height: usize) {
+        let n = width * height;
+        if (self.width, self.height) != (width, height) || self.marks.len() != n {
             // Every buffer at its largest, once: a build never allocates.
-            self.side = side;
+            (self.width, self.height) = (width, height);
             self.marks = vec![0; n];
             self.place_of = vec![NONE; n];
             self.cells = Vec::with_capacity(n);
@@ -176,27 +179,27 @@ impl VoronoiBuilder {
 
     /// Step 1, eq. 2.11 on pairs of 4-neighbours.
     fn mark(&mut self, g: &GridView, params: &VoronoiParams) {
-        let side = self.side;
+        let (w, h) = (self.width, self.height);
         let gap = params.min_gap_m / g.resolution;
         let gap2 = (gap * gap) as i64;
         let free = |i: usize| g.evidence[i] < UNKNOWN && g.dist_mm[i] > 0 && g.nearest[i] != NONE;
-        for row in 0..side {
-            for col in 0..side {
-                let s = row * side + col;
+        for row in 0..h {
+            for col in 0..w {
+                let s = row * w + col;
                 if !free(s) {
                     continue;
                 }
-                for (ok, n) in [(col + 1 < side, s + 1), (row + 1 < side, s + side)] {
+                for (ok, n) in [(col + 1 < w, s + 1), (row + 1 < h, s + w)] {
                     if !ok || !free(n) {
                         continue;
                     }
                     let (gs, gn) = (g.nearest[s], g.nearest[n]);
-                    if gs == gn || dist2(side, gs, gn) <= gap2 {
+                    if gs == gn || dist2(w, gs, gn) <= gap2 {
                         continue;
                     }
                     // The cell nearer the bisector of the two generating points.
-                    let off_s = len(side, s as u32, gn) - len(side, s as u32, gs);
-                    let off_n = len(side, n as u32, gs) - len(side, n as u32, gn);
+                    let off_s = len(w, s as u32, gn) - len(w, s as u32, gs);
+                    let off_n = len(w, n as u32, gs) - len(w, n as u32, gn);
                     let c = if off_s <= off_n { s } else { n };
                     if self.marks[c] == 0 {
                         self.marks[c] = ON;
@@ -209,13 +212,13 @@ impl VoronoiBuilder {
 
     /// The 8 neighbours' marks, clockwise from north (P2..P9 of Guo & Hall), as booleans.
     fn ring(&self, c: u32) -> [bool; 8] {
-        let side = self.side as i64;
-        let (col, row) = ((c as i64) % side, (c as i64) / side);
+        let (w, h) = (self.width as i64, self.height as i64);
+        let (col, row) = ((c as i64) % w, (c as i64) / w);
         let mut out = [false; 8];
         for (k, (dc, dr)) in RING.iter().enumerate() {
             let (x, y) = (col + dc, row + dr);
-            if x >= 0 && y >= 0 && x < side && y < side {
-                out[k] = self.marks[(y * side + x) as usize] & ON != 0;
+            if x >= 0 && y >= 0 && x < w && y < h {
+                out[k] = self.marks[(y * w + x) as usize] & ON != 0;
             }
         }
         out
@@ -295,8 +298,7 @@ impl VoronoiBuilder {
     }
 
     fn place_at(&self, g: &GridView, c: u32) -> Place {
-        let side = self.side;
-        let (col, row) = (c as usize % side, c as usize / side);
+        let (col, row) = (c as usize % self.width, c as usize / self.width);
         Place {
             cell: c,
             x: g.origin[0] + (col as f64 + 0.5) * g.resolution,
@@ -309,15 +311,15 @@ impl VoronoiBuilder {
 
     /// Within two cells of the grid's edge or of an unknown cell.
     fn at_frontier(&self, g: &GridView, c: u32) -> bool {
-        let side = self.side as i64;
-        let (col, row) = ((c as i64) % side, (c as i64) / side);
+        let (w, h) = (self.width as i64, self.height as i64);
+        let (col, row) = ((c as i64) % w, (c as i64) / w);
         for dr in -2..=2 {
             for dc in -2..=2 {
                 let (x, y) = (col + dc, row + dr);
-                if x < 0 || y < 0 || x >= side || y >= side {
+                if x < 0 || y < 0 || x >= w || y >= h {
                     return true;
                 }
-                if g.evidence[(y * side + x) as usize] == UNKNOWN {
+                if g.evidence[(y * w + x) as usize] == UNKNOWN {
                     return true;
                 }
             }
@@ -327,13 +329,13 @@ impl VoronoiBuilder {
 
     /// The diagram's 8-neighbours of `c`, 4-neighbours first.
     fn neighbours(&self, c: u32) -> Neighbours {
-        let side = self.side as i64;
-        let (col, row) = ((c as i64) % side, (c as i64) / side);
+        let (w, h) = (self.width as i64, self.height as i64);
+        let (col, row) = ((c as i64) % w, (c as i64) / w);
         let mut out = Neighbours([0; 8], 0);
         for &(dc, dr) in &ORDER {
             let (x, y) = (col + dc, row + dr);
-            if x >= 0 && y >= 0 && x < side && y < side {
-                let q = (y * side + x) as usize;
+            if x >= 0 && y >= 0 && x < w && y < h {
+                let q = (y * w + x) as usize;
                 if self.marks[q] & ON != 0 {
                     out.0[out.1] = q as u32;
                     out.1 += 1;
@@ -356,7 +358,7 @@ impl VoronoiBuilder {
                 let to = self.place_of[q as usize];
                 if to != NONE {
                     if to > from {
-                        let length = step(self.side, c, q) * g.resolution;
+                        let length = step(self.width, c, q) * g.resolution;
                         let min_clearance =
                             (g.dist_mm[c as usize].min(g.dist_mm[q as usize])) as f64 / 1000.0;
                         self.push_segment(from as usize, to as usize, length, min_clearance);
@@ -373,7 +375,7 @@ impl VoronoiBuilder {
 
     /// Follows the line from place `from` (its cell `c`) through `q` to the next place.
     fn walk(&mut self, g: &GridView, from: u32, c: u32, q: u32) {
-        let mut length = step(self.side, c, q);
+        let mut length = step(self.width, c, q);
         let mut min_mm = g.dist_mm[q as usize];
         let (mut prev, mut cur) = (c, q);
         self.marks[q as usize] |= VISITED;
@@ -387,7 +389,7 @@ impl VoronoiBuilder {
             if let Some(n) = near {
                 let to = self.place_of[n as usize];
                 if to != from {
-                    length += step(self.side, cur, n);
+                    length += step(self.width, cur, n);
                     let min_clearance = min_mm.min(g.dist_mm[n as usize]) as f64 / 1000.0;
                     self.push_segment(
                         from as usize,
@@ -405,7 +407,7 @@ impl VoronoiBuilder {
                 return; // a line that ends nowhere (cut by thinning): no segment
             };
             self.marks[next as usize] |= VISITED;
-            length += step(self.side, cur, next);
+            length += step(self.width, cur, next);
             min_mm = min_mm.min(g.dist_mm[next as usize]);
             (prev, cur) = (cur, next);
         }
@@ -589,19 +591,19 @@ fn crossings(r: [bool; 8]) -> usize {
     (0..8).filter(|&k| !r[k] && r[(k + 1) % 8]).count()
 }
 
-fn dist2(side: usize, a: u32, b: u32) -> i64 {
-    let (ax, ay) = ((a as usize % side) as i64, (a as usize / side) as i64);
-    let (bx, by) = ((b as usize % side) as i64, (b as usize / side) as i64);
+fn dist2(width: usize, a: u32, b: u32) -> i64 {
+    let (ax, ay) = ((a as usize % width) as i64, (a as usize / width) as i64);
+    let (bx, by) = ((b as usize % width) as i64, (b as usize / width) as i64);
     (ax - bx).pow(2) + (ay - by).pow(2)
 }
 
-fn len(side: usize, a: u32, b: u32) -> f64 {
-    (dist2(side, a, b) as f64).sqrt()
+fn len(width: usize, a: u32, b: u32) -> f64 {
+    (dist2(width, a, b) as f64).sqrt()
 }
 
 /// 1 between 4-neighbours, √2 between diagonal ones, in cells.
-fn step(side: usize, a: u32, b: u32) -> f64 {
-    len(side, a, b)
+fn step(width: usize, a: u32, b: u32) -> f64 {
+    len(width, a, b)
 }
 
 #[cfg(test)]

@@ -55,7 +55,8 @@ impl World {
 
     fn view(&self) -> GridView<'_> {
         GridView {
-            side: SIDE,
+            width: SIDE,
+            height: SIDE,
             resolution: RES,
             origin: [0.0, 0.0],
             dist_mm: &self.dist_mm,

@@ -1,0 +1,130 @@
+//! The Voronoi layer of a whole floor plan (thesis §2.3, Fig. 2.1 (d)): the local graph's steps
+//! on the global distance grid of a map, every cell known — built once at start.
+
+use crate::voronoi::{GridView, Place, Segment, VoronoiBuilder, VoronoiParams};
+use rolland_grids::DistanceTransform;
+use rolland_world::OccupancyMap;
+
+/// The Voronoi layer of a map: places and route segments in the map's frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GlobalVoronoi {
+    pub places: Vec<Place>,
+    pub segments: Vec<Segment>,
+    /// More places or segments than the builder holds: the layer is incomplete.
+    pub truncated: bool,
+}
+
+impl GlobalVoronoi {
+    /// The layer of `map` with `params` (c_d and spurs as for the local graph).
+    pub fn of_map(map: &OccupancyMap, params: &VoronoiParams) -> Self {
+        let (w, h) = (map.width, map.height);
+        let occupied: Vec<bool> = (0..w * h)
+            .map(|i| map.is_occupied_cell((i % w) as i64, (i / w) as i64))
+            .collect();
+        let mut t = DistanceTransform::new(w, h);
+        t.compute(|i| occupied[i]);
+        let mm_per_cell = map.resolution * 1000.0;
+        let dist_mm: Vec<u16> = t
+            .dist2()
+            .iter()
+            .map(|&d2| ((d2 as f64).sqrt() * mm_per_cell).min(u16::MAX as f64) as u16)
+            .collect();
+        let evidence: Vec<u8> = occupied.iter().map(|&o| if o { 255 } else { 0 }).collect();
+        let view = GridView {
+            width: w,
+            height: h,
+            resolution: map.resolution,
+            origin: [map.origin_x, map.origin_y],
+            dist_mm: &dist_mm,
+            nearest: t.nearest(),
+            evidence: &evidence,
+        };
+        let mut builder = VoronoiBuilder::new();
+        let (places, segments) = builder.build(&view, params);
+        GlobalVoronoi {
+            places: places.to_vec(),
+            segments: segments.to_vec(),
+            truncated: builder.truncated(),
+        }
+    }
+
+    /// The place nearest `at`, m, if any.
+    pub fn nearest_place(&self, at: [f64; 2]) -> Option<usize> {
+        let d = |p: &Place| (p.x - at[0]).hypot(p.y - at[1]);
+        (0..self.places.len()).min_by(|&a, &b| d(&self.places[a]).total_cmp(&d(&self.places[b])))
+    }
+
+    /// The places reachable from `from` along route segments (breadth first), `from` included.
+    pub fn reachable_from(&self, from: usize) -> Vec<bool> {
+        let mut seen = vec![false; self.places.len()];
+        let mut queue = std::collections::VecDeque::from([from]);
+        seen[from] = true;
+        while let Some(p) = queue.pop_front() {
+            for s in self.segments.iter().filter(|s| s.from == p || s.to == p) {
+                let q = if s.from == p { s.to } else { s.from };
+                if !seen[q] {
+                    seen[q] = true;
+                    queue.push_back(q);
+                }
+            }
+        }
+        seen
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_offices_layer_joins_the_corridors_ends_through_a_junction_at_every_door() {
+        let map = rolland_world::builtin_world("office").unwrap();
+        let g = GlobalVoronoi::of_map(&map, &VoronoiParams::default());
+        assert!(!g.truncated);
+        for door in rolland_world::office_door_centres() {
+            let near = g
+                .places
+                .iter()
+                .filter(|p| p.degree >= 3)
+                .any(|p| (p.x - door[0]).hypot(p.y - door[1]) < 0.5);
+            assert!(near, "no junction at the door {door:?}: {:?}", g.places);
+        }
+        let west = g.nearest_place([0.5, 6.0]).unwrap();
+        let east = g.nearest_place([23.5, 6.0]).unwrap();
+        assert!(g.places[west].x < 1.5 && g.places[east].x > 22.5, "{g:?}");
+        assert!(g.reachable_from(west)[east]);
+        // Every room is reached from the corridor: a place in each.
+        let reach = g.reachable_from(west);
+        for room in [
+            [3.0, 9.5],
+            [9.0, 9.5],
+            [15.0, 9.5],
+            [21.0, 9.5],
+            [4.0, 3.5],
+            [12.0, 3.5],
+            [20.0, 3.5],
+        ] {
+            let inside = g.places.iter().enumerate().any(|(i, p)| {
+                reach[i] && (p.x - room[0]).abs() < 3.0 && (p.y - room[1]).abs() < 2.0
+            });
+            assert!(inside, "room at {room:?} not reached");
+        }
+    }
+
+    #[test]
+    fn negative_control_a_closed_door_cuts_its_room_off() {
+        let mut map = rolland_world::builtin_world("office").unwrap();
+        // The north-west room's door (x ∈ [2.5, 3.3], y ∈ [7.0, 7.1]) walled up.
+        map.fill_rect(2.4, 6.95, 3.4, 7.15);
+        let map = map.finish();
+        let g = GlobalVoronoi::of_map(&map, &VoronoiParams::default());
+        let west = g.nearest_place([0.5, 6.0]).unwrap();
+        let reach = g.reachable_from(west);
+        let inside = g
+            .places
+            .iter()
+            .enumerate()
+            .any(|(i, p)| reach[i] && p.x > 0.2 && p.x < 5.9 && p.y > 7.2);
+        assert!(!inside, "the walled-up room is still reached");
+    }
+}
