@@ -5,13 +5,17 @@
 //! every scan, and nothing the graph costs may delay it; the graph is not safety-relevant
 //! (planning checks every curve on the grid itself), so `routegraph` is not critical either.
 
+pub mod annotation;
 pub mod global;
+pub mod route_graph;
 pub mod stability;
 pub mod voronoi;
 
+pub use annotation::{Annotations, Door, NamedPlace, Region, RegionKind};
 pub use global::GlobalVoronoi;
 use rolland_messages::*;
 use rolland_process::{Setting, SetupError, StepError};
+pub use route_graph::{Route, RouteError, RouteGraph, TopologicalPlace};
 pub use stability::{stability, KnownPlace, Observed, Stability, StabilityParams};
 pub use voronoi::{GridView, Place, Segment, VoronoiBuilder, VoronoiParams};
 

@@ -1,0 +1,298 @@
+//! The global route graph (thesis eq. 2.1–2.8): the Voronoi layer of the floor plan, the
+//! topological layer of its annotated rooms and regions, the transitions between the two, and
+//! the annotated places joined to the Voronoi layer — queried by name.
+
+use crate::annotation::{Annotations, RegionKind};
+use crate::global::GlobalVoronoi;
+use crate::voronoi::VoronoiParams;
+use rolland_world::OccupancyMap;
+use std::collections::BinaryHeap;
+
+/// A place is joined to the Voronoi place nearest it that a straight line with this
+/// clearance reaches (half the chair's width and a little), m.
+pub const JOIN_CLEARANCE_M: f64 = 0.35;
+
+/// A room or region of the topological layer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TopologicalPlace {
+    pub name: String,
+    pub kind: RegionKind,
+    /// The centre of its Voronoi places (the thesis: of their convex hull), m.
+    pub centre: [f64; 2],
+    /// Its Voronoi places (the transitions of eq. 2.8).
+    pub voronoi: Vec<usize>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct RouteGraph {
+    pub voronoi: GlobalVoronoi,
+    pub annotations: Annotations,
+    pub topological: Vec<TopologicalPlace>,
+    /// Pairs of topological places a Voronoi route segment joins.
+    pub topological_segments: Vec<[usize; 2]>,
+    /// Per annotated place, the Voronoi place it is joined to.
+    pub joined: Vec<usize>,
+}
+
+/// Why the route graph could not be built, or a route not found.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RouteError {
+    /// No annotated place or region has this name.
+    #[error("no place named `{0}`")]
+    UnknownPlace(String),
+    /// The place is on the map but no clear line reaches the Voronoi layer from it.
+    #[error(
+        "`{0}` is not joined to the route graph (no clear line of {JOIN_CLEARANCE_M} m to it)"
+    )]
+    NotJoined(String),
+    /// The start position is not joined to the route graph.
+    #[error("the start ({0:.2}, {1:.2}) is not joined to the route graph")]
+    StartNotJoined(f64, f64),
+    /// No route segments lead from the start to the place.
+    #[error("`{0}` cannot be reached from ({1:.2}, {2:.2})")]
+    Unreachable(String, f64, f64),
+}
+
+/// A route: the positions to pass, start to goal, and its length along them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Route {
+    pub waypoints: Vec<[f64; 2]>,
+    pub length_m: f64,
+    /// The heading to arrive with, if the place asks for one, rad.
+    pub heading: Option<f64>,
+}
+
+impl RouteGraph {
+    /// The route graph of `map` with its `annotations`; every annotated place must be joined.
+    pub fn build(
+        map: &OccupancyMap,
+        annotations: Annotations,
+        params: &VoronoiParams,
+    ) -> Result<Self, RouteError> {
+        let voronoi = GlobalVoronoi::of_map(map, params);
+        let mut joined = Vec::with_capacity(annotations.places.len());
+        for p in &annotations.places {
+            let j =
+                join(&voronoi, map, p.at).ok_or_else(|| RouteError::NotJoined(p.name.clone()))?;
+            joined.push(j);
+        }
+        let topological = annotations
+            .regions
+            .iter()
+            .map(|r| {
+                let members: Vec<usize> = (0..voronoi.places.len())
+                    .filter(|&i| crate::annotation::inside(&r.polygon, xy(&voronoi, i)))
+                    .collect();
+                let n = members.len().max(1) as f64;
+                let sum = members.iter().fold([0.0, 0.0], |s, &i| {
+                    let p = xy(&voronoi, i);
+                    [s[0] + p[0], s[1] + p[1]]
+                });
+                TopologicalPlace {
+                    name: r.name.clone(),
+                    kind: r.kind,
+                    centre: [sum[0] / n, sum[1] / n],
+                    voronoi: members,
+                }
+            })
+            .collect::<Vec<_>>();
+        let region_of: Vec<Option<usize>> = (0..voronoi.places.len())
+            .map(|i| topological.iter().position(|t| t.voronoi.contains(&i)))
+            .collect();
+        let mut topological_segments = Vec::new();
+        for s in &voronoi.segments {
+            if let (Some(a), Some(b)) = (region_of[s.from], region_of[s.to]) {
+                let pair = [a.min(b), a.max(b)];
+                if a != b && !topological_segments.contains(&pair) {
+                    topological_segments.push(pair);
+                }
+            }
+        }
+        Ok(RouteGraph {
+            voronoi,
+            annotations,
+            topological,
+            topological_segments,
+            joined,
+        })
+    }
+
+    /// The route from `from` (m, on the map) to the place or region named `to`.
+    pub fn route(&self, map: &OccupancyMap, from: [f64; 2], to: &str) -> Result<Route, RouteError> {
+        let (target, at, heading) = self.target(to)?;
+        let start =
+            join(&self.voronoi, map, from).ok_or(RouteError::StartNotJoined(from[0], from[1]))?;
+        let places = self
+            .a_star(start, target)
+            .ok_or_else(|| RouteError::Unreachable(to.to_string(), from[0], from[1]))?;
+        let mut waypoints = vec![from];
+        waypoints.extend(places.iter().map(|&i| xy(&self.voronoi, i)));
+        waypoints.push(at);
+        let length_m = waypoints.windows(2).map(|w| dist(w[0], w[1])).sum();
+        Ok(Route {
+            waypoints,
+            length_m,
+            heading,
+        })
+    }
+
+    /// The Voronoi place, position and heading of a named place or region.
+    fn target(&self, name: &str) -> Result<(usize, [f64; 2], Option<f64>), RouteError> {
+        let a = &self.annotations;
+        if let Some(i) = a.places.iter().position(|p| p.name == name) {
+            let p = &a.places[i];
+            return Ok((self.joined[i], p.at, p.heading_deg.map(f64::to_radians)));
+        }
+        if let Some(t) = self.topological.iter().find(|t| t.name == name) {
+            let centre = t.centre;
+            let nearest = t
+                .voronoi
+                .iter()
+                .copied()
+                .min_by(|&a, &b| {
+                    dist(xy(&self.voronoi, a), centre)
+                        .total_cmp(&dist(xy(&self.voronoi, b), centre))
+                })
+                .ok_or_else(|| RouteError::NotJoined(name.to_string()))?;
+            return Ok((nearest, xy(&self.voronoi, nearest), None));
+        }
+        Err(RouteError::UnknownPlace(name.to_string()))
+    }
+
+    /// The Voronoi places from `a` to `b` along route segments, shortest first (A*).
+    fn a_star(&self, a: usize, b: usize) -> Option<Vec<usize>> {
+        let g = &self.voronoi;
+        let n = g.places.len();
+        let (mut cost, mut came) = (vec![f64::INFINITY; n], vec![usize::MAX; n]);
+        let goal = xy(g, b);
+        let mut open = BinaryHeap::new();
+        cost[a] = 0.0;
+        open.push(Open(-dist(xy(g, a), goal), a));
+        while let Some(Open(_, p)) = open.pop() {
+            if p == b {
+                let mut path = vec![b];
+                while *path.last()? != a {
+                    path.push(came[*path.last()?]);
+                }
+                path.reverse();
+                return Some(path);
+            }
+            for s in g.segments.iter().filter(|s| s.from == p || s.to == p) {
+                let q = if s.from == p { s.to } else { s.from };
+                let c = cost[p] + s.length;
+                if c < cost[q] {
+                    (cost[q], came[q]) = (c, p);
+                    open.push(Open(-(c + dist(xy(g, q), goal)), q));
+                }
+            }
+        }
+        None
+    }
+}
+
+/// A* entry: the negated estimate (the heap is a max-heap), the place.
+struct Open(f64, usize);
+impl PartialEq for Open {
+    fn eq(&self, o: &Self) -> bool {
+        self.0 == o.0
+    }
+}
+impl Eq for Open {}
+impl PartialOrd for Open {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Open {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&o.0)
+    }
+}
+
+fn xy(g: &GlobalVoronoi, i: usize) -> [f64; 2] {
+    [g.places[i].x, g.places[i].y]
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// The Voronoi place nearest `at` that a straight line keeping [`JOIN_CLEARANCE_M`] reaches.
+fn join(g: &GlobalVoronoi, map: &OccupancyMap, at: [f64; 2]) -> Option<usize> {
+    let mut order: Vec<usize> = (0..g.places.len()).collect();
+    order.sort_by(|&a, &b| dist(xy(g, a), at).total_cmp(&dist(xy(g, b), at)));
+    order.into_iter().find(|&i| clear_line(map, at, xy(g, i)))
+}
+
+fn clear_line(map: &OccupancyMap, a: [f64; 2], b: [f64; 2]) -> bool {
+    let n = (dist(a, b) / (map.resolution / 2.0)).ceil().max(1.0) as usize;
+    (0..=n).all(|k| {
+        let t = k as f64 / n as f64;
+        let p = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+        map.distance_at(p[0], p[1]) >= JOIN_CLEARANCE_M
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    const OFFICE: &str = "builtin: office\nregions:\n  - name: corridor\n    kind: region\n    \
+        polygon: [[0.1, 5.0], [23.9, 5.0], [23.9, 7.0], [0.1, 7.0]]\n  - name: room 1.01\n    \
+        kind: room\n    polygon: [[0.1, 7.1], [5.95, 7.1], [5.95, 11.9], [0.1, 11.9]]\n\
+        places:\n  - name: kitchen\n    at: [20.0, 3.5]\n    heading_deg: -90\n  - name: desk\n    at: [1.8, 10.3]\n";
+
+    fn office() -> (RouteGraph, OccupancyMap) {
+        let a = Annotations::parse(OFFICE, Path::new("office.yaml")).unwrap();
+        let map = rolland_world::builtin_world("office").unwrap();
+        (
+            RouteGraph::build(&map, a, &VoronoiParams::default()).unwrap(),
+            map,
+        )
+    }
+
+    #[test]
+    fn a_named_place_is_reached_along_the_corridor_and_through_its_door() {
+        let (g, map) = office();
+        let r = g.route(&map, [1.5, 6.0], "kitchen").unwrap();
+        assert_eq!(r.heading, Some(-std::f64::consts::FRAC_PI_2));
+        // Through the south-east room's door (x ∈ [19.5, 20.4], y = 5).
+        let through = r.waypoints.windows(2).any(|w| {
+            (w[0][1] - 5.0) * (w[1][1] - 5.0) <= 0.0
+                && (19.4..20.5).contains(&((w[0][0] + w[1][0]) / 2.0))
+        });
+        assert!(through, "{r:?}");
+        assert!(r.length_m > 21.0 && r.length_m < 28.0, "{r:?}");
+        for w in r.waypoints.windows(2) {
+            assert!(
+                clear_line(&map, w[0], w[1]) || dist(w[0], w[1]) < 0.3,
+                "{w:?} not clear"
+            );
+        }
+        // A region by name: its centre's Voronoi place.
+        let r = g.route(&map, [1.5, 6.0], "room 1.01").unwrap();
+        assert!(r.waypoints.last().unwrap()[1] > 7.1, "{r:?}");
+        assert!(
+            g.topological_segments.contains(&[0, 1]),
+            "{:?}",
+            g.topological_segments
+        );
+    }
+
+    #[test]
+    fn an_unknown_name_is_refused_with_the_name_and_a_walled_up_room_is_unreachable() {
+        let (g, map) = office();
+        let e = g.route(&map, [1.5, 6.0], "kitchenette").unwrap_err();
+        assert_eq!(e, RouteError::UnknownPlace("kitchenette".into()));
+        assert!(e.to_string().contains("kitchenette"));
+        // Negative control: the same place with its room's door walled up.
+        let mut walled = rolland_world::builtin_world("office").unwrap();
+        walled.fill_rect(19.3, 4.85, 20.6, 5.05);
+        let walled = walled.finish();
+        let a = Annotations::parse(OFFICE, Path::new("office.yaml")).unwrap();
+        let g = RouteGraph::build(&walled, a, &VoronoiParams::default()).unwrap();
+        let e = g.route(&walled, [1.5, 6.0], "kitchen").unwrap_err();
+        assert!(matches!(e, RouteError::Unreachable(..)), "{e:?}");
+    }
+}
