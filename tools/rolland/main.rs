@@ -21,6 +21,7 @@ mod head_experiment;
 mod latency;
 mod realtime;
 mod record;
+mod route_graph;
 mod taps;
 mod voronoi_experiment;
 
@@ -93,6 +94,8 @@ enum Command {
     /// Reproducible experiments from the thesis.
     #[command(subcommand)]
     Experiment(Experiment),
+    /// Build the route graph of an annotated floor plan (JSON + SVG); find a route by name.
+    RouteGraph(route_graph::RouteGraphArgs),
     /// Profile rates, execution times and the sensor-to-wheels latency of a run.
     Latency(latency::LatencyArgs),
     /// Record every topic of a run to MCAP (Foxglove-readable JSON).
@@ -173,6 +176,7 @@ fn main() -> ExitCode {
         Command::Clear { run_id } => realtime::clear(&run_id),
         Command::Fault(args) => fault::command(&args),
         Command::Latency(args) => latency::command(&args),
+        Command::RouteGraph(args) => route_graph::command(&args),
         Command::Record(args) => record::record(&args),
         Command::Replay(args) if args.exact => exact_replay::replay(&args),
         Command::Replay(args) => record::replay(&args),

@@ -20,17 +20,17 @@
 
 use rolland_chair::ConfigError;
 use rolland_world::{builtin_world, load_ros_map, OccupancyMap};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum RegionKind {
     Room,
     Region,
 }
 
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Region {
     pub name: String,
@@ -38,7 +38,7 @@ pub struct Region {
     pub polygon: Vec<[f64; 2]>,
 }
 
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Door {
     pub name: String,
@@ -46,7 +46,7 @@ pub struct Door {
     pub width_m: f64,
 }
 
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct NamedPlace {
     pub name: String,
@@ -55,7 +55,7 @@ pub struct NamedPlace {
     pub heading_deg: Option<f64>,
 }
 
-#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Annotations {
     #[serde(default)]

@@ -6,7 +6,7 @@ use rolland_grids::DistanceTransform;
 use rolland_world::OccupancyMap;
 
 /// The Voronoi layer of a map: places and route segments in the map's frame.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GlobalVoronoi {
     pub places: Vec<Place>,
     pub segments: Vec<Segment>,

@@ -9,6 +9,7 @@ pub mod annotation;
 pub mod global;
 pub mod route_graph;
 pub mod stability;
+pub mod svg;
 pub mod voronoi;
 
 pub use annotation::{Annotations, Door, NamedPlace, Region, RegionKind};
@@ -17,6 +18,7 @@ use rolland_messages::*;
 use rolland_process::{Setting, SetupError, StepError};
 pub use route_graph::{Route, RouteError, RouteGraph, TopologicalPlace};
 pub use stability::{stability, KnownPlace, Observed, Stability, StabilityParams};
+pub use svg::route_graph_svg;
 pub use voronoi::{GridView, Place, Segment, VoronoiBuilder, VoronoiParams};
 
 /// `[processes.routegraph.params]`.

@@ -13,7 +13,7 @@ use std::collections::BinaryHeap;
 pub const JOIN_CLEARANCE_M: f64 = 0.35;
 
 /// A room or region of the topological layer.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TopologicalPlace {
     pub name: String,
     pub kind: RegionKind,
@@ -23,7 +23,8 @@ pub struct TopologicalPlace {
     pub voronoi: Vec<usize>,
 }
 
-#[derive(Debug, Clone, PartialEq)]
+/// As written to a file (`to_json`) and read back (`from_json`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RouteGraph {
     pub voronoi: GlobalVoronoi,
     pub annotations: Annotations,
@@ -117,13 +118,60 @@ impl RouteGraph {
         })
     }
 
+    /// The graph as JSON, to be read back with [`RouteGraph::from_json`].
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// A graph written by [`RouteGraph::to_json`]; `path` names the file in the error.
+    pub fn from_json(
+        text: &str,
+        path: &std::path::Path,
+    ) -> Result<Self, rolland_chair::ConfigError> {
+        let g: RouteGraph =
+            serde_json::from_str(text).map_err(|e| rolland_chair::ConfigError::Parse {
+                path: path.display().to_string(),
+                message: e.to_string(),
+            })?;
+        let n = g.voronoi.places.len();
+        let bad_segment = g
+            .voronoi
+            .segments
+            .iter()
+            .position(|s| s.from >= n || s.to >= n);
+        let bad_join =
+            g.joined.iter().any(|&j| j >= n) || g.joined.len() != g.annotations.places.len();
+        if bad_segment.is_some() || bad_join {
+            return Err(rolland_chair::ConfigError::Invalid {
+                path: path.display().to_string(),
+                field: if bad_join {
+                    "joined"
+                } else {
+                    "voronoi.segments"
+                }
+                .into(),
+                message: "refers to a place the graph does not have".into(),
+            });
+        }
+        Ok(g)
+    }
+
     /// The route from `from` (m, on the map) to the place or region named `to`.
     pub fn route(&self, map: &OccupancyMap, from: [f64; 2], to: &str) -> Result<Route, RouteError> {
         let (target, at, heading) = self.target(to)?;
-        let start =
-            join(&self.voronoi, map, from).ok_or(RouteError::StartNotJoined(from[0], from[1]))?;
-        let places = self
-            .a_star(start, target)
+        let starts = joinable(&self.voronoi, map, from, START_CANDIDATES);
+        if starts.is_empty() {
+            return Err(RouteError::StartNotJoined(from[0], from[1]));
+        }
+        // Of the places a clear line reaches, the one that makes the route shortest: the
+        // nearest may lie behind the chair.
+        let routes = starts.iter().filter_map(|&s| {
+            let path = self.a_star(s, target)?;
+            Some((dist(from, xy(&self.voronoi, s)) + self.length(&path), path))
+        });
+        let places = routes
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, p)| p)
             .ok_or_else(|| RouteError::Unreachable(to.to_string(), from[0], from[1]))?;
         let mut waypoints = vec![from];
         waypoints.extend(places.iter().map(|&i| xy(&self.voronoi, i)));
@@ -157,6 +205,12 @@ impl RouteGraph {
             return Ok((nearest, xy(&self.voronoi, nearest), None));
         }
         Err(RouteError::UnknownPlace(name.to_string()))
+    }
+
+    /// The length of a chain of places along their route segments, m.
+    fn length(&self, places: &[usize]) -> f64 {
+        let xy = |i: usize| xy(&self.voronoi, i);
+        places.windows(2).map(|w| dist(xy(w[0]), xy(w[1]))).sum()
     }
 
     /// The Voronoi places from `a` to `b` along route segments, shortest first (A*).
@@ -217,11 +271,26 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
+/// Places a route may start from: the nearest this many that a clear line reaches, within
+/// [`START_RADIUS_M`] (a line farther than the local grid sees is no route segment).
+const START_CANDIDATES: usize = 6;
+const START_RADIUS_M: f64 = 3.0;
+
 /// The Voronoi place nearest `at` that a straight line keeping [`JOIN_CLEARANCE_M`] reaches.
 fn join(g: &GlobalVoronoi, map: &OccupancyMap, at: [f64; 2]) -> Option<usize> {
+    joinable(g, map, at, 1).first().copied()
+}
+
+/// The `n` Voronoi places nearest `at` that a clear straight line reaches, nearest first.
+fn joinable(g: &GlobalVoronoi, map: &OccupancyMap, at: [f64; 2], n: usize) -> Vec<usize> {
     let mut order: Vec<usize> = (0..g.places.len()).collect();
     order.sort_by(|&a, &b| dist(xy(g, a), at).total_cmp(&dist(xy(g, b), at)));
-    order.into_iter().find(|&i| clear_line(map, at, xy(g, i)))
+    let clear = |&i: &usize| clear_line(map, at, xy(g, i));
+    let mut found: Vec<usize> = order.into_iter().filter(clear).take(n).collect();
+    let near = |&i: &usize| dist(xy(g, i), at) <= START_RADIUS_M;
+    let keep = found.iter().filter(|i| near(i)).count().max(1);
+    found.truncate(keep);
+    found
 }
 
 fn clear_line(map: &OccupancyMap, a: [f64; 2], b: [f64; 2]) -> bool {
@@ -263,7 +332,7 @@ mod tests {
                 && (19.4..20.5).contains(&((w[0][0] + w[1][0]) / 2.0))
         });
         assert!(through, "{r:?}");
-        assert!(r.length_m > 21.0 && r.length_m < 28.0, "{r:?}");
+        assert!(r.length_m > 20.0 && r.length_m < 26.0, "{r:?}");
         for w in r.waypoints.windows(2) {
             assert!(
                 clear_line(&map, w[0], w[1]) || dist(w[0], w[1]) < 0.3,
@@ -277,6 +346,23 @@ mod tests {
             g.topological_segments.contains(&[0, 1]),
             "{:?}",
             g.topological_segments
+        );
+    }
+
+    #[test]
+    fn the_graph_written_as_json_reads_back_the_same_and_a_broken_file_is_refused() {
+        let (g, _) = office();
+        let text = g.to_json();
+        let back = RouteGraph::from_json(&text, Path::new("g.json")).unwrap();
+        assert_eq!(back, g);
+        let broken = text.replacen("\"from\": 0", "\"from\": 99999", 1);
+        assert_ne!(broken, text);
+        let e = RouteGraph::from_json(&broken, Path::new("g.json"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("g.json") && e.contains("voronoi.segments"),
+            "{e}"
         );
     }
 

@@ -70,7 +70,7 @@ pub struct GridView<'a> {
 }
 
 /// A place of the Voronoi layer.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Place {
     pub cell: u32,
     pub x: f64,
@@ -83,7 +83,7 @@ pub struct Place {
 }
 
 /// A route segment of the Voronoi layer, between places `from` and `to` (indices).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Segment {
     pub from: usize,
     pub to: usize,
