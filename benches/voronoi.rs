@@ -2,13 +2,16 @@
 //! that mapping built from a second of scans in the office world — at a door off the
 //! corridor, and in a room with furniture — the routegraph process's whole step (the
 //! evidence grid moved onto the distance grid's window, the graph, the message); target
-//! ≤ 1 ms per grid. Prints p50 and p99 of single builds too.
+//! ≤ 1 ms per grid. Prints p50 and p99 of single builds too. Then the global route graph of the
+//! annotated office (built once at start) and one route query on it (A*, by name).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rolland_chair::ChairConfig;
 use rolland_mapping::{MappingParams, MappingState};
 use rolland_messages::*;
-use rolland_routegraph::{RouteGraphParams, RouteGraphState};
+use rolland_routegraph::{
+    Annotations, RouteGraph, RouteGraphParams, RouteGraphState, VoronoiParams,
+};
 use rolland_simulator::SimState;
 use rolland_world::scenario::Scenario;
 use rolland_world::Footprint;
@@ -82,6 +85,29 @@ fn bench(c: &mut Criterion) {
         );
         g.bench_function(name, |b| b.iter(|| step(&mut out)));
     }
+    g.finish();
+    global(c);
+}
+
+fn global(c: &mut Criterion) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maps/office.annotations.yaml");
+    let (annotations, map) = Annotations::load(&path).expect("the office's annotations load");
+    let params = VoronoiParams::default();
+    let graph = RouteGraph::build(&map, annotations.clone(), &params).expect("the graph builds");
+    let mut g = c.benchmark_group("route graph, office 24 × 12 m");
+    g.sample_size(20);
+    g.bench_function("build (Voronoi layer, regions, places)", |b| {
+        b.iter(|| {
+            RouteGraph::build(&map, annotations.clone(), &params).map(|g| g.voronoi.places.len())
+        })
+    });
+    g.bench_function("route to `kitchen` from the corridor's west end", |b| {
+        b.iter(|| {
+            graph
+                .route(&map, [1.5, 6.0], "kitchen")
+                .map(|r| r.waypoints.len())
+        })
+    });
     g.finish();
 }
 
