@@ -89,6 +89,8 @@ pub struct Mcl {
     w_slow: f64,
     w_fast: f64,
     last_odom: Option<[f64; 3]>,
+    /// Beam end points in `base_link` with their `z_rand / range_max`: (x, y, floor).
+    endpoints: Vec<[f64; 3]>,
     /// The best-weighted particle of the last correction: the estimate's cluster is around it.
     best: Option<[f64; 3]>,
 }
@@ -96,6 +98,8 @@ pub struct Mcl {
 /// The estimate is the mean of the particles this near the best one (m, rad): a cloud split
 /// over two places has no meaningful mean.
 const CLUSTER_M: f64 = 0.5;
+/// Beams per scan the end-point buffer is made for (more only grows it once).
+const MAX_BEAMS_USED: usize = 600;
 const CLUSTER_RAD: f64 = 0.5;
 /// Of the random particles, this share is drawn near the best particle (a chair pushed or
 /// slipped is most likely near where it was), the rest over the whole floor.
@@ -116,6 +120,7 @@ impl Mcl {
             w_fast: 0.0,
             last_odom: None,
             best: None,
+            endpoints: Vec::with_capacity(4 * MAX_BEAMS_USED),
             field,
             params,
         }
@@ -222,9 +227,10 @@ impl Mcl {
         if self.particles.is_empty() {
             return;
         }
+        self.collect_endpoints(scans);
         let (mut total, mut best) = (0.0, (0.0, self.particles[0].pose));
         for k in 0..self.particles.len() {
-            let w = self.likelihood(self.particles[k].pose, scans);
+            let w = self.likelihood(self.particles[k].pose);
             self.particles[k].weight = w;
             total += w;
             if w > best.0 {
@@ -246,14 +252,12 @@ impl Mcl {
         self.resample();
     }
 
-    /// `1 + Σ p³` over the used beams of every scan.
-    fn likelihood(&self, pose: [f64; 3], scans: &[ScanView]) -> f64 {
-        let (z_hit, z_rand) = (self.params.z_hit, self.params.z_rand);
-        let mut w = 1.0;
+    /// The used beams' end points in `base_link`, once per correction: a particle then only
+    /// moves them onto its pose.
+    fn collect_endpoints(&mut self, scans: &[ScanView]) {
+        self.endpoints.clear();
         for s in scans {
-            let (sin, cos) = pose[2].sin_cos();
-            let ox = pose[0] + cos * s.mount[0] - sin * s.mount[1];
-            let oy = pose[1] + sin * s.mount[0] + cos * s.mount[1];
+            let (sin, cos) = s.mount[2].sin_cos();
             let n = s.ranges.len();
             let step = (n / self.params.beams.max(1)).max(1);
             for i in (step / 2..n).step_by(step) {
@@ -261,11 +265,30 @@ impl Mcl {
                 if !(r.is_finite() && r > 0.0 && r < s.range_max) {
                     continue; // no echo or no reading: says nothing of where walls are
                 }
-                let a = pose[2] + s.mount[2] + s.angle_min + s.angle_increment * i as f64;
-                let hit = self.field.hit(ox + r * a.cos(), oy + r * a.sin()) as f64;
-                let p = z_hit * hit + z_rand / s.range_max;
-                w += p * p * p;
+                let a = s.angle_min + s.angle_increment * i as f64;
+                let (bx, by) = (r * a.cos(), r * a.sin());
+                let rand = self.params.z_rand / s.range_max;
+                self.endpoints.push([
+                    s.mount[0] + cos * bx - sin * by,
+                    s.mount[1] + sin * bx + cos * by,
+                    rand,
+                ]);
             }
+        }
+    }
+
+    /// `1 + Σ p³` over the collected beam end points.
+    fn likelihood(&self, pose: [f64; 3]) -> f64 {
+        let z_hit = self.params.z_hit;
+        let (sin, cos) = pose[2].sin_cos();
+        let mut w = 1.0;
+        for &[x, y, rand] in &self.endpoints {
+            let hit = self
+                .field
+                .hit(pose[0] + cos * x - sin * y, pose[1] + sin * x + cos * y)
+                as f64;
+            let p = z_hit * hit + rand;
+            w += p * p * p;
         }
         w
     }
