@@ -4,41 +4,18 @@
 
 #[path = "baseline/distance_transform_before.rs"]
 mod before;
+#[allow(dead_code)]
+#[path = "common/office.rs"]
+mod office;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rand::{Rng, SeedableRng};
-use rolland_chair::ChairConfig;
-use rolland_mapping::{MappingParams, MappingState, OCCUPIED};
+use rolland_mapping::OCCUPIED;
 use rolland_messages::*;
-use rolland_simulator::SimState;
-use rolland_world::scenario::Scenario;
-use rolland_world::Footprint;
-use std::path::Path;
 
 /// The evidence grid after a second of scans at a start pose of the office world.
 fn office_grid() -> Vec<u8> {
-    let chair = ChairConfig::rolland3();
-    let scenario = Scenario::parse(
-        "duration_s = 10\n[world]\nbuiltin = \"office\"\n[start]\npose = [3.0, 6.0, 0.3]\n",
-        Path::new("bench.toml"),
-    )
-    .expect("the bench scenario parses");
-    let world = scenario
-        .load_world(&Footprint::new(&chair.geometry.footprint, 0.0125))
-        .expect("the office world loads");
-    let mut sim = SimState::new(world, &chair, &scenario, 0);
-    let mut mapping = MappingState::new(&chair, &MappingParams::default());
-    let mut scan = LaserScan::boxed();
-    let pose = Pose2::new(0.0, 0.0, 0.0);
-    for k in 0..50u64 {
-        for i in 0..2 {
-            sim.render_scan(i, k * 20_000_000, &mut scan);
-            mapping
-                .integrate(&scan, &pose)
-                .expect("a simulated scan is valid");
-        }
-    }
-    mapping.cells().to_vec()
+    office::office_mapping([3.0, 6.0, 0.3]).cells().to_vec()
 }
 
 fn clutter_grid(density: f64) -> Vec<u8> {

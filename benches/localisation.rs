@@ -3,24 +3,16 @@
 //! converged (its KLD bound holds it near the minimum of 300 particles) and spread over the
 //! whole office (5 000 particles, global localisation); target ≤ 5 ms per update.
 
+#[allow(dead_code)]
+#[path = "common/office.rs"]
+mod office;
+
 use criterion::{criterion_group, criterion_main, Criterion};
-use rolland_chair::ChairConfig;
 use rolland_localisation::{LikelihoodField, Mcl, MclParams, ScanView};
 use rolland_messages::*;
-use rolland_simulator::SimState;
-use rolland_world::scenario::Scenario;
-use rolland_world::Footprint;
-use std::path::Path;
 
 fn bench(c: &mut Criterion) {
-    let chair = ChairConfig::rolland3();
-    let text = "duration_s = 10\n[world]\nbuiltin = \"office\"\n[start]\npose = [8.5, 6.0, 0.0]\n";
-    let scenario = Scenario::parse(text, Path::new("bench.toml")).expect("the scenario parses");
-    let world = scenario
-        .load_world(&Footprint::new(&chair.geometry.footprint, 0.0125))
-        .expect("the office world loads");
-    let map = world.clone();
-    let mut sim = SimState::new(world, &chair, &scenario, 0);
+    let (chair, map, mut sim) = office::office_sim([8.5, 6.0, 0.0]);
     let mut scans = [LaserScan::boxed(), LaserScan::boxed()];
     for (i, s) in scans.iter_mut().enumerate() {
         sim.render_scan(i, 0, s);

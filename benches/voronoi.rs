@@ -5,41 +5,19 @@
 //! ≤ 1 ms per grid. Prints p50 and p99 of single builds too. Then the global route graph of the
 //! annotated office (built once at start) and one route query on it (A*, by name).
 
+#[path = "common/office.rs"]
+mod office;
+
 use criterion::{criterion_group, criterion_main, Criterion};
-use rolland_chair::ChairConfig;
-use rolland_mapping::{MappingParams, MappingState};
 use rolland_messages::*;
 use rolland_routegraph::{
     Annotations, RouteGraph, RouteGraphParams, RouteGraphState, VoronoiParams,
 };
-use rolland_simulator::SimState;
-use rolland_world::scenario::Scenario;
-use rolland_world::Footprint;
 use std::path::Path;
 
 /// The evidence and distance grids after a second of scans at `pose` in the office.
 fn office_grids(pose: [f64; 3]) -> (Box<EvidenceGrid>, Box<DistanceGrid>) {
-    let chair = ChairConfig::rolland3();
-    let text = format!(
-        "duration_s = 10\n[world]\nbuiltin = \"office\"\n[start]\npose = [{}, {}, {}]\n",
-        pose[0], pose[1], pose[2]
-    );
-    let scenario = Scenario::parse(&text, Path::new("bench.toml")).expect("the scenario parses");
-    let world = scenario
-        .load_world(&Footprint::new(&chair.geometry.footprint, 0.0125))
-        .expect("the office world loads");
-    let mut sim = SimState::new(world, &chair, &scenario, 0);
-    let mut mapping = MappingState::new(&chair, &MappingParams::default());
-    let mut scan = LaserScan::boxed();
-    let odom = Pose2::new(0.0, 0.0, 0.0);
-    for k in 0..50u64 {
-        for i in 0..2 {
-            sim.render_scan(i, k * 20_000_000, &mut scan);
-            mapping
-                .integrate(&scan, &odom)
-                .expect("a simulated scan is valid");
-        }
-    }
+    let mut mapping = office::office_mapping(pose);
     mapping.update_distance();
     let mut evidence = EvidenceGrid::boxed();
     let mut distance = DistanceGrid::boxed();

@@ -386,15 +386,8 @@ pub fn drive(
 ) -> Result<Driven, String> {
     let scenario = out.dir.join(format!("{name}.scenario.toml"));
     write_file(&scenario, scenario_text)?;
-    let run_args = RunArgs {
-        deployment: deployment.to_path_buf(),
-        scenario,
-        report: out.dir.join(format!("{name}.json")),
-        duration: None,
-        lockstep: true,
-        run_id: None,
-        quiet: true,
-    };
+    let report = out.dir.join(format!("{name}.json"));
+    let run_args = RunArgs::lockstep_run(deployment.to_path_buf(), scenario, report);
     let prepared = prepare(&run_args)?;
     let (report, mut trace) = lockstep::run_lockstep_until_reached(
         &prepared.deployment,

@@ -260,15 +260,8 @@ fn drive_all(
         );
         let scenario = dir.join(format!("{stem}-{tag}-{participant}.scenario.toml"));
         write_file(&scenario, &scenario_text(i, &args.participant, participant))?;
-        let run_args = RunArgs {
-            deployment: deployment.clone(),
-            scenario,
-            report: dir.join(format!("{stem}-{tag}-{participant}.json")),
-            duration: None,
-            lockstep: true,
-            run_id: None,
-            quiet: true,
-        };
+        let report = dir.join(format!("{stem}-{tag}-{participant}.json"));
+        let run_args = RunArgs::lockstep_run(deployment.clone(), scenario, report);
         let prepared = prepare(&run_args)?;
         let (report, trace) = lockstep::run_lockstep(
             &prepared.deployment,

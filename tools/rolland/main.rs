@@ -153,6 +153,19 @@ pub struct RunArgs {
 }
 
 impl RunArgs {
+    /// A quiet lockstep run an experiment makes, its report at `report`.
+    pub fn lockstep_run(deployment: PathBuf, scenario: PathBuf, report: PathBuf) -> Self {
+        Self {
+            deployment,
+            scenario,
+            report,
+            duration: None,
+            lockstep: true,
+            run_id: None,
+            quiet: true,
+        }
+    }
+
     /// A quiet run started by another tool (latency, record, replay) under its own run id.
     pub fn quiet_run(deployment: PathBuf, scenario: PathBuf, duration: Option<f64>) -> Self {
         Self {

@@ -34,15 +34,11 @@ struct Row {
 
 pub fn voronoi(args: &VoronoiArgs) -> Result<(), String> {
     let out = Output::new(&args.report, "voronoi-experiment")?;
-    let run_args = RunArgs {
-        deployment: args.deployment.clone(),
-        scenario: args.scenario.clone(),
-        report: out.dir.join("run.json"),
-        duration: None,
-        lockstep: true,
-        run_id: None,
-        quiet: true,
-    };
+    let run_args = RunArgs::lockstep_run(
+        args.deployment.clone(),
+        args.scenario.clone(),
+        out.dir.join("run.json"),
+    );
     let prepared = prepare(&run_args)?;
     let (report, trace) = lockstep::run_lockstep(
         &prepared.deployment,

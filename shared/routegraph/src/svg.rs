@@ -28,18 +28,11 @@ pub fn route_graph_svg(graph: &RouteGraph, map: &OccupancyMap, route: Option<&Ro
     let _ = writeln!(s, "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>");
     walls(&mut s, map, &px);
     for r in &graph.annotations.regions {
-        let pts: Vec<String> = r
-            .polygon
-            .iter()
-            .map(|&p| {
-                let (a, b) = px(p);
-                format!("{a:.1},{b:.1}")
-            })
-            .collect();
+        let pts = points(&px, &r.polygon);
         let _ = writeln!(
             s,
             "<polygon points=\"{}\" fill=\"none\" stroke=\"#88a\" stroke-dasharray=\"4 3\"/>",
-            pts.join(" ")
+            pts
         );
     }
     for t in &graph.topological {
@@ -69,18 +62,20 @@ pub fn route_graph_svg(graph: &RouteGraph, map: &OccupancyMap, route: Option<&Ro
         let _ = writeln!(s, "<circle cx=\"{a:.1}\" cy=\"{b:.1}\" r=\"5\" fill=\"#c22\"/><text x=\"{:.1}\" y=\"{:.1}\" fill=\"#c22\">{}</text>", a + 7.0, b - 4.0, escape(&p.name));
     }
     if let Some(r) = route {
-        let pts: Vec<String> = r
-            .waypoints
-            .iter()
-            .map(|&p| {
-                let (a, b) = px(p);
-                format!("{a:.1},{b:.1}")
-            })
-            .collect();
-        let _ = writeln!(s, "<polyline points=\"{}\" fill=\"none\" stroke=\"#c22\" stroke-width=\"3\" opacity=\"0.7\"/>", pts.join(" "));
+        let pts = points(&px, &r.waypoints);
+        let _ = writeln!(s, "<polyline points=\"{}\" fill=\"none\" stroke=\"#c22\" stroke-width=\"3\" opacity=\"0.7\"/>", pts);
     }
     s.push_str("</svg>\n");
     s
+}
+
+/// `x,y x,y …` of `ps` in the picture.
+fn points(px: &impl Fn([f64; 2]) -> (f64, f64), ps: &[[f64; 2]]) -> String {
+    let pt = |&p: &[f64; 2]| {
+        let (a, b) = px(p);
+        format!("{a:.1},{b:.1}")
+    };
+    ps.iter().map(pt).collect::<Vec<_>>().join(" ")
 }
 
 /// Occupied cells as one rectangle per run along a row.
