@@ -6,6 +6,8 @@
 
 use rolland_chair::ChairConfig;
 use rolland_hmi::HmiState;
+use rolland_localisation::process::LocalisationInputs;
+use rolland_localisation::{LocalisationParams, LocalisationState};
 use rolland_mapping::{MappingParams, MappingState};
 use rolland_messages::*;
 use rolland_navigation::control::{ControlInputs, ControlParams, ControlState};
@@ -57,7 +59,7 @@ fn counted<R>(f: impl FnOnce() -> R) -> (R, u64) {
     (r, ALLOCATIONS.with(Cell::get))
 }
 
-const STEPS: [&str; 8] = [
+const STEPS: [&str; 9] = [
     "sim",
     "scan",
     "hmi",
@@ -66,6 +68,7 @@ const STEPS: [&str; 8] = [
     "control",
     "safety",
     "routegraph",
+    "localisation",
 ];
 
 /// Driving autonomously: the thesis's narrow door (Table 4.1), so planning plans and re-plans.
@@ -75,13 +78,13 @@ const GOALS: &str =
 
 /// Runs the set on `scenario` for `cycles` 10 ms ticks (after `warm_up`); allocations per
 /// step, and how many planning cycles had a trajectory to follow.
-fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64; 8], u64) {
+fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64; 9], u64) {
     let chair = ChairConfig::rolland3();
     let world = scenario
         .load_world(&Footprint::new(&chair.geometry.footprint, 0.0125))
         .expect("its world");
     let epoch = 1_000_000_000;
-    let mut sim = SimState::new(world, &chair, scenario, epoch);
+    let mut sim = SimState::new(world.clone(), &chair, scenario, epoch);
     let mut hmi = HmiState::new(scenario, epoch);
     let mut mapping = MappingState::new(&chair, &MappingParams::default());
     let planning_params = PlanningParams::default();
@@ -97,10 +100,18 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
     let mut trajectory = Trajectory::boxed();
     let mut routegraph = RouteGraphState::new(RouteGraphParams::default());
     let mut graph = VoronoiGraph::boxed();
+    let s = &chair.scanners;
+    let mut localisation = LocalisationState::new(
+        LocalisationParams::default(),
+        &world,
+        [s.front.pose, s.rear.pose],
+        1,
+    );
+    localisation.init(Some(scenario.start));
     let (mut cmd_safe, mut user, mut goal) = (None, None, None);
     let mut odom = None;
     let mut seq = 0u64;
-    let mut total = [0u64; 8];
+    let mut total = [0u64; 9];
     let mut following = 0;
     for k in 0..warm_up + cycles {
         let now = epoch + k * 10_000_000;
@@ -112,7 +123,7 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
             },
             ..Default::default()
         };
-        let mut count = [0u64; 8];
+        let mut count = [0u64; 9];
         let (tick, n) = counted(|| sim.step(now, cmd_safe.as_ref(), Some(&stop)));
         count[0] = n;
         odom = Some(tick.odom);
@@ -157,6 +168,14 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
         if out.distance {
             count[7] = counted(|| routegraph.step(&distance, &grid, &mut graph)).1;
         }
+        if tick.scans_due[0] {
+            let inputs = LocalisationInputs {
+                odom: odom.as_ref(),
+                front: Some(&scans[0]),
+                rear: Some(&scans[1]),
+            };
+            count[8] = counted(|| localisation.step(now, &inputs)).1;
+        }
         if k % 10 == 0 {
             let inputs = PlanningInputs {
                 goal: goal.as_ref(),
@@ -197,7 +216,7 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
     (total, following)
 }
 
-fn report(total: &[u64; 8]) -> String {
+fn report(total: &[u64; 9]) -> String {
     let steps = STEPS.iter().zip(total).map(|(s, n)| format!("{s} {n}"));
     steps.collect::<Vec<_>>().join(", ")
 }
@@ -205,7 +224,7 @@ fn report(total: &[u64; 8]) -> String {
 mod common;
 
 /// Both scenarios: (manual, autonomous) allocations per step.
-fn both_scenarios() -> ([u64; 8], [u64; 8]) {
+fn both_scenarios() -> ([u64; 9], [u64; 9]) {
     // The demo: manual driving through the office (the grid window re-centres as it goes).
     let demo = Scenario::load(&common::repo().join("scenarios/office_demo.toml"))
         .expect("the office demo scenario");
@@ -225,7 +244,7 @@ fn both_scenarios() -> ([u64; 8], [u64; 8]) {
 #[test]
 fn no_step_allocates_in_its_steady_state_cycle() {
     let (manual, auto) = both_scenarios();
-    let none = |t: &[u64; 8]| t.iter().all(|&n| n == 0);
+    let none = |t: &[u64; 9]| t.iter().all(|&n| n == 0);
     assert!(
         none(&manual) && none(&auto),
         "{} / {}",

@@ -72,13 +72,13 @@ fn a_recording_holds_every_topic_and_its_replay_reaches_the_same_safety_verdicts
         ("grid/distance", "foxglove.CompressedImage"),
         ("nav/trajectory", "foxglove.PosesInFrame"),
         ("sim/truth", "foxglove.PoseInFrame"),
-        ("imu/head", "rolland.v1.HeadOrientation"),
-        ("cmd/user", "rolland.v1.VelocityCommand"),
-        ("cmd/desired", "rolland.v1.VelocityCommand"),
-        ("cmd/safe", "rolland.v1.VelocityCommand"),
-        ("safety/check", "rolland.v1.SafetyCheck"),
-        ("supervisor/state", "rolland.v1.SupervisorState"),
-        ("supervisor/stop", "rolland.v1.SupervisorStop"),
+        ("imu/head", "rolland.v2.HeadOrientation"),
+        ("cmd/user", "rolland.v2.VelocityCommand"),
+        ("cmd/desired", "rolland.v2.VelocityCommand"),
+        ("cmd/safe", "rolland.v2.VelocityCommand"),
+        ("safety/check", "rolland.v2.SafetyCheck"),
+        ("supervisor/state", "rolland.v2.SupervisorState"),
+        ("supervisor/stop", "rolland.v2.SupervisorStop"),
     ] {
         let (n, s, enc) = &per_topic[t];
         assert!(*n > 50, "{t}: {n} messages");

@@ -74,6 +74,9 @@ pub struct Estimate {
     pub spread_theta: f64,
     /// `w_fast / w_slow`: below 1 the scans fit worse than they used to.
     pub fit_ratio: f64,
+    /// The best particle's mean beam score `Σ p³ / n` (0: no beam fits; a scan on the
+    /// walls at σ scores about `z_hit³ · 0.6`), 0 before the first correction.
+    pub fit: f64,
     pub particles: usize,
 }
 
@@ -93,6 +96,8 @@ pub struct Mcl {
     endpoints: Vec<[f64; 3]>,
     /// The best-weighted particle of the last correction: the estimate's cluster is around it.
     best: Option<[f64; 3]>,
+    /// Its mean beam score.
+    best_fit: f64,
 }
 
 /// The estimate is the mean of the particles this near the best one (m, rad): a cloud split
@@ -120,6 +125,7 @@ impl Mcl {
             w_fast: 0.0,
             last_odom: None,
             best: None,
+            best_fit: 0.0,
             endpoints: Vec::with_capacity(4 * MAX_BEAMS_USED),
             field,
             params,
@@ -145,7 +151,14 @@ impl Mcl {
                 weight: 1.0 / n as f64,
             });
         }
+        self.restart(Some(pose));
+    }
+
+    /// Forgets the odometry, the fit averages and the best particle (a new belief).
+    fn restart(&mut self, best: Option<[f64; 3]>) {
         self.last_odom = None;
+        (self.w_slow, self.w_fast, self.best_fit) = (0.0, 0.0, 0.0);
+        self.best = best;
     }
 
     /// Particles over the whole free floor (global localisation).
@@ -159,7 +172,7 @@ impl Mcl {
                 weight: 1.0 / n as f64,
             });
         }
-        self.last_odom = None;
+        self.restart(None);
     }
 
     fn random_pose(&mut self) -> [f64; 3] {
@@ -238,6 +251,7 @@ impl Mcl {
             }
         }
         self.best = Some(best.1);
+        self.best_fit = (best.0 - 1.0) / self.endpoints.len().max(1) as f64;
         // The fit is the best particle's, not the mean's: the mean counts the random
         // particles too, and injecting more of them as it drops never ends.
         let fit = best.0;
@@ -344,8 +358,7 @@ impl Mcl {
             let d = (p.pose[0] - centre[0]).hypot(p.pose[1] - centre[1]);
             d <= CLUSTER_M && wrap(p.pose[2] - centre[2]).abs() <= CLUSTER_RAD
         };
-        let cluster: Vec<&Particle> = self.particles.iter().filter(near).collect();
-        let pose = mean_pose(cluster.iter().copied()).unwrap_or(centre);
+        let pose = mean_pose(self.particles.iter().filter(near)).unwrap_or(centre);
         let all = mean_pose(self.particles.iter()).unwrap_or(centre);
         let n = self.particles.len().max(1) as f64;
         let var: f64 = self
@@ -363,6 +376,7 @@ impl Mcl {
             spread_m: var.sqrt(),
             spread_theta: (-2.0 * r.ln()).sqrt(),
             fit_ratio: self.w_fast / self.w_slow.max(1e-300),
+            fit: self.best_fit,
             particles: self.particles.len(),
         }
     }

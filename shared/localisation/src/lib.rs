@@ -16,6 +16,10 @@
 
 mod field;
 mod filter;
+pub mod process;
 
 pub use field::LikelihoodField;
 pub use filter::{Estimate, Mcl, MclParams, ScanView};
+pub use process::{
+    map_to_odom, odom_to_map, LocalisationInputs, LocalisationParams, LocalisationState,
+};

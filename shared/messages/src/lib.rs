@@ -12,7 +12,7 @@ use core::marker::PhantomData;
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Bumped whenever any payload's layout changes; part of every iceoryx2 type name.
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// Beams of one laser scan: Siemens LS4, 190° at 0.36° (thesis A.1 §3).
 pub const MAX_BEAMS: usize = 528;
@@ -59,7 +59,7 @@ pub unsafe trait Zeroable: Sized {
 /// Common header of every payload.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.Header")]
+#[type_name("rolland.v2.Header")]
 pub struct Header {
     /// Per-publisher counter, starting at 1 (0 = never published).
     pub seq: u64,
@@ -110,7 +110,7 @@ macro_rules! corruptible_message {
 /// A planar pose in metres and radians.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.Pose2")]
+#[type_name("rolland.v2.Pose2")]
 pub struct Pose2 {
     pub x: f64,
     pub y: f64,
@@ -129,7 +129,7 @@ impl Pose2 {
 /// A fixed-size, NUL-padded UTF-8 name.
 #[derive(Clone, Copy, PartialEq, Eq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.Name")]
+#[type_name("rolland.v2.Name")]
 pub struct Name {
     pub bytes: [u8; NAME_LEN],
 }
@@ -173,7 +173,7 @@ pub const SCANNER_REAR: u32 = 1;
 /// `angle_min + i * angle_increment`. A beam with no echo reads `range_max`.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.LaserScan")]
+#[type_name("rolland.v2.LaserScan")]
 pub struct LaserScan {
     pub header: Header,
     pub scanner: u32,
@@ -188,7 +188,7 @@ pub struct LaserScan {
 /// Wheel odometry (`odom`): pose in the `odom` frame, measured speeds.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.Odometry")]
+#[type_name("rolland.v2.Odometry")]
 pub struct Odometry {
     pub header: Header,
     pub pose: Pose2,
@@ -209,7 +209,7 @@ pub const BASE_SUPERVISOR_STOP: u32 = 1 << 1;
 /// Head orientation tracker reading (`imu/head`), Euler angles in radians.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.HeadOrientation")]
+#[type_name("rolland.v2.HeadOrientation")]
 pub struct HeadOrientation {
     pub header: Header,
     pub roll: f64,
@@ -220,7 +220,7 @@ pub struct HeadOrientation {
 /// Hand joystick reading (`joystick/hand`): deflections in [−1, 1], forward and to the left.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.HandJoystick")]
+#[type_name("rolland.v2.HandJoystick")]
 pub struct HandJoystick {
     pub header: Header,
     pub forward: f64,
@@ -231,7 +231,7 @@ pub struct HandJoystick {
 /// doing and why the chair does not move, if it does not.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.HmiStatus")]
+#[type_name("rolland.v2.HmiStatus")]
 pub struct HmiStatus {
     pub header: Header,
     /// `INPUT_*`.
@@ -268,16 +268,79 @@ pub struct HmiStatus {
 /// (`rolland calibrate`, the `c` key of `rolland drive`).
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.HmiRequest")]
+#[type_name("rolland.v2.HmiRequest")]
 pub struct HmiRequest {
     pub header: Header,
     /// `HMI_REQUEST_*`.
     pub request: u32,
     pub _pad: u32,
+    /// `HMI_REQUEST_GOTO`: the place (or room, region) to drive to, by its annotated name.
+    pub place: Name,
 }
 
 /// Calibrate the head joystick again (the chair stands until it is done and the head rests).
 pub const HMI_REQUEST_CALIBRATE: u32 = 1;
+/// Drive to the place named in `place` (`rolland goto`).
+pub const HMI_REQUEST_GOTO: u32 = 2;
+/// Cancel the journey to a place: the chair stops.
+pub const HMI_REQUEST_CANCEL: u32 = 3;
+
+/// Where the odometry frame lies on the floor plan (`map/correction`), from the localiser.
+/// A pose `p` in the odometry frame is `correction ⊕ p` on the map; `pose` is the chair's.
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v2.MapCorrection")]
+pub struct MapCorrection {
+    pub header: Header,
+    pub correction: Pose2,
+    pub pose: Pose2,
+    /// The particles' spread: standard deviation of position (m) and heading (rad).
+    pub spread_m: f64,
+    pub spread_theta: f64,
+    /// How well the scans fit the map at `pose`: the beams' mean score, 0..1.
+    pub fit: f64,
+    pub particles: u32,
+    /// `LOC_*`.
+    pub status: u32,
+}
+
+/// Particles spread around the initial pose (or the whole floor) have not yet come together.
+pub const LOC_INITIALISING: u32 = 1;
+pub const LOC_TRACKING: u32 = 2;
+/// The scans have not fitted the map for a while, or the belief is spread over the floor:
+/// `pose` is not to be driven by.
+pub const LOC_LOST: u32 = 3;
+
+/// The journey to a named place (`nav/route`), from the user interface that asked for it.
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v2.RouteStatus")]
+pub struct RouteStatus {
+    pub header: Header,
+    /// `ROUTE_*`.
+    pub state: u32,
+    /// Which target of the chain is handed to planning (0-based), of how many.
+    pub target: u32,
+    pub targets: u32,
+    /// Routes found again after a blocked segment.
+    pub replans: u32,
+    /// The place asked for.
+    pub place: Name,
+    /// Along the route still to go, m.
+    pub remaining_m: f64,
+}
+
+pub const ROUTE_IDLE: u32 = 0;
+pub const ROUTE_DRIVING: u32 = 1;
+pub const ROUTE_ARRIVED: u32 = 2;
+/// No place, room or region has the name asked for.
+pub const ROUTE_UNKNOWN_PLACE: u32 = 3;
+/// The place is known but no route leads there (or the chair is not on the route graph).
+pub const ROUTE_UNREACHABLE: u32 = 4;
+/// The chair does not know where it is on the map (localisation lost or silent): it waits.
+pub const ROUTE_NOT_LOCALISED: u32 = 5;
+/// Cancelled by the user.
+pub const ROUTE_CANCELLED: u32 = 6;
 
 pub const DIRECTION_LEFT: u32 = 1;
 pub const DIRECTION_FRONT_LEFT: u32 = 2;
@@ -307,7 +370,7 @@ pub const TRACKER_OUT_OF_RANGE: u32 = 4;
 /// A velocity command (`cmd/user`, `cmd/desired`, `cmd/safe`).
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.VelocityCommand")]
+#[type_name("rolland.v2.VelocityCommand")]
 pub struct VelocityCommand {
     pub header: Header,
     /// Translational speed of `base_link`, m/s.
@@ -337,7 +400,7 @@ pub const EVIDENCE_OCCUPIED: u8 = 128;
 /// `[origin_x + col·res, origin_x + (col+1)·res) × [origin_y + row·res, …)` in the odom frame.
 #[derive(Debug, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.EvidenceGrid")]
+#[type_name("rolland.v2.EvidenceGrid")]
 pub struct EvidenceGrid {
     pub header: Header,
     pub origin_x: f64,
@@ -353,7 +416,7 @@ pub struct EvidenceGrid {
 /// nearest cell (`NO_CELL` if the grid has none) — the Voronoi graph's generating points.
 #[derive(Debug, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.DistanceGrid")]
+#[type_name("rolland.v2.DistanceGrid")]
 pub struct DistanceGrid {
     pub header: Header,
     pub origin_x: f64,
@@ -369,7 +432,7 @@ pub const NO_CELL: u32 = u32::MAX;
 
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.GraphNode")]
+#[type_name("rolland.v2.GraphNode")]
 pub struct GraphNode {
     pub x: f32,
     pub y: f32,
@@ -384,7 +447,7 @@ pub struct GraphNode {
 
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.GraphEdge")]
+#[type_name("rolland.v2.GraphEdge")]
 pub struct GraphEdge {
     pub from: u16,
     pub to: u16,
@@ -396,7 +459,7 @@ pub struct GraphEdge {
 /// The Voronoi route graph (`graph/voronoi`).
 #[derive(Debug, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.VoronoiGraph")]
+#[type_name("rolland.v2.VoronoiGraph")]
 pub struct VoronoiGraph {
     pub header: Header,
     pub node_count: u32,
@@ -409,7 +472,7 @@ pub struct VoronoiGraph {
 /// thesis's goal state: 0 stops there, more passes through it (one target of several in a row).
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.NavGoal")]
+#[type_name("rolland.v2.NavGoal")]
 pub struct NavGoal {
     pub header: Header,
     pub pose: Pose2,
@@ -422,7 +485,7 @@ pub struct NavGoal {
 
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.TrajectoryPoint")]
+#[type_name("rolland.v2.TrajectoryPoint")]
 pub struct TrajectoryPoint {
     pub x: f64,
     pub y: f64,
@@ -436,7 +499,7 @@ pub struct TrajectoryPoint {
 /// `TRAJ_REACHED` for a goal passed at speed (the run-out along its heading).
 #[derive(Debug, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.Trajectory")]
+#[type_name("rolland.v2.Trajectory")]
 pub struct Trajectory {
     pub header: Header,
     pub goal_id: u32,
@@ -478,7 +541,7 @@ pub const NAV_BACKING_OFF: u32 = 3;
 
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.RouteOption")]
+#[type_name("rolland.v2.RouteOption")]
 pub struct RouteOption {
     /// ICAO word: Alfa, Bravo, …
     pub name: Name,
@@ -489,7 +552,7 @@ pub struct RouteOption {
 /// The routes the chair currently offers (`hmi/routes`).
 #[derive(Debug, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.RouteSet")]
+#[type_name("rolland.v2.RouteSet")]
 pub struct RouteSet {
     pub header: Header,
     pub count: u32,
@@ -500,7 +563,7 @@ pub struct RouteSet {
 /// What safety did with one command (`safety/check`).
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.SafetyCheck")]
+#[type_name("rolland.v2.SafetyCheck")]
 pub struct SafetyCheck {
     pub header: Header,
     /// The desired command as received.
@@ -537,7 +600,7 @@ pub const INPUT_STOP: usize = 3;
 /// What the safety check carries from one check to the next.
 #[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.SafetyMemory")]
+#[type_name("rolland.v2.SafetyMemory")]
 pub struct SafetyMemory {
     /// The command granted last (the ramp starts from it).
     pub v: f64,
@@ -575,7 +638,7 @@ pub const STALE_SUPERVISOR: u32 = 1 << 3;
 /// of the navigation chain may read it.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.SimTruth")]
+#[type_name("rolland.v2.SimTruth")]
 pub struct SimTruth {
     pub header: Header,
     pub pose: Pose2,
@@ -609,7 +672,7 @@ pub const RT_TIMER_SLACK: u32 = 1 << 3;
 /// Per-process heartbeat (`<process>/heartbeat`), published every cycle.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.Heartbeat")]
+#[type_name("rolland.v2.Heartbeat")]
 pub struct Heartbeat {
     pub header: Header,
     pub process: Name,
@@ -663,7 +726,7 @@ pub fn cause_name(cause: u32) -> &'static str {
 /// while `stop != 0` and also when this message is stale: silence of the supervisor is a stop.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.SupervisorStop")]
+#[type_name("rolland.v2.SupervisorStop")]
 pub struct SupervisorStop {
     pub header: Header,
     pub stop: u32,
@@ -676,7 +739,7 @@ pub struct SupervisorStop {
 
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.ProcessHealth")]
+#[type_name("rolland.v2.ProcessHealth")]
 pub struct ProcessHealth {
     pub name: Name,
     pub state: u32,
@@ -693,7 +756,7 @@ pub struct ProcessHealth {
 /// Health of every process and the current stop (`supervisor/state`).
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.SupervisorState")]
+#[type_name("rolland.v2.SupervisorState")]
 pub struct SupervisorState {
     pub header: Header,
     pub stop: SupervisorStop,
@@ -705,7 +768,7 @@ pub struct SupervisorState {
 /// Operator request to clear a latched stop (`supervisor/clear`), sent by `rolland clear`.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.ClearRequest")]
+#[type_name("rolland.v2.ClearRequest")]
 pub struct ClearRequest {
     pub header: Header,
     pub requester_pid: u32,
@@ -718,7 +781,7 @@ pub struct ClearRequest {
 /// deployment leaves fault injection off, so no process there even listens.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rolland.v1.FaultOrder")]
+#[type_name("rolland.v2.FaultOrder")]
 pub struct FaultOrder {
     pub header: Header,
     /// `FAULT_*`; `FAULT_NONE` cancels every order for `process`/`topic`.
@@ -812,6 +875,8 @@ message!(
     ClearRequest,
     HmiStatus,
     HmiRequest,
+    MapCorrection,
+    RouteStatus,
 );
 
 /// A service name bound to its payload type, so a topic can only be opened with its own type.
@@ -865,9 +930,11 @@ pub mod topics {
     pub const SUPERVISOR_STOP: Topic<SupervisorStop> = Topic::new("supervisor/stop");
     pub const SUPERVISOR_CLEAR: Topic<ClearRequest> = Topic::new("supervisor/clear");
     pub const FAULT_INJECT: Topic<FaultOrder> = Topic::new("fault/inject");
+    pub const MAP_CORRECTION: Topic<MapCorrection> = Topic::new("map/correction");
+    pub const NAV_ROUTE: Topic<RouteStatus> = Topic::new("nav/route");
 
     /// Every topic's name (heartbeats aside: `<process>/heartbeat`).
-    pub const NAMES: [&str; 22] = [
+    pub const NAMES: [&str; 24] = [
         LASER_FRONT.name,
         LASER_REAR.name,
         ODOM.name,
@@ -890,6 +957,8 @@ pub mod topics {
         SUPERVISOR_STOP.name,
         SUPERVISOR_CLEAR.name,
         FAULT_INJECT.name,
+        MAP_CORRECTION.name,
+        NAV_ROUTE.name,
     ];
 
     /// `<process>/heartbeat`: one service per process so a dead publisher's leftovers only

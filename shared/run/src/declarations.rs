@@ -10,6 +10,7 @@ pub fn declarations<B: rolland_messages::Bus + 'static>() -> Vec<Box<dyn Declare
         Box::new(Declaration::<rolland_simulator::SimState>::new()),
         Box::new(Declaration::<rolland_mapping::MappingState>::new()),
         Box::new(Declaration::<rolland_routegraph::RouteGraphState>::new()),
+        Box::new(Declaration::<rolland_localisation::LocalisationState>::new()),
         // After mapping: the gaze target is found on the distance grid.
         Box::new(Declaration::<rolland_hmi::HmiState>::new()),
         Box::new(Declaration::<rolland_navigation::planning::PlanningState>::new()),

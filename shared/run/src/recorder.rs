@@ -75,6 +75,17 @@ pub struct Recorder {
     /// Per process: (pid, series) of resident-set samples.
     memory: BTreeMap<String, (u32, MemoryReport)>,
     voronoi: Vec<VoronoiFrame>,
+    localisation: LocalisationRecord,
+}
+
+/// Sums over the corrections of a run, and the newest one's stamp and status.
+#[derive(Debug, Default, Clone)]
+struct LocalisationRecord {
+    report: LocalisationReport,
+    tracked: u64,
+    error_sum: f64,
+    heading_sum: f64,
+    last: Option<(u64, u32)>,
 }
 
 /// One `graph/voronoi` as published, with the chair's odometry and true pose when it came:
@@ -175,6 +186,7 @@ impl Recorder {
             last_stop_ns: 0,
             memory: BTreeMap::new(),
             voronoi: Vec::new(),
+            localisation: LocalisationRecord::default(),
         }
     }
 
@@ -261,6 +273,45 @@ impl Recorder {
             places: g.nodes[..n].to_vec(),
             segments: g.edges[..e].to_vec(),
         });
+    }
+
+    /// A correction: applied to the newest odometry, against the newest true pose.
+    pub fn on_correction(&mut self, c: &MapCorrection) {
+        let l = &mut self.localisation;
+        l.report.corrections += 1;
+        if let Some((stamp, status)) = l.last {
+            let dt = c.header.stamp_ns.saturating_sub(stamp) as f64 * 1e-9;
+            match status {
+                LOC_INITIALISING => l.report.initialising_s += dt,
+                LOC_LOST => l.report.lost_s += dt,
+                _ => {}
+            }
+        }
+        l.last = Some((c.header.stamp_ns, c.status));
+        l.report.final_status = match c.status {
+            LOC_INITIALISING => "initialising",
+            LOC_TRACKING => "tracking",
+            LOC_LOST => "lost",
+            _ => "none",
+        }
+        .into();
+        let (Some(o), Some(t), LOC_TRACKING) = (self.odom_pose, self.truth.as_ref(), c.status)
+        else {
+            return;
+        };
+        let k = &c.correction;
+        let (s, co) = k.theta.sin_cos();
+        let (x, y) = (k.x + co * o[0] - s * o[1], k.y + s * o[0] + co * o[1]);
+        let e = (x - t.pose.x).hypot(y - t.pose.y);
+        let dth = (k.theta + o[2] - t.pose.theta)
+            .sin()
+            .atan2((k.theta + o[2] - t.pose.theta).cos());
+        l.tracked += 1;
+        l.error_sum += e;
+        l.heading_sum += dth.abs().to_degrees();
+        l.report.max_error_m = l.report.max_error_m.max(e);
+        l.report.mean_error_m = l.error_sum / l.tracked as f64;
+        l.report.mean_heading_error_deg = l.heading_sum / l.tracked as f64;
     }
 
     pub fn on_odometry(&mut self, o: &Odometry) {
@@ -725,6 +776,13 @@ impl Recorder {
             navigation: NavigationReport {
                 final_odom_pose: self.odom_pose,
                 ..self.navigation
+            },
+            localisation: LocalisationReport {
+                final_status: match self.localisation.report.final_status.is_empty() {
+                    true => "none".into(),
+                    false => self.localisation.report.final_status.clone(),
+                },
+                ..self.localisation.report
             },
             soak,
             svg: None,

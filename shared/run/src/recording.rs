@@ -4,7 +4,7 @@
 //! `foxglove.LaserScan`, `foxglove.PoseInFrame`, `foxglove.PosesInFrame`,
 //! `foxglove.CompressedImage` for the grids as PNG images, north up), with the Rolland fields
 //! beside them under `rolland` (header with `seq`, `stamp_ns`, `origin_ns`, and what the
-//! Foxglove schema has no place for); the rest use their own `rolland.v1.*` schema. The sensor
+//! Foxglove schema has no place for); the rest use their own `rolland.v2.*` schema. The sensor
 //! and user inputs decode back exactly (JSON keeps every f32/f64; NaN is written as `null`
 //! and read back as NaN), which is what a replay needs. No I/O here: the tool writes MCAP.
 
@@ -19,17 +19,17 @@ pub fn schema_name(topic: &str) -> &'static str {
         "odom" | "sim/truth" | "nav/goal" => "foxglove.PoseInFrame",
         "nav/trajectory" => "foxglove.PosesInFrame",
         "grid/evidence" | "grid/distance" => "foxglove.CompressedImage",
-        "imu/head" => "rolland.v1.HeadOrientation",
-        "cmd/user" | "cmd/desired" | "cmd/safe" => "rolland.v1.VelocityCommand",
-        "safety/check" => "rolland.v1.SafetyCheck",
-        "supervisor/state" => "rolland.v1.SupervisorState",
-        "supervisor/stop" => "rolland.v1.SupervisorStop",
-        "supervisor/clear" => "rolland.v1.ClearRequest",
-        "fault/inject" => "rolland.v1.FaultOrder",
-        "graph/voronoi" => "rolland.v1.VoronoiGraph",
-        "hmi/routes" => "rolland.v1.RouteSet",
-        t if t.ends_with("/heartbeat") => "rolland.v1.Heartbeat",
-        _ => "rolland.v1.Unknown",
+        "imu/head" => "rolland.v2.HeadOrientation",
+        "cmd/user" | "cmd/desired" | "cmd/safe" => "rolland.v2.VelocityCommand",
+        "safety/check" => "rolland.v2.SafetyCheck",
+        "supervisor/state" => "rolland.v2.SupervisorState",
+        "supervisor/stop" => "rolland.v2.SupervisorStop",
+        "supervisor/clear" => "rolland.v2.ClearRequest",
+        "fault/inject" => "rolland.v2.FaultOrder",
+        "graph/voronoi" => "rolland.v2.VoronoiGraph",
+        "hmi/routes" => "rolland.v2.RouteSet",
+        t if t.ends_with("/heartbeat") => "rolland.v2.Heartbeat",
+        _ => "rolland.v2.Unknown",
     }
 }
 

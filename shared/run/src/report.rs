@@ -106,6 +106,22 @@ pub struct ProcessReport {
     pub rt_refused: Vec<String>,
 }
 
+/// How well the chair knew where it was on the map (`map/correction` against `sim/truth`):
+/// the correction applied to the odometry of the same instant, against the true pose.
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct LocalisationReport {
+    pub corrections: u64,
+    /// While tracking: mean and largest position error, m, and mean heading error, degrees.
+    pub mean_error_m: f64,
+    pub max_error_m: f64,
+    pub mean_heading_error_deg: f64,
+    /// Time spent initialising and lost, s (between corrections that said so).
+    pub initialising_s: f64,
+    pub lost_s: f64,
+    /// The last status: `none`, `initialising`, `tracking`, `lost`.
+    pub final_status: String,
+}
+
 /// What autonomous navigation did (`nav/trajectory`, and the chair's motion).
 #[derive(Debug, Clone, Serialize, PartialEq, Default)]
 pub struct NavigationReport {
@@ -243,6 +259,7 @@ pub struct Report {
     pub safety: SafetyReport,
     pub hmi: HmiReport,
     pub navigation: NavigationReport,
+    pub localisation: LocalisationReport,
     pub soak: SoakReport,
     /// The SVG of the run, if one was written.
     pub svg: Option<String>,
