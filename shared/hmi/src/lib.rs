@@ -577,7 +577,7 @@ mod tests {
                 origin_ns: t0 * MS,
             },
             request: HMI_REQUEST_CALIBRATE,
-            _pad: 0,
+            ..Default::default()
         };
         let r = reading(t0, 30.0, 0.0);
         let q = req(1);
