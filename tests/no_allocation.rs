@@ -141,6 +141,8 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
                 odom: odom.as_ref(),
                 grid: None,
                 request: None,
+                correction: None,
+                trajectory: None,
             };
             let (out, n) = counted(|| hmi.step(now, &inputs));
             count[2] = n;

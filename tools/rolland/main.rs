@@ -17,6 +17,7 @@ mod drive;
 mod exact_replay;
 mod experiment;
 mod fault;
+mod goto;
 mod head_experiment;
 mod latency;
 mod realtime;
@@ -90,6 +91,16 @@ enum Command {
     Calibrate {
         #[arg(long)]
         run_id: String,
+    },
+    /// Drive a running set to a named place of its floor plan (or `--cancel` the journey).
+    Goto {
+        /// A place, room or region of the world's annotations.
+        #[arg(required_unless_present = "cancel")]
+        place: Option<String>,
+        #[arg(long)]
+        run_id: String,
+        #[arg(long)]
+        cancel: bool,
     },
     /// Reproducible experiments from the thesis.
     #[command(subcommand)]
@@ -186,6 +197,11 @@ fn main() -> ExitCode {
         Command::Run(args) => run(&args),
         Command::Drive(args) => drive::command(&args),
         Command::Calibrate { run_id } => drive::calibrate(&run_id),
+        Command::Goto {
+            place,
+            run_id,
+            cancel,
+        } => goto::goto(place.as_deref().filter(|_| !cancel), &run_id),
         Command::Clear { run_id } => realtime::clear(&run_id),
         Command::Fault(args) => fault::command(&args),
         Command::Latency(args) => latency::command(&args),

@@ -131,6 +131,7 @@ fn record(
     let mut trajectory = ipc.subscriber(topics::NAV_TRAJECTORY).map_err(e)?;
     let mut odom = ipc.subscriber(topics::ODOM).map_err(e)?;
     let mut correction = ipc.subscriber(topics::MAP_CORRECTION).map_err(e)?;
+    let mut route = ipc.subscriber(topics::NAV_ROUTE).map_err(e)?;
     let mut lasers = [
         ipc.subscriber(topics::LASER_FRONT).map_err(e)?,
         ipc.subscriber(topics::LASER_REAR).map_err(e)?,
@@ -165,6 +166,7 @@ fn record(
         trajectory.drain(|t| recorder.on_trajectory(t)).map_err(e)?;
         odom.drain(|o| recorder.on_odometry(o)).map_err(e)?;
         correction.drain(|c| recorder.on_correction(c)).map_err(e)?;
+        route.drain(|r| recorder.on_route(r)).map_err(e)?;
         cmd_desired
             .drain(|c| recorder.on_cmd_desired(c))
             .map_err(e)?;

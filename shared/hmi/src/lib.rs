@@ -14,7 +14,9 @@ pub use params::{GazeParams, HandParams, HeadParams, HmiParams};
 use rolland_head::{HeadJoystick, JoystickStatus, Reading};
 use rolland_messages::*;
 use rolland_process::{Needs, Setting, SetupError, StepError};
+use rolland_routegraph::{FloorPlan, JourneyParams, Navigator, NavigatorInputs};
 use rolland_world::scenario::{PersonModel, Scenario};
+use std::sync::Arc;
 
 /// The input the user drives with.
 pub enum Input {
@@ -63,6 +65,11 @@ pub struct HmiState {
     scenario: Scenario,
     epoch_ns: u64,
     goals_sent: usize,
+    gotos_sent: usize,
+    /// Journeys to named places, on the floor plan (none without annotations).
+    navigator: Option<Navigator>,
+    /// The status of a journey asked for without a floor plan to drive on.
+    route: RouteStatus,
     input: Input,
     /// `header.stamp_ns` of the newest request acted on.
     request_stamp_ns: u64,
@@ -79,6 +86,10 @@ pub struct HmiInputs<'a> {
     /// The newest request (`hmi/request`); acted on once per new `header.stamp_ns` (a new
     /// requester's publisher starts its `seq` again).
     pub request: Option<&'a HmiRequest>,
+    /// For journeys to named places: where the odometry lies on the map, and what planning
+    /// made of the target.
+    pub correction: Option<&'a MapCorrection>,
+    pub trajectory: Option<&'a Trajectory>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -88,6 +99,8 @@ pub struct HmiOutput {
     /// process learns it), in the odometry frame; `None` before the first one.
     pub goal: Option<NavGoal>,
     pub status: HmiStatus,
+    /// The journey's status, once one was asked for.
+    pub route: Option<RouteStatus>,
 }
 
 impl HmiState {
@@ -100,15 +113,76 @@ impl HmiState {
             scenario: scenario.clone(),
             epoch_ns,
             goals_sent: 0,
+            gotos_sent: 0,
+            navigator: None,
+            route: RouteStatus::default(),
             input,
             request_stamp_ns: 0,
         }
+    }
+
+    /// Journeys to named places drive on `plan`.
+    pub fn with_floor_plan(mut self, plan: Arc<FloorPlan>, params: JourneyParams) -> Self {
+        self.navigator = Some(Navigator::new(plan, params));
+        self
     }
 
     /// A restarted hmi resumes at the scenario time `now_ns`, with the goal of that time.
     pub fn resume_at(&mut self, now_ns: u64) {
         let t = self.t(now_ns);
         self.goals_sent = self.scenario.goals.iter().take_while(|g| g.t < t).count();
+        // The newest journey asked for before now is taken up again.
+        self.gotos_sent = self.scenario.gotos.iter().take_while(|g| g.t < t).count();
+        if let Some(g) = self
+            .gotos_sent
+            .checked_sub(1)
+            .map(|i| self.scenario.gotos[i].clone())
+        {
+            self.go_to(&g.place);
+        }
+    }
+
+    /// Starts the journey to `place`; without a floor plan it is refused as unknown.
+    fn go_to(&mut self, place: &str) {
+        match &mut self.navigator {
+            Some(n) => n.go_to(place),
+            None => {
+                self.route.journey += 1;
+                self.route.place = Name::new(place);
+                self.route.state = ROUTE_UNKNOWN_PLACE;
+            }
+        }
+    }
+
+    /// The journey's goal and status this step.
+    fn journey(
+        &mut self,
+        now_ns: u64,
+        t: f64,
+        inputs: &HmiInputs,
+    ) -> (Option<NavGoal>, Option<RouteStatus>) {
+        while let Some(g) = self
+            .scenario
+            .gotos
+            .get(self.gotos_sent)
+            .filter(|g| g.t <= t)
+        {
+            let place = g.place.clone();
+            self.gotos_sent += 1;
+            self.go_to(&place);
+        }
+        let Some(n) = &mut self.navigator else {
+            return (None, (self.route.journey > 0).then_some(self.route));
+        };
+        let nav = NavigatorInputs {
+            correction: inputs.correction,
+            odom: inputs.odom,
+            trajectory: inputs.trajectory,
+            grid: inputs.grid,
+        };
+        let goal = n.step(now_ns, &nav);
+        let status = *n.status();
+        (goal, (status.journey > 0).then_some(status))
     }
 
     fn t(&self, now_ns: u64) -> f64 {
@@ -118,6 +192,7 @@ impl HmiState {
     pub fn step(&mut self, now_ns: u64, inputs: &HmiInputs) -> HmiOutput {
         self.on_request(inputs.request);
         let t = self.t(now_ns);
+        let (journey_goal, route) = self.journey(now_ns, t, inputs);
         let mut status = HmiStatus::default();
         // The input device's reading is the sensor stamp of the request.
         let (v, omega, origin_ns) = match &mut self.input {
@@ -145,13 +220,17 @@ impl HmiState {
             Input::Gaze(g) => g.goal(),
             _ => self.goal(t, header),
         };
+        // A journey under way drives; its end (arrived, refused) leaves the goal cancelled.
+        let goal = journey_goal.or(goal.filter(|_| route.is_none()));
         if let Some(g) = goal {
             (status.goal_id, status.goal_active) = (g.goal_id, g.active);
         }
+        let route = route.map(|r| RouteStatus { header, ..r });
         HmiOutput {
             cmd_user,
             goal,
             status,
+            route,
         }
     }
 
@@ -161,6 +240,15 @@ impl HmiState {
             return;
         };
         self.request_stamp_ns = r.header.stamp_ns;
+        match r.request {
+            HMI_REQUEST_GOTO => self.go_to(r.place.as_str()),
+            HMI_REQUEST_CANCEL => {
+                if let Some(n) = &mut self.navigator {
+                    n.cancel();
+                }
+            }
+            _ => {}
+        }
         if r.request == HMI_REQUEST_CALIBRATE {
             match &mut self.input {
                 Input::Head(j) => j.calibrate(),
@@ -307,10 +395,12 @@ impl rolland_process::Process for HmiState {
     const BINARY: &'static str = "rolland-hmi";
     const NEEDS: Needs = Needs {
         scenario: true,
-        world: false,
+        world: true,
     };
+    const RESOURCE: &'static str = "route graph";
     type Params = HmiParams;
-    type Resource = ();
+    /// The floor plan journeys drive on, if the world has annotations.
+    type Resource = Option<Arc<FloorPlan>>;
     type Ports<B: Bus> = HmiPorts<B>;
 
     fn open<B: Bus>(bus: &mut B) -> Result<HmiPorts<B>, PortError> {
@@ -320,22 +410,41 @@ impl rolland_process::Process for HmiState {
             odom: bus.reader(topics::ODOM)?,
             grid: bus.reader(topics::GRID_DISTANCE)?,
             request: bus.reader(topics::HMI_REQUEST)?,
+            correction: bus.reader(topics::MAP_CORRECTION)?,
+            trajectory: bus.reader(topics::NAV_TRAJECTORY)?,
             user: bus.writer(topics::CMD_USER)?,
             goal: bus.writer(topics::NAV_GOAL)?,
             status: bus.writer(topics::HMI_STATUS)?,
+            route: bus.writer(topics::NAV_ROUTE)?,
         })
     }
     fn check(params: &HmiParams, setting: &Setting) -> Result<(), SetupError> {
         let scenario = setting.scenario()?;
+        let named = |e: String| SetupError::Params(format!("processes.{}.{e}", setting.name));
+        params.journey.validate("params.journey").map_err(named)?;
         Input::choose(params, scenario, setting.chair.geometry.eye)
             .map(|_| ())
-            .map_err(|e| SetupError::Params(format!("processes.{}.{e}", setting.name)))
+            .map_err(named)
     }
-    fn set_up(params: &HmiParams, setting: &Setting, (): ()) -> Result<Self, SetupError> {
+    fn prepare(
+        _: &HmiParams,
+        setting: &Setting,
+        _: Option<Vec<u8>>,
+    ) -> Result<rolland_process::Prepared<Self::Resource>, SetupError> {
+        Ok((floor_plan(setting)?, None, None))
+    }
+    fn set_up(
+        params: &HmiParams,
+        setting: &Setting,
+        plan: Self::Resource,
+    ) -> Result<Self, SetupError> {
         let scenario = setting.scenario()?;
         let input = Input::choose(params, scenario, setting.chair.geometry.eye)
             .map_err(|e| SetupError::Params(format!("processes.{}.{e}", setting.name)))?;
         let mut hmi = HmiState::with_input(scenario, setting.epoch_ns, input);
+        if let Some(plan) = plan {
+            hmi = hmi.with_floor_plan(plan, params.journey.clone());
+        }
         hmi.resume_at(setting.now_ns);
         Ok(hmi)
     }
@@ -344,16 +453,23 @@ impl rolland_process::Process for HmiState {
         p.hand.refresh()?;
         p.request.refresh()?;
         let gaze = matches!(self.input, Input::Gaze(_));
-        if gaze {
+        let journeys = self.navigator.is_some();
+        if gaze || journeys {
             p.odom.refresh()?;
             p.grid.refresh()?;
+        }
+        if journeys {
+            p.correction.refresh()?;
+            p.trajectory.refresh()?;
         }
         let inputs = HmiInputs {
             head: p.head.latest(),
             hand: p.hand.latest(),
-            odom: p.odom.latest().filter(|_| gaze),
-            grid: p.grid.latest().filter(|_| gaze),
+            odom: p.odom.latest().filter(|_| gaze || journeys),
+            grid: p.grid.latest().filter(|_| gaze || journeys),
             request: p.request.latest(),
+            correction: p.correction.latest().filter(|_| journeys),
+            trajectory: p.trajectory.latest().filter(|_| journeys),
         };
         let out = self.step(now_ns, &inputs);
         p.user.write_copy(&out.cmd_user)?;
@@ -361,8 +477,29 @@ impl rolland_process::Process for HmiState {
         if let Some(g) = out.goal {
             p.goal.write_copy(&g)?;
         }
+        if let Some(r) = out.route {
+            p.route.write_copy(&r)?;
+        }
         Ok(())
     }
+}
+
+/// The floor plan of the scenario's world with its route graph, if it has annotations.
+fn floor_plan(setting: &Setting) -> Result<Option<Arc<FloorPlan>>, SetupError> {
+    let (scenario, map) = (setting.scenario()?, setting.world()?);
+    let prepare = |e: String| SetupError::Prepare(format!("processes.{}: {e}", setting.name));
+    let Some(a) = rolland_routegraph::Annotations::of_scenario(scenario, map)
+        .map_err(|e| prepare(e.to_string()))?
+    else {
+        return Ok(None);
+    };
+    let params = rolland_routegraph::VoronoiParams::default();
+    let graph = rolland_routegraph::RouteGraph::build(map, a, &params)
+        .map_err(|e| prepare(e.to_string()))?;
+    Ok(Some(Arc::new(FloorPlan {
+        map: map.clone(),
+        graph,
+    })))
 }
 
 /// The ports of [`HmiState`] as a process.
@@ -372,9 +509,12 @@ pub struct HmiPorts<B: Bus> {
     odom: B::Reader<Odometry>,
     grid: B::Reader<DistanceGrid>,
     request: B::Reader<HmiRequest>,
+    correction: B::Reader<MapCorrection>,
+    trajectory: B::Reader<Trajectory>,
     user: B::Writer<VelocityCommand>,
     goal: B::Writer<NavGoal>,
     status: B::Writer<HmiStatus>,
+    route: B::Writer<RouteStatus>,
 }
 
 #[cfg(test)]

@@ -15,6 +15,8 @@ pub struct HmiParams {
     pub head: HeadParams,
     pub gaze: GazeParams,
     pub hand: HandParams,
+    /// Journeys to named places (`[[goto]]`, `rolland goto`).
+    pub journey: rolland_routegraph::JourneyParams,
 }
 
 /// `[processes.hmi.params.gaze]`: the qualitative head joystick (the head joystick's
@@ -110,6 +112,7 @@ impl Default for HmiParams {
             head: HeadParams::default(),
             gaze: GazeParams::default(),
             hand: HandParams::default(),
+            journey: rolland_routegraph::JourneyParams::default(),
         }
     }
 }

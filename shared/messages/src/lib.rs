@@ -324,6 +324,9 @@ pub struct RouteStatus {
     pub targets: u32,
     /// Routes found again after a blocked segment.
     pub replans: u32,
+    /// Counts the journeys asked for (a new request raises it; 0: none yet).
+    pub journey: u32,
+    pub _pad: u32,
     /// The place asked for.
     pub place: Name,
     /// Along the route still to go, m.

@@ -86,6 +86,53 @@ impl Annotations {
         Ok(a)
     }
 
+    /// The annotations a built-in world brings (`scenarios/maps/<name>.annotations.yaml`).
+    pub fn builtin(world: &str) -> Option<Self> {
+        let text = match world {
+            "office" => include_str!("../../../scenarios/maps/office.annotations.yaml"),
+            _ => return None,
+        };
+        let path = format!("scenarios/maps/{world}.annotations.yaml");
+        Self::parse(text, Path::new(&path)).ok()
+    }
+
+    /// The annotations of a scenario's world: the file it names (its places checked on
+    /// `map`, the world the scenario loaded), else the built-in world's own, else none.
+    pub fn of_scenario(
+        scenario: &rolland_world::scenario::Scenario,
+        map: &OccupancyMap,
+    ) -> Result<Option<Self>, ConfigError> {
+        let Some(path) = scenario.annotations_path() else {
+            return Ok(scenario.world.builtin.as_deref().and_then(Self::builtin));
+        };
+        let p = path.display().to_string();
+        let text = std::fs::read_to_string(&path).map_err(|source| ConfigError::Read {
+            path: p.clone(),
+            source,
+        })?;
+        let a = Self::parse(&text, &path)?;
+        a.check_on(map, &p)?;
+        Ok(Some(a))
+    }
+
+    /// Every place on the free floor of `map`.
+    fn check_on(&self, map: &OccupancyMap, path: &str) -> Result<(), ConfigError> {
+        for (i, place) in self.places.iter().enumerate() {
+            let [x, y] = place.at;
+            if map.is_occupied(x, y) || map.distance_at(x, y) <= 0.0 {
+                return Err(ConfigError::Invalid {
+                    path: path.into(),
+                    field: format!("places[{i}].at"),
+                    message: format!(
+                        "`{}` at ({x}, {y}) is not on the map's free floor",
+                        place.name
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// Reads, parses and checks the file, and loads the map it names; every place must lie on
     /// the map's free floor.
     pub fn load(path: &Path) -> Result<(Self, OccupancyMap), ConfigError> {
@@ -114,18 +161,7 @@ impl Annotations {
                 ))
             }
         };
-        for (i, place) in a.places.iter().enumerate() {
-            let [x, y] = place.at;
-            if map.is_occupied(x, y) || map.distance_at(x, y) <= 0.0 {
-                return Err(invalid(
-                    &format!("places[{i}].at"),
-                    format!(
-                        "`{}` at ({x}, {y}) is not on the map's free floor",
-                        place.name
-                    ),
-                ));
-            }
-        }
+        a.check_on(&map, &p)?;
         Ok((a, map))
     }
 
@@ -135,6 +171,13 @@ impl Annotations {
         let mut unique = |field: String, name: &str| {
             if name.trim().is_empty() {
                 return Err((field, "a name must not be empty".into()));
+            }
+            if name.len() > rolland_messages::NAME_LEN {
+                let m = format!(
+                    "`{name}` is longer than {} bytes (names travel in messages)",
+                    rolland_messages::NAME_LEN
+                );
+                return Err((field, m));
             }
             match names.insert(name.to_string()) {
                 true => Ok(()),

@@ -7,6 +7,7 @@
 
 pub mod annotation;
 pub mod global;
+pub mod journey;
 pub mod route_graph;
 pub mod stability;
 pub mod svg;
@@ -14,6 +15,7 @@ pub mod voronoi;
 
 pub use annotation::{Annotations, Door, NamedPlace, Region, RegionKind};
 pub use global::GlobalVoronoi;
+pub use journey::{targets_of, FloorPlan, JourneyParams, Navigator, NavigatorInputs, Target};
 use rolland_messages::*;
 use rolland_process::{Setting, SetupError, StepError};
 pub use route_graph::{Route, RouteError, RouteGraph, TopologicalPlace};

@@ -58,6 +58,8 @@ pub enum RouteError {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Route {
     pub waypoints: Vec<[f64; 2]>,
+    /// The Voronoi places passed (`waypoints` without the start and the goal).
+    pub places: Vec<usize>,
     pub length_m: f64,
     /// The heading to arrive with, if the place asks for one, rad.
     pub heading: Option<f64>,
@@ -158,6 +160,18 @@ impl RouteGraph {
 
     /// The route from `from` (m, on the map) to the place or region named `to`.
     pub fn route(&self, map: &OccupancyMap, from: [f64; 2], to: &str) -> Result<Route, RouteError> {
+        self.route_avoiding(map, from, to, &[])
+    }
+
+    /// As [`RouteGraph::route`], not along the route segments between the pairs of Voronoi
+    /// places in `blocked` (found blocked on the way).
+    pub fn route_avoiding(
+        &self,
+        map: &OccupancyMap,
+        from: [f64; 2],
+        to: &str,
+        blocked: &[[usize; 2]],
+    ) -> Result<Route, RouteError> {
         let (target, at, heading) = self.target(to)?;
         let starts = joinable(&self.voronoi, map, from, START_CANDIDATES);
         if starts.is_empty() {
@@ -166,7 +180,7 @@ impl RouteGraph {
         // Of the places a clear line reaches, the one that makes the route shortest: the
         // nearest may lie behind the chair.
         let routes = starts.iter().filter_map(|&s| {
-            let path = self.a_star(s, target)?;
+            let path = self.a_star(s, target, blocked)?;
             Some((dist(from, xy(&self.voronoi, s)) + self.length(&path), path))
         });
         let places = routes
@@ -179,9 +193,15 @@ impl RouteGraph {
         let length_m = waypoints.windows(2).map(|w| dist(w[0], w[1])).sum();
         Ok(Route {
             waypoints,
+            places,
             length_m,
             heading,
         })
+    }
+
+    /// Whether a place, room or region has this name.
+    pub fn knows(&self, name: &str) -> Result<(), RouteError> {
+        self.target(name).map(|_| ())
     }
 
     /// The Voronoi place, position and heading of a named place or region.
@@ -214,7 +234,7 @@ impl RouteGraph {
     }
 
     /// The Voronoi places from `a` to `b` along route segments, shortest first (A*).
-    fn a_star(&self, a: usize, b: usize) -> Option<Vec<usize>> {
+    fn a_star(&self, a: usize, b: usize, blocked: &[[usize; 2]]) -> Option<Vec<usize>> {
         let g = &self.voronoi;
         let n = g.places.len();
         let (mut cost, mut came) = (vec![f64::INFINITY; n], vec![usize::MAX; n]);
@@ -233,6 +253,9 @@ impl RouteGraph {
             }
             for s in g.segments.iter().filter(|s| s.from == p || s.to == p) {
                 let q = if s.from == p { s.to } else { s.from };
+                if blocked.contains(&[p.min(q), p.max(q)]) {
+                    continue;
+                }
                 let c = cost[p] + s.length;
                 if c < cost[q] {
                     (cost[q], came[q]) = (c, p);

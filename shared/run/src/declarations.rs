@@ -11,7 +11,8 @@ pub fn declarations<B: rolland_messages::Bus + 'static>() -> Vec<Box<dyn Declare
         Box::new(Declaration::<rolland_mapping::MappingState>::new()),
         Box::new(Declaration::<rolland_routegraph::RouteGraphState>::new()),
         Box::new(Declaration::<rolland_localisation::LocalisationState>::new()),
-        // After mapping: the gaze target is found on the distance grid.
+        // After mapping (the gaze target is found on the distance grid) and localisation (a
+        // journey's targets are put into the odometry frame by its correction).
         Box::new(Declaration::<rolland_hmi::HmiState>::new()),
         Box::new(Declaration::<rolland_navigation::planning::PlanningState>::new()),
         Box::new(Declaration::<rolland_navigation::control::ControlState>::new()),
@@ -26,12 +27,14 @@ mod tests {
 
     /// Topics a process reads from the instant before, not from a process earlier in the
     /// order: the command the motors execute, the supervisor's order (the runner's own), the
-    /// display the simulated person sees, and a carer's request (from outside the set).
-    const FEEDBACK: [&str; 4] = [
+    /// display the simulated person sees, a carer's request (from outside the set), and the
+    /// trajectory a journey watches for its target reached or blocked.
+    const FEEDBACK: [&str; 5] = [
         topics::CMD_SAFE.name,
         topics::SUPERVISOR_STOP.name,
         topics::HMI_STATUS.name,
         topics::HMI_REQUEST.name,
+        topics::NAV_TRAJECTORY.name,
     ];
 
     #[test]

@@ -402,6 +402,7 @@ fn record(topic: &str, bus: &MemoryBus, recorder: &mut Recorder) {
         t if t == topics::GRAPH_VORONOI.name => {
             on(bus, topics::GRAPH_VORONOI, |g| recorder.on_voronoi(g))
         }
+        t if t == topics::NAV_ROUTE.name => on(bus, topics::NAV_ROUTE, |r| recorder.on_route(r)),
         t if t == topics::MAP_CORRECTION.name => {
             on(bus, topics::MAP_CORRECTION, |c| recorder.on_correction(c))
         }

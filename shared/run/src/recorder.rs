@@ -76,6 +76,8 @@ pub struct Recorder {
     memory: BTreeMap<String, (u32, MemoryReport)>,
     voronoi: Vec<VoronoiFrame>,
     localisation: LocalisationRecord,
+    /// Per journey: its report, the truth's distance when it began, the newest stamp.
+    journeys: Vec<(u32, JourneyReport, f64, u64)>,
 }
 
 /// Sums over the corrections of a run, and the newest one's stamp and status.
@@ -187,6 +189,7 @@ impl Recorder {
             memory: BTreeMap::new(),
             voronoi: Vec::new(),
             localisation: LocalisationRecord::default(),
+            journeys: Vec::new(),
         }
     }
 
@@ -273,6 +276,46 @@ impl Recorder {
             places: g.nodes[..n].to_vec(),
             segments: g.edges[..e].to_vec(),
         });
+    }
+
+    /// A journey's status: a new journey number starts its entry.
+    pub fn on_route(&mut self, r: &RouteStatus) {
+        let now = r.header.stamp_ns;
+        let distance = self.truth.map_or(0.0, |t| t.distance_m);
+        if self.journeys.last().is_none_or(|j| j.0 != r.journey) {
+            let report = JourneyReport {
+                place: r.place.as_str().to_string(),
+                asked_t_s: self.t_s(now),
+                ..Default::default()
+            };
+            self.journeys.push((r.journey, report, distance, now));
+        }
+        let t_s = self.t_s(now);
+        let Some((_, j, start, last)) = self.journeys.last_mut() else {
+            return;
+        };
+        if r.state == ROUTE_NOT_LOCALISED {
+            j.not_localised_s += now.saturating_sub(*last) as f64 * 1e-9;
+        }
+        *last = now;
+        j.state = match r.state {
+            ROUTE_IDLE => "idle",
+            ROUTE_DRIVING => "driving",
+            ROUTE_ARRIVED => "arrived",
+            ROUTE_UNKNOWN_PLACE => "unknown place",
+            ROUTE_UNREACHABLE => "unreachable",
+            ROUTE_NOT_LOCALISED => "not localised",
+            ROUTE_CANCELLED => "cancelled",
+            _ => "unknown",
+        }
+        .into();
+        if r.state == ROUTE_ARRIVED && j.arrived_t_s.is_none() {
+            j.arrived_t_s = Some(t_s);
+        }
+        (j.targets, j.replans) = (j.targets.max(r.targets), r.replans);
+        if j.arrived_t_s.is_none() || r.state == ROUTE_ARRIVED {
+            j.distance_m = distance - *start;
+        }
     }
 
     /// A correction: applied to the newest odometry, against the newest true pose.
@@ -784,6 +827,7 @@ impl Recorder {
                 },
                 ..self.localisation.report
             },
+            journeys: self.journeys.into_iter().map(|j| j.1).collect(),
             soak,
             svg: None,
         };

@@ -122,6 +122,24 @@ pub struct LocalisationReport {
     pub final_status: String,
 }
 
+/// One journey to a named place (`nav/route`).
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct JourneyReport {
+    pub place: String,
+    /// When it was asked for, s since the run's start.
+    pub asked_t_s: f64,
+    /// Its last state: `driving`, `arrived`, `unknown place`, `unreachable`,
+    /// `not localised`, `cancelled`.
+    pub state: String,
+    pub arrived_t_s: Option<f64>,
+    pub targets: u32,
+    pub replans: u32,
+    /// Driven meanwhile (the simulator's truth), m.
+    pub distance_m: f64,
+    /// Time spent waiting for the localiser, s.
+    pub not_localised_s: f64,
+}
+
 /// What autonomous navigation did (`nav/trajectory`, and the chair's motion).
 #[derive(Debug, Clone, Serialize, PartialEq, Default)]
 pub struct NavigationReport {
@@ -260,6 +278,7 @@ pub struct Report {
     pub hmi: HmiReport,
     pub navigation: NavigationReport,
     pub localisation: LocalisationReport,
+    pub journeys: Vec<JourneyReport>,
     pub soak: SoakReport,
     /// The SVG of the run, if one was written.
     pub svg: Option<String>,

@@ -6,6 +6,7 @@
 //! [world]
 //! builtin = "office"          # or: map = "maps/floor.yaml" (relative to this file), or a
 //!                             # generated [world.door] / [world.clutter] (see `generated`)
+//! # annotations = "maps/floor.annotations.yaml"   # rooms, doors, places (a built-in: its own)
 //! [start]
 //! pose = [1.5, 6.0, 0.0]      # x, y (m), θ (rad) in the world
 //! [[user]]                    # from t on, the user asks for (v, ω)
@@ -28,6 +29,9 @@
 //! t = 5.0
 //! pose = [10.0, 6.0, 0.0]
 //! speed = 0.0                 # pass it at this speed, m/s (default 0: stop there)
+//! [[goto]]                    # a journey to a named place (the world's annotations)
+//! t = 6.0
+//! place = "kitchen"
 //! [[fault]]                   # kill (SIGKILL), stop (SIGSTOP), cont (SIGCONT), clear
 //! t = 8.0
 //! action = "kill"
@@ -63,6 +67,10 @@ pub struct WorldSpec {
     pub door: Option<DoorWorld>,
     /// A generated room with seeded clutter.
     pub clutter: Option<ClutterWorld>,
+    /// The floor plan's annotation file (rooms, doors, named places), relative to the
+    /// scenario; a built-in world brings its own.
+    #[serde(default)]
+    pub annotations: Option<String>,
 }
 
 #[derive(Debug, Clone, Deserialize, PartialEq)]
@@ -169,6 +177,14 @@ pub struct GoalSpec {
     /// Speed to pass the goal with, m/s (default 0: stop there).
     #[serde(default)]
     pub speed: f64,
+}
+
+/// A journey to a named place (`[[goto]]`): at `t`, drive to the place, room or region.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GotoSpec {
+    pub t: f64,
+    pub place: String,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
@@ -364,6 +380,8 @@ struct ScenarioFile {
     #[serde(default)]
     goal: Vec<GoalSpec>,
     #[serde(default)]
+    goto: Vec<GotoSpec>,
+    #[serde(default)]
     fault: Vec<FaultSpec>,
 }
 
@@ -381,6 +399,7 @@ pub struct Scenario {
     pub person: Option<PersonSpec>,
     pub head: Vec<HeadPose>,
     pub goals: Vec<GoalSpec>,
+    pub gotos: Vec<GotoSpec>,
     pub faults: Vec<FaultSpec>,
 }
 
@@ -457,6 +476,12 @@ impl Scenario {
         check_times(user.iter().map(|u| u.t).collect(), "user")?;
         check_times(f.head.iter().map(|u| u.t).collect(), "head")?;
         check_times(f.goal.iter().map(|u| u.t).collect(), "goal")?;
+        check_times(f.goto.iter().map(|u| u.t).collect(), "goto")?;
+        for (i, g) in f.goto.iter().enumerate() {
+            if g.place.trim().is_empty() {
+                return Err(bad(format!("goto[{i}].place"), "must name a place"));
+            }
+        }
         check_times(f.fault.iter().map(|u| u.t).collect(), "fault")?;
         for (i, u) in user.iter().enumerate() {
             // Non-finite user commands are allowed on purpose: tests feed them to safety.
@@ -502,6 +527,7 @@ impl Scenario {
             person,
             head: f.head,
             goals: f.goal,
+            gotos: f.goto,
             faults: f.fault,
         })
     }
@@ -528,6 +554,15 @@ impl Scenario {
             }
         }
         Ok(())
+    }
+
+    /// The annotation file the scenario names, relative to its own folder.
+    pub fn annotations_path(&self) -> Option<PathBuf> {
+        let a = Path::new(self.world.annotations.as_ref()?);
+        Some(match a.is_absolute() {
+            true => a.to_path_buf(),
+            false => self.path.parent().unwrap_or(Path::new(".")).join(a),
+        })
     }
 
     /// Loads the world and checks the chair starts free in it.

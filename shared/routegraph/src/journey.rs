@@ -1,0 +1,439 @@
+//! Global navigation: a place asked for by name → a route on the route graph → a chain of
+//! local targets handed to planning one after another, each passed at speed but the last.
+//!
+//! The chain lives on the map; each target is put into the odometry frame by the newest
+//! `map/correction` when it is handed out (planning keeps a goal as first given, and a
+//! target is a couple of metres ahead, so the odometry's drift meanwhile is millimetres).
+//! A target the local grid shows occupied is skipped; a leg planning finds no way along for
+//! `blocked_s` is taken off the route graph and the route found again. No localisation, no
+//! journey: the chair is held (the goal cancelled) until the localiser tracks again.
+
+use crate::route_graph::{Route, RouteError, RouteGraph};
+use rolland_messages::*;
+use rolland_world::OccupancyMap;
+use std::sync::Arc;
+
+/// `[processes.hmi.params.journey]`.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct JourneyParams {
+    /// Targets along the route this far apart at most, m (within the 7.5 m local grid).
+    pub spacing_m: f64,
+    /// Speed to pass a target on a straight, and where the route turns a right angle, m/s.
+    pub cruise_mps: f64,
+    pub turn_mps: f64,
+    /// The next target is handed out once the chair is this near the current one, m.
+    pub pass_radius_m: f64,
+    /// Planning finds no way to the target this long: the leg is blocked, s.
+    pub blocked_s: f64,
+    /// Route found again at most this often per journey; then the place is unreachable.
+    pub max_replans: u32,
+    /// A correction older than this is no localisation, ms.
+    pub correction_timeout_ms: f64,
+    /// A target with less clearance than this on the local grid is skipped, m.
+    pub clearance_m: f64,
+}
+
+impl Default for JourneyParams {
+    fn default() -> Self {
+        Self {
+            spacing_m: 2.0,
+            cruise_mps: 0.8,
+            turn_mps: 0.3,
+            pass_radius_m: 1.0,
+            blocked_s: 6.0,
+            max_replans: 5,
+            correction_timeout_ms: 500.0,
+            clearance_m: 0.3,
+        }
+    }
+}
+
+impl JourneyParams {
+    /// The first field out of range, named under `section`.
+    pub fn validate(&self, section: &str) -> Result<(), String> {
+        let fields = [
+            ("spacing_m", self.spacing_m, 0.2, 3.5),
+            ("cruise_mps", self.cruise_mps, 0.05, 1.5),
+            ("turn_mps", self.turn_mps, 0.0, 1.5),
+            ("pass_radius_m", self.pass_radius_m, 0.1, 3.0),
+            ("blocked_s", self.blocked_s, 0.5, 600.0),
+            (
+                "correction_timeout_ms",
+                self.correction_timeout_ms,
+                50.0,
+                10_000.0,
+            ),
+            ("clearance_m", self.clearance_m, 0.0, 2.0),
+        ];
+        for (f, v, lo, hi) in fields {
+            if !(v.is_finite() && (lo..=hi).contains(&v)) {
+                return Err(format!("{section}.{f}: must be within [{lo}, {hi}]"));
+            }
+        }
+        if self.turn_mps > self.cruise_mps {
+            return Err(format!("{section}.turn_mps: must not exceed cruise_mps"));
+        }
+        Ok(())
+    }
+}
+
+/// One local target on the map: pose, speed to pass it with, the route leg it lies on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Target {
+    pub pose: [f64; 3],
+    pub speed: f64,
+    pub leg: usize,
+    /// In a narrow passage (a door): passed only once planning says so — heading for the
+    /// next target from a metre before it would miss the door.
+    pub precise: bool,
+}
+
+/// Less clearance than this on the map makes a target precise, m.
+const NARROW_M: f64 = 0.6;
+
+/// The targets along `route`: every `spacing_m` and at every bend, headed along the route,
+/// slower where it turns; the last at rest with the place's heading (or the last leg's).
+pub fn targets_of(route: &Route, map: &OccupancyMap, p: &JourneyParams) -> Vec<Target> {
+    let w = &route.waypoints;
+    let heading = |a: [f64; 2], b: [f64; 2]| (b[1] - a[1]).atan2(b[0] - a[0]);
+    let mut out: Vec<Target> = Vec::new();
+    for leg in 0..w.len().saturating_sub(1) {
+        let (a, b) = (w[leg], w[leg + 1]);
+        let len = (b[0] - a[0]).hypot(b[1] - a[1]);
+        if len < 1e-6 {
+            continue;
+        }
+        let n = (len / p.spacing_m).ceil().max(1.0) as usize;
+        let th = heading(a, b);
+        for k in 1..=n {
+            let t = k as f64 / n as f64;
+            let at = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+            let mut pose = [at[0], at[1], th];
+            let mut speed = p.cruise_mps;
+            let narrow = map.distance_at(at[0], at[1]) < NARROW_M;
+            if k == n {
+                // At the bend: headed between the two legs, slower the sharper it turns.
+                if let Some(&c) = w.get(leg + 2) {
+                    let turn = wrap(heading(b, c) - th);
+                    pose[2] = wrap(th + turn / 2.0);
+                    let share = (turn.abs() / std::f64::consts::FRAC_PI_2).min(1.0);
+                    speed = p.cruise_mps - (p.cruise_mps - p.turn_mps) * share;
+                }
+            }
+            if narrow {
+                speed = speed.min(p.turn_mps.max(0.2));
+            }
+            out.push(Target {
+                pose,
+                speed,
+                leg,
+                precise: narrow,
+            });
+        }
+    }
+    if let Some(last) = out.last_mut() {
+        last.speed = 0.0;
+        if let Some(h) = route.heading {
+            last.pose[2] = h;
+        }
+    }
+    out
+}
+
+fn wrap(a: f64) -> f64 {
+    a.sin().atan2(a.cos())
+}
+
+/// A journey under way.
+#[derive(Debug, Clone)]
+struct Journey {
+    place: Name,
+    /// `None` until the chair knows where it is.
+    route: Option<(Route, Vec<Target>)>,
+    index: usize,
+    goal_id: u32,
+    blocked_since: Option<u64>,
+    blocked: Vec<[usize; 2]>,
+    replans: u32,
+}
+
+/// What the navigator reads each step.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NavigatorInputs<'a> {
+    pub correction: Option<&'a MapCorrection>,
+    pub odom: Option<&'a Odometry>,
+    pub trajectory: Option<&'a Trajectory>,
+    pub grid: Option<&'a DistanceGrid>,
+}
+
+/// The floor plan a navigator drives on: its map and route graph, built once.
+#[derive(Debug)]
+pub struct FloorPlan {
+    pub map: OccupancyMap,
+    pub graph: RouteGraph,
+}
+
+/// The navigator of the journeys to named places; pure, the clock passed in.
+pub struct Navigator {
+    plan: Arc<FloorPlan>,
+    params: JourneyParams,
+    journey: Option<Journey>,
+    status: RouteStatus,
+    /// Goal ids of targets: from here up (scenario goals count from 1).
+    next_goal_id: u32,
+}
+
+/// Goal ids of journeys start here, apart from the scenario's own goals.
+pub const JOURNEY_GOAL_IDS: u32 = 1 << 20;
+
+impl Navigator {
+    pub fn new(plan: Arc<FloorPlan>, params: JourneyParams) -> Self {
+        Self {
+            plan,
+            params,
+            journey: None,
+            status: RouteStatus::default(),
+            next_goal_id: JOURNEY_GOAL_IDS,
+        }
+    }
+
+    /// Starts a journey to `place` (the route is found on the next step). An unknown name is
+    /// refused at once.
+    pub fn go_to(&mut self, place: &str) {
+        self.status.journey += 1;
+        self.status.place = Name::new(place);
+        (self.status.target, self.status.targets, self.status.replans) = (0, 0, 0);
+        self.status.remaining_m = 0.0;
+        if self.plan.graph.knows(place).is_err() {
+            self.status.state = ROUTE_UNKNOWN_PLACE;
+            self.journey = None;
+            return;
+        }
+        self.status.state = ROUTE_DRIVING;
+        self.journey = Some(Journey {
+            place: Name::new(place),
+            route: None,
+            index: 0,
+            goal_id: 0,
+            blocked_since: None,
+            blocked: Vec::new(),
+            replans: 0,
+        });
+    }
+
+    /// Ends the journey; the chair stops (the goal is cancelled).
+    pub fn cancel(&mut self) {
+        if self.journey.take().is_some() {
+            self.status.state = ROUTE_CANCELLED;
+        }
+    }
+
+    pub fn status(&self) -> &RouteStatus {
+        &self.status
+    }
+
+    /// One step: the goal for planning (a cancel while the chair waits for localisation)
+    /// and the journey's status. `None` when there is no journey.
+    pub fn step(&mut self, now_ns: u64, inputs: &NavigatorInputs) -> Option<NavGoal> {
+        let journey = self.journey.as_mut()?;
+        let timeout = (self.params.correction_timeout_ms * 1e6) as u64;
+        let localised = inputs.correction.filter(|c| {
+            c.status == LOC_TRACKING
+                && now_ns.saturating_sub(c.header.stamp_ns) <= timeout
+                && c.correction.is_finite()
+        });
+        let (Some(c), Some(o)) = (localised, inputs.odom.filter(|o| o.pose.is_finite())) else {
+            self.status.state = ROUTE_NOT_LOCALISED;
+            return Some(cancel(journey.goal_id, now_ns));
+        };
+        self.status.state = ROUTE_DRIVING;
+        let chair = on_map(&c.correction, &o.pose);
+        let plan = &self.plan;
+        let outcome = step_journey(journey, plan, &self.params, chair, now_ns, inputs);
+        match outcome {
+            Err(state) => {
+                self.status.state = state;
+                self.journey = None;
+                Some(cancel(0, now_ns))
+            }
+            Ok(None) => {
+                self.status.state = ROUTE_ARRIVED;
+                self.journey = None;
+                None
+            }
+            Ok(Some(target)) => {
+                let j = self.journey.as_mut()?;
+                if j.goal_id == 0 {
+                    j.goal_id = self.next_goal_id;
+                    self.next_goal_id += 1;
+                }
+                let s = &mut self.status;
+                let (_, targets) = j.route.as_ref()?;
+                (s.target, s.targets, s.replans) =
+                    (j.index as u32, targets.len() as u32, j.replans);
+                s.remaining_m = remaining(chair, targets, j.index);
+                Some(goal(j.goal_id, &c.correction, target, now_ns))
+            }
+        }
+    }
+}
+
+/// Advances `j` for the chair at `chair` (map): the target to drive to, `None` once
+/// arrived, or the state that ends the journey.
+fn step_journey(
+    j: &mut Journey,
+    plan: &FloorPlan,
+    p: &JourneyParams,
+    chair: [f64; 3],
+    now_ns: u64,
+    inputs: &NavigatorInputs,
+) -> Result<Option<Target>, u32> {
+    if j.route.is_none() {
+        let from = [chair[0], chair[1]];
+        let g = &plan.graph;
+        let r = match g.route_avoiding(&plan.map, from, j.place.as_str(), &j.blocked) {
+            // The blocked legs were the only way: try it again (someone may have moved).
+            Err(RouteError::Unreachable(..)) if !j.blocked.is_empty() => {
+                j.blocked.clear();
+                g.route(&plan.map, from, j.place.as_str())
+            }
+            r => r,
+        }
+        .map_err(refusal)?;
+        let targets = targets_of(&r, &plan.map, p);
+        (j.route, j.index, j.goal_id) = (Some((r, targets)), 0, 0);
+    }
+    let (route, targets) = j.route.as_ref().ok_or(ROUTE_UNREACHABLE)?;
+    let last = targets.len().saturating_sub(1);
+    let ours = inputs
+        .trajectory
+        .filter(|t| t.goal_id == j.goal_id && j.goal_id != 0);
+    let reached = ours.is_some_and(|t| t.status == TRAJ_REACHED);
+    if j.index == last && reached {
+        return Ok(None);
+    }
+    // Passed (or skipped, when something stands on it): the next target.
+    let mut reached = reached;
+    while j.index < last {
+        let t = &targets[j.index];
+        let passed = match t.precise {
+            true => reached,
+            false => near(chair, t.pose, p.pass_radius_m),
+        };
+        if !(passed || occupied(inputs, t.pose, p.clearance_m)) {
+            break;
+        }
+        (j.index, j.goal_id, j.blocked_since, reached) = (j.index + 1, 0, None, false);
+    }
+    let stuck = ours.is_some_and(|t| matches!(t.status, TRAJ_NO_PATH | TRAJ_BLOCKED));
+    match (stuck, j.blocked_since) {
+        (false, _) => j.blocked_since = None,
+        (true, None) => j.blocked_since = Some(now_ns),
+        (true, Some(since)) if now_ns.saturating_sub(since) as f64 * 1e-9 >= p.blocked_s => {
+            if j.replans >= p.max_replans {
+                return Err(ROUTE_UNREACHABLE);
+            }
+            if let Some(seg) = graph_segment(route, targets[j.index].leg) {
+                j.blocked.push(seg);
+            }
+            (j.route, j.replans, j.blocked_since) = (None, j.replans + 1, None);
+            return step_journey(j, plan, p, chair, now_ns, inputs);
+        }
+        (true, Some(_)) => {}
+    }
+    Ok(targets.get(j.index).copied())
+}
+
+/// The route segment (pair of Voronoi places) of leg `leg`, if both its ends are places.
+fn graph_segment(route: &Route, leg: usize) -> Option<[usize; 2]> {
+    let (a, b) = (
+        *route.places.get(leg.checked_sub(1)?)?,
+        *route.places.get(leg)?,
+    );
+    Some([a.min(b), a.max(b)])
+}
+
+fn refusal(e: RouteError) -> u32 {
+    match e {
+        RouteError::UnknownPlace(_) => ROUTE_UNKNOWN_PLACE,
+        _ => ROUTE_UNREACHABLE,
+    }
+}
+
+fn near(a: [f64; 3], b: [f64; 3], r: f64) -> bool {
+    (a[0] - b[0]).hypot(a[1] - b[1]) <= r
+}
+
+/// The local grid holds `target` (map) with less clearance than `clearance_m`. Needs the
+/// correction to put it on the grid; without a grid nothing is occupied.
+fn occupied(inputs: &NavigatorInputs, target: [f64; 3], clearance_m: f64) -> bool {
+    let (Some(g), Some(c)) = (inputs.grid, inputs.correction) else {
+        return false;
+    };
+    let [x, y, _] = to_odom(&c.correction, target);
+    let res = g.resolution as f64;
+    let (col, row) = ((x - g.origin_x) / res, (y - g.origin_y) / res);
+    let side = g.side as f64;
+    if !(col >= 0.0 && row >= 0.0 && col < side && row < side) || g.side as usize != GRID_SIDE {
+        return false;
+    }
+    let i = row as usize * GRID_SIDE + col as usize;
+    (g.cells_mm[i] as f64 / 1000.0) < clearance_m
+}
+
+fn remaining(chair: [f64; 3], targets: &[Target], index: usize) -> f64 {
+    let mut at = [chair[0], chair[1]];
+    let mut sum = 0.0;
+    for t in &targets[index.min(targets.len())..] {
+        sum += (t.pose[0] - at[0]).hypot(t.pose[1] - at[1]);
+        at = [t.pose[0], t.pose[1]];
+    }
+    sum
+}
+
+fn on_map(c: &Pose2, p: &Pose2) -> [f64; 3] {
+    let (s, co) = c.theta.sin_cos();
+    [
+        c.x + co * p.x - s * p.y,
+        c.y + s * p.x + co * p.y,
+        wrap(c.theta + p.theta),
+    ]
+}
+
+fn to_odom(c: &Pose2, p: [f64; 3]) -> [f64; 3] {
+    let (s, co) = c.theta.sin_cos();
+    let (dx, dy) = (p[0] - c.x, p[1] - c.y);
+    [co * dx + s * dy, -s * dx + co * dy, wrap(p[2] - c.theta)]
+}
+
+fn header(now_ns: u64) -> Header {
+    Header {
+        seq: 0,
+        stamp_ns: now_ns,
+        origin_ns: now_ns,
+    }
+}
+
+fn goal(goal_id: u32, c: &Pose2, t: Target, now_ns: u64) -> NavGoal {
+    let [x, y, theta] = to_odom(c, t.pose);
+    NavGoal {
+        header: header(now_ns),
+        pose: Pose2::new(x, y, theta),
+        goal_id,
+        active: 1,
+        speed: t.speed,
+    }
+}
+
+fn cancel(goal_id: u32, now_ns: u64) -> NavGoal {
+    NavGoal {
+        header: header(now_ns),
+        goal_id,
+        active: 0,
+        ..Default::default()
+    }
+}
+
+#[cfg(test)]
+mod tests;

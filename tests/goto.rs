@@ -1,0 +1,68 @@
+//! Journeys to named places in the running set (lockstep, the built-in office and its own
+//! annotations): `[[goto]]` "kitchen", then "reception" — each reached through its room's
+//! door with 0 collisions, the chair localised on the floor plan throughout. An unknown
+//! name is refused with the name in the report and the chair stays where it is (negative
+//! control: the same scenario with a known name drives off).
+
+mod common;
+
+use rolland_run::lockstep::run_lockstep;
+use rolland_run::report::Report;
+use rolland_runtime::Deployment;
+use rolland_world::scenario::Scenario;
+use rolland_world::Footprint;
+
+fn run(scenario: Scenario) -> Report {
+    let deployment = Deployment::load(&common::repo().join("rt_config/sim.toml")).unwrap();
+    let chair = rolland_chair::load_chair_file(&deployment.chair_path).unwrap();
+    let world = scenario
+        .load_world(&Footprint::new(&chair.geometry.footprint, 0.0125))
+        .unwrap();
+    run_lockstep(&deployment, &chair, &scenario, &world)
+        .unwrap()
+        .0
+}
+
+#[test]
+fn goto_reaches_the_named_places_of_the_office() {
+    let s = Scenario::load(&common::repo().join("scenarios/office_goto.toml")).unwrap();
+    let r = run(s);
+    println!("{:?}\n{:?}", r.journeys, r.localisation);
+    assert_eq!(r.collisions, 0);
+    let places: Vec<(&str, &str)> = r
+        .journeys
+        .iter()
+        .map(|j| (j.place.as_str(), j.state.as_str()))
+        .collect();
+    assert_eq!(places, [("kitchen", "arrived"), ("reception", "arrived")]);
+    let at = |x: f64, y: f64| (r.final_pose[0] - x).hypot(r.final_pose[1] - y);
+    assert!(at(4.0, 3.6) < 0.3, "at the reception: {:?}", r.final_pose);
+    assert!(r.localisation.mean_error_m <= 0.05, "{:?}", r.localisation);
+}
+
+fn one_goto(place: &str) -> Report {
+    let text = format!(
+        "name = \"goto\"\nduration_s = 12\n[world]\nbuiltin = \"office\"\n[start]\n\
+         pose = [1.5, 6.0, 0.0]\n[[goto]]\nt = 3\nplace = \"{place}\"\n"
+    );
+    run(Scenario::parse(&text, std::path::Path::new("goto.toml")).unwrap())
+}
+
+#[test]
+fn an_unknown_place_is_refused_with_its_name_and_the_chair_stays() {
+    let r = one_goto("kitchenette");
+    let j = &r.journeys[0];
+    assert_eq!(
+        (j.place.as_str(), j.state.as_str()),
+        ("kitchenette", "unknown place")
+    );
+    assert!(r.distance_m < 0.01, "the chair stayed: {} m", r.distance_m);
+    // Negative control: a known place starts the chair.
+    let r = one_goto("kitchen");
+    assert_eq!(r.journeys[0].state, "driving");
+    assert!(
+        r.distance_m > 2.0,
+        "driving to the kitchen: {} m",
+        r.distance_m
+    );
+}
