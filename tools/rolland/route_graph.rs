@@ -64,9 +64,16 @@ pub fn command(args: &RouteGraphArgs) -> Result<(), String> {
             let r = graph
                 .route(&map, args.from, name)
                 .map_err(|e| e.to_string())?;
-            let pts: Vec<String> = r
-                .waypoints
-                .iter()
+            // The start, the Voronoi places passed and the goal (the line between them follows
+            // the diagram: see the SVG).
+            let g = &graph.voronoi;
+            let via = r.places.iter().map(|&i| [g.places[i].x, g.places[i].y]);
+            let (first, last) = (r.waypoints.first(), r.waypoints.last());
+            let pts: Vec<String> = first
+                .copied()
+                .into_iter()
+                .chain(via)
+                .chain(last.copied())
                 .map(|p| format!("({:.2}, {:.2})", p[0], p[1]))
                 .collect();
             println!(

@@ -90,6 +90,7 @@ impl Annotations {
     pub fn builtin(world: &str) -> Option<Self> {
         let text = match world {
             "office" => include_str!("../../../scenarios/maps/office.annotations.yaml"),
+            "building" => include_str!("../../../scenarios/maps/building.annotations.yaml"),
             _ => return None,
         };
         let path = format!("scenarios/maps/{world}.annotations.yaml");

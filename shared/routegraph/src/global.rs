@@ -12,7 +12,14 @@ pub struct GlobalVoronoi {
     pub segments: Vec<Segment>,
     /// More places or segments than the builder holds: the layer is incomplete.
     pub truncated: bool,
+    /// Per route segment, its line along the diagram from `from` to `to`, a point every
+    /// [`PATH_STEP_CELLS`] cells (m; empty where the diagram no longer joins them).
+    #[serde(default)]
+    pub paths: Vec<Vec<[f64; 2]>>,
 }
+
+/// A segment's line keeps every this many cells of the diagram.
+pub const PATH_STEP_CELLS: usize = 4;
 
 impl GlobalVoronoi {
     /// The layer of `map` with `params` (c_d and spurs as for the local graph).
@@ -41,11 +48,55 @@ impl GlobalVoronoi {
         };
         let mut builder = VoronoiBuilder::new();
         let (places, segments) = builder.build(&view, params);
+        let (places, segments) = (places.to_vec(), segments.to_vec());
+        let (mut parent, mut cells) = (Vec::new(), Vec::new());
+        let at = |c: u32| {
+            let (col, row) = ((c as usize % w) as f64, (c as usize / w) as f64);
+            let r = map.resolution;
+            [
+                map.origin_x + (col + 0.5) * r,
+                map.origin_y + (row + 0.5) * r,
+            ]
+        };
+        let paths = segments
+            .iter()
+            .map(|s| {
+                let (a, b) = (places[s.from].cell, places[s.to].cell);
+                if !builder.diagram_path(a, b, &mut parent, &mut cells) {
+                    return Vec::new();
+                }
+                let last = cells.len() - 1;
+                let keep = |(k, _): &(usize, &u32)| k % PATH_STEP_CELLS == 0 || *k == last;
+                cells
+                    .iter()
+                    .enumerate()
+                    .filter(keep)
+                    .map(|(_, &c)| at(c))
+                    .collect()
+            })
+            .collect();
         GlobalVoronoi {
-            places: places.to_vec(),
-            segments: segments.to_vec(),
+            places,
+            segments,
             truncated: builder.truncated(),
+            paths,
         }
+    }
+
+    /// The line of the shortest segment between places `a` and `b`, from `a`; `None` if no
+    /// segment joins them or its line is unknown.
+    pub fn path_between(&self, a: usize, b: usize) -> Option<Vec<[f64; 2]>> {
+        let k = (0..self.segments.len())
+            .filter(|&k| {
+                let s = &self.segments[k];
+                (s.from, s.to) == (a, b) || (s.from, s.to) == (b, a)
+            })
+            .min_by(|&i, &j| self.segments[i].length.total_cmp(&self.segments[j].length))?;
+        let mut line = self.paths.get(k).filter(|p| !p.is_empty())?.clone();
+        if self.segments[k].from != a {
+            line.reverse();
+        }
+        Some(line)
     }
 
     /// The place nearest `at`, m, if any.

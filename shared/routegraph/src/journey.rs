@@ -92,45 +92,63 @@ pub struct Target {
 /// Less clearance than this on the map makes a target precise, m.
 const NARROW_M: f64 = 0.6;
 
-/// The targets along `route`: every `spacing_m` and at every bend, headed along the route,
-/// slower where it turns; the last at rest with the place's heading (or the last leg's).
+/// The targets along `route`: every `spacing_m` along its line, and at the narrowest point
+/// of every narrow passage (a door) — headed along the route, slower where it turns and in
+/// doors; the last at rest with the place's heading (or the line's).
 pub fn targets_of(route: &Route, map: &OccupancyMap, p: &JourneyParams) -> Vec<Target> {
-    let w = &route.waypoints;
-    let heading = |a: [f64; 2], b: [f64; 2]| (b[1] - a[1]).atan2(b[0] - a[0]);
-    let mut out: Vec<Target> = Vec::new();
-    for leg in 0..w.len().saturating_sub(1) {
-        let (a, b) = (w[leg], w[leg + 1]);
-        let len = (b[0] - a[0]).hypot(b[1] - a[1]);
-        if len < 1e-6 {
-            continue;
+    let line = resample(&route.waypoints, LINE_STEP_M);
+    let clearance: Vec<f64> = line
+        .iter()
+        .map(|(q, _)| map.distance_at(q[0], q[1]))
+        .collect();
+    // Per narrow passage (a door): a target at its narrowest, headed along it, and one on
+    // its axis before it, so the chair comes in straight.
+    let mut forced: Vec<(usize, Option<f64>)> = Vec::new();
+    for (start, end) in narrow_runs(&clearance) {
+        let axis = heading(
+            line[start.saturating_sub(4)].0,
+            line[(end + 4).min(line.len() - 1)].0,
+        );
+        let door = (start..=end)
+            .min_by(|&i, &j| clearance[i].total_cmp(&clearance[j]))
+            .unwrap_or(start);
+        let back = (APPROACH_M / LINE_STEP_M) as usize;
+        if let Some(approach) = start.checked_sub(back).filter(|&a| a > 0) {
+            forced.push((approach, Some(heading(line[approach].0, line[door].0))));
         }
-        let n = (len / p.spacing_m).ceil().max(1.0) as usize;
-        let th = heading(a, b);
-        for k in 1..=n {
-            let t = k as f64 / n as f64;
-            let at = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
-            let mut pose = [at[0], at[1], th];
-            let mut speed = p.cruise_mps;
-            let narrow = map.distance_at(at[0], at[1]) < NARROW_M;
-            if k == n {
-                // At the bend: headed between the two legs, slower the sharper it turns.
-                if let Some(&c) = w.get(leg + 2) {
-                    let turn = wrap(heading(b, c) - th);
-                    pose[2] = wrap(th + turn / 2.0);
-                    let share = (turn.abs() / std::f64::consts::FRAC_PI_2).min(1.0);
-                    speed = p.cruise_mps - (p.cruise_mps - p.turn_mps) * share;
-                }
-            }
-            if narrow {
-                speed = speed.min(p.turn_mps.max(0.2));
-            }
-            out.push(Target {
-                pose,
-                speed,
-                leg,
-                precise: narrow,
-            });
+        forced.push((door, Some(axis)));
+    }
+    let mut picked: Vec<(usize, Option<f64>)> = Vec::new();
+    let mut since = 0.0;
+    for k in 1..line.len() {
+        since += dist(line[k - 1].0, line[k].0);
+        let force = forced.iter().find(|f| f.0 == k).map(|f| f.1);
+        let full = since + LINE_STEP_M > p.spacing_m;
+        if force.is_some() || full || k + 1 == line.len() {
+            picked.push((k, force.flatten()));
+            since = 0.0;
         }
+    }
+    let mut out = Vec::with_capacity(picked.len());
+    for (n, &(k, fixed)) in picked.iter().enumerate() {
+        let (at, leg) = line[k];
+        let before = line[n.checked_sub(1).map_or(0, |m| picked[m].0)].0;
+        let after = picked.get(n + 1).map(|&(m, _)| line[m].0);
+        let th_in = heading(before, at);
+        let turn = after.map_or(0.0, |a| wrap(heading(at, a) - th_in));
+        let th = fixed.unwrap_or(wrap(th_in + turn / 2.0));
+        let share = (turn.abs() / std::f64::consts::FRAC_PI_2).min(1.0);
+        let narrow = clearance[k] < NARROW_M;
+        let mut speed = p.cruise_mps - (p.cruise_mps - p.turn_mps) * share;
+        if narrow || fixed.is_some() {
+            speed = speed.min(p.turn_mps.max(0.2));
+        }
+        out.push(Target {
+            pose: [at[0], at[1], th],
+            speed,
+            leg,
+            precise: narrow,
+        });
     }
     if let Some(last) = out.last_mut() {
         last.speed = 0.0;
@@ -139,6 +157,58 @@ pub fn targets_of(route: &Route, map: &OccupancyMap, p: &JourneyParams) -> Vec<T
         }
     }
     out
+}
+
+/// A door's approach target lies this far before the passage, m.
+const APPROACH_M: f64 = 0.8;
+
+fn heading(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (b[1] - a[1]).atan2(b[0] - a[0])
+}
+
+/// The runs (first, last index) of the line's points with less than [`NARROW_M`] of
+/// clearance, the route's ends left out (a place may well be near a wall).
+fn narrow_runs(clearance: &[f64]) -> Vec<(usize, usize)> {
+    let mut runs = Vec::new();
+    let mut start = None;
+    let n = clearance.len();
+    for (k, &c) in clearance
+        .iter()
+        .enumerate()
+        .take(n.saturating_sub(1))
+        .skip(1)
+    {
+        match (c < NARROW_M, start) {
+            (true, None) => start = Some(k),
+            (false, Some(s)) => {
+                runs.push((s, k - 1));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    runs
+}
+
+/// The route's line is walked in steps of this, m.
+const LINE_STEP_M: f64 = 0.05;
+
+/// Points every `step` along the polyline `w` with the index of the leg each lies on.
+fn resample(w: &[[f64; 2]], step: f64) -> Vec<([f64; 2], usize)> {
+    let mut out: Vec<([f64; 2], usize)> = w.first().map(|&p| (p, 0)).into_iter().collect();
+    for leg in 0..w.len().saturating_sub(1) {
+        let (a, b) = (w[leg], w[leg + 1]);
+        let n = (dist(a, b) / step).ceil().max(1.0) as usize;
+        for k in 1..=n {
+            let t = k as f64 / n as f64;
+            out.push(([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])], leg));
+        }
+    }
+    out
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
 fn wrap(a: f64) -> f64 {

@@ -58,8 +58,11 @@ pub enum RouteError {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Route {
     pub waypoints: Vec<[f64; 2]>,
-    /// The Voronoi places passed (`waypoints` without the start and the goal).
+    /// The Voronoi places passed, in order.
     pub places: Vec<usize>,
+    /// Per leg `waypoints[i] → waypoints[i + 1]`: the route segment (pair of Voronoi places,
+    /// lower first) it lies on; `None` on the straight lines joining start and goal.
+    pub legs: Vec<Option<[usize; 2]>>,
     pub length_m: f64,
     /// The heading to arrive with, if the place asks for one, rad.
     pub heading: Option<f64>,
@@ -72,11 +75,12 @@ impl RouteGraph {
         annotations: Annotations,
         params: &VoronoiParams,
     ) -> Result<Self, RouteError> {
-        let voronoi = GlobalVoronoi::of_map(map, params);
+        let mut voronoi = GlobalVoronoi::of_map(map, params);
         let mut joined = Vec::with_capacity(annotations.places.len());
         for p in &annotations.places {
-            let j =
-                join(&voronoi, map, p.at).ok_or_else(|| RouteError::NotJoined(p.name.clone()))?;
+            let j = split_at_nearest(&mut voronoi, map, p.at)
+                .or_else(|| join(&voronoi, map, p.at))
+                .ok_or_else(|| RouteError::NotJoined(p.name.clone()))?;
             joined.push(j);
         }
         let topological = annotations
@@ -177,26 +181,68 @@ impl RouteGraph {
         if starts.is_empty() {
             return Err(RouteError::StartNotJoined(from[0], from[1]));
         }
-        // Of the places a clear line reaches, the one that makes the route shortest: the
-        // nearest may lie behind the chair.
-        let routes = starts.iter().filter_map(|&s| {
-            let path = self.a_star(s, target, blocked)?;
-            Some((dist(from, xy(&self.voronoi, s)) + self.length(&path), path))
+        // Of the places a clear line reaches, at either end, the pair that makes the route
+        // shortest: the nearest may lie behind the chair, or beyond the place.
+        let mut ends = joinable(&self.voronoi, map, at, START_CANDIDATES);
+        if !ends.contains(&target) {
+            ends.push(target);
+        }
+        let g = &self.voronoi;
+        let pairs = starts
+            .iter()
+            .flat_map(|&s| ends.iter().map(move |&e| (s, e)));
+        let routes = pairs.filter_map(|(s, e)| {
+            let path = self.a_star(s, e, blocked)?;
+            let ways = dist(from, xy(g, s)) + dist(xy(g, e), at);
+            Some((ways + self.length(&path), path))
         });
         let places = routes
             .min_by(|a, b| a.0.total_cmp(&b.0))
             .map(|(_, p)| p)
             .ok_or_else(|| RouteError::Unreachable(to.to_string(), from[0], from[1]))?;
-        let mut waypoints = vec![from];
-        waypoints.extend(places.iter().map(|&i| xy(&self.voronoi, i)));
-        waypoints.push(at);
+        let (waypoints, legs) = self.line_of(from, &places, at);
         let length_m = waypoints.windows(2).map(|w| dist(w[0], w[1])).sum();
         Ok(Route {
             waypoints,
             places,
+            legs,
             length_m,
             heading,
         })
+    }
+
+    /// The route's line: straight from `from` to the first place, along the diagram from
+    /// place to place, straight on to `at`; with each leg's route segment.
+    fn line_of(
+        &self,
+        from: [f64; 2],
+        places: &[usize],
+        at: [f64; 2],
+    ) -> (Vec<[f64; 2]>, Vec<Option<[usize; 2]>>) {
+        let g = &self.voronoi;
+        let mut points = vec![from];
+        let mut legs = Vec::new();
+        let mut push = |p: [f64; 2], leg: Option<[usize; 2]>, points: &mut Vec<[f64; 2]>| {
+            if points.last().is_some_and(|&q| dist(p, q) < 1e-6) {
+                return;
+            }
+            points.push(p);
+            legs.push(leg);
+        };
+        if let Some(&first) = places.first() {
+            push(xy(g, first), None, &mut points);
+        }
+        for pair in places.windows(2) {
+            let seg = Some([pair[0].min(pair[1]), pair[0].max(pair[1])]);
+            let line = g
+                .path_between(pair[0], pair[1])
+                .unwrap_or_else(|| vec![xy(g, pair[0]), xy(g, pair[1])]);
+            for p in line.into_iter().skip(1) {
+                push(p, seg, &mut points);
+            }
+        }
+        push(at, None, &mut points);
+        (points, legs)
     }
 
     /// Whether a place, room or region has this name.
@@ -229,8 +275,15 @@ impl RouteGraph {
 
     /// The length of a chain of places along their route segments, m.
     fn length(&self, places: &[usize]) -> f64 {
-        let xy = |i: usize| xy(&self.voronoi, i);
-        places.windows(2).map(|w| dist(xy(w[0]), xy(w[1]))).sum()
+        let g = &self.voronoi;
+        let along = |a: usize, b: usize| {
+            let joins = g
+                .segments
+                .iter()
+                .filter(|s| (s.from, s.to) == (a, b) || (s.from, s.to) == (b, a));
+            joins.map(|s| s.length).fold(f64::INFINITY, f64::min)
+        };
+        places.windows(2).map(|w| along(w[0], w[1]).min(1e6)).sum()
     }
 
     /// The Voronoi places from `a` to `b` along route segments, shortest first (A*).
@@ -298,6 +351,54 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
 /// [`START_RADIUS_M`] (a line farther than the local grid sees is no route segment).
 const START_CANDIDATES: usize = 6;
 const START_RADIUS_M: f64 = 3.0;
+
+/// A place on the diagram's line nearest `at` that a clear straight line reaches: the segment
+/// it lies on is split there (a place of degree 2), so that a named place beside a long
+/// segment is joined where it is, not at the segment's far ends. `None`: no line is reached.
+fn split_at_nearest(g: &mut GlobalVoronoi, map: &OccupancyMap, at: [f64; 2]) -> Option<usize> {
+    let mut best: Option<(f64, usize, usize)> = None;
+    for (k, line) in g.paths.iter().enumerate() {
+        for (i, &q) in line.iter().enumerate() {
+            let d = dist(q, at);
+            if best.is_none_or(|b| d < b.0) && d <= START_RADIUS_M && clear_line(map, at, q) {
+                best = Some((d, k, i));
+            }
+        }
+    }
+    let (_, k, i) = best?;
+    let line = g.paths[k].clone();
+    let seg = g.segments[k];
+    if i == 0 || i + 1 == line.len() {
+        return Some(if i == 0 { seg.from } else { seg.to });
+    }
+    let q = line[i];
+    let n = g.places.len();
+    let cell = map.cell_of(q[0], q[1]);
+    g.places.push(crate::voronoi::Place {
+        cell: (cell.1.max(0) as usize * map.width + cell.0.max(0) as usize) as u32,
+        x: q[0],
+        y: q[1],
+        clearance: map.distance_at(q[0], q[1]),
+        degree: 2,
+        frontier: false,
+    });
+    let arc = |p: &[[f64; 2]]| p.windows(2).map(|w| dist(w[0], w[1])).sum::<f64>();
+    let (head, tail) = (line[..=i].to_vec(), line[i..].to_vec());
+    let share = arc(&head) / arc(&line).max(1e-9);
+    g.segments[k] = crate::voronoi::Segment {
+        to: n,
+        length: seg.length * share,
+        ..seg
+    };
+    g.segments.push(crate::voronoi::Segment {
+        from: n,
+        length: seg.length * (1.0 - share),
+        ..seg
+    });
+    g.paths[k] = head;
+    g.paths.push(tail);
+    Some(n)
+}
 
 /// The Voronoi place nearest `at` that a straight line keeping [`JOIN_CLEARANCE_M`] reaches.
 fn join(g: &GlobalVoronoi, map: &OccupancyMap, at: [f64; 2]) -> Option<usize> {

@@ -44,10 +44,22 @@ pub fn route_graph_svg(graph: &RouteGraph, map: &OccupancyMap, route: Option<&Ro
         );
     }
     let g = &graph.voronoi;
-    for seg in &g.segments {
-        let (a, b) = px([g.places[seg.from].x, g.places[seg.from].y]);
-        let (c, d) = px([g.places[seg.to].x, g.places[seg.to].y]);
-        let _ = writeln!(s, "<line x1=\"{a:.1}\" y1=\"{b:.1}\" x2=\"{c:.1}\" y2=\"{d:.1}\" stroke=\"#2a7\" stroke-width=\"1.5\"/>");
+    for (k, seg) in g.segments.iter().enumerate() {
+        // Along the diagram where its line is known, else straight.
+        let ends = [
+            [g.places[seg.from].x, g.places[seg.from].y],
+            [g.places[seg.to].x, g.places[seg.to].y],
+        ];
+        let line = g
+            .paths
+            .get(k)
+            .filter(|p| p.len() >= 2)
+            .map_or(&ends[..], |p| &p[..]);
+        let _ = writeln!(
+            s,
+            "<polyline points=\"{}\" fill=\"none\" stroke=\"#2a7\" stroke-width=\"1.5\"/>",
+            points(&px, line)
+        );
     }
     for p in &g.places {
         let (a, b) = px([p.x, p.y]);

@@ -152,6 +152,45 @@ impl VoronoiBuilder {
         (&self.places, &self.segments)
     }
 
+    /// The shortest line of the last build's diagram from cell `a` to cell `b` (cell indices,
+    /// `a` first) into `out`; false if none joins them. `parent` is the caller's scratch, as
+    /// long as the grid (a floor plan's graph asks for every segment once).
+    pub fn diagram_path(&self, a: u32, b: u32, parent: &mut Vec<u32>, out: &mut Vec<u32>) -> bool {
+        out.clear();
+        if parent.len() != self.marks.len() {
+            *parent = vec![NONE; self.marks.len()];
+        }
+        let mut queue = std::collections::VecDeque::from([a]);
+        let mut touched = vec![a];
+        parent[a as usize] = a;
+        while let Some(c) = queue.pop_front() {
+            if c == b {
+                break;
+            }
+            for &n in self.neighbours(c).cells() {
+                if parent[n as usize] == NONE {
+                    parent[n as usize] = c;
+                    touched.push(n);
+                    queue.push_back(n);
+                }
+            }
+        }
+        let found = parent[b as usize] != NONE;
+        if found {
+            let mut c = b;
+            while c != a {
+                out.push(c);
+                c = parent[c as usize];
+            }
+            out.push(a);
+            out.reverse();
+        }
+        for t in touched {
+            parent[t as usize] = NONE;
+        }
+        found
+    }
+
     fn reset(&mut self, width: usize, height: usize) {
         let n = width * height;
         if (self.width, self.height) != (width, height) || self.marks.len() != n {

@@ -10,6 +10,7 @@ pub const BUILTIN_WORLDS: &[&str] = &[
     "narrow_door_3",
     "narrow_door_4",
     "lab_course",
+    "building",
 ];
 
 const RES: f64 = 0.025;
@@ -26,6 +27,7 @@ pub fn builtin_world(name: &str) -> Option<OccupancyMap> {
         "narrow_door_3" => Some(narrow_door(1.0, 2.3)),
         "narrow_door_4" => Some(narrow_door(1.5, 2.3)),
         "lab_course" => Some(lab_course()),
+        "building" => Some(crate::building::building()),
         _ => None,
     }
 }

@@ -3,6 +3,7 @@
 //! laser ray casting, collision/clearance of the chair's footprint against the world, and the
 //! scenarios that are run in them (`scenario`: world, start pose, scripted user, goals, faults).
 
+pub mod building;
 mod builtin;
 pub mod fits;
 pub mod generated;
@@ -10,6 +11,7 @@ mod map;
 mod ros;
 pub mod scenario;
 
+pub use building::{building_doors, BuildingDoor};
 pub use builtin::{builtin_world, office_door_centres, BUILTIN_WORLDS};
 pub use fits::fits;
 pub use generated::{ClutterWorld, DoorSide, DoorWorld};

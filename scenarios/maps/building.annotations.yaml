@@ -1,0 +1,65 @@
+# The built-in building (44 × 32 m, shared/world/src/building.rs): its corridors, twelve
+# offices, six larger rooms, their doors and the places a tour goes to.
+builtin: building
+regions:
+  - {name: main corridor, kind: region, polygon: [[0.1, 14.0], [43.9, 14.0], [43.9, 16.4], [0.1, 16.4]]}
+  - {name: north corridor, kind: region, polygon: [[20.9, 16.4], [23.1, 16.4], [23.1, 31.9], [20.9, 31.9]]}
+  - {name: south corridor, kind: region, polygon: [[20.9, 0.1], [23.1, 0.1], [23.1, 14.0], [20.9, 14.0]]}
+  - {name: room 1.01, kind: room, polygon: [[0.1, 16.5], [6.95, 16.5], [6.95, 23.5], [0.1, 23.5]]}
+  - {name: room 1.02, kind: room, polygon: [[7.05, 16.5], [13.95, 16.5], [13.95, 23.5], [7.05, 23.5]]}
+  - {name: room 1.03, kind: room, polygon: [[14.05, 16.5], [20.8, 16.5], [20.8, 23.5], [14.05, 23.5]]}
+  - {name: room 1.04, kind: room, polygon: [[23.2, 16.5], [30.15, 16.5], [30.15, 23.5], [23.2, 23.5]]}
+  - {name: room 1.05, kind: room, polygon: [[30.25, 16.5], [37.05, 16.5], [37.05, 23.5], [30.25, 23.5]]}
+  - {name: room 1.06, kind: room, polygon: [[37.15, 16.5], [43.9, 16.5], [43.9, 23.5], [37.15, 23.5]]}
+  - {name: room 0.01, kind: room, polygon: [[0.1, 7.0], [6.95, 7.0], [6.95, 13.9], [0.1, 13.9]]}
+  - {name: room 0.02, kind: room, polygon: [[7.05, 7.0], [13.95, 7.0], [13.95, 13.9], [7.05, 13.9]]}
+  - {name: room 0.03, kind: room, polygon: [[14.05, 7.0], [20.8, 7.0], [20.8, 13.9], [14.05, 13.9]]}
+  - {name: room 0.04, kind: room, polygon: [[23.2, 7.0], [30.15, 7.0], [30.15, 13.9], [23.2, 13.9]]}
+  - {name: room 0.05, kind: room, polygon: [[30.25, 7.0], [37.05, 7.0], [37.05, 13.9], [30.25, 13.9]]}
+  - {name: room 0.06, kind: room, polygon: [[37.15, 7.0], [43.9, 7.0], [43.9, 13.9], [37.15, 13.9]]}
+  - {name: library, kind: room, polygon: [[0.1, 23.6], [10.4, 23.6], [10.4, 31.9], [0.1, 31.9]]}
+  - {name: seminar room, kind: room, polygon: [[10.5, 23.6], [20.8, 23.6], [20.8, 31.9], [10.5, 31.9]]}
+  - {name: cafeteria, kind: room, polygon: [[23.2, 23.6], [43.9, 23.6], [43.9, 31.9], [23.2, 31.9]]}
+  - {name: workshop, kind: room, polygon: [[0.1, 0.1], [20.8, 0.1], [20.8, 6.9], [0.1, 6.9]]}
+  - {name: gym, kind: room, polygon: [[23.2, 0.1], [33.5, 0.1], [33.5, 6.9], [23.2, 6.9]]}
+  - {name: store, kind: room, polygon: [[33.6, 0.1], [43.9, 0.1], [43.9, 6.9], [33.6, 6.9]]}
+doors:
+  - {name: door 1.01, at: [2.95, 16.45], width_m: 0.9}
+  - {name: door 1.02, at: [10.0, 16.45], width_m: 1.0}
+  - {name: door 1.03, at: [17.05, 16.45], width_m: 1.1}
+  - {name: door 1.04, at: [26.3, 16.45], width_m: 1.2}
+  - {name: door 1.05, at: [33.15, 16.45], width_m: 0.9}
+  - {name: door 1.06, at: [40.1, 16.45], width_m: 1.0}
+  - {name: door 0.01, at: [3.05, 13.95], width_m: 1.1}
+  - {name: door 0.02, at: [10.1, 13.95], width_m: 1.2}
+  - {name: door 0.03, at: [16.95, 13.95], width_m: 0.9}
+  - {name: door 0.04, at: [26.2, 13.95], width_m: 1.0}
+  - {name: door 0.05, at: [33.25, 13.95], width_m: 1.1}
+  - {name: door 0.06, at: [40.2, 13.95], width_m: 1.2}
+  - {name: door seminar, at: [20.85, 27.55], width_m: 1.1}
+  - {name: door library, at: [10.45, 28.0], width_m: 1.0}
+  - {name: door cafeteria, at: [23.15, 26.6], width_m: 1.2}
+  - {name: door workshop, at: [20.85, 3.5], width_m: 1.0}
+  - {name: door gym, at: [23.15, 3.55], width_m: 1.1}
+  - {name: door store, at: [33.55, 2.95], width_m: 0.9}
+places:
+  - {name: office 1.01, at: [2.95, 18.5], heading_deg: 90}
+  - {name: office 1.02, at: [10.0, 18.5], heading_deg: 90}
+  - {name: office 1.03, at: [17.05, 18.5], heading_deg: 90}
+  - {name: office 1.04, at: [26.3, 18.5], heading_deg: 90}
+  - {name: office 1.05, at: [33.15, 18.5], heading_deg: 90}
+  - {name: office 1.06, at: [40.1, 18.5], heading_deg: 90}
+  - {name: office 0.01, at: [3.05, 11.9], heading_deg: -90}
+  - {name: office 0.02, at: [10.1, 11.9], heading_deg: -90}
+  - {name: office 0.03, at: [16.95, 11.9], heading_deg: -90}
+  - {name: office 0.04, at: [26.2, 11.9], heading_deg: -90}
+  - {name: office 0.05, at: [33.25, 11.9], heading_deg: -90}
+  - {name: office 0.06, at: [40.2, 11.9], heading_deg: -90}
+  - {name: reading desk, at: [9.3, 27.6], heading_deg: 180}
+  - {name: lectern, at: [18.8, 27.55], heading_deg: 180}
+  - {name: coffee, at: [25.5, 26.6], heading_deg: 0}
+  - {name: workbench, at: [18.5, 3.5], heading_deg: 180}
+  - {name: gym entrance, at: [25.5, 3.55], heading_deg: 0}
+  - {name: shelves, at: [35.5, 2.95], heading_deg: 0}
+  - {name: lift, at: [22.0, 30.8], heading_deg: 90}
+  - {name: entrance, at: [22.0, 1.2], heading_deg: -90}
