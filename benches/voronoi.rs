@@ -2,8 +2,9 @@
 //! that mapping built from a second of scans in the office world — at a door off the
 //! corridor, and in a room with furniture — the routegraph process's whole step (the
 //! evidence grid moved onto the distance grid's window, the graph, the message); target
-//! ≤ 1 ms per grid. Prints p50 and p99 of single builds too. Then the global route graph of the
-//! annotated office (built once at start) and one route query on it (A*, by name).
+//! ≤ 1 ms per grid. Prints p50 and p99 of single builds too. Then the global route graphs of
+//! the annotated office and building (built once at start) and one route query on each (A*,
+//! by name).
 
 #[path = "common/office.rs"]
 mod office;
@@ -68,25 +69,35 @@ fn bench(c: &mut Criterion) {
 }
 
 fn global(c: &mut Criterion) {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/maps/office.annotations.yaml");
-    let (annotations, map) = Annotations::load(&path).expect("the office's annotations load");
-    let params = VoronoiParams::default();
-    let graph = RouteGraph::build(&map, annotations.clone(), &params).expect("the graph builds");
-    let mut g = c.benchmark_group("route graph, office 24 × 12 m");
-    g.sample_size(20);
-    g.bench_function("build (Voronoi layer, regions, places)", |b| {
-        b.iter(|| {
-            RouteGraph::build(&map, annotations.clone(), &params).map(|g| g.voronoi.places.len())
-        })
-    });
-    g.bench_function("route to `kitchen` from the corridor's west end", |b| {
-        b.iter(|| {
-            graph
-                .route(&map, [1.5, 6.0], "kitchen")
-                .map(|r| r.waypoints.len())
-        })
-    });
-    g.finish();
+    for (file, title, from, to) in [
+        ("office", "office 24 × 12 m", [1.5, 6.0], "kitchen"),
+        (
+            "building",
+            "building 44 × 32 m",
+            [22.0, 1.2],
+            "reading desk",
+        ),
+    ] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join(format!("scenarios/maps/{file}.annotations.yaml"));
+        let (annotations, map) = Annotations::load(&path).expect("the annotations load");
+        let params = VoronoiParams::default();
+        let graph =
+            RouteGraph::build(&map, annotations.clone(), &params).expect("the graph builds");
+        let mut g = c.benchmark_group(format!("route graph, {title}"));
+        g.sample_size(10);
+        g.bench_function("build (Voronoi layer, lines, regions, places)", |b| {
+            b.iter(|| {
+                RouteGraph::build(&map, annotations.clone(), &params)
+                    .map(|g| g.voronoi.places.len())
+            })
+        });
+        g.bench_function(
+            format!("route to `{to}` (A*, both ends' candidates)"),
+            |b| b.iter(|| graph.route(&map, from, to).map(|r| r.waypoints.len())),
+        );
+        g.finish();
+    }
 }
 
 criterion_group!(benches, bench);

@@ -66,3 +66,20 @@ fn an_unknown_place_is_refused_with_its_name_and_the_chair_stays() {
         r.distance_m
     );
 }
+
+/// The long run's short form (`rolland experiment long-run --quick`): the building tour's
+/// first three journeys — an office off the main corridor, the library through the seminar
+/// room, the seminar room's lectern — every one reached, 0 collisions.
+#[test]
+fn goto_reaches_named_places_in_the_built_in_building() {
+    let mut s = Scenario::load(&common::repo().join("scenarios/building_tour.toml")).unwrap();
+    let tour = s.tour.as_mut().unwrap();
+    tour.places.truncate(3);
+    s.duration_s = 300.0;
+    let r = run(s);
+    println!("{:?}\n{:?}", r.journeys, r.localisation);
+    assert_eq!(r.collisions, 0);
+    let states: Vec<&str> = r.journeys.iter().map(|j| j.state.as_str()).collect();
+    assert_eq!(states, ["arrived"; 3], "{:?}", r.journeys);
+    assert!(r.localisation.mean_error_m <= 0.05, "{:?}", r.localisation);
+}

@@ -20,6 +20,7 @@ mod fault;
 mod goto;
 mod head_experiment;
 mod latency;
+mod long_run;
 mod realtime;
 mod record;
 mod route_graph;
@@ -133,6 +134,8 @@ enum Experiment {
     Clutter(doors::ClutterArgs),
     /// The local Voronoi graph's stability, standing and driving along the office corridor.
     Voronoi(voronoi_experiment::VoronoiArgs),
+    /// The long run (thesis §4.2.4): a tour of the built-in building's named places.
+    LongRun(long_run::LongRunArgs),
     /// Thesis A.6 Table 1: simulated participants on the s-shaped course with a hand
     /// joystick, the basic and the refined head joystick.
     HeadJoystick(head_experiment::HeadArgs),
@@ -213,6 +216,7 @@ fn main() -> ExitCode {
         Command::Experiment(Experiment::Doors(args)) => doors::doors(&args),
         Command::Experiment(Experiment::Clutter(args)) => doors::clutter(&args),
         Command::Experiment(Experiment::Voronoi(args)) => voronoi_experiment::voronoi(&args),
+        Command::Experiment(Experiment::LongRun(args)) => long_run::long_run(&args),
         Command::Experiment(Experiment::HeadJoystick(args)) => {
             head_experiment::head_joystick(&args)
         }

@@ -66,6 +66,8 @@ pub struct HmiState {
     epoch_ns: u64,
     goals_sent: usize,
     gotos_sent: usize,
+    /// Journeys of the scenario's tour begun.
+    tour_sent: usize,
     /// Journeys to named places, on the floor plan (none without annotations).
     navigator: Option<Navigator>,
     /// The status of a journey asked for without a floor plan to drive on.
@@ -114,6 +116,7 @@ impl HmiState {
             epoch_ns,
             goals_sent: 0,
             gotos_sent: 0,
+            tour_sent: 0,
             navigator: None,
             route: RouteStatus::default(),
             input,
@@ -154,6 +157,21 @@ impl HmiState {
         }
     }
 
+    /// The tour's next journey, once the one before has ended.
+    fn next_of_tour(&mut self, t: f64) {
+        let Some(tour) = self.scenario.tour.as_ref().filter(|tour| t >= tour.t) else {
+            return;
+        };
+        let total = tour.places.len() * tour.laps as usize;
+        let busy = self.navigator.as_ref().is_some_and(|n| n.under_way());
+        if busy || self.tour_sent >= total {
+            return;
+        }
+        let place = tour.places[self.tour_sent % tour.places.len()].clone();
+        self.tour_sent += 1;
+        self.go_to(&place);
+    }
+
     /// The journey's goal and status this step.
     fn journey(
         &mut self,
@@ -171,6 +189,7 @@ impl HmiState {
             self.gotos_sent += 1;
             self.go_to(&place);
         }
+        self.next_of_tour(t);
         let Some(n) = &mut self.navigator else {
             return (None, (self.route.journey > 0).then_some(self.route));
         };

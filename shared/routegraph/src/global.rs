@@ -20,6 +20,28 @@ pub struct GlobalVoronoi {
 
 /// A segment's line keeps every this many cells of the diagram.
 pub const PATH_STEP_CELLS: usize = 4;
+/// A break in the diagram is bridged by a clear line this long at most, m, keeping this
+/// clearance (the chair's half width and a little).
+pub const BRIDGE_M: f64 = 1.5;
+pub const BRIDGE_CLEARANCE_M: f64 = 0.35;
+
+/// Length of a polyline, m.
+fn arc(p: &[[f64; 2]]) -> f64 {
+    p.windows(2)
+        .map(|w| (w[0][0] - w[1][0]).hypot(w[0][1] - w[1][1]))
+        .sum()
+}
+
+/// Every point of the straight line from `a` to `b` keeps `clearance` on `map`.
+pub(crate) fn clear_line(map: &OccupancyMap, a: [f64; 2], b: [f64; 2], clearance: f64) -> bool {
+    let d = (a[0] - b[0]).hypot(a[1] - b[1]);
+    let n = (d / (map.resolution / 2.0)).ceil().max(1.0) as usize;
+    (0..=n).all(|k| {
+        let t = k as f64 / n as f64;
+        let p = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+        map.distance_at(p[0], p[1]) >= clearance
+    })
+}
 
 impl GlobalVoronoi {
     /// The layer of `map` with `params` (c_d and spurs as for the local graph).
@@ -75,12 +97,119 @@ impl GlobalVoronoi {
                     .collect()
             })
             .collect();
-        GlobalVoronoi {
+        let mut g = GlobalVoronoi {
             places,
             segments,
             truncated: builder.truncated(),
             paths,
+        };
+        g.bridge_breaks(map);
+        g
+    }
+
+    /// Splits segment `k` at point `i` of its line (neither end) with a new place of degree
+    /// 2; the new place's index. At an end, that end's place.
+    pub fn split(&mut self, map: &OccupancyMap, k: usize, i: usize) -> usize {
+        let line = self.paths[k].clone();
+        let seg = self.segments[k];
+        if i == 0 || i + 1 >= line.len() {
+            return if i == 0 { seg.from } else { seg.to };
         }
+        let q = line[i];
+        let n = self.places.len();
+        let (col, row) = map.cell_of(q[0], q[1]);
+        self.places.push(Place {
+            cell: (row.max(0) as usize * map.width + col.max(0) as usize) as u32,
+            x: q[0],
+            y: q[1],
+            clearance: map.distance_at(q[0], q[1]),
+            degree: 2,
+            frontier: false,
+        });
+        let (head, tail) = (line[..=i].to_vec(), line[i..].to_vec());
+        let share = arc(&head) / arc(&line).max(1e-9);
+        self.segments[k] = Segment {
+            to: n,
+            length: seg.length * share,
+            ..seg
+        };
+        self.segments.push(Segment {
+            from: n,
+            length: seg.length * (1.0 - share),
+            ..seg
+        });
+        self.paths[k] = head;
+        self.paths.push(tail);
+        n
+    }
+
+    /// Joins the parts of the layer that a clear straight line within [`BRIDGE_M`] joins, at
+    /// their nearest points: thinning can break the diagram where two doors face each other
+    /// across a corridor, and the parts on either side would not be joined.
+    fn bridge_breaks(&mut self, map: &OccupancyMap) {
+        for _ in 0..self.places.len() {
+            let Some((k, i, l, j, d)) = self.nearest_break(map) else {
+                return;
+            };
+            let a = self.split(map, k, i);
+            let b = self.split(map, l, j);
+            let (pa, pb) = (
+                [self.places[a].x, self.places[a].y],
+                [self.places[b].x, self.places[b].y],
+            );
+            let min_clearance = self.places[a].clearance.min(self.places[b].clearance);
+            self.segments.push(Segment {
+                from: a,
+                to: b,
+                length: d,
+                min_clearance,
+            });
+            self.paths.push(vec![pa, pb]);
+            self.places[a].degree += 1;
+            self.places[b].degree += 1;
+        }
+    }
+
+    /// The nearest pair of line points (segment, index) of two parts not joined, within
+    /// [`BRIDGE_M`] and joined by a clear line, and their distance.
+    fn nearest_break(&self, map: &OccupancyMap) -> Option<(usize, usize, usize, usize, f64)> {
+        let part = self.parts();
+        let mut best: Option<(usize, usize, usize, usize, f64)> = None;
+        for (k, a) in self.paths.iter().enumerate() {
+            for (l, b) in self.paths.iter().enumerate().skip(k + 1) {
+                if part[self.segments[k].from] == part[self.segments[l].from] {
+                    continue;
+                }
+                for (i, &p) in a.iter().enumerate() {
+                    for (j, &q) in b.iter().enumerate() {
+                        let d = (p[0] - q[0]).hypot(p[1] - q[1]);
+                        let nearer = best.is_none_or(|b| d < b.4);
+                        if d <= BRIDGE_M && nearer && clear_line(map, p, q, BRIDGE_CLEARANCE_M) {
+                            best = Some((k, i, l, j, d));
+                        }
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// Per place, the number of the part of the layer it belongs to.
+    fn parts(&self) -> Vec<usize> {
+        let mut part = vec![usize::MAX; self.places.len()];
+        let mut next = 0;
+        for p in 0..self.places.len() {
+            if part[p] != usize::MAX {
+                continue;
+            }
+            for (q, r) in self.reachable_from(p).into_iter().enumerate() {
+                if r {
+                    part[q] = next;
+                }
+            }
+            next += 1;
+        }
+        part
     }
 
     /// The line of the shortest segment between places `a` and `b`, from `a`; `None` if no

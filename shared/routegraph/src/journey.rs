@@ -299,6 +299,11 @@ impl Navigator {
         }
     }
 
+    /// A journey is under way (driving, or waiting for localisation).
+    pub fn under_way(&self) -> bool {
+        self.journey.is_some()
+    }
+
     pub fn status(&self) -> &RouteStatus {
         &self.status
     }

@@ -366,38 +366,7 @@ fn split_at_nearest(g: &mut GlobalVoronoi, map: &OccupancyMap, at: [f64; 2]) -> 
         }
     }
     let (_, k, i) = best?;
-    let line = g.paths[k].clone();
-    let seg = g.segments[k];
-    if i == 0 || i + 1 == line.len() {
-        return Some(if i == 0 { seg.from } else { seg.to });
-    }
-    let q = line[i];
-    let n = g.places.len();
-    let cell = map.cell_of(q[0], q[1]);
-    g.places.push(crate::voronoi::Place {
-        cell: (cell.1.max(0) as usize * map.width + cell.0.max(0) as usize) as u32,
-        x: q[0],
-        y: q[1],
-        clearance: map.distance_at(q[0], q[1]),
-        degree: 2,
-        frontier: false,
-    });
-    let arc = |p: &[[f64; 2]]| p.windows(2).map(|w| dist(w[0], w[1])).sum::<f64>();
-    let (head, tail) = (line[..=i].to_vec(), line[i..].to_vec());
-    let share = arc(&head) / arc(&line).max(1e-9);
-    g.segments[k] = crate::voronoi::Segment {
-        to: n,
-        length: seg.length * share,
-        ..seg
-    };
-    g.segments.push(crate::voronoi::Segment {
-        from: n,
-        length: seg.length * (1.0 - share),
-        ..seg
-    });
-    g.paths[k] = head;
-    g.paths.push(tail);
-    Some(n)
+    Some(g.split(map, k, i))
 }
 
 /// The Voronoi place nearest `at` that a straight line keeping [`JOIN_CLEARANCE_M`] reaches.
@@ -418,12 +387,7 @@ fn joinable(g: &GlobalVoronoi, map: &OccupancyMap, at: [f64; 2], n: usize) -> Ve
 }
 
 fn clear_line(map: &OccupancyMap, a: [f64; 2], b: [f64; 2]) -> bool {
-    let n = (dist(a, b) / (map.resolution / 2.0)).ceil().max(1.0) as usize;
-    (0..=n).all(|k| {
-        let t = k as f64 / n as f64;
-        let p = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
-        map.distance_at(p[0], p[1]) >= JOIN_CLEARANCE_M
-    })
+    crate::global::clear_line(map, a, b, JOIN_CLEARANCE_M)
 }
 
 #[cfg(test)]

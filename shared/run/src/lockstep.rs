@@ -114,7 +114,36 @@ pub fn run_lockstep_until_reached(
         world,
         None,
         declarations,
-        Some(after_s),
+        Some(Finish::AfterReached(after_s)),
+    )
+}
+
+/// How a lockstep run may end before its scenario's duration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Finish {
+    /// This long after planning reports the scenario's last goal reached, s.
+    AfterReached(f64),
+    /// Once this many journeys to named places have ended (arrived, or refused).
+    AfterJourneys(usize),
+}
+
+/// As [`run_lockstep`], ending early by `finish` (a tour, a benchmark's many runs).
+pub fn run_lockstep_until(
+    deployment: &Deployment,
+    chair: &ChairConfig,
+    scenario: &Scenario,
+    world: &OccupancyMap,
+    finish: Finish,
+) -> Result<(Report, RunTrace), String> {
+    let declarations = crate::declarations();
+    run(
+        deployment,
+        chair,
+        scenario,
+        world,
+        None,
+        declarations,
+        Some(finish),
     )
 }
 
@@ -146,7 +175,7 @@ fn run(
     world: &OccupancyMap,
     table: Option<Arc<VirtualSensorTable>>,
     declarations: Vec<Box<dyn Declared<MemoryBus>>>,
-    end_after_reached_s: Option<f64>,
+    finish: Option<Finish>,
 ) -> Result<(Report, RunTrace), String> {
     let w = World {
         chair,
@@ -181,10 +210,10 @@ fn run(
     while now <= end {
         let t_s = (now - EPOCH_NS) as f64 * 1e-9;
         let reached = recorder.reached_t_s().filter(|_| t_s >= last_goal_s);
-        if let (Some(after), Some(at)) = (end_after_reached_s, reached) {
-            if t_s >= at + after {
-                break;
-            }
+        match (finish, reached) {
+            (Some(Finish::AfterReached(after)), Some(at)) if t_s >= at + after => break,
+            (Some(Finish::AfterJourneys(n)), _) if recorder.journeys_ended() >= n => break,
+            _ => {}
         }
         while let Some(f) = faults.next_if(|f| EPOCH_NS + (f.t * 1e9) as u64 <= now) {
             inject(f, now, &mut procs, &mut supervision, &mut recorder);

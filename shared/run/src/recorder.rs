@@ -278,6 +278,14 @@ impl Recorder {
         });
     }
 
+    /// Journeys that have ended (arrived, or refused, or cancelled).
+    pub fn journeys_ended(&self) -> usize {
+        let ended = |j: &&(u32, JourneyReport, f64, u64)| {
+            !matches!(j.1.state.as_str(), "driving" | "not localised" | "")
+        };
+        self.journeys.iter().filter(ended).count()
+    }
+
     /// A journey's status: a new journey number starts its entry.
     pub fn on_route(&mut self, r: &RouteStatus) {
         let now = r.header.stamp_ns;

@@ -32,6 +32,10 @@
 //! [[goto]]                    # a journey to a named place (the world's annotations)
 //! t = 6.0
 //! place = "kitchen"
+//! # [tour]                    # or: journeys one after another, the next once one ends
+//! # t = 3.0
+//! # places = ["kitchen", "lift", "reception"]
+//! # laps = 2
 //! [[fault]]                   # kill (SIGKILL), stop (SIGSTOP), cont (SIGCONT), clear
 //! t = 8.0
 //! action = "kill"
@@ -185,6 +189,25 @@ pub struct GoalSpec {
 pub struct GotoSpec {
     pub t: f64,
     pub place: String,
+}
+
+/// A tour (`[tour]`): from `t` on, journeys to `places` one after another — the next as soon
+/// as one ends (arrived, or refused) — `laps` times round.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TourSpec {
+    #[serde(default = "tour_start")]
+    pub t: f64,
+    pub places: Vec<String>,
+    #[serde(default = "one_lap")]
+    pub laps: u32,
+}
+
+fn tour_start() -> f64 {
+    3.0
+}
+fn one_lap() -> u32 {
+    1
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
@@ -382,6 +405,8 @@ struct ScenarioFile {
     #[serde(default)]
     goto: Vec<GotoSpec>,
     #[serde(default)]
+    tour: Option<TourSpec>,
+    #[serde(default)]
     fault: Vec<FaultSpec>,
 }
 
@@ -400,6 +425,7 @@ pub struct Scenario {
     pub head: Vec<HeadPose>,
     pub goals: Vec<GoalSpec>,
     pub gotos: Vec<GotoSpec>,
+    pub tour: Option<TourSpec>,
     pub faults: Vec<FaultSpec>,
 }
 
@@ -482,6 +508,17 @@ impl Scenario {
                 return Err(bad(format!("goto[{i}].place"), "must name a place"));
             }
         }
+        if let Some(tour) = &f.tour {
+            if !(0.0..=86_400.0).contains(&tour.t) {
+                return Err(bad("tour.t".into(), "must be within 0..=86400 s"));
+            }
+            if tour.places.is_empty() || tour.places.iter().any(|p| p.trim().is_empty()) {
+                return Err(bad("tour.places".into(), "must name one place or more"));
+            }
+            if !(1..=1000).contains(&tour.laps) {
+                return Err(bad("tour.laps".into(), "must be within 1..=1000"));
+            }
+        }
         check_times(f.fault.iter().map(|u| u.t).collect(), "fault")?;
         for (i, u) in user.iter().enumerate() {
             // Non-finite user commands are allowed on purpose: tests feed them to safety.
@@ -528,6 +565,7 @@ impl Scenario {
             head: f.head,
             goals: f.goal,
             gotos: f.goto,
+            tour: f.tour,
             faults: f.fault,
         })
     }
