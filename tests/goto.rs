@@ -83,3 +83,59 @@ fn goto_reaches_named_places_in_the_built_in_building() {
     assert_eq!(states, ["arrived"; 3], "{:?}", r.journeys);
     assert!(r.localisation.mean_error_m <= 0.05, "{:?}", r.localisation);
 }
+
+/// `rolland goto` on the real process set over iceoryx2: an unknown name is refused with
+/// the name (the command fails, the report holds it), a known one is taken — at once, or
+/// once the localiser tracks (on a busy machine it may not yet at 6 s: "waiting" keeps the
+/// journey) — and the chair drives off towards it.
+#[test]
+fn rolland_goto_sends_a_running_set_to_a_named_place() {
+    let _g = common::serial();
+    common::warm_table_cache();
+    let dir = tempfile::tempdir().unwrap();
+    let dep = common::sim_deployment(dir.path(), "sim.toml", &[]);
+    let scenario = common::write(
+        dir.path(),
+        "still.toml",
+        "name = \"goto\"\nduration_s = 30\n[world]\nbuiltin = \"office\"\n[start]\n\
+         pose = [1.5, 6.0, 0.0]\n",
+    );
+    let id = common::run_id("goto");
+    let mut run = std::process::Command::new(common::bin("rolland"))
+        .args(["run", "--quiet", "--run-id", &id, "--report"])
+        .arg(dir.path().join("r.json"))
+        .arg(&dep)
+        .arg("--scenario")
+        .arg(&scenario)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(6));
+    let goto = |place: &str| {
+        let out = std::process::Command::new(common::bin("rolland"))
+            .args(["goto", place, "--run-id", &id])
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout).to_string()
+            + &String::from_utf8_lossy(&out.stderr);
+        (out.status.success(), text)
+    };
+    let (ok, unknown) = goto("kitchenette");
+    let (ok2, known) = goto("kitchen");
+    let _ = run.wait();
+    assert!(!ok && unknown.contains("kitchenette"), "{unknown}");
+    assert!(
+        ok2 && (known.contains("driving to `kitchen`") || known.contains("`kitchen`: waiting")),
+        "{known}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("r.json")).unwrap()).unwrap();
+    let journeys = report["journeys"].as_array().expect("journeys");
+    assert_eq!(journeys[0]["place"], "kitchenette", "{journeys:?}");
+    assert_eq!(journeys[0]["state"], "unknown place", "{journeys:?}");
+    assert_eq!(journeys[1]["place"], "kitchen", "{journeys:?}");
+    let state = journeys[1]["state"].as_str().unwrap_or("");
+    assert!(["driving", "arrived"].contains(&state), "{journeys:?}");
+    assert!(report["distance_m"].as_f64().unwrap() > 2.0, "{report:#}");
+    assert_eq!(report["collisions"], 0);
+}
