@@ -293,33 +293,19 @@ fn correction(e: &Estimate, at: [f64; 3], status: u32, odom: Header) -> MapCorre
 
 /// `a − b` wrapped into (−π, π].
 fn angle_diff(a: f64, b: f64) -> f64 {
-    let d = (a - b).rem_euclid(std::f64::consts::TAU);
-    if d > std::f64::consts::PI {
-        d - std::f64::consts::TAU
-    } else {
-        d
-    }
+    wrap_angle(a - b)
 }
 
-/// A pose in the odometry frame put onto the map by `c` (`c ⊕ p`).
+/// A pose in the odometry frame on the map (`c ⊕ p`).
 pub fn odom_to_map(c: &Pose2, p: [f64; 3]) -> [f64; 3] {
-    let (s, co) = c.theta.sin_cos();
-    [
-        c.x + co * p[0] - s * p[1],
-        c.y + s * p[0] + co * p[1],
-        angle_diff(c.theta + p[2], 0.0),
-    ]
+    let m = c.compose(&Pose2::new(p[0], p[1], p[2]));
+    [m.x, m.y, m.theta]
 }
 
 /// A pose on the map in the odometry frame (`c⁻¹ ⊕ p`).
 pub fn map_to_odom(c: &Pose2, p: [f64; 3]) -> [f64; 3] {
-    let (s, co) = c.theta.sin_cos();
-    let (dx, dy) = (p[0] - c.x, p[1] - c.y);
-    [
-        co * dx + s * dy,
-        -s * dx + co * dy,
-        angle_diff(p[2], c.theta),
-    ]
+    let o = c.inverse_compose(&Pose2::new(p[0], p[1], p[2]));
+    [o.x, o.y, o.theta]
 }
 
 /// A set-up this long after the run's start is a restart: the chair may have left its start.

@@ -124,6 +124,39 @@ impl Pose2 {
     pub fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.theta.is_finite()
     }
+
+    /// `self ⊕ p`: `p`, given in the frame this pose places, in the outer frame (a pose in
+    /// the odometry frame put on the map by the map ← odometry correction `self`).
+    pub fn compose(&self, p: &Pose2) -> Pose2 {
+        let (s, c) = self.theta.sin_cos();
+        Pose2::new(
+            self.x + c * p.x - s * p.y,
+            self.y + s * p.x + c * p.y,
+            wrap_angle(self.theta + p.theta),
+        )
+    }
+
+    /// `self⁻¹ ⊕ p`: the inverse of [`Pose2::compose`] (a pose on the map in the odometry
+    /// frame).
+    pub fn inverse_compose(&self, p: &Pose2) -> Pose2 {
+        let (s, c) = self.theta.sin_cos();
+        let (dx, dy) = (p.x - self.x, p.y - self.y);
+        Pose2::new(
+            c * dx + s * dy,
+            -s * dx + c * dy,
+            wrap_angle(p.theta - self.theta),
+        )
+    }
+}
+
+/// An angle in (−π, π].
+pub fn wrap_angle(a: f64) -> f64 {
+    let d = a.rem_euclid(std::f64::consts::TAU);
+    if d > std::f64::consts::PI {
+        d - std::f64::consts::TAU
+    } else {
+        d
+    }
 }
 
 /// A fixed-size, NUL-padded UTF-8 name.

@@ -212,7 +212,7 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 fn wrap(a: f64) -> f64 {
-    a.sin().atan2(a.cos())
+    wrap_angle(a)
 }
 
 /// A journey under way.
@@ -468,18 +468,13 @@ fn remaining(chair: [f64; 3], targets: &[Target], index: usize) -> f64 {
 }
 
 fn on_map(c: &Pose2, p: &Pose2) -> [f64; 3] {
-    let (s, co) = c.theta.sin_cos();
-    [
-        c.x + co * p.x - s * p.y,
-        c.y + s * p.x + co * p.y,
-        wrap(c.theta + p.theta),
-    ]
+    let m = c.compose(p);
+    [m.x, m.y, m.theta]
 }
 
 fn to_odom(c: &Pose2, p: [f64; 3]) -> [f64; 3] {
-    let (s, co) = c.theta.sin_cos();
-    let (dx, dy) = (p[0] - c.x, p[1] - c.y);
-    [co * dx + s * dy, -s * dx + co * dy, wrap(p[2] - c.theta)]
+    let o = c.inverse_compose(&Pose2::new(p[0], p[1], p[2]));
+    [o.x, o.y, o.theta]
 }
 
 fn header(now_ns: u64) -> Header {

@@ -106,16 +106,8 @@ pub fn run_lockstep_until_reached(
     world: &OccupancyMap,
     after_s: f64,
 ) -> Result<(Report, RunTrace), String> {
-    let declarations = crate::declarations();
-    run(
-        deployment,
-        chair,
-        scenario,
-        world,
-        None,
-        declarations,
-        Some(Finish::AfterReached(after_s)),
-    )
+    let finish = Finish::AfterReached(after_s);
+    run_lockstep_until(deployment, chair, scenario, world, finish)
 }
 
 /// How a lockstep run may end before its scenario's duration.

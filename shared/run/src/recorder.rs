@@ -350,13 +350,9 @@ impl Recorder {
         else {
             return;
         };
-        let k = &c.correction;
-        let (s, co) = k.theta.sin_cos();
-        let (x, y) = (k.x + co * o[0] - s * o[1], k.y + s * o[0] + co * o[1]);
-        let e = (x - t.pose.x).hypot(y - t.pose.y);
-        let dth = (k.theta + o[2] - t.pose.theta)
-            .sin()
-            .atan2((k.theta + o[2] - t.pose.theta).cos());
+        let m = c.correction.compose(&Pose2::new(o[0], o[1], o[2]));
+        let e = (m.x - t.pose.x).hypot(m.y - t.pose.y);
+        let dth = wrap_angle(m.theta - t.pose.theta);
         l.tracked += 1;
         l.error_sum += e;
         l.heading_sum += dth.abs().to_degrees();
