@@ -122,7 +122,9 @@ fn record(
         .iter()
         .map(|(n, s)| (n.clone(), s.critical))
         .collect();
-    let mut recorder = Recorder::new(epoch, &names).with_decel_max(p.chair.limits.decel_max);
+    let mut recorder = Recorder::new(epoch, &names)
+        .with_decel_max(p.chair.limits.decel_max)
+        .with_walkers(&p.scenario);
     let mut truth = ipc.subscriber(topics::SIM_TRUTH).map_err(e)?;
     let mut cmd_safe = ipc.subscriber(topics::CMD_SAFE).map_err(e)?;
     let mut cmd_desired = ipc.subscriber(topics::CMD_DESIRED).map_err(e)?;

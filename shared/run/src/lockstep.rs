@@ -182,7 +182,9 @@ fn run(
         .iter()
         .map(|p| (p.name.clone(), deployment.processes[&p.name].critical))
         .collect();
-    let mut recorder = Recorder::new(EPOCH_NS, &names).with_decel_max(chair.limits.decel_max);
+    let mut recorder = Recorder::new(EPOCH_NS, &names)
+        .with_decel_max(chair.limits.decel_max)
+        .with_walkers(scenario);
     // Data-flow order within a tick; the supervision's indices stay those of `procs`.
     let mut order: Vec<usize> = (0..procs.len()).collect();
     order.sort_by_key(|&i| (procs[i].declared, procs[i].name.clone()));

@@ -69,6 +69,7 @@ pub struct Recorder {
     /// Faults whose outcome is still open: index into `faults`, injection time, progress.
     watching: Vec<WatchedFault>,
     decel_max: f64,
+    walkers: Vec<Vec<[f64; 2]>>,
     desired_moving: bool,
     /// Stamp of the newest `supervisor/stop` seen.
     last_stop_ns: u64,
@@ -184,6 +185,7 @@ impl Recorder {
             odom_pose: None,
             watching: Vec::new(),
             decel_max: 1.5,
+            walkers: Vec::new(),
             desired_moving: false,
             last_stop_ns: 0,
             memory: BTreeMap::new(),
@@ -196,6 +198,12 @@ impl Recorder {
     /// The deceleration limit the braking distance of a fault outcome is computed with.
     pub fn with_decel_max(mut self, decel_max: f64) -> Self {
         self.decel_max = decel_max;
+        self
+    }
+
+    /// The scenario's people walking, drawn with the run.
+    pub fn with_walkers(mut self, scenario: &rolland_world::scenario::Scenario) -> Self {
+        self.walkers = scenario.walkers.iter().map(|w| w.path.clone()).collect();
         self
     }
 
@@ -838,6 +846,7 @@ impl Recorder {
         let trace = RunTrace {
             trail: self.trail,
             goals: Vec::new(),
+            walkers: self.walkers,
             collisions: self.collision_points,
             voronoi: self.voronoi,
             stops: self
@@ -856,6 +865,8 @@ pub struct RunTrace {
     pub trail: Vec<TrailPoint>,
     /// Navigation goals to draw, world frame [x, y, θ].
     pub goals: Vec<[f64; 3]>,
+    /// The paths of the people walking, to draw, world frame [x, y].
+    pub walkers: Vec<Vec<[f64; 2]>>,
     pub collisions: Vec<[f64; 2]>,
     pub stops: Vec<(String, [f64; 3])>,
     /// Every `graph/voronoi` of the run.

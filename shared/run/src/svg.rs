@@ -70,6 +70,18 @@ pub fn render(
             sy(p.y)
         );
     }
+    // People walking: their paths, dotted.
+    for path in &trace.walkers {
+        let pts: Vec<String> = path
+            .iter()
+            .map(|p| format!("{:.1},{:.1}", sx(p[0]), sy(p[1])))
+            .collect();
+        let _ = writeln!(
+            s,
+            r##"<polyline points="{}" fill="none" stroke="#d9822b" stroke-width="3" stroke-dasharray="2 4" opacity="0.8"><title>a person walking</title></polyline>"##,
+            pts.join(" ")
+        );
+    }
     // Goals: the footprint at the goal pose, dashed, and an arrow along its heading.
     for &[gx, gy, gth] in &trace.goals {
         let (sn, cs) = gth.sin_cos();

@@ -17,7 +17,9 @@ use rolland_world::scenario::Scenario;
 use rolland_world::{Footprint, OccupancyMap};
 
 pub mod person;
+pub mod walkers;
 use person::{DeviceInput, Person};
+use walkers::Walker;
 
 /// How far the simulated world catches up after the simulator was late.
 const MAX_CATCH_UP_NS: u64 = 250_000_000;
@@ -76,6 +78,8 @@ pub struct SimState {
     /// The simulated person of the scenario, if any, and the display they see.
     person: Option<Person>,
     display: Option<HmiStatus>,
+    /// People walking (the scenario's `[[walker]]`s).
+    walkers: Vec<Walker>,
 }
 
 /// What one simulator step produced.
@@ -133,6 +137,7 @@ impl SimState {
                 .as_ref()
                 .map(|p| Person::new(p, scenario.seed, chair.geometry.eye)),
             display: None,
+            walkers: scenario.walkers.iter().map(Walker::new).collect(),
         }
     }
 
@@ -189,7 +194,8 @@ impl SimState {
             self.v = cmd.v;
             self.omega = cmd.omega;
             if dt > 0.0 {
-                self.advance(dt);
+                let since_start = t.saturating_sub(self.scenario_epoch_ns) as f64 * 1e-9;
+                self.advance(since_start, dt);
             }
         }
 
@@ -270,14 +276,33 @@ impl SimState {
         }
     }
 
-    fn advance(&mut self, dt: f64) {
+    /// The people walking: where each is (if set out by `t`) and its radius.
+    pub fn walkers_at(&self, t: f64) -> impl Iterator<Item = ([f64; 2], f64)> + '_ {
+        self.walkers
+            .iter()
+            .filter_map(move |w| w.at(t).map(|p| (p, w.radius())))
+    }
+
+    /// The footprint's clearance at `pose` from the world and the people in it.
+    fn clearance_at(&self, t: f64, pose: [f64; 3]) -> f64 {
+        let [x, y, th] = pose;
+        let walls = self.world.footprint_clearance(&self.footprint, x, y, th);
+        self.walkers_at(t).fold(walls, |c, (p, r)| {
+            c.min(walkers::clearance_to(&self.footprint, pose, p, r))
+        })
+    }
+
+    fn advance(&mut self, t: f64, dt: f64) {
+        let (x, y, th) = self.pose;
+        for w in &mut self.walkers {
+            w.step(t, dt, [x, y, th], &self.footprint);
+        }
         // Slip: the ground takes a little less or more than the wheels give.
         let slip = self.chair.base.slip;
         let v_true = self.v * (1.0 + gauss(&mut self.rng, slip));
         let w_true = self.omega * (1.0 + gauss(&mut self.rng, slip));
-        let (x, y, th) = self.pose;
         let (nx, ny, nth) = integrate_pose(x, y, th, v_true, w_true, dt);
-        let clearance = self.world.footprint_clearance(&self.footprint, nx, ny, nth);
+        let clearance = self.clearance_at(t, [nx, ny, nth]);
         if clearance <= 0.0 {
             // The chair hit something: it stays where it touched and its wheels stall.
             if !self.in_collision {
@@ -337,9 +362,13 @@ impl SimState {
         out.angle_min = amin as f32;
         out.angle_increment = inc as f32;
         out.range_max = s.range_max_m as f32;
+        let t = stamp_ns.saturating_sub(self.scenario_epoch_ns) as f64 * 1e-9;
         for i in 0..n {
             let a = th + sth + amin + inc * i as f64;
-            let r = self.world.cast_ray(ox, oy, a, s.range_max_m);
+            let walls = self.world.cast_ray(ox, oy, a, s.range_max_m);
+            let r = self.walkers_at(t).fold(walls, |r, (p, radius)| {
+                walkers::ray_to([ox, oy], a, p, radius, r).unwrap_or(r)
+            });
             let r = if r >= s.range_max_m {
                 s.range_max_m
             } else {
@@ -549,6 +578,35 @@ mod tests {
         assert!((left - 1.0).abs() < 0.03, "{left}");
         let ahead = scan.ranges[264];
         assert!(ahead > 10.0, "{ahead}");
+    }
+
+    #[test]
+    fn a_person_walking_is_seen_by_the_scanners_and_can_be_hit() {
+        // A person (nearly) standing in the corridor 4 m ahead of the chair.
+        let person = "[[walker]]\npath = [[5.0, 6.0], [5.05, 6.0]]\nspeed = 0.01\n";
+        let drive = |extra: &str| {
+            let mut sim = sim(&scenario(extra));
+            let mut scan: LaserScan = unsafe { core::mem::zeroed() };
+            sim.render_scan(0, 5, &mut scan);
+            let (mut t, mut tick) = (0, None);
+            for _ in 0..400 {
+                t += 10_000_000;
+                tick = Some(sim.step(t, Some(&cmd(t, 1.0, 0.0)), Some(&go(t))));
+            }
+            (scan.ranges[264], tick.unwrap().truth)
+        };
+        let (ahead, truth) = drive(person);
+        assert!((2.8..3.2).contains(&ahead), "the person ahead: {ahead} m");
+        assert_eq!(truth.collisions, 1);
+        assert!(
+            truth.pose.x < 4.3,
+            "stopped at the person: {:?}",
+            truth.pose
+        );
+        // Negative control: the same drive without the person.
+        let (ahead, truth) = drive("");
+        assert!(ahead > 10.0, "{ahead}");
+        assert_eq!(truth.collisions, 0);
     }
 
     #[test]

@@ -36,6 +36,11 @@
 //! # t = 3.0
 //! # places = ["kitchen", "lift", "reception"]
 //! # laps = 2
+//! [[walker]]                  # a person walking back and forth along a path (x, y in m)
+//! t = 0.0                     # sets out at t (default 0)
+//! path = [[2.0, 5.4], [12.0, 5.4]]
+//! speed = 1.0                 # m/s (default 1.0)
+//! radius = 0.25               # m (default 0.25)
 //! [[fault]]                   # kill (SIGKILL), stop (SIGSTOP), cont (SIGCONT), clear
 //! t = 8.0
 //! action = "kill"
@@ -208,6 +213,59 @@ fn tour_start() -> f64 {
 }
 fn one_lap() -> u32 {
     1
+}
+
+/// A person walking (`[[walker]]`): from `t` on, back and forth along `path` at `speed`;
+/// the simulator's moving obstacle (a circle of `radius`), giving way to the chair.
+#[derive(Debug, Clone, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WalkerSpec {
+    #[serde(default)]
+    pub t: f64,
+    pub path: Vec<[f64; 2]>,
+    #[serde(default = "walking_speed")]
+    pub speed: f64,
+    #[serde(default = "person_radius")]
+    pub radius: f64,
+}
+
+fn walking_speed() -> f64 {
+    1.0
+}
+fn person_radius() -> f64 {
+    0.25
+}
+
+impl WalkerSpec {
+    fn check(&self) -> Result<(), (&'static str, String)> {
+        if !(0.0..=86_400.0).contains(&self.t) {
+            return Err(("t", "must be within 0..=86400 s".into()));
+        }
+        if self.path.len() < 2 {
+            return Err(("path", "needs two points or more".into()));
+        }
+        if let Some(i) = self
+            .path
+            .iter()
+            .position(|p| !pose_in_reach(&[p[0], p[1], 0.0]))
+        {
+            return Err(("path", format!("point {i}: {POSE_REACH}")));
+        }
+        if self
+            .path
+            .windows(2)
+            .any(|w| (w[0][0] - w[1][0]).hypot(w[0][1] - w[1][1]) < 0.01)
+        {
+            return Err(("path", "consecutive points must be ≥ 1 cm apart".into()));
+        }
+        if !(self.speed.is_finite() && self.speed > 0.0 && self.speed <= 2.5) {
+            return Err(("speed", "must be in (0, 2.5] m/s".into()));
+        }
+        if !(0.1..=0.6).contains(&self.radius) {
+            return Err(("radius", "must be within 0.1..=0.6 m".into()));
+        }
+        Ok(())
+    }
 }
 
 #[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
@@ -407,6 +465,8 @@ struct ScenarioFile {
     #[serde(default)]
     tour: Option<TourSpec>,
     #[serde(default)]
+    walker: Vec<WalkerSpec>,
+    #[serde(default)]
     fault: Vec<FaultSpec>,
 }
 
@@ -426,6 +486,8 @@ pub struct Scenario {
     pub goals: Vec<GoalSpec>,
     pub gotos: Vec<GotoSpec>,
     pub tour: Option<TourSpec>,
+    /// People walking (the simulator's moving obstacles).
+    pub walkers: Vec<WalkerSpec>,
     pub faults: Vec<FaultSpec>,
 }
 
@@ -519,6 +581,10 @@ impl Scenario {
                 return Err(bad("tour.laps".into(), "must be within 1..=1000"));
             }
         }
+        for (i, w) in f.walker.iter().enumerate() {
+            w.check()
+                .map_err(|(name, message)| bad(format!("walker[{i}].{name}"), &message))?;
+        }
         check_times(f.fault.iter().map(|u| u.t).collect(), "fault")?;
         for (i, u) in user.iter().enumerate() {
             // Non-finite user commands are allowed on purpose: tests feed them to safety.
@@ -566,6 +632,7 @@ impl Scenario {
             goals: f.goal,
             gotos: f.goto,
             tour: f.tour,
+            walkers: f.walker,
             faults: f.fault,
         })
     }
@@ -644,6 +711,18 @@ impl Scenario {
                 message: format!("the chair at ({x}, {y}, {th}) overlaps an obstacle of the world"),
             });
         }
+        for (i, w) in self.walkers.iter().enumerate() {
+            if let Some(at) = walker_through_walls(&world, w) {
+                return Err(ScenarioError::Invalid {
+                    path: p,
+                    field: format!("walker[{i}].path"),
+                    message: format!(
+                        "the person walks into an obstacle of the world at ({:.2}, {:.2})",
+                        at[0], at[1]
+                    ),
+                });
+            }
+        }
         Ok(world)
     }
 
@@ -665,6 +744,21 @@ impl Scenario {
             .map(|h| (h.roll, h.pitch, h.yaw))
             .unwrap_or((0.0, 0.0, 0.0))
     }
+}
+
+/// Where, if anywhere, a walker's path (sampled every 5 cm) brings its circle onto an
+/// obstacle.
+fn walker_through_walls(world: &OccupancyMap, w: &WalkerSpec) -> Option<[f64; 2]> {
+    w.path.windows(2).find_map(|seg| {
+        let (a, b) = (seg[0], seg[1]);
+        let n = ((b[0] - a[0]).hypot(b[1] - a[1]) / 0.05).ceil().max(1.0) as usize;
+        (0..=n)
+            .map(|k| {
+                let f = k as f64 / n as f64;
+                [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])]
+            })
+            .find(|p| world.distance_at(p[0], p[1]) - world.resolution * 0.5 < w.radius)
+    })
 }
 
 #[cfg(test)]
@@ -732,6 +826,36 @@ process = "safety"
                 .to_string();
             assert!(e.contains("p.toml") && e.contains("user"), "{field}: {e}");
         }
+    }
+
+    #[test]
+    fn a_walker_is_checked_field_by_field_and_against_the_walls() {
+        let fp = Footprint::new(
+            &rolland_chair::ChairConfig::rolland3().geometry.footprint,
+            0.0125,
+        );
+        let with =
+            |w: &str| Scenario::parse(&format!("{S}\n[[walker]]\n{w}\n"), Path::new("s.toml"));
+        let e = with("path = [[2.0, 5.5]]").unwrap_err().to_string();
+        assert!(
+            e.contains("walker[0].path") && e.contains("two points"),
+            "{e}"
+        );
+        let e = with("path = [[2.0, 5.5], [9.0, 5.5]]\nspeed = 0")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("walker[0].speed"), "{e}");
+        // Across the corridor's south wall into a room: refused with where it hits.
+        let s = with("path = [[2.0, 5.5], [2.0, 3.0]]").unwrap();
+        let e = s.load_world(&fp).unwrap_err().to_string();
+        assert!(
+            e.contains("walker[0].path") && e.contains("(2.00, 5.2"),
+            "{e}"
+        );
+        // Negative control: along the corridor it is accepted.
+        let s = with("path = [[2.0, 5.5], [9.0, 5.5]]").unwrap();
+        assert!(s.load_world(&fp).is_ok());
+        assert_eq!(s.walkers[0].speed, 1.0);
     }
 
     #[test]
