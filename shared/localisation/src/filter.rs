@@ -98,6 +98,10 @@ pub struct Mcl {
     best: Option<[f64; 3]>,
     /// Its mean beam score.
     best_fit: f64,
+    /// The spread (m, rad) of the particles weighed by the last correction, before
+    /// resampling: random particles drawn in that resampling are not part of the belief yet
+    /// (a person hiding part of a scan injects some; they must not make the chair lost).
+    posterior_spread: Option<(f64, f64)>,
 }
 
 /// The estimate is the mean of the particles this near the best one (m, rad): a cloud split
@@ -126,6 +130,7 @@ impl Mcl {
             last_odom: None,
             best: None,
             best_fit: 0.0,
+            posterior_spread: None,
             endpoints: Vec::with_capacity(4 * MAX_BEAMS_USED),
             field,
             params,
@@ -159,6 +164,7 @@ impl Mcl {
         self.last_odom = None;
         (self.w_slow, self.w_fast, self.best_fit) = (0.0, 0.0, 0.0);
         self.best = best;
+        self.posterior_spread = None;
     }
 
     /// Particles over the whole free floor (global localisation).
@@ -263,6 +269,7 @@ impl Mcl {
         for p in self.particles.iter_mut() {
             p.weight /= total;
         }
+        self.posterior_spread = Some(spread(&self.particles, |p| p.weight));
         self.resample();
     }
 
@@ -349,7 +356,8 @@ impl Mcl {
         std::mem::swap(&mut self.particles, &mut self.spare);
     }
 
-    /// The mean pose of the cluster around the best particle, and the spread of them all.
+    /// The mean pose of the cluster around the best particle, and the spread of the belief
+    /// (all particles as the last correction weighed them).
     pub fn estimate(&self) -> Estimate {
         let centre = self
             .best
@@ -359,27 +367,36 @@ impl Mcl {
             d <= CLUSTER_M && wrap(p.pose[2] - centre[2]).abs() <= CLUSTER_RAD
         };
         let pose = mean_pose(self.particles.iter().filter(near)).unwrap_or(centre);
-        let all = mean_pose(self.particles.iter()).unwrap_or(centre);
         let n = self.particles.len().max(1) as f64;
-        let var: f64 = self
-            .particles
-            .iter()
-            .map(|p| (p.pose[0] - all[0]).powi(2) + (p.pose[1] - all[1]).powi(2))
-            .sum::<f64>()
-            / n;
-        let (s, c) = self.particles.iter().fold((0.0, 0.0), |(s, c), p| {
-            (s + p.pose[2].sin(), c + p.pose[2].cos())
-        });
-        let r = (s / n).hypot(c / n).clamp(1e-12, 1.0);
+        let (spread_m, spread_theta) = self
+            .posterior_spread
+            .unwrap_or_else(|| spread(&self.particles, |_| 1.0 / n));
         Estimate {
             pose,
-            spread_m: var.sqrt(),
-            spread_theta: (-2.0 * r.ln()).sqrt(),
+            spread_m,
+            spread_theta,
             fit_ratio: self.w_fast / self.w_slow.max(1e-300),
             fit: self.best_fit,
             particles: self.particles.len(),
         }
     }
+}
+
+/// The weighted spread of particles (weights summing to 1): position (m, the root of the
+/// mean squared distance from their mean) and heading (rad, circular).
+fn spread(ps: &[Particle], weight: impl Fn(&Particle) -> f64) -> (f64, f64) {
+    let (mut x, mut y, mut s, mut c) = (0.0, 0.0, 0.0, 0.0);
+    for p in ps {
+        let w = weight(p);
+        (x, y) = (x + w * p.pose[0], y + w * p.pose[1]);
+        (s, c) = (s + w * p.pose[2].sin(), c + w * p.pose[2].cos());
+    }
+    let var: f64 = ps
+        .iter()
+        .map(|p| weight(p) * ((p.pose[0] - x).powi(2) + (p.pose[1] - y).powi(2)))
+        .sum();
+    let r = s.hypot(c).clamp(1e-12, 1.0);
+    (var.max(0.0).sqrt(), (-2.0 * r.ln()).sqrt())
 }
 
 /// The mean of poses (the heading's circular mean); `None` for none.

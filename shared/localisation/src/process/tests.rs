@@ -6,24 +6,34 @@ use rolland_world::Footprint;
 
 const MS: u64 = 1_000_000;
 
-fn scenario() -> Scenario {
+fn scenario(extra: &str) -> Scenario {
     Scenario::parse(
-        "duration_s = 60\nseed = 3\n[world]\nbuiltin = \"office\"\n[start]\npose = [1.5, 6.0, 0.0]\n",
+        &format!("duration_s = 60\nseed = 3\n[world]\nbuiltin = \"office\"\n[start]\npose = [1.5, 6.0, 0.0]\n{extra}"),
         std::path::Path::new("t.toml"),
     )
     .unwrap()
 }
 
 /// The simulated chair driven by `command(t_s)`, the localiser fed at 10 ms steps as the
-/// process set feeds it; per correction, the error of the chair's pose on the map (m, rad)
-/// and the status. `blind` replaces every scan by one without echoes.
+/// process set feeds it; per correction, the error of the chair's pose on the map (m, rad),
+/// the status and the beam fit. `blind` replaces every scan by one without echoes.
 fn run(
     seconds: f64,
     command: impl Fn(f64) -> (f64, f64),
     blind: bool,
-) -> Vec<(f64, f64, f64, u32)> {
+) -> Vec<(f64, f64, f64, u32, f64)> {
+    run_among(seconds, command, blind, "")
+}
+
+/// As [`run`], with `[[walker]]`s (people walking) added to the scenario.
+fn run_among(
+    seconds: f64,
+    command: impl Fn(f64) -> (f64, f64),
+    blind: bool,
+    walkers: &str,
+) -> Vec<(f64, f64, f64, u32, f64)> {
     let chair = ChairConfig::rolland3();
-    let s = scenario();
+    let s = scenario(walkers);
     let world = s
         .load_world(&Footprint::new(&chair.geometry.footprint, 0.0125))
         .unwrap();
@@ -81,6 +91,7 @@ fn run(
                 e,
                 angle_diff(on_map[2], t.theta).abs(),
                 c.status,
+                c.fit,
             ));
         }
     }
@@ -123,6 +134,37 @@ fn negative_control_without_echoes_the_chair_is_lost_and_the_odometry_drifts() {
     // With nothing to correct it, the correction cannot follow the odometry's drift.
     let tracked = run(20.0, weave, false);
     assert!(last.1 > tracked.last().unwrap().1, "{last:?}");
+}
+
+/// A person walks up to the chair standing in the corridor, waits in front of it (hiding
+/// much of the front scan), turns away and comes back: the fit drops, random particles are
+/// drawn — and the chair stays tracked, within 5 cm. (With the spread taken over all
+/// particles, the random ones included, 50 of these 3 000 corrections said lost.)
+#[test]
+fn a_person_hiding_part_of_the_scans_does_not_make_the_chair_lost() {
+    let person = "[[walker]]\npath = [[7.0, 6.0], [2.6, 6.0]]\nspeed = 1.0\n";
+    let drive = |t: f64| if t < 3.0 { (0.3, 0.0) } else { (0.0, 0.0) };
+    let among = run_among(30.0, drive, false, person);
+    let late: Vec<_> = among.iter().filter(|e| e.0 > 2.0).collect();
+    let mean = late.iter().map(|e| e.1).sum::<f64>() / late.len() as f64;
+    assert!(mean <= 0.05, "mean position error {mean:.3} m");
+    let lost: Vec<_> = late.iter().filter(|e| e.3 != LOC_TRACKING).collect();
+    assert!(
+        lost.is_empty(),
+        "{} not tracking, first {:?}",
+        lost.len(),
+        lost.first()
+    );
+    // Negative control: the person did hide part of the scans — the fit is worse than on
+    // the same drive through the empty corridor.
+    let fit = |r: &[(f64, f64, f64, u32, f64)]| r.iter().map(|e| e.4).sum::<f64>() / r.len() as f64;
+    let alone = run(30.0, drive, false);
+    assert!(
+        fit(&among) < fit(&alone) - 0.01,
+        "{} vs {}",
+        fit(&among),
+        fit(&alone)
+    );
 }
 
 #[test]
