@@ -27,6 +27,11 @@ pub struct MclParams {
     /// Augmented MCL: the averages' rates.
     pub alpha_slow: f64,
     pub alpha_fast: f64,
+    /// Random particles only once the short-term fit falls below this share of the
+    /// long-term one: a person hiding part of a scan lowers it by about a tenth, and random
+    /// particles then spread the belief along a corridor (the hidden beams told where along
+    /// it the chair is); a kidnap lowers it by more than half.
+    pub recovery_below: f64,
 }
 
 impl Default for MclParams {
@@ -44,6 +49,7 @@ impl Default for MclParams {
             beams: 30,
             alpha_slow: 0.001,
             alpha_fast: 0.1,
+            recovery_below: 0.8,
         }
     }
 }
@@ -317,7 +323,8 @@ impl Mcl {
     /// Low-variance resampling to the KLD bound, with random particles where the fit dropped.
     fn resample(&mut self) {
         let p = self.params.clone();
-        let random_share = (1.0 - self.w_fast / self.w_slow.max(1e-300)).clamp(0.0, 1.0);
+        let ratio = self.w_fast / self.w_slow.max(1e-300) / p.recovery_below;
+        let random_share = (1.0 - ratio).clamp(0.0, 1.0);
         let m = self.particles.len();
         let step = 1.0 / m as f64;
         let mut u = self.rng.gen_range(0.0..step);
