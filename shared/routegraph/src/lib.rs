@@ -6,6 +6,7 @@
 //! (planning checks every curve on the grid itself), so `routegraph` is not critical either.
 
 pub mod annotation;
+pub mod door_detection;
 pub mod global;
 pub mod journey;
 pub mod route_graph;

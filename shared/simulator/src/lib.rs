@@ -335,6 +335,13 @@ impl SimState {
         self.odom_pose = integrate_pose(ox, oy, oth, self.odom_v, self.odom_omega, dt);
     }
 
+    /// Puts the chair at `pose` (world frame) without driving there: for experiments that
+    /// need the scans seen from given poses (door detection along a route). The running
+    /// simulation never calls it.
+    pub fn place_at(&mut self, pose: [f64; 3]) {
+        self.pose = (pose[0], pose[1], pose[2]);
+    }
+
     /// Ray-casts scanner `which` (0 front, 1 rear) from the true pose into `out`.
     pub fn render_scan(&mut self, which: usize, stamp_ns: u64, out: &mut LaserScan) {
         let s = if which == 0 {
