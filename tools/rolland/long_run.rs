@@ -1,6 +1,6 @@
 //! `rolland experiment long-run`: the thesis's long run (§4.2.4, Fig. 4.3: 1110 m in 38 min,
 //! 0.49 m/s) in the built-in building — a tour of its named places (scenarios/building_tour.toml)
-//! `--laps` times round, lockstep. Reports distance, time, mean speed, localisation error,
+//! `--laps` times round, lockstep (or `--realtime`: the process set over iceoryx2). Reports distance, time, mean speed, localisation error,
 //! safety interventions, replans, collisions, every journey, and the SVG of the tour.
 
 use crate::doors::Output;
@@ -23,6 +23,10 @@ pub struct LongRunArgs {
     /// The short form CI runs: the tour's first three journeys.
     #[arg(long)]
     pub quick: bool,
+    /// The real process set over iceoryx2 in real time (the tour takes as long as it drives:
+    /// a lap about 13 min) instead of lockstep.
+    #[arg(long)]
+    pub realtime: bool,
 }
 
 /// Time allowed per lap, s (a lap of the building's tour is about 255 m).
@@ -53,14 +57,19 @@ pub fn long_run(args: &LongRunArgs) -> Result<(), String> {
         s.duration_s = LAP_S * tour.laps as f64;
     }
     let total = tour.places.len() * tour.laps as usize;
-    let finish = lockstep::Finish::AfterJourneys(total);
-    let (report, trace) = lockstep::run_lockstep_until(
-        &prepared.deployment,
-        &prepared.chair,
-        &prepared.scenario,
-        &prepared.world,
-        finish,
-    )?;
+    let (report, trace) = if args.realtime {
+        let (run_args, prepared) = realtime_tour(args, &out, &prepared)?;
+        crate::realtime::run_until(&run_args, &prepared, Some(total))?
+    } else {
+        let finish = lockstep::Finish::AfterJourneys(total);
+        lockstep::run_lockstep_until(
+            &prepared.deployment,
+            &prepared.chair,
+            &prepared.scenario,
+            &prepared.world,
+            finish,
+        )?
+    };
     let reached = report
         .journeys
         .iter()
@@ -130,4 +139,43 @@ pub fn long_run(args: &LongRunArgs) -> Result<(), String> {
     write_file(&args.report, &pretty)?;
     write_file(&args.report.with_extension("txt"), &text)?;
     Ok(())
+}
+
+/// The process set reads its scenario from a file: the tour as this run drives it (its
+/// places, laps and duration) is written into the output folder, its map paths made absolute.
+fn realtime_tour(
+    args: &LongRunArgs,
+    out: &Output,
+    prepared: &crate::Prepared,
+) -> Result<(RunArgs, crate::Prepared), String> {
+    let path = &args.scenario;
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut doc: toml::Table = text
+        .parse()
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let s = &prepared.scenario;
+    let tour = s.tour.as_ref().ok_or("the scenario has no [tour]")?;
+    doc.insert("duration_s".into(), toml::Value::Float(s.duration_s));
+    if let Some(t) = doc.get_mut("tour").and_then(|t| t.as_table_mut()) {
+        let places = tour.places.iter().map(|p| toml::Value::String(p.clone()));
+        t.insert("places".into(), toml::Value::Array(places.collect()));
+        t.insert("laps".into(), toml::Value::Integer(tour.laps.into()));
+    }
+    let dir = path.parent().unwrap_or(std::path::Path::new("."));
+    if let Some(w) = doc.get_mut("world").and_then(|w| w.as_table_mut()) {
+        for key in ["map", "annotations"] {
+            if let Some(toml::Value::String(f)) = w.get_mut(key) {
+                *f = dir.join(&*f).display().to_string();
+            }
+        }
+    }
+    let written = out.dir.join(format!("{}.scenario.toml", out.stem));
+    write_file(&written, &doc.to_string())?;
+    let run_args = RunArgs {
+        lockstep: false,
+        run_id: Some(format!("longrun{}", std::process::id())),
+        ..RunArgs::lockstep_run(args.deployment.clone(), written, out.dir.join("run.json"))
+    };
+    let prepared = prepare(&run_args)?;
+    Ok((run_args, prepared))
 }

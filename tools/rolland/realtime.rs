@@ -13,8 +13,18 @@ use std::io::{IsTerminal, Write};
 use std::time::Duration;
 
 pub fn run(args: &RunArgs, p: &Prepared) -> Result<(Report, RunTrace), String> {
+    run_until(args, p, None)
+}
+
+/// As [`run`], ending once `journeys` journeys to named places have ended (a tour), or at
+/// the scenario's duration.
+pub fn run_until(
+    args: &RunArgs,
+    p: &Prepared,
+    journeys: Option<usize>,
+) -> Result<(Report, RunTrace), String> {
     with_running_set(args, p, |ipc, supervisor, epoch| {
-        record(args, p, ipc, supervisor, epoch)
+        record(args, p, ipc, supervisor, epoch, journeys)
     })
 }
 
@@ -114,6 +124,7 @@ fn record(
     ipc: &Ipc,
     supervisor: &mut ChildProcess,
     epoch: u64,
+    journeys: Option<usize>,
 ) -> Result<(Report, RunTrace), String> {
     let e = |e: rolland_runtime::IpcError| e.to_string();
     let names: Vec<(String, bool)> = p
@@ -154,7 +165,8 @@ fn record(
     let mut next_status = epoch;
     // Memory after a warm-up (the safety table, the first pages of every sample pool).
     let mut next_memory = epoch + MEMORY_WARMUP_NS;
-    while monotonic_ns() < end && !signals::termination_requested() {
+    let toured = |r: &Recorder| journeys.is_some_and(|n| r.journeys_ended() >= n);
+    while monotonic_ns() < end && !signals::termination_requested() && !toured(&recorder) {
         if let Some(exit) = supervisor.try_reap() {
             return Err(format!("the supervisor ended early ({})", exit.description));
         }
@@ -223,12 +235,14 @@ fn record(
     if tty && !args.quiet {
         eprintln!();
     }
+    // A tour that ended early ran for the time it took.
+    let ran_s = (monotonic_ns().saturating_sub(epoch) as f64 * 1e-9).min(p.scenario.duration_s);
     let (mut report, trace) = recorder.finish(
         &p.scenario.name,
         &p.deployment.deployment.name,
         "realtime",
         p.scenario.seed,
-        p.scenario.duration_s,
+        ran_s,
     );
     report.safety.mode = p.safety_mode.clone();
     Ok((report, trace))
