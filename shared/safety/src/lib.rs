@@ -256,6 +256,9 @@ impl SafetyState {
         table: Option<Arc<VirtualSensorTable>>,
     ) -> Self {
         let ms = |v: f64| (v * 1e6) as u64;
+        let table_scratch = table
+            .as_ref()
+            .map_or_else(CheckScratch::default, |t| t.scratch());
         Self {
             limits: chair.limits.clone(),
             timeouts_ns: [
@@ -280,7 +283,7 @@ impl SafetyState {
             odom_jump_hold_ns: ms(params.odom_jump_hold_ms),
             last_odom: None,
             odom_suspect_until_ns: 0,
-            scratch: CheckScratch::default(),
+            scratch: table_scratch,
         }
     }
 

@@ -152,6 +152,27 @@ pub(crate) const EXACT_STEP_M: f64 = 0.002;
 const APPROACH_EPS_M: f64 = 1e-9;
 
 impl ExactSweep {
+    /// Buffers for the longest braking manoeuvre within `limits` (a stop from the fastest
+    /// command): a sample is kept per [`EXACT_STEP_M`] the footprint's farthest point moves,
+    /// so no check within the limits grows them.
+    pub fn for_limits(limits: &Limits, footprint: &ConvexFootprint, reaction_s: f64) -> Self {
+        let r = footprint.radius();
+        let v = limits.v_max.max(limits.v_reverse_max);
+        let stop_s = reaction_s
+            + (v / limits.decel_max.max(1e-3)).max(limits.omega_max / limits.alpha_max.max(1e-3));
+        let reach = (v + limits.omega_max * r) * stop_s;
+        let n = ((reach / EXACT_STEP_M).ceil() as usize).min(1 << 20) + 3;
+        let per = footprint.verts.len() + 4;
+        Self {
+            poses: Vec::with_capacity(n),
+            reach: Vec::with_capacity(n),
+            gap: 0.0,
+            edges: Vec::with_capacity(n * per),
+            ready: Vec::with_capacity(n),
+            corners: Vec::with_capacity(2 * per),
+        }
+    }
+
     /// Samples the braking manoeuvre of (v, ω) from `pose` (grid frame).
     #[allow(clippy::too_many_arguments)]
     pub fn prepare(

@@ -614,6 +614,25 @@ impl VirtualSensorTable {
         ((ith * self.nv + iv) * self.nw + iw, iv * self.nw + iw)
     }
 
+    /// A scratch sized for this table's largest check (its largest sensor's cells, the
+    /// longest braking manoeuvre within its limits): checks then allocate nothing, even the
+    /// first one near an obstacle.
+    pub fn scratch(&self) -> CheckScratch {
+        let cells = (0..self.sensors.len())
+            .map(|i| {
+                self.sensor_spans(i)
+                    .iter()
+                    .map(|s| s.len as usize)
+                    .sum::<usize>()
+            })
+            .max()
+            .unwrap_or(0);
+        CheckScratch {
+            hits: Vec::with_capacity(cells),
+            sweep: ExactSweep::for_limits(&self.limits, &self.footprint, self.cfg.reaction_time_s),
+        }
+    }
+
     fn sensor_spans(&self, i: usize) -> &[Span] {
         let s = self.sensors[i];
         &self.spans[s.first as usize..(s.first + s.count) as usize]
