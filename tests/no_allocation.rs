@@ -228,8 +228,16 @@ mod common;
 /// Both scenarios: (manual, autonomous) allocations per step.
 fn both_scenarios() -> ([u64; 9], [u64; 9]) {
     // The demo: manual driving through the office (the grid window re-centres as it goes).
-    let demo = Scenario::load(&common::repo().join("scenarios/office_demo.toml"))
+    let mut demo = Scenario::load(&common::repo().join("scenarios/office_demo.toml"))
         .expect("the office demo scenario");
+    // A person walking the corridor the other way: the simulator's walkers must not
+    // allocate either (their look-ahead walks a copy of each).
+    demo.walkers.push(rolland_world::scenario::WalkerSpec {
+        t: 0.0,
+        path: vec![[14.0, 5.45], [3.0, 5.45]],
+        speed: 1.0,
+        radius: 0.25,
+    });
     // 5 s of warm-up, then 25 s.
     let (manual, _) = allocations_per_step(&demo, 500, 2500);
     eprintln!("manual, allocations in 2500 cycles: {}", report(&manual));

@@ -22,7 +22,8 @@ pub const WAIT_BEFORE_TURNING_S: f64 = 3.0;
 /// One person walking.
 #[derive(Debug, Clone)]
 pub struct Walker {
-    spec: WalkerSpec,
+    /// Shared: the look-ahead walks a copy of the walker, and a copy must not allocate.
+    spec: std::sync::Arc<WalkerSpec>,
     /// Segment of the path the walker is on, and how far along it, m.
     segment: usize,
     along_m: f64,
@@ -34,7 +35,7 @@ pub struct Walker {
 impl Walker {
     pub fn new(spec: &WalkerSpec) -> Self {
         Self {
-            spec: spec.clone(),
+            spec: std::sync::Arc::new(spec.clone()),
             segment: 0,
             along_m: 0.0,
             forward: true,
