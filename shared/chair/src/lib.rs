@@ -8,6 +8,7 @@
 mod config;
 mod geometry;
 mod kinematics;
+pub mod plane;
 mod watchdog;
 
 pub use config::ConfigError;

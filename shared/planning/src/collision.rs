@@ -5,6 +5,7 @@
 //! only skip what is provably free, so the result equals testing every contour point.
 
 use crate::{CubicBezier, Direction};
+use rolland_chair::plane::{point_in_polygon, segment_distance};
 
 /// Distances to the nearest occupied cell on a grid.
 pub trait DistanceField {
@@ -366,30 +367,6 @@ impl ContourChecker {
 /// distances to points must allow for.
 pub(crate) fn cell_slack(field: &impl DistanceField) -> f64 {
     field.resolution() * std::f64::consts::SQRT_2 + 1e-9
-}
-
-fn point_in_polygon(poly: &[[f64; 2]], p: [f64; 2]) -> bool {
-    let mut inside = false;
-    for i in 0..poly.len() {
-        let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
-        if (a[1] > p[1]) != (b[1] > p[1])
-            && p[0] < a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
-        {
-            inside = !inside;
-        }
-    }
-    inside
-}
-
-fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let len2 = dx * dx + dy * dy;
-    let t = if len2 > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    ((a[0] + t * dx - p[0]).powi(2) + (a[1] + t * dy - p[1]).powi(2)).sqrt()
 }
 
 /// The heading (cos θ, sin θ) of the chair at λ: along the tangent forwards, against it

@@ -224,20 +224,7 @@ impl Annotations {
 }
 
 /// Whether `p` is inside `polygon` (even–odd rule).
-pub fn inside(polygon: &[[f64; 2]], p: [f64; 2]) -> bool {
-    let mut inside = false;
-    let n = polygon.len();
-    for i in 0..n {
-        let (a, b) = (polygon[i], polygon[(i + 1) % n]);
-        if (a[1] > p[1]) != (b[1] > p[1]) {
-            let x = a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]);
-            if p[0] < x {
-                inside = !inside;
-            }
-        }
-    }
-    inside
-}
+pub use rolland_chair::plane::point_in_polygon as inside;
 
 #[cfg(test)]
 mod tests {

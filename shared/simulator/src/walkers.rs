@@ -8,6 +8,7 @@
 //! not held for ever. A person beside the chair's way walks past it. A walker never steps
 //! into the chair, so every contact is the chair's doing.
 
+use rolland_chair::plane::{point_in_polygon, segment_distance};
 use rolland_world::scenario::WalkerSpec;
 use rolland_world::Footprint;
 
@@ -138,32 +139,12 @@ pub fn clearance_to(footprint: &Footprint, pose: [f64; 3], p: [f64; 2], r: f64) 
     let (dx, dy) = (p[0] - pose[0], p[1] - pose[1]);
     let q = [c * dx + s * dy, -s * dx + c * dy];
     let poly = &footprint.polygon;
-    let mut nearest = f64::INFINITY;
-    let mut inside = false;
-    for i in 0..poly.len() {
-        let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
-        nearest = nearest.min(point_to_segment(q, a, b));
-        if (a[1] > q[1]) != (b[1] > q[1])
-            && q[0] < a[0] + (q[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
-        {
-            inside = !inside;
-        }
-    }
-    if inside {
+    if point_in_polygon(poly, q) {
         return 0.0;
     }
+    let edges = (0..poly.len()).map(|i| segment_distance(q, poly[i], poly[(i + 1) % poly.len()]));
+    let nearest = edges.fold(f64::INFINITY, f64::min);
     (nearest - r).max(0.0)
-}
-
-fn point_to_segment(q: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (ux, uy) = (b[0] - a[0], b[1] - a[1]);
-    let l2 = ux * ux + uy * uy;
-    let f = if l2 > 0.0 {
-        (((q[0] - a[0]) * ux + (q[1] - a[1]) * uy) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    dist(q, [a[0] + f * ux, a[1] + f * uy])
 }
 
 /// Range along the ray from `o` at angle `a` to a person at `p` of radius `r`, if the ray
