@@ -9,6 +9,7 @@ pub mod lockstep;
 pub mod memory_bus;
 pub mod recorder;
 pub mod recording;
+pub mod view;
 pub mod replay;
 pub mod report;
 pub mod svg;

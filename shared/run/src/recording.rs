@@ -1,24 +1,23 @@
-//! The recording codec: every topic's payload as JSON that Foxglove shows, and back.
-//!
-//! Where Foxglove has a schema for the kind of data, the message uses it (schema names
-//! `foxglove.LaserScan`, `foxglove.PoseInFrame`, `foxglove.PosesInFrame`,
-//! `foxglove.CompressedImage` for the grids as PNG images, north up), with the Rolland fields
-//! beside them under `rolland` (header with `seq`, `stamp_ns`, `origin_ns`, and what the
-//! Foxglove schema has no place for); the rest use their own `rolland.v2.*` schema. The sensor
-//! and user inputs decode back exactly (JSON keeps every f32/f64; NaN is written as `null`
-//! and read back as NaN), which is what a replay needs. No I/O here: the tool writes MCAP.
+//! The exact recording codec: every topic's message as JSON in its own `rolland.v2.*` schema,
+//! and back. The sensor and user inputs decode back exactly (JSON keeps every f32/f64; NaN is
+//! written as `null` and read back as NaN), which is what a replay needs. What a person looks
+//! at in Foxglove is the other half of a recording, in Foxglove's own schemas
+//! ([`crate::view`]). No I/O here: the tool writes MCAP.
 
 use base64::Engine;
 use rolland_messages::*;
 use serde_json::{json, Value};
 
-/// The schema name a topic is recorded with.
+/// The schema name a topic is recorded with: the message's own type name.
 pub fn schema_name(topic: &str) -> &'static str {
     match topic {
-        "laser/front" | "laser/rear" => "foxglove.LaserScan",
-        "odom" | "sim/truth" | "nav/goal" => "foxglove.PoseInFrame",
-        "nav/trajectory" => "foxglove.PosesInFrame",
-        "grid/evidence" | "grid/distance" => "foxglove.CompressedImage",
+        "laser/front" | "laser/rear" => "rolland.v2.LaserScan",
+        "odom" => "rolland.v2.Odometry",
+        "sim/truth" => "rolland.v2.SimTruth",
+        "nav/goal" => "rolland.v2.NavGoal",
+        "nav/trajectory" => "rolland.v2.Trajectory",
+        "grid/evidence" => "rolland.v2.EvidenceGrid",
+        "grid/distance" => "rolland.v2.DistanceGrid",
         "imu/head" => "rolland.v2.HeadOrientation",
         "cmd/user" | "cmd/desired" | "cmd/safe" => "rolland.v2.VelocityCommand",
         "safety/check" => "rolland.v2.SafetyCheck",
@@ -28,107 +27,102 @@ pub fn schema_name(topic: &str) -> &'static str {
         "fault/inject" => "rolland.v2.FaultOrder",
         "graph/voronoi" => "rolland.v2.VoronoiGraph",
         "hmi/routes" => "rolland.v2.RouteSet",
+        "hmi/status" => "rolland.v2.HmiStatus",
+        "map/correction" => "rolland.v2.MapCorrection",
+        "nav/route" => "rolland.v2.RouteStatus",
         t if t.ends_with("/heartbeat") => "rolland.v2.Heartbeat",
         _ => "rolland.v2.Unknown",
     }
 }
 
-/// A JSON schema for `name` (Foxglove recognises its own by name; ours describe the object).
+/// A JSON schema for `name` (it describes an object; the fields are the message's).
 pub fn schema_json(name: &str) -> Vec<u8> {
     json!({ "$schema": "https://json-schema.org/draft/2020-12/schema", "title": name, "type": "object" })
         .to_string()
         .into_bytes()
 }
 
-fn time(ns: u64) -> Value {
-    json!({ "sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000 })
-}
-
 fn header(h: &Header) -> Value {
     json!({ "seq": h.seq, "stamp_ns": h.stamp_ns, "origin_ns": h.origin_ns })
 }
 
-fn pose3(x: f64, y: f64, theta: f64) -> Value {
-    json!({
-        "position": { "x": x, "y": y, "z": 0.0 },
-        "orientation": { "x": 0.0, "y": 0.0, "z": (theta / 2.0).sin(), "w": (theta / 2.0).cos() }
-    })
+fn pose(p: &Pose2) -> Value {
+    json!({ "x": p.x, "y": p.y, "theta": p.theta })
 }
 
 fn bytes(v: Value) -> Vec<u8> {
     v.to_string().into_bytes()
 }
 
-pub fn laser(s: &LaserScan, mount: [f64; 3]) -> Vec<u8> {
+pub fn laser(s: &LaserScan) -> Vec<u8> {
     let n = (s.beam_count as usize).min(MAX_BEAMS);
-    let frame = if s.scanner == SCANNER_FRONT {
-        "laser_front"
-    } else {
-        "laser_rear"
-    };
     bytes(json!({
-        "timestamp": time(s.header.stamp_ns),
-        // Placed in base_link by its mounting pose, so the 3D panel draws it on the chair.
-        "frame_id": "base_link",
-        "pose": pose3(mount[0], mount[1], mount[2]),
-        "start_angle": s.angle_min,
-        "end_angle": s.angle_min + s.angle_increment * (n.max(1) - 1) as f32,
-        "ranges": &s.ranges[..n],
-        "intensities": [],
-        "rolland": {
-            "header": header(&s.header), "scanner": s.scanner, "frame": frame,
-            "beam_count": s.beam_count, "angle_min": s.angle_min,
-            "angle_increment": s.angle_increment, "range_max": s.range_max
-        }
+        "header": header(&s.header), "scanner": s.scanner, "beam_count": s.beam_count,
+        "angle_min": s.angle_min, "angle_increment": s.angle_increment,
+        "range_max": s.range_max, "ranges": &s.ranges[..n]
     }))
 }
 
 pub fn odometry(o: &Odometry) -> Vec<u8> {
     bytes(json!({
-        "timestamp": time(o.header.stamp_ns), "frame_id": "odom",
-        "pose": pose3(o.pose.x, o.pose.y, o.pose.theta),
-        "rolland": {
-            "header": header(&o.header), "x": o.pose.x, "y": o.pose.y, "theta": o.pose.theta,
-            "v": o.v, "omega": o.omega, "flags": o.flags, "cmd_stamp_ns": o.cmd_stamp_ns
-        }
+        "header": header(&o.header), "pose": pose(&o.pose), "v": o.v, "omega": o.omega,
+        "flags": o.flags, "cmd_stamp_ns": o.cmd_stamp_ns
     }))
 }
 
 pub fn truth(t: &SimTruth) -> Vec<u8> {
     bytes(json!({
-        "timestamp": time(t.header.stamp_ns), "frame_id": "map",
-        "pose": pose3(t.pose.x, t.pose.y, t.pose.theta),
-        "rolland": {
-            "header": header(&t.header), "v": t.v, "omega": t.omega, "distance_m": t.distance_m,
-            "min_clearance_m": t.min_clearance_m, "clearance_m": t.clearance_m,
-            "collisions": t.collisions, "in_collision": t.in_collision
-        }
+        "header": header(&t.header), "pose": pose(&t.pose), "v": t.v, "omega": t.omega,
+        "distance_m": t.distance_m, "min_clearance_m": t.min_clearance_m,
+        "clearance_m": t.clearance_m, "collisions": t.collisions, "in_collision": t.in_collision
     }))
 }
 
 pub fn goal(g: &NavGoal) -> Vec<u8> {
     bytes(json!({
-        "timestamp": time(g.header.stamp_ns), "frame_id": "odom",
-        "pose": pose3(g.pose.x, g.pose.y, g.pose.theta),
-        "rolland": {
-            "header": header(&g.header), "x": g.pose.x, "y": g.pose.y, "theta": g.pose.theta,
-            "goal_id": g.goal_id, "active": g.active, "speed": g.speed
-        }
+        "header": header(&g.header), "pose": pose(&g.pose), "goal_id": g.goal_id,
+        "active": g.active, "speed": g.speed
     }))
 }
 
 pub fn trajectory(t: &Trajectory) -> Vec<u8> {
     let pts = &t.points[..(t.count as usize).min(MAX_TRAJECTORY_POINTS)];
     bytes(json!({
-        "timestamp": time(t.header.stamp_ns), "frame_id": "odom",
-        "poses": pts.iter().map(|p| pose3(p.x, p.y, p.theta)).collect::<Vec<_>>(),
-        "rolland": {
-            "header": header(&t.header), "goal_id": t.goal_id, "status": t.status,
-            "count": t.count, "duration_s": t.duration_s, "activity": t.activity,
-            "stalled_s": t.stalled_s,
-            "v": pts.iter().map(|p| p.v).collect::<Vec<_>>(),
-            "omega": pts.iter().map(|p| p.omega).collect::<Vec<_>>()
-        }
+        "header": header(&t.header), "goal_id": t.goal_id, "status": t.status,
+        "count": t.count, "duration_s": t.duration_s, "activity": t.activity,
+        "stalled_s": t.stalled_s,
+        "x": pts.iter().map(|p| p.x).collect::<Vec<_>>(),
+        "y": pts.iter().map(|p| p.y).collect::<Vec<_>>(),
+        "theta": pts.iter().map(|p| p.theta).collect::<Vec<_>>(),
+        "v": pts.iter().map(|p| p.v).collect::<Vec<_>>(),
+        "omega": pts.iter().map(|p| p.omega).collect::<Vec<_>>()
+    }))
+}
+
+pub fn map_correction(c: &MapCorrection) -> Vec<u8> {
+    bytes(json!({
+        "header": header(&c.header), "correction": pose(&c.correction), "pose": pose(&c.pose),
+        "spread_m": c.spread_m, "spread_theta": c.spread_theta, "fit": c.fit,
+        "particles": c.particles, "status": c.status
+    }))
+}
+
+pub fn route_status(r: &RouteStatus) -> Vec<u8> {
+    bytes(json!({
+        "header": header(&r.header), "state": r.state, "target": r.target,
+        "targets": r.targets, "replans": r.replans, "journey": r.journey,
+        "place": r.place.as_str(), "remaining_m": r.remaining_m
+    }))
+}
+
+pub fn hmi_status(h: &HmiStatus) -> Vec<u8> {
+    bytes(json!({
+        "header": header(&h.header), "input": h.input, "state": h.state,
+        "calibration_phase": h.calibration_phase, "calibration_refused": h.calibration_refused,
+        "tracker_fault": h.tracker_fault, "calibration_progress": h.calibration_progress,
+        "v": h.v, "omega": h.omega, "gaze_x": h.gaze_x, "gaze_y": h.gaze_y, "dwell": h.dwell,
+        "goal_id": h.goal_id, "goal_active": h.goal_active, "direction": h.direction,
+        "directions": h.directions
     }))
 }
 
@@ -150,12 +144,10 @@ fn png(side: usize, depth: png::BitDepth, row: impl Fn(usize, &mut Vec<u8>)) -> 
     out
 }
 
-fn image(h: &Header, png: Vec<u8>, extra: Value) -> Vec<u8> {
-    bytes(json!({
-        "timestamp": time(h.stamp_ns), "frame_id": "odom", "format": "png",
-        "data": base64::engine::general_purpose::STANDARD.encode(png),
-        "rolland": extra
-    }))
+/// A grid's fields with its cells as a base64 PNG under `png`.
+fn image(png: Vec<u8>, mut fields: Value) -> Vec<u8> {
+    fields["png"] = Value::String(base64::engine::general_purpose::STANDARD.encode(png));
+    bytes(fields)
 }
 
 pub fn evidence_grid(g: &EvidenceGrid) -> Vec<u8> {
@@ -164,7 +156,6 @@ pub fn evidence_grid(g: &EvidenceGrid) -> Vec<u8> {
         out.extend_from_slice(&g.cells[r * side..(r + 1) * side])
     });
     image(
-        &g.header,
         img,
         json!({ "header": header(&g.header), "origin_x": g.origin_x, "origin_y": g.origin_y,
                 "resolution": g.resolution, "side": g.side, "occupied_from": EVIDENCE_OCCUPIED }),
@@ -181,7 +172,6 @@ pub fn distance_grid(g: &DistanceGrid) -> Vec<u8> {
         }
     });
     image(
-        &g.header,
         img,
         json!({ "header": header(&g.header), "origin_x": g.origin_x, "origin_y": g.origin_y,
                 "resolution": g.resolution, "side": g.side, "unit": "mm" }),
@@ -265,15 +255,26 @@ pub fn fault_order(o: &FaultOrder) -> Vec<u8> {
     }))
 }
 
-/// Only the header and counts: neither is published by any process yet.
+/// The Voronoi graph, whole.
 pub fn graph(g: &VoronoiGraph) -> Vec<u8> {
-    bytes(
-        json!({ "header": header(&g.header), "node_count": g.node_count, "edge_count": g.edge_count }),
-    )
+    let nodes = &g.nodes[..(g.node_count as usize).min(MAX_GRAPH_NODES)];
+    let edges = &g.edges[..(g.edge_count as usize).min(MAX_GRAPH_EDGES)];
+    bytes(json!({
+        "header": header(&g.header), "node_count": g.node_count, "edge_count": g.edge_count,
+        "nodes": nodes.iter().map(|n| json!({ "x": n.x, "y": n.y, "clearance": n.clearance,
+            "degree": n.degree, "frontier": n.frontier })).collect::<Vec<_>>(),
+        "edges": edges.iter().map(|e| json!({ "from": e.from, "to": e.to, "length": e.length,
+            "min_clearance": e.min_clearance })).collect::<Vec<_>>()
+    }))
 }
 
 pub fn routes(r: &RouteSet) -> Vec<u8> {
-    bytes(json!({ "header": header(&r.header), "count": r.count }))
+    let routes = &r.routes[..(r.count as usize).min(MAX_ROUTES)];
+    bytes(json!({
+        "header": header(&r.header), "count": r.count,
+        "routes": routes.iter().map(|o| json!({ "name": o.name.as_str(),
+            "target": pose(&o.target), "length": o.length })).collect::<Vec<_>>()
+    }))
 }
 
 // ---- decoding (the inputs a replay publishes) ----
@@ -361,6 +362,14 @@ impl<'a> Fields<'a> {
         Ok(out)
     }
 
+    fn pose(&self, path: &str) -> Result<Pose2, DecodeError> {
+        Ok(Pose2::new(
+            self.f64(&format!("{path}.x"))?,
+            self.f64(&format!("{path}.y"))?,
+            self.f64(&format!("{path}.theta"))?,
+        ))
+    }
+
     fn header(&self, path: &str) -> Result<Header, DecodeError> {
         Ok(Header {
             seq: self.u64(&format!("{path}.seq"))?,
@@ -372,12 +381,12 @@ impl<'a> Fields<'a> {
 
 pub fn decode_laser(data: &[u8], out: &mut LaserScan) -> Result<(), DecodeError> {
     let f = Fields::parse("laser", data)?;
-    out.header = f.header("rolland.header")?;
-    out.scanner = f.u32("rolland.scanner")?;
-    out.beam_count = f.u32("rolland.beam_count")?;
-    out.angle_min = f.f64("rolland.angle_min")? as f32;
-    out.angle_increment = f.f64("rolland.angle_increment")? as f32;
-    out.range_max = f.f64("rolland.range_max")? as f32;
+    out.header = f.header("header")?;
+    out.scanner = f.u32("scanner")?;
+    out.beam_count = f.u32("beam_count")?;
+    out.angle_min = f.f64("angle_min")? as f32;
+    out.angle_increment = f.f64("angle_increment")? as f32;
+    out.range_max = f.f64("range_max")? as f32;
     let ranges = f
         .at("ranges")?
         .as_array()
@@ -398,17 +407,13 @@ pub fn decode_laser(data: &[u8], out: &mut LaserScan) -> Result<(), DecodeError>
 pub fn decode_odometry(data: &[u8]) -> Result<Odometry, DecodeError> {
     let f = Fields::parse("odom", data)?;
     Ok(Odometry {
-        header: f.header("rolland.header")?,
-        pose: Pose2::new(
-            f.f64("rolland.x")?,
-            f.f64("rolland.y")?,
-            f.f64("rolland.theta")?,
-        ),
-        v: f.f64("rolland.v")?,
-        omega: f.f64("rolland.omega")?,
-        flags: f.u32("rolland.flags")?,
+        header: f.header("header")?,
+        pose: f.pose("pose")?,
+        v: f.f64("v")?,
+        omega: f.f64("omega")?,
+        flags: f.u32("flags")?,
         _pad: 0,
-        cmd_stamp_ns: f.u64("rolland.cmd_stamp_ns")?,
+        cmd_stamp_ns: f.u64("cmd_stamp_ns")?,
     })
 }
 
@@ -436,15 +441,11 @@ pub fn decode_command(data: &[u8]) -> Result<VelocityCommand, DecodeError> {
 pub fn decode_goal(data: &[u8]) -> Result<NavGoal, DecodeError> {
     let f = Fields::parse("nav/goal", data)?;
     Ok(NavGoal {
-        header: f.header("rolland.header")?,
-        pose: Pose2::new(
-            f.f64("rolland.x")?,
-            f.f64("rolland.y")?,
-            f.f64("rolland.theta")?,
-        ),
-        goal_id: f.u32("rolland.goal_id")?,
-        active: f.u32("rolland.active")?,
-        speed: f.f64("rolland.speed")?,
+        header: f.header("header")?,
+        pose: f.pose("pose")?,
+        goal_id: f.u32("goal_id")?,
+        active: f.u32("active")?,
+        speed: f.f64("speed")?,
     })
 }
 
@@ -509,31 +510,31 @@ pub fn decode_stop(data: &[u8]) -> Result<SupervisorStop, DecodeError> {
 /// last row).
 pub fn decode_evidence_grid(data: &[u8], out: &mut EvidenceGrid) -> Result<(), DecodeError> {
     let f = Fields::parse("grid/evidence", data)?;
-    out.header = f.header("rolland.header")?;
-    out.origin_x = f.f64("rolland.origin_x")?;
-    out.origin_y = f.f64("rolland.origin_y")?;
-    out.resolution = f.f64("rolland.resolution")? as f32;
-    out.side = f.u32("rolland.side")?;
+    out.header = f.header("header")?;
+    out.origin_x = f.f64("origin_x")?;
+    out.origin_y = f.f64("origin_y")?;
+    out.resolution = f.f64("resolution")? as f32;
+    out.side = f.u32("side")?;
     let side = out.side as usize;
     if side > GRID_SIDE {
-        return Err(f.bad("rolland.side", "larger than the grid"));
+        return Err(f.bad("side", "larger than the grid"));
     }
     let text = f
-        .at("data")?
+        .at("png")?
         .as_str()
-        .ok_or_else(|| f.bad("data", "not a string"))?;
+        .ok_or_else(|| f.bad("png", "not a string"))?;
     let bytes = base64::engine::general_purpose::STANDARD
         .decode(text)
-        .map_err(|e| f.bad("data", &e.to_string()))?;
+        .map_err(|e| f.bad("png", &e.to_string()))?;
     let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
         .read_info()
-        .map_err(|e| f.bad("data", &e.to_string()))?;
+        .map_err(|e| f.bad("png", &e.to_string()))?;
     let mut pixels = vec![0u8; reader.output_buffer_size()];
     let info = reader
         .next_frame(&mut pixels)
-        .map_err(|e| f.bad("data", &e.to_string()))?;
+        .map_err(|e| f.bad("png", &e.to_string()))?;
     if (info.width as usize, info.height as usize) != (side, side) || info.line_size != side {
-        return Err(f.bad("data", "not a side × side 8-bit image"));
+        return Err(f.bad("png", "not a side × side 8-bit image"));
     }
     for (r, row) in pixels.chunks_exact(side).take(side).enumerate() {
         let at = (side - 1 - r) * side;
@@ -570,7 +571,7 @@ mod tests {
         }
         s.ranges[7] = f32::NAN;
         let mut back = LaserScan::boxed();
-        decode_laser(&laser(&s, [-0.19, 0.0, 3.0]), &mut back).unwrap();
+        decode_laser(&laser(&s), &mut back).unwrap();
         assert_eq!(back.header, s.header);
         assert!(back.ranges[7].is_nan());
         back.ranges[7] = 0.0;
@@ -611,10 +612,10 @@ mod tests {
     #[test]
     fn a_broken_message_names_the_field() {
         let e = decode_odometry(
-            br#"{"rolland":{"header":{"seq":1,"stamp_ns":2,"origin_ns":2},"x":"a"}}"#,
+            br#"{"header":{"seq":1,"stamp_ns":2,"origin_ns":2},"pose":{"x":"a"}}"#,
         )
         .unwrap_err();
-        assert_eq!((e.topic.as_str(), e.field.as_str()), ("odom", "rolland.x"));
+        assert_eq!((e.topic.as_str(), e.field.as_str()), ("odom", "pose.x"));
         let mut s = LaserScan::boxed();
         assert!(decode_laser(b"not json", &mut s).is_err());
     }
@@ -626,7 +627,7 @@ mod tests {
         g.cells[0] = 255;
         let v: Value = serde_json::from_slice(&evidence_grid(&g)).unwrap();
         let png = base64::engine::general_purpose::STANDARD
-            .decode(v["data"].as_str().unwrap())
+            .decode(v["png"].as_str().unwrap())
             .unwrap();
         let dec = png::Decoder::new(std::io::Cursor::new(png));
         let mut r = dec.read_info().unwrap();
