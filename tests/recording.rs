@@ -36,6 +36,7 @@ fn a_recording_holds_every_topic_and_its_replay_reaches_the_same_safety_verdicts
 
     let bytes = std::fs::read(&mcap_path).unwrap();
     let mut per_topic: BTreeMap<String, (u64, String, String)> = BTreeMap::new();
+    let mut views: BTreeMap<String, Vec<Vec<u8>>> = BTreeMap::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
         let schema = m
@@ -50,12 +51,26 @@ fn a_recording_holds_every_topic_and_its_replay_reaches_the_same_safety_verdicts
             m.channel.message_encoding.clone(),
         ));
         e.0 += 1;
-        serde_json::from_slice::<serde_json::Value>(&m.data).expect("every message is JSON");
+        if m.channel.topic.starts_with('/') {
+            views
+                .entry(m.channel.topic.clone())
+                .or_default()
+                .push(m.data.to_vec());
+        } else {
+            serde_json::from_slice::<serde_json::Value>(&m.data).expect("exact topics are JSON");
+        }
     }
     let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
     let channels: Vec<String> = summary.channels.values().map(|c| c.topic.clone()).collect();
-    for t in rolland_messages::topics::NAMES {
-        assert!(channels.iter().any(|c| c == t), "no channel for {t}");
+    // The SDK's writer adds a channel with its first message: every one is a topic of the set
+    // (exact) or of the view (`/…`).
+    for c in &channels {
+        assert!(
+            c.starts_with('/')
+                || c.ends_with("/heartbeat")
+                || rolland_messages::topics::NAMES.contains(&c.as_str()),
+            "unknown channel {c}"
+        );
     }
     for p in ["sim", "mapping", "control", "safety", "planning", "hmi"] {
         assert!(
@@ -63,15 +78,16 @@ fn a_recording_holds_every_topic_and_its_replay_reaches_the_same_safety_verdicts
             "{p} heartbeats"
         );
     }
-    // Every topic the set publishes in this run has messages, in Foxglove's schemas.
+    // Every topic the set publishes in this run has messages, exactly in its own schema …
     for (t, schema) in [
-        ("laser/front", "foxglove.LaserScan"),
-        ("laser/rear", "foxglove.LaserScan"),
-        ("odom", "foxglove.PoseInFrame"),
-        ("grid/evidence", "foxglove.CompressedImage"),
-        ("grid/distance", "foxglove.CompressedImage"),
-        ("nav/trajectory", "foxglove.PosesInFrame"),
-        ("sim/truth", "foxglove.PoseInFrame"),
+        ("laser/front", "rolland.v2.LaserScan"),
+        ("laser/rear", "rolland.v2.LaserScan"),
+        ("odom", "rolland.v2.Odometry"),
+        ("grid/evidence", "rolland.v2.EvidenceGrid"),
+        ("grid/distance", "rolland.v2.DistanceGrid"),
+        ("graph/voronoi", "rolland.v2.VoronoiGraph"),
+        ("nav/trajectory", "rolland.v2.Trajectory"),
+        ("sim/truth", "rolland.v2.SimTruth"),
         ("imu/head", "rolland.v2.HeadOrientation"),
         ("cmd/user", "rolland.v2.VelocityCommand"),
         ("cmd/desired", "rolland.v2.VelocityCommand"),
@@ -79,11 +95,34 @@ fn a_recording_holds_every_topic_and_its_replay_reaches_the_same_safety_verdicts
         ("safety/check", "rolland.v2.SafetyCheck"),
         ("supervisor/state", "rolland.v2.SupervisorState"),
         ("supervisor/stop", "rolland.v2.SupervisorStop"),
+        ("map/correction", "rolland.v2.MapCorrection"),
     ] {
         let (n, s, enc) = &per_topic[t];
         assert!(*n > 50, "{t}: {n} messages");
         assert_eq!((s.as_str(), enc.as_str()), (schema, "json"), "{t}");
     }
+    // … and to look at in Foxglove's own schemas, written by its SDK.
+    for (t, schema) in [
+        ("/view/laser/front", "foxglove.LaserScan"),
+        ("/view/laser/rear", "foxglove.LaserScan"),
+        ("/tf", "foxglove.FrameTransforms"),
+        ("/view/grid/evidence", "foxglove.Grid"),
+        ("/view/grid/distance", "foxglove.Grid"),
+        ("/view/graph/voronoi", "foxglove.SceneUpdate"),
+        ("/view/nav/trajectory", "foxglove.SceneUpdate"),
+        ("/view/safety", "foxglove.SceneUpdate"),
+        ("/view/sim/truth", "foxglove.PoseInFrame"),
+    ] {
+        let (n, s, enc) = &per_topic[t];
+        assert!(*n > 50, "{t}: {n} messages");
+        assert_eq!((s.as_str(), enc.as_str()), (schema, "protobuf"), "{t}");
+    }
+    // The floor plan once, at the start.
+    assert_eq!(per_topic["/view/floor_plan"].0, 1);
+    use foxglove::Decode;
+    let scan = foxglove::messages::LaserScan::decode(views["/view/laser/front"][5].as_slice())
+        .expect("a Foxglove LaserScan");
+    assert!(scan.ranges.len() > 400, "{} beams", scan.ranges.len());
 
     let report = dir.path().join("replay.json");
     warm_table_cache();

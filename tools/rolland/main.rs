@@ -17,6 +17,7 @@ mod drive;
 mod exact_replay;
 mod experiment;
 mod fault;
+mod foxglove_bridge;
 mod goto;
 mod head_experiment;
 mod latency;
@@ -25,6 +26,7 @@ mod realtime;
 mod record;
 mod route_graph;
 mod taps;
+mod view;
 mod voronoi_experiment;
 
 use clap::{Parser, Subcommand};
@@ -110,8 +112,10 @@ enum Command {
     RouteGraph(route_graph::RouteGraphArgs),
     /// Profile rates, execution times and the sensor-to-wheels latency of a run.
     Latency(latency::LatencyArgs),
-    /// Record every topic of a run to MCAP (Foxglove-readable JSON).
+    /// Record every topic of a run to MCAP (exact, and in Foxglove's schemas to look at).
     Record(record::RecordArgs),
+    /// Serve a running set live to Foxglove (its WebSocket protocol).
+    View(view::ViewArgs),
     /// Replay a recording's sensor and user inputs into a deployment; compare safety verdicts.
     Replay(record::ReplayArgs),
     /// Inject a fault into a running deployment (see the README's fault table).
@@ -210,6 +214,7 @@ fn main() -> ExitCode {
         Command::Latency(args) => latency::command(&args),
         Command::RouteGraph(args) => route_graph::command(&args),
         Command::Record(args) => record::record(&args),
+        Command::View(args) => view::view(&args),
         Command::Replay(args) if args.exact => exact_replay::replay(&args),
         Command::Replay(args) => record::replay(&args),
         Command::Experiment(Experiment::Door(args)) => experiment::door(&args),

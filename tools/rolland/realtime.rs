@@ -82,6 +82,7 @@ pub fn with_running_set<R>(
     ];
     let deployment_arg = abs(&args.deployment)?;
     let ipc = Ipc::open(&run, "recorder").map_err(|e| e.to_string())?;
+    crate::attach::write_run_files(&run, &abs(&args.deployment)?, &abs(&args.scenario)?)?;
     let mut supervisor = children::spawn(
         &supervisor_bin,
         &[deployment_arg],

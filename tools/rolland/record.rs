@@ -1,8 +1,9 @@
 //! `rolland record FILE.mcap` and `rolland replay FILE.mcap`.
 //!
 //! Record: every topic and heartbeat of a run (started here, or attached with `--run-id`) to
-//! MCAP, JSON-encoded with Foxglove's schemas where they exist (`rolland_run::recording`),
-//! zstd-compressed chunks, the run's scenario and epoch as MCAP metadata `rolland`.
+//! MCAP by the Foxglove SDK's writer (zstd-compressed chunks): each topic exactly in Rolland's
+//! JSON, and the view in Foxglove's schemas (`crate::foxglove_bridge`); the run's scenario and
+//! epoch as MCAP metadata `rolland`.
 //!
 //! Replay: the recorded sensor and user inputs (`laser/*`, `odom`, `imu/head`, `cmd/user`,
 //! `nav/goal`) are published at their recorded times, stamps shifted to now, into the
@@ -10,14 +11,14 @@
 //! and without `hmi`; mapping, planning, control and safety run live, and their safety
 //! verdicts are compared with the recorded ones.
 
-use crate::taps::Taps;
+use crate::foxglove_bridge::{Bridge, FloorPlan};
 use crate::{prepare, write_file, RunArgs};
 use rolland_messages::*;
 use rolland_run::recording as rec;
 use rolland_runtime::{monotonic_ns, signals, Deployment, Ipc, Pub};
 use serde::Serialize;
 use std::collections::BTreeMap;
-use std::io::{BufWriter, Seek, Write};
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -54,78 +55,6 @@ pub struct ReplayArgs {
     pub exact: bool,
 }
 
-/// Wall-clock now, ns since 1970 (log times only: a recording is a log).
-fn wall_ns() -> u64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_nanos() as u64)
-        .unwrap_or(0)
-}
-
-struct Recorder<W: Write + Seek> {
-    out: mcap::Writer<W>,
-    channels: BTreeMap<String, u16>,
-    sequence: u32,
-    /// Monotonic → wall clock.
-    wall_offset: i128,
-}
-
-impl<W: Write + Seek> Recorder<W> {
-    fn new(w: W, topics: &[String]) -> Result<Self, String> {
-        let e = |e: mcap::McapError| e.to_string();
-        let mut out = mcap::Writer::new(w).map_err(e)?;
-        let mut channels = BTreeMap::new();
-        for t in topics {
-            let name = rec::schema_name(t);
-            let schema = out
-                .add_schema(name, "jsonschema", &rec::schema_json(name))
-                .map_err(e)?;
-            let id = out
-                .add_channel(schema, t, "json", &BTreeMap::new())
-                .map_err(e)?;
-            channels.insert(t.clone(), id);
-        }
-        Ok(Self {
-            out,
-            channels,
-            sequence: 0,
-            wall_offset: wall_ns() as i128 - monotonic_ns() as i128,
-        })
-    }
-
-    fn write(
-        &mut self,
-        topic: &str,
-        recv_ns: u64,
-        stamp_ns: u64,
-        data: &[u8],
-    ) -> Result<(), String> {
-        let Some(&channel_id) = self.channels.get(topic) else {
-            return Ok(());
-        };
-        self.sequence = self.sequence.wrapping_add(1);
-        let wall = |t: u64| (t as i128 + self.wall_offset).max(0) as u64;
-        self.out
-            .write_to_known_channel(
-                &mcap::records::MessageHeader {
-                    channel_id,
-                    sequence: self.sequence,
-                    log_time: wall(recv_ns),
-                    publish_time: wall(stamp_ns),
-                },
-                data,
-            )
-            .map_err(|e| format!("{topic}: {e}"))
-    }
-}
-
-/// Every topic a run has: the named ones and one heartbeat per process.
-fn all_topics(processes: &[String]) -> Vec<String> {
-    let mut t: Vec<String> = topics::NAMES.iter().map(|s| s.to_string()).collect();
-    t.extend(processes.iter().map(|p| topics::heartbeat_service_name(p)));
-    t
-}
-
 pub fn record(a: &RecordArgs) -> Result<(), String> {
     signals::install_termination_handlers();
     let file = std::fs::File::create(&a.file).map_err(|e| format!("{}: {e}", a.file.display()))?;
@@ -136,7 +65,15 @@ pub fn record(a: &RecordArgs) -> Result<(), String> {
             let names: Vec<String> = deployment.processes.keys().cloned().collect();
             let start = monotonic_ns();
             let end = start + (a.duration.unwrap_or(20.0) * 1e9) as u64;
-            capture(&ipc, &deployment, &names, file, start, end, None)?
+            let run = Capture {
+                deployment: &deployment,
+                processes: &names,
+                epoch_ns: start,
+                end_ns: end,
+                scenario: None,
+                floor_plan: None,
+            };
+            capture(&ipc, &run, file)?
         }
         None => {
             let args = RunArgs::quiet_run(a.deployment.clone(), a.scenario.clone(), a.duration);
@@ -144,17 +81,17 @@ pub fn record(a: &RecordArgs) -> Result<(), String> {
             let names: Vec<String> = p.deployment.processes.keys().cloned().collect();
             let scenario = std::fs::read_to_string(&a.scenario)
                 .map_err(|e| format!("{}: {e}", a.scenario.display()))?;
+            let floor_plan = crate::view::floor_plan_of(&p)?;
             crate::realtime::with_running_set(&args, &p, |ipc, _sup, epoch| {
-                let end = epoch + (p.scenario.duration_s * 1e9) as u64;
-                capture(
-                    ipc,
-                    &p.deployment,
-                    &names,
-                    file,
-                    epoch,
-                    end,
-                    Some(&scenario),
-                )
+                let run = Capture {
+                    deployment: &p.deployment,
+                    processes: &names,
+                    epoch_ns: epoch,
+                    end_ns: epoch + (p.scenario.duration_s * 1e9) as u64,
+                    scenario: Some(&scenario),
+                    floor_plan: Some(&floor_plan),
+                };
+                capture(ipc, &run, file)
             })?
         }
     };
@@ -162,98 +99,46 @@ pub fn record(a: &RecordArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn capture(
-    ipc: &Ipc,
-    deployment: &Deployment,
-    processes: &[String],
-    file: std::fs::File,
+/// What is recorded, and for how long.
+struct Capture<'a> {
+    deployment: &'a Deployment,
+    processes: &'a [String],
     epoch_ns: u64,
     end_ns: u64,
-    scenario: Option<&str>,
-) -> Result<String, String> {
-    let e = |e: rolland_runtime::IpcError| e.to_string();
-    let mut i = Taps::open(ipc, processes).map_err(e)?;
-    let mut r = Recorder::new(BufWriter::new(file), &all_topics(processes))?;
+    scenario: Option<&'a str>,
+    floor_plan: Option<&'a FloorPlan>,
+}
+
+fn capture(ipc: &Ipc, run: &Capture, file: std::fs::File) -> Result<String, String> {
+    let ctx = foxglove::Context::new();
+    let mut bridge = Bridge::open(&ctx, ipc, run.deployment, run.processes, run.floor_plan)?;
+    let mcap = ctx
+        .mcap_writer()
+        .create(BufWriter::new(file))
+        .map_err(|e| e.to_string())?;
     let mut meta = BTreeMap::new();
-    meta.insert("epoch_ns".to_string(), epoch_ns.to_string());
-    meta.insert("deployment".to_string(), deployment.deployment.name.clone());
-    if let Some(s) = scenario {
+    meta.insert("epoch_ns".to_string(), run.epoch_ns.to_string());
+    meta.insert(
+        "deployment".to_string(),
+        run.deployment.deployment.name.clone(),
+    );
+    if let Some(s) = run.scenario {
         meta.insert("scenario".to_string(), s.to_string());
     }
-    r.out
-        .write_metadata(&mcap::records::Metadata {
-            name: "rolland".into(),
-            metadata: meta,
-        })
+    mcap.write_metadata("rolland", meta)
         .map_err(|e| e.to_string())?;
-    let mounts = [deployment_mounts(deployment)?, [0.0; 3]];
-    let mut counts: BTreeMap<String, u64> = BTreeMap::new();
-    while monotonic_ns() < end_ns && !signals::termination_requested() {
-        let now = monotonic_ns();
-        let mut out: Vec<(&str, u64, Vec<u8>)> = Vec::new();
-        for (k, l) in i.lasers.iter_mut().enumerate() {
-            let topic = if k == 0 { "laser/front" } else { "laser/rear" };
-            let mount = if k == 0 {
-                mounts[0]
-            } else {
-                rear_mount(deployment)?
-            };
-            l.drain(|s| out.push((topic, s.header.stamp_ns, rec::laser(s, mount))))
-                .map_err(e)?;
-        }
-        macro_rules! take {
-            ($sub:expr, $topic:expr, $enc:path) => {
-                $sub.drain(|m| out.push(($topic, m.header.stamp_ns, $enc(m))))
-                    .map_err(e)?;
-            };
-        }
-        take!(i.odom, "odom", rec::odometry);
-        take!(i.imu, "imu/head", rec::head);
-        take!(i.evidence, "grid/evidence", rec::evidence_grid);
-        take!(i.distance, "grid/distance", rec::distance_grid);
-        take!(i.graph, "graph/voronoi", rec::graph);
-        take!(i.cmd_user, "cmd/user", rec::command);
-        take!(i.cmd_desired, "cmd/desired", rec::command);
-        take!(i.cmd_safe, "cmd/safe", rec::command);
-        take!(i.goal, "nav/goal", rec::goal);
-        take!(i.trajectory, "nav/trajectory", rec::trajectory);
-        take!(i.routes, "hmi/routes", rec::routes);
-        take!(i.check, "safety/check", rec::safety_check);
-        take!(i.truth, "sim/truth", rec::truth);
-        take!(i.state, "supervisor/state", rec::supervisor_state);
-        take!(i.stop, "supervisor/stop", rec::supervisor_stop);
-        take!(i.clear, "supervisor/clear", rec::clear_request);
-        take!(i.faults, "fault/inject", rec::fault_order);
-        for (topic, stamp, data) in out {
-            r.write(topic, now, stamp, &data)?;
-            *counts.entry(topic.to_string()).or_default() += 1;
-        }
-        for (n, hb) in i.heartbeats.iter_mut() {
-            let topic = topics::heartbeat_service_name(n);
-            let mut batch = Vec::new();
-            hb.drain(|h| batch.push((h.header.stamp_ns, rec::heartbeat(h))))
-                .map_err(e)?;
-            for (stamp, data) in batch {
-                r.write(&topic, now, stamp, &data)?;
-                *counts.entry(topic.clone()).or_default() += 1;
-            }
-        }
+    bridge.log_floor_plan();
+    while monotonic_ns() < run.end_ns && !signals::termination_requested() {
+        bridge.pump()?;
         // Subscriber queues hold 16 samples: 2 ms keeps every 100 Hz topic whole.
         std::thread::sleep(Duration::from_millis(2));
     }
-    r.out.finish().map_err(|e| e.to_string())?;
-    let total: u64 = counts.values().sum();
-    Ok(format!("{total} messages on {} topics", counts.len()))
-}
-
-fn deployment_mounts(d: &Deployment) -> Result<[f64; 3], String> {
-    let chair = rolland_chair::load_chair_file(&d.chair_path).map_err(|e| e.to_string())?;
-    Ok(chair.scanners.front.pose)
-}
-
-fn rear_mount(d: &Deployment) -> Result<[f64; 3], String> {
-    let chair = rolland_chair::load_chair_file(&d.chair_path).map_err(|e| e.to_string())?;
-    Ok(chair.scanners.rear.pose)
+    mcap.close().map_err(|e| e.to_string())?;
+    let total: u64 = bridge.counts.values().sum();
+    Ok(format!(
+        "{total} messages on {} topics",
+        bridge.counts.len()
+    ))
 }
 
 /// What a replay found.
@@ -317,11 +202,7 @@ pub fn replay(a: &ReplayArgs) -> Result<(), String> {
         } else if REPLAYED.contains(&topic) {
             let stamp = serde_json::from_slice::<serde_json::Value>(&m.data)
                 .ok()
-                .and_then(|v| {
-                    v.pointer("/rolland/header/stamp_ns")
-                        .or(v.pointer("/header/stamp_ns"))
-                        .and_then(|s| s.as_u64())
-                })
+                .and_then(|v| v.pointer("/header/stamp_ns").and_then(|s| s.as_u64()))
                 .ok_or_else(|| format!("{name}: {topic}: message without a header stamp"))?;
             inputs.push((stamp, topic.to_string(), m.data.into_owned()));
         }

@@ -23,6 +23,9 @@ pub struct Taps {
     pub stop: Latest<SupervisorStop>,
     pub clear: Latest<ClearRequest>,
     pub faults: Latest<FaultOrder>,
+    pub correction: Latest<MapCorrection>,
+    pub hmi_status: Latest<HmiStatus>,
+    pub route: Latest<RouteStatus>,
     /// `(process, its heartbeat)`.
     pub heartbeats: Vec<(String, Latest<Heartbeat>)>,
 }
@@ -51,6 +54,9 @@ impl Taps {
             stop: ipc.subscriber(topics::SUPERVISOR_STOP)?,
             clear: ipc.subscriber(topics::SUPERVISOR_CLEAR)?,
             faults: ipc.subscriber(topics::FAULT_INJECT)?,
+            correction: ipc.subscriber(topics::MAP_CORRECTION)?,
+            hmi_status: ipc.subscriber(topics::HMI_STATUS)?,
+            route: ipc.subscriber(topics::NAV_ROUTE)?,
             heartbeats: processes
                 .iter()
                 .map(|n| {

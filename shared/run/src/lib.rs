@@ -9,10 +9,10 @@ pub mod lockstep;
 pub mod memory_bus;
 pub mod recorder;
 pub mod recording;
-pub mod view;
 pub mod replay;
 pub mod report;
 pub mod svg;
+pub mod view;
 
 pub use declarations::declarations;
 pub use rolland_supervision::supervision_for;

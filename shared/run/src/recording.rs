@@ -611,10 +611,9 @@ mod tests {
 
     #[test]
     fn a_broken_message_names_the_field() {
-        let e = decode_odometry(
-            br#"{"header":{"seq":1,"stamp_ns":2,"origin_ns":2},"pose":{"x":"a"}}"#,
-        )
-        .unwrap_err();
+        let e =
+            decode_odometry(br#"{"header":{"seq":1,"stamp_ns":2,"origin_ns":2},"pose":{"x":"a"}}"#)
+                .unwrap_err();
         assert_eq!((e.topic.as_str(), e.field.as_str()), ("odom", "pose.x"));
         let mut s = LaserScan::boxed();
         assert!(decode_laser(b"not json", &mut s).is_err());

@@ -7,8 +7,8 @@
 //! log; Foxglove shows its time). Pure: the tool logs them on channels.
 
 use foxglove::messages::{
-    line_primitive, packed_element_field::NumericType, Color, FrameTransform, Grid, LaserScan as
-    FgScan, LinePrimitive, PackedElementField, Point3, Pose, PoseInFrame, Quaternion,
+    line_primitive, packed_element_field::NumericType, Color, FrameTransform, Grid,
+    LaserScan as FgScan, LinePrimitive, PackedElementField, Point3, Pose, PoseInFrame, Quaternion,
     SceneEntity, SceneUpdate, SpherePrimitive, TextPrimitive, Timestamp, Vector2, Vector3,
 };
 use rolland_messages::*;
@@ -150,7 +150,11 @@ pub fn floor_plan(map: &OccupancyMap, t: Timestamp) -> Grid {
     let mut data = Vec::with_capacity(map.width * map.height);
     for row in 0..map.height as i64 {
         for col in 0..map.width as i64 {
-            data.push(if map.is_occupied_cell(col, row) { 100 } else { 0 });
+            data.push(if map.is_occupied_cell(col, row) {
+                100
+            } else {
+                0
+            });
         }
     }
     grid(
@@ -173,7 +177,12 @@ fn entity(id: &str, frame: &str, t: Timestamp) -> SceneEntity {
     }
 }
 
-fn lines(kind: line_primitive::Type, points: Vec<Point3>, width: f64, c: Option<Color>) -> LinePrimitive {
+fn lines(
+    kind: line_primitive::Type,
+    points: Vec<Point3>,
+    width: f64,
+    c: Option<Color>,
+) -> LinePrimitive {
     LinePrimitive {
         r#type: kind as i32,
         pose: Some(pose(0.0, 0.0, 0.0)),
@@ -219,8 +228,12 @@ pub fn voronoi(g: &VoronoiGraph, clock: WallClock) -> SceneUpdate {
         .filter_map(|ed| Some([at(ed.from)?, at(ed.to)?]))
         .flatten()
         .collect();
-    e.lines
-        .push(lines(line_primitive::Type::LineList, pts, 0.04, color(0.9, 0.5, 0.1, 1.0)));
+    e.lines.push(lines(
+        line_primitive::Type::LineList,
+        pts,
+        0.04,
+        color(0.9, 0.5, 0.1, 1.0),
+    ));
     for n in nodes {
         let (size, c) = match (n.frontier, n.degree) {
             (1, _) => (0.15, color(0.2, 0.5, 1.0, 1.0)),
@@ -323,8 +336,12 @@ pub fn route_graph(g: &RouteGraph, t: Timestamp) -> SceneUpdate {
             seg.extend([point(w[0][0], w[0][1]), point(w[1][0], w[1][1])]);
         }
     }
-    e.lines
-        .push(lines(line_primitive::Type::LineList, seg, 0.06, color(0.2, 0.4, 0.9, 1.0)));
+    e.lines.push(lines(
+        line_primitive::Type::LineList,
+        seg,
+        0.06,
+        color(0.2, 0.4, 0.9, 1.0),
+    ));
     for p in v.places.iter().filter(|p| p.degree >= 3) {
         e.spheres
             .push(sphere(p.x, p.y, 0.25, color(0.2, 0.4, 0.9, 1.0)));
@@ -332,8 +349,12 @@ pub fn route_graph(g: &RouteGraph, t: Timestamp) -> SceneUpdate {
     let a = &g.annotations;
     for r in &a.regions {
         let pts = r.polygon.iter().map(|p| point(p[0], p[1])).collect();
-        e.lines
-            .push(lines(line_primitive::Type::LineLoop, pts, 0.03, color(0.5, 0.5, 0.5, 0.8)));
+        e.lines.push(lines(
+            line_primitive::Type::LineLoop,
+            pts,
+            0.03,
+            color(0.5, 0.5, 0.5, 0.8),
+        ));
     }
     for d in &a.doors {
         e.spheres
@@ -342,8 +363,12 @@ pub fn route_graph(g: &RouteGraph, t: Timestamp) -> SceneUpdate {
     for p in &a.places {
         e.spheres
             .push(sphere(p.at[0], p.at[1], 0.3, color(0.1, 0.7, 0.3, 1.0)));
-        e.texts
-            .push(text(p.at[0], p.at[1], p.name.clone(), color(0.1, 0.5, 0.2, 1.0)));
+        e.texts.push(text(
+            p.at[0],
+            p.at[1],
+            p.name.clone(),
+            color(0.1, 0.5, 0.2, 1.0),
+        ));
     }
     SceneUpdate {
         deletions: Vec::new(),
