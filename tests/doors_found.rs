@@ -7,7 +7,7 @@
 
 mod common;
 
-use rolland_routegraph::door_detection::{find_doors, scan_segments, DoorMap, DoorScore};
+use rolland_routegraph::door_detection::{DoorFinder, DoorScore};
 use rolland_routegraph::{Annotations, RouteGraph, VoronoiParams};
 use rolland_simulator::SimState;
 use rolland_world::scenario::Scenario;
@@ -52,38 +52,27 @@ fn doors_along_the_tour(voronoi_test: bool) -> (DoorScore, usize) {
     quiet.walkers.clear();
     let mut sim = SimState::new(map.clone(), &chair, &quiet, 0);
     let poses = tour_poses(&graph, &map, &s);
-    let mut found = DoorMap::default();
-    let mut scan = <rolland_messages::LaserScan as rolland_messages::Zeroable>::boxed();
+    let mut finder = DoorFinder::new(lines, rolland_messages::MAX_BEAMS);
+    let mut scans = [
+        <rolland_messages::LaserScan as rolland_messages::Zeroable>::boxed(),
+        <rolland_messages::LaserScan as rolland_messages::Zeroable>::boxed(),
+    ];
+    let mounts = [chair.scanners.front.pose, chair.scanners.rear.pose];
     for pose in &poses {
         sim.place_at(*pose);
-        let (mut segments, mut points) = (Vec::new(), Vec::new());
-        for (which, mount) in [chair.scanners.front.pose, chair.scanners.rear.pose]
-            .into_iter()
-            .enumerate()
-        {
-            sim.render_scan(which, 0, &mut scan);
-            let (s, c) = pose[2].sin_cos();
-            let o = [
-                pose[0] + c * mount[0] - s * mount[1],
-                pose[1] + s * mount[0] + c * mount[1],
-            ];
-            let beams: Vec<Option<[f64; 2]>> = (0..scan.beam_count as usize)
-                .map(|i| {
-                    let r = scan.ranges[i] as f64;
-                    let a = pose[2]
-                        + mount[2]
-                        + (scan.angle_min + scan.angle_increment * i as f32) as f64;
-                    (r < scan.range_max as f64 && r > 0.0)
-                        .then(|| [o[0] + r * a.cos(), o[1] + r * a.sin()])
-                })
-                .collect();
-            segments.extend(scan_segments(&beams, o, scan.angle_increment as f64));
-            points.extend(beams.into_iter().flatten());
+        for (which, scan) in scans.iter_mut().enumerate() {
+            sim.render_scan(which, 0, scan);
         }
-        for d in find_doors(&segments, &points, lines.as_deref()) {
-            found.add(&d);
-        }
+        let beams = |k: usize| rolland_world::ScanView {
+            mount: mounts[k],
+            angle_min: scans[k].angle_min as f64,
+            angle_increment: scans[k].angle_increment as f64,
+            range_max: scans[k].range_max as f64,
+            ranges: &scans[k].ranges[..scans[k].beam_count as usize],
+        };
+        finder.look(*pose, &[beams(0), beams(1)]);
     }
+    let found = finder.doors;
     let passed = |d: &rolland_routegraph::Door| {
         poses
             .iter()

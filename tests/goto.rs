@@ -82,6 +82,15 @@ fn goto_reaches_named_places_in_the_built_in_building() {
     let states: Vec<&str> = r.journeys.iter().map(|j| j.state.as_str()).collect();
     assert_eq!(states, ["arrived"; 3], "{:?}", r.journeys);
     assert!(r.localisation.mean_error_m <= 0.05, "{:?}", r.localisation);
+    // Doors found in the scans while driving (`map/doors`): 14 of 14 passed, 0 false here.
+    let d = &r.doors;
+    let passed = d.found.len() + d.missed.len();
+    assert!(passed >= 10, "the route passes doors: {d:?}");
+    assert!(
+        d.found.len() * 8 >= passed * 7,
+        "at least 7 in 8 found: {d:?}"
+    );
+    assert!(d.not_annotated.len() <= 1, "false doors: {d:?}");
 }
 
 /// `rolland goto` on the real process set over iceoryx2: an unknown name is refused with

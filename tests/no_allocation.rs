@@ -6,7 +6,7 @@
 
 use rolland_chair::ChairConfig;
 use rolland_hmi::HmiState;
-use rolland_localisation::process::LocalisationInputs;
+use rolland_localisation::process::{DoorSearch, LocalisationInputs};
 use rolland_localisation::{LocalisationParams, LocalisationState};
 use rolland_mapping::{MappingParams, MappingState};
 use rolland_messages::*;
@@ -106,8 +106,10 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
         &world,
         [s.front.pose, s.rear.pose],
         1,
-    );
+    )
+    .with_doors(DoorSearch::new(&world, Vec::new()));
     localisation.init(Some(scenario.start));
+    let mut doors = DoorList::boxed();
     let (mut cmd_safe, mut user, mut goal) = (None, None, None);
     let mut odom = None;
     let mut seq = 0u64;
@@ -143,6 +145,7 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
                 request: None,
                 correction: None,
                 trajectory: None,
+                doors: None,
             };
             let (out, n) = counted(|| hmi.step(now, &inputs));
             count[2] = n;
@@ -176,7 +179,13 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
                 front: Some(&scans[0]),
                 rear: Some(&scans[1]),
             };
-            count[8] = counted(|| localisation.step(now, &inputs)).1;
+            count[8] = counted(|| {
+                localisation.step(now, &inputs);
+                if localisation.doors_changed() {
+                    localisation.take_doors(&mut doors);
+                }
+            })
+            .1;
         }
         if k % 10 == 0 {
             let inputs = PlanningInputs {

@@ -28,6 +28,7 @@ struct ViewChannels {
     safety: Channel<SceneUpdate>,
     goal: Channel<PoseInFrame>,
     truth: Channel<PoseInFrame>,
+    doors: Channel<SceneUpdate>,
 }
 
 impl ViewChannels {
@@ -48,6 +49,7 @@ impl ViewChannels {
             safety: b("/view/safety").build(),
             goal: b("/view/nav/goal").build(),
             truth: b("/view/sim/truth").build(),
+            doors: b("/view/map/doors").build(),
         }
     }
 }
@@ -210,6 +212,12 @@ impl Bridge {
             .drain(|m| {
                 v.truth.log(&view::truth(m, c));
                 out.push(("sim/truth", rec::truth(m)));
+            })
+            .map_err(e)?;
+        i.doors
+            .drain(|m| {
+                v.doors.log(&view::doors(m, c));
+                out.push(("map/doors", rec::door_list(m)));
             })
             .map_err(e)?;
         let footprint = &self.footprint;

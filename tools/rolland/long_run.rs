@@ -90,6 +90,7 @@ pub fn long_run(args: &LongRunArgs) -> Result<(), String> {
          places reached {reached} of {total}, replans {replans}, collisions {}\n\
          localisation: mean error {:.1} cm, largest {:.1} cm, heading {:.2}°, lost {:.1} s\n\
          safety: interventions {:.1} s, braking {:.1} s\n\
+         doors found in the scans: {} of {} passed, missed {:?}, not annotated (false) {}\n\
          journey                   state          t_asked_s  t_arrived_s  distance_m  replans\n",
         report.scenario,
         report.journeys.len(),
@@ -104,6 +105,10 @@ pub fn long_run(args: &LongRunArgs) -> Result<(), String> {
         l.lost_s,
         report.safety.interventions_ms / 1000.0,
         report.safety.braking_ms / 1000.0,
+        report.doors.found.len(),
+        report.doors.found.len() + report.doors.missed.len(),
+        report.doors.missed,
+        report.doors.not_annotated.len(),
     );
     for j in &report.journeys {
         text += &format!(

@@ -136,7 +136,11 @@ fn record(
         .collect();
     let mut recorder = Recorder::new(epoch, &names)
         .with_decel_max(p.chair.limits.decel_max)
-        .with_walkers(&p.scenario);
+        .with_walkers(&p.scenario)
+        .with_doors(rolland_run::lockstep::annotated_doors(
+            &p.scenario,
+            &p.world,
+        ));
     let mut truth = ipc.subscriber(topics::SIM_TRUTH).map_err(e)?;
     let mut cmd_safe = ipc.subscriber(topics::CMD_SAFE).map_err(e)?;
     let mut cmd_desired = ipc.subscriber(topics::CMD_DESIRED).map_err(e)?;
@@ -146,6 +150,7 @@ fn record(
     let mut odom = ipc.subscriber(topics::ODOM).map_err(e)?;
     let mut correction = ipc.subscriber(topics::MAP_CORRECTION).map_err(e)?;
     let mut route = ipc.subscriber(topics::NAV_ROUTE).map_err(e)?;
+    let mut doors = ipc.subscriber(topics::MAP_DOORS).map_err(e)?;
     let mut lasers = [
         ipc.subscriber(topics::LASER_FRONT).map_err(e)?,
         ipc.subscriber(topics::LASER_REAR).map_err(e)?,
@@ -182,6 +187,7 @@ fn record(
         odom.drain(|o| recorder.on_odometry(o)).map_err(e)?;
         correction.drain(|c| recorder.on_correction(c)).map_err(e)?;
         route.drain(|r| recorder.on_route(r)).map_err(e)?;
+        doors.drain(|d| recorder.on_doors(d)).map_err(e)?;
         cmd_desired
             .drain(|c| recorder.on_cmd_desired(c))
             .map_err(e)?;

@@ -26,6 +26,7 @@ pub struct Taps {
     pub correction: Latest<MapCorrection>,
     pub hmi_status: Latest<HmiStatus>,
     pub route: Latest<RouteStatus>,
+    pub doors: Latest<DoorList>,
     /// `(process, its heartbeat)`.
     pub heartbeats: Vec<(String, Latest<Heartbeat>)>,
 }
@@ -57,6 +58,7 @@ impl Taps {
             correction: ipc.subscriber(topics::MAP_CORRECTION)?,
             hmi_status: ipc.subscriber(topics::HMI_STATUS)?,
             route: ipc.subscriber(topics::NAV_ROUTE)?,
+            doors: ipc.subscriber(topics::MAP_DOORS)?,
             heartbeats: processes
                 .iter()
                 .map(|n| {

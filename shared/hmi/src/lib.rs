@@ -75,6 +75,8 @@ pub struct HmiState {
     input: Input,
     /// `header.stamp_ns` of the newest request acted on.
     request_stamp_ns: u64,
+    /// Stamp of the newest door list taken in.
+    doors_stamp_ns: u64,
 }
 
 /// The newest reading of each input device, or `None`.
@@ -92,6 +94,8 @@ pub struct HmiInputs<'a> {
     /// made of the target.
     pub correction: Option<&'a MapCorrection>,
     pub trajectory: Option<&'a Trajectory>,
+    /// The doors found in the scans (`map/doors`): new ones join the floor plan's route graph.
+    pub doors: Option<&'a DoorList>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -121,6 +125,7 @@ impl HmiState {
             route: RouteStatus::default(),
             input,
             request_stamp_ns: 0,
+            doors_stamp_ns: 0,
         }
     }
 
@@ -179,6 +184,13 @@ impl HmiState {
         t: f64,
         inputs: &HmiInputs,
     ) -> (Option<NavGoal>, Option<RouteStatus>) {
+        let doors = inputs
+            .doors
+            .filter(|d| d.header.stamp_ns != self.doors_stamp_ns);
+        if let (Some(d), Some(n)) = (doors, self.navigator.as_mut()) {
+            self.doors_stamp_ns = d.header.stamp_ns;
+            n.learn_doors(d);
+        }
         while let Some(g) = self
             .scenario
             .gotos
@@ -431,6 +443,7 @@ impl rolland_process::Process for HmiState {
             request: bus.reader(topics::HMI_REQUEST)?,
             correction: bus.reader(topics::MAP_CORRECTION)?,
             trajectory: bus.reader(topics::NAV_TRAJECTORY)?,
+            doors: bus.reader(topics::MAP_DOORS)?,
             user: bus.writer(topics::CMD_USER)?,
             goal: bus.writer(topics::NAV_GOAL)?,
             status: bus.writer(topics::HMI_STATUS)?,
@@ -480,6 +493,7 @@ impl rolland_process::Process for HmiState {
         if journeys {
             p.correction.refresh()?;
             p.trajectory.refresh()?;
+            p.doors.refresh()?;
         }
         let inputs = HmiInputs {
             head: p.head.latest(),
@@ -489,6 +503,7 @@ impl rolland_process::Process for HmiState {
             request: p.request.latest(),
             correction: p.correction.latest().filter(|_| journeys),
             trajectory: p.trajectory.latest().filter(|_| journeys),
+            doors: p.doors.latest().filter(|_| journeys),
         };
         let out = self.step(now_ns, &inputs);
         p.user.write_copy(&out.cmd_user)?;
@@ -530,6 +545,7 @@ pub struct HmiPorts<B: Bus> {
     request: B::Reader<HmiRequest>,
     correction: B::Reader<MapCorrection>,
     trajectory: B::Reader<Trajectory>,
+    doors: B::Reader<DoorList>,
     user: B::Writer<VelocityCommand>,
     goal: B::Writer<NavGoal>,
     status: B::Writer<HmiStatus>,

@@ -4,6 +4,7 @@ use crate::field::LikelihoodField;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
+pub use rolland_world::ScanView;
 use std::f64::consts::PI;
 
 /// Parameters (AMCL's names and defaults where it has them).
@@ -52,16 +53,6 @@ impl Default for MclParams {
             recovery_below: 0.8,
         }
     }
-}
-
-/// One scan as the filter reads it: the scanner's pose on the chair (`base_link`), its beams.
-#[derive(Debug, Clone, Copy)]
-pub struct ScanView<'a> {
-    pub mount: [f64; 3],
-    pub angle_min: f64,
-    pub angle_increment: f64,
-    pub range_max: f64,
-    pub ranges: &'a [f32],
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]

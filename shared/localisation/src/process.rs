@@ -4,10 +4,36 @@
 //! Not critical: nothing that keeps the chair from a collision reads it (the safety layer and
 //! the planner work on the local grids, in the odometry frame). What drives by the map — the
 //! journey to a named place — stops when the correction is stale or says `lost`.
+//!
+//! Beside the filter, the doors in the scans (thesis A.1 §6.3): while tracking, both scans at
+//! the estimated pose go to a [`DoorFinder`]; the doors found so far, matched against the
+//! annotated ones, are published on `map/doors`.
 
 use crate::{Estimate, LikelihoodField, Mcl, MclParams, ScanView};
 use rolland_messages::*;
 use rolland_process::{Needs, Setting, SetupError, StepError};
+use rolland_routegraph::door_detection::DoorFinder;
+use rolland_routegraph::{Door, GlobalVoronoi, VoronoiParams};
+
+/// A found door is an annotated one when their centres are this near, m.
+pub const DOOR_MATCH_M: f64 = 0.4;
+
+/// Doors found while driving, and the floor plan's own to match them against.
+pub struct DoorSearch {
+    pub finder: DoorFinder,
+    pub annotated: Vec<Door>,
+}
+
+impl DoorSearch {
+    /// On `map`: the Voronoi layer's lines a door must cross, built here once.
+    pub fn new(map: &rolland_world::OccupancyMap, annotated: Vec<Door>) -> Self {
+        let lines = GlobalVoronoi::of_map(map, &VoronoiParams::default()).paths;
+        Self {
+            finder: DoorFinder::new(Some(lines), MAX_BEAMS),
+            annotated,
+        }
+    }
+}
 
 /// `[processes.localisation.params]`.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize)]
@@ -134,6 +160,9 @@ pub struct LocalisationState {
     seen_scan: [u64; 2],
     /// The newest estimate and the odometry pose it was made at.
     last: Option<(Estimate, [f64; 3])>,
+    doors: Option<DoorSearch>,
+    /// Whether the finder looked since the doors were last published.
+    looked: bool,
 }
 
 /// The scans and odometry one step reads.
@@ -162,7 +191,28 @@ impl LocalisationState {
             corrected_at: None,
             seen_scan: [0; 2],
             last: None,
+            doors: None,
+            looked: false,
         }
+    }
+
+    /// Looks for doors in the scans while tracking.
+    pub fn with_doors(mut self, doors: DoorSearch) -> Self {
+        self.doors = Some(doors);
+        self
+    }
+
+    /// Whether the finder has looked again since the doors were last taken.
+    pub fn doors_changed(&self) -> bool {
+        self.looked
+    }
+
+    /// The doors found so far into `out`, matched against the annotated ones.
+    pub fn take_doors(&mut self, out: &mut DoorList) {
+        if let Some(d) = &self.doors {
+            d.finder.fill(&d.annotated, DOOR_MATCH_M, out);
+        }
+        self.looked = false;
     }
 
     /// Particles around `pose` on the map, or over the whole floor.
@@ -193,6 +243,9 @@ impl LocalisationState {
             self.corrected_at = Some((at, now_ns));
             let e = self.mcl.estimate();
             self.judge(&e, now_ns);
+            if let Some(d) = self.doors.as_mut().filter(|_| self.status == LOC_TRACKING) {
+                self.looked |= d.finder.look(e.pose, &scans[..n]);
+            }
             self.last = Some((e, at));
         }
         let (e, made_at) = self.last?;
@@ -334,13 +387,19 @@ impl rolland_process::Process for LocalisationState {
             rear: bus.reader(topics::LASER_REAR)?,
             odom: bus.reader(topics::ODOM)?,
             correction: bus.writer(topics::MAP_CORRECTION)?,
+            doors: bus.writer(topics::MAP_DOORS)?,
         })
     }
     fn set_up(params: &LocalisationParams, setting: &Setting, (): ()) -> Result<Self, SetupError> {
         let (scenario, map) = (setting.scenario()?, setting.world()?);
         let s = &setting.chair.scanners;
         let mounts = [s.front.pose, s.rear.pose];
-        let mut state = LocalisationState::new(params.clone(), map, mounts, scenario.seed ^ 0x10c);
+        let annotated = rolland_routegraph::Annotations::of_scenario(scenario, map)
+            .map_err(|e| SetupError::Prepare(format!("processes.{}: {e}", setting.name)))?
+            .map(|a| a.doors)
+            .unwrap_or_default();
+        let mut state = LocalisationState::new(params.clone(), map, mounts, scenario.seed ^ 0x10c)
+            .with_doors(DoorSearch::new(map, annotated));
         let restarted = setting.now_ns.saturating_sub(setting.epoch_ns) > RESTART_AFTER_NS;
         state.init((params.init == "start" && !restarted).then_some(scenario.start));
         Ok(state)
@@ -360,6 +419,10 @@ impl rolland_process::Process for LocalisationState {
         };
         if let Some(c) = self.step(now_ns, &inputs) {
             p.correction.write_copy(&c)?;
+            if self.doors_changed() {
+                let stamps = (c.header.stamp_ns, c.header.origin_ns);
+                p.doors.write(Some(stamps), |list| self.take_doors(list))?;
+            }
         }
         Ok(())
     }
@@ -371,6 +434,7 @@ pub struct LocalisationPorts<B: Bus> {
     rear: B::Reader<LaserScan>,
     odom: B::Reader<Odometry>,
     correction: B::Writer<MapCorrection>,
+    doors: B::Writer<DoorList>,
 }
 
 #[cfg(test)]

@@ -344,6 +344,34 @@ pub const LOC_TRACKING: u32 = 2;
 /// `pose` is not to be driven by.
 pub const LOC_LOST: u32 = 3;
 
+/// Doors a `map/doors` list holds at most.
+pub const MAX_DOORS: usize = 64;
+
+/// A door found in the scans (thesis A.1 §6.3), on the map.
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v2.FoundDoor")]
+pub struct FoundDoor {
+    pub x: f64,
+    pub y: f64,
+    pub width_m: f64,
+    /// Pairs of scans it was seen in.
+    pub sightings: u32,
+    /// The annotated door it is (its index + 1); 0: a door the floor plan does not have.
+    pub annotated: u32,
+}
+
+/// The doors found so far while driving (`map/doors`), from the localiser.
+#[derive(Debug, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v2.DoorList")]
+pub struct DoorList {
+    pub header: Header,
+    pub count: u32,
+    pub _pad: u32,
+    pub doors: [FoundDoor; MAX_DOORS],
+}
+
 /// The journey to a named place (`nav/route`), from the user interface that asked for it.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
 #[repr(C)]
@@ -913,6 +941,7 @@ message!(
     HmiRequest,
     MapCorrection,
     RouteStatus,
+    DoorList,
 );
 
 /// A service name bound to its payload type, so a topic can only be opened with its own type.
@@ -968,9 +997,10 @@ pub mod topics {
     pub const FAULT_INJECT: Topic<FaultOrder> = Topic::new("fault/inject");
     pub const MAP_CORRECTION: Topic<MapCorrection> = Topic::new("map/correction");
     pub const NAV_ROUTE: Topic<RouteStatus> = Topic::new("nav/route");
+    pub const MAP_DOORS: Topic<DoorList> = Topic::new("map/doors");
 
     /// Every topic's name (heartbeats aside: `<process>/heartbeat`).
-    pub const NAMES: [&str; 24] = [
+    pub const NAMES: [&str; 25] = [
         LASER_FRONT.name,
         LASER_REAR.name,
         ODOM.name,
@@ -995,6 +1025,7 @@ pub mod topics {
         FAULT_INJECT.name,
         MAP_CORRECTION.name,
         NAV_ROUTE.name,
+        MAP_DOORS.name,
     ];
 
     /// `<process>/heartbeat`: one service per process so a dead publisher's leftovers only

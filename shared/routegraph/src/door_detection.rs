@@ -9,6 +9,7 @@
 //! ([`DoorMap`]); a door seen [`DoorMap::SEEN_TO_COUNT`] times counts as found.
 
 use crate::annotation::Door;
+use rolland_world::ScanView;
 
 /// Widths of a door, m (the building's 0.90–1.20 m, and a margin for jambs seen obliquely).
 pub const DOOR_WIDTH_M: [f64; 2] = [0.7, 1.35];
@@ -66,7 +67,19 @@ pub fn scan_segments(
     spacing: f64,
 ) -> Vec<ScanSegment> {
     let mut out = Vec::new();
-    let mut run: Vec<[f64; 2]> = Vec::new();
+    scan_segments_into(points, origin, spacing, &mut Vec::new(), &mut out);
+    out
+}
+
+/// As [`scan_segments`], appending to `out`; `run` is scratch.
+pub fn scan_segments_into(
+    points: &[Option<[f64; 2]>],
+    origin: [f64; 2],
+    spacing: f64,
+    run: &mut Vec<[f64; 2]>,
+    out: &mut Vec<ScanSegment>,
+) {
+    run.clear();
     let mut last: Option<[f64; 2]> = None;
     for p in points {
         let joins = match (p, last) {
@@ -74,7 +87,7 @@ pub fn scan_segments(
             _ => false,
         };
         if !joins {
-            split_and_merge(&run, &mut out);
+            split_and_merge(run, out);
             run.clear();
         }
         if let Some(p) = p {
@@ -82,8 +95,7 @@ pub fn scan_segments(
         }
         last = *p;
     }
-    split_and_merge(&run, &mut out);
-    out
+    split_and_merge(run, out);
 }
 
 /// Splits `run` at its farthest point from the chord until every piece is straight.
@@ -135,17 +147,34 @@ pub fn find_doors(
     points: &[[f64; 2]],
     voronoi_lines: Option<&[Vec<[f64; 2]>]>,
 ) -> Vec<DoorSighting> {
+    let mut found = Vec::new();
+    find_doors_into(segments, points, voronoi_lines, &mut found);
+    found
+}
+
+/// As [`find_doors`], into `found` (cleared first).
+pub fn find_doors_into(
+    segments: &[ScanSegment],
+    points: &[[f64; 2]],
+    voronoi_lines: Option<&[Vec<[f64; 2]>]>,
+    found: &mut Vec<DoorSighting>,
+) {
+    found.clear();
     let Some(main) = main_alignment(segments) else {
-        return Vec::new();
+        return;
     };
-    let ends = segments
-        .iter()
-        .enumerate()
-        .flat_map(|(i, s)| [(i, s.a), (i, s.b)]);
-    let ends: Vec<(usize, [f64; 2])> = ends.collect();
-    let mut found: Vec<DoorSighting> = Vec::new();
-    for (k, &(i, p)) in ends.iter().enumerate() {
-        for &(j, q) in &ends[k + 1..] {
+    // Segment ends: 2i is segment i's `a`, 2i + 1 its `b`.
+    let end = |k: usize| {
+        let s = &segments[k / 2];
+        if k.is_multiple_of(2) {
+            s.a
+        } else {
+            s.b
+        }
+    };
+    for k in 0..segments.len() * 2 {
+        for l in k + 1..segments.len() * 2 {
+            let (i, j, p, q) = (k / 2, l / 2, end(k), end(l));
             let gap = DoorSighting { jambs: [p, q] };
             let w = gap.width();
             if i == j || !(DOOR_WIDTH_M[0]..=DOOR_WIDTH_M[1]).contains(&w) {
@@ -161,7 +190,6 @@ pub fn find_doors(
             }
         }
     }
-    found
 }
 
 /// The gap runs along the main alignment (modulo 90°).
@@ -253,8 +281,12 @@ impl DoorMap {
     /// A door seen this often counts as found.
     pub const SEEN_TO_COUNT: u32 = 3;
 
+    /// Sighting clusters kept at most (a new one beyond is dropped: nothing grows unbounded).
+    pub const MAX_CLUSTERS: usize = 512;
+
     pub fn add(&mut self, s: &DoorSighting) {
         let (c, w) = (s.centre(), s.width());
+        let full = self.doors.len() >= Self::MAX_CLUSTERS;
         match self
             .doors
             .iter_mut()
@@ -269,7 +301,8 @@ impl DoorMap {
                 d.1 = (d.1 * n + w) / (n + 1.0);
                 d.2 += 1;
             }
-            None => self.doors.push((c, w, 1)),
+            None if !full => self.doors.push((c, w, 1)),
+            None => {}
         }
     }
 
@@ -302,6 +335,117 @@ impl DoorMap {
             .filter(|f| !annotated.iter().any(|d| dist(f.0, d.at) <= near_m))
             .collect();
         score
+    }
+}
+
+/// Doors found while driving: at the chair's map pose, whenever it has moved
+/// [`DoorFinder::LOOK_EVERY_M`] or turned [`DoorFinder::LOOK_EVERY_RAD`], both scans →
+/// segments → sightings → the [`DoorMap`]. Allocates nothing once made (scratch sized for
+/// `max_beams` per scan, the map's clusters reserved).
+#[derive(Debug, Clone)]
+pub struct DoorFinder {
+    /// The route graph's Voronoi lines a door's gap must cross (`None`: that test left out).
+    lines: Option<Vec<Vec<[f64; 2]>>>,
+    pub doors: DoorMap,
+    last: Option<[f64; 3]>,
+    beams: Vec<Option<[f64; 2]>>,
+    points: Vec<[f64; 2]>,
+    run: Vec<[f64; 2]>,
+    segments: Vec<ScanSegment>,
+    sightings: Vec<DoorSighting>,
+}
+
+impl DoorFinder {
+    pub const LOOK_EVERY_M: f64 = 0.25;
+    pub const LOOK_EVERY_RAD: f64 = 0.26;
+
+    pub fn new(lines: Option<Vec<Vec<[f64; 2]>>>, max_beams: usize) -> Self {
+        Self {
+            lines,
+            doors: DoorMap {
+                doors: Vec::with_capacity(DoorMap::MAX_CLUSTERS),
+            },
+            last: None,
+            beams: Vec::with_capacity(max_beams),
+            points: Vec::with_capacity(2 * max_beams),
+            run: Vec::with_capacity(max_beams),
+            // A segment has MIN_POINTS points; split points are shared: at most this many.
+            segments: Vec::with_capacity(2 * (max_beams / (MIN_POINTS - 1) + 1)),
+            sightings: Vec::with_capacity(4 * max_beams),
+        }
+    }
+
+    /// Looks for doors in `scans` taken at `pose` (map frame) if the chair has moved enough
+    /// since it last looked; whether it looked.
+    pub fn look(&mut self, pose: [f64; 3], scans: &[ScanView]) -> bool {
+        if let Some(l) = self.last {
+            let moved = (pose[0] - l[0]).hypot(pose[1] - l[1]) >= Self::LOOK_EVERY_M;
+            let turned = (pose[2] - l[2]).sin().abs() >= Self::LOOK_EVERY_RAD.sin()
+                || (pose[2] - l[2]).cos() < 0.0;
+            if !(moved || turned) {
+                return false;
+            }
+        }
+        self.last = Some(pose);
+        self.segments.clear();
+        self.points.clear();
+        for scan in scans {
+            self.add_scan(pose, scan);
+        }
+        let lines = self.lines.as_deref();
+        find_doors_into(&self.segments, &self.points, lines, &mut self.sightings);
+        for d in &self.sightings {
+            self.doors.add(d);
+        }
+        true
+    }
+
+    /// The doors found so far into `out`, each matched against `annotated` (within
+    /// `near_m`); the [`rolland_messages::MAX_DOORS`] seen most often if there are more.
+    pub fn fill(&self, annotated: &[Door], near_m: f64, out: &mut rolland_messages::DoorList) {
+        out.count = 0;
+        let found = self.doors.doors.iter();
+        for &(c, w, n) in found.filter(|d| d.2 >= DoorMap::SEEN_TO_COUNT) {
+            let door = rolland_messages::FoundDoor {
+                x: c[0],
+                y: c[1],
+                width_m: w,
+                sightings: n,
+                annotated: annotated
+                    .iter()
+                    .position(|d| dist(d.at, c) <= near_m)
+                    .map_or(0, |i| i as u32 + 1),
+            };
+            let n = out.count as usize;
+            if n < out.doors.len() {
+                out.doors[n] = door;
+                out.count += 1;
+            } else if let Some(weakest) = out.doors.iter_mut().min_by_key(|d| d.sightings) {
+                if weakest.sightings < door.sightings {
+                    *weakest = door;
+                }
+            }
+        }
+    }
+
+    /// One scan's echoes on the map and its segments.
+    fn add_scan(&mut self, pose: [f64; 3], scan: &ScanView) {
+        let m = scan.mount;
+        let (s, c) = pose[2].sin_cos();
+        let o = [pose[0] + c * m[0] - s * m[1], pose[1] + s * m[0] + c * m[1]];
+        self.beams.clear();
+        for (i, &r) in scan.ranges.iter().enumerate().take(self.beams.capacity()) {
+            let (r, a) = (
+                r as f64,
+                pose[2] + m[2] + scan.angle_min + scan.angle_increment * i as f64,
+            );
+            let echo = r.is_finite() && r > 0.0 && r < scan.range_max;
+            self.beams
+                .push(echo.then(|| [o[0] + r * a.cos(), o[1] + r * a.sin()]));
+        }
+        let (beams, run) = (&self.beams, &mut self.run);
+        scan_segments_into(beams, o, scan.angle_increment, run, &mut self.segments);
+        self.points.extend(self.beams.iter().flatten());
     }
 }
 

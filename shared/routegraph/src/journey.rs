@@ -237,8 +237,9 @@ pub struct NavigatorInputs<'a> {
     pub grid: Option<&'a DistanceGrid>,
 }
 
-/// The floor plan a navigator drives on: its map and route graph, built once.
-#[derive(Debug)]
+/// The floor plan a navigator drives on: its map and route graph, built once (and the doors
+/// found while driving that it did not have, added as they come).
+#[derive(Debug, Clone)]
 pub struct FloorPlan {
     pub map: OccupancyMap,
     pub graph: RouteGraph,
@@ -252,6 +253,42 @@ pub struct Navigator {
     status: RouteStatus,
     /// Goal ids of targets: from here up (scenario goals count from 1).
     next_goal_id: u32,
+}
+
+/// Doors found in the scans this near one the floor plan has are that one, m.
+pub const SAME_DOOR_M: f64 = 0.4;
+
+impl Navigator {
+    /// Adds the doors of `found` the floor plan does not have to its route graph (named
+    /// `found door N`); how many were new. The plan is copied once, at the first new door
+    /// (others may hold the one built at start).
+    pub fn learn_doors(&mut self, found: &DoorList) -> usize {
+        let known = |plan: &FloorPlan, at: [f64; 2]| {
+            let doors = &plan.graph.annotations.doors;
+            doors
+                .iter()
+                .any(|d| (d.at[0] - at[0]).hypot(d.at[1] - at[1]) <= SAME_DOOR_M)
+        };
+        let mut added = 0;
+        for f in &found.doors[..(found.count as usize).min(MAX_DOORS)] {
+            if f.annotated != 0 || known(&self.plan, [f.x, f.y]) {
+                continue;
+            }
+            let doors = &mut Arc::make_mut(&mut self.plan).graph.annotations.doors;
+            doors.push(crate::Door {
+                name: format!("found door {}", doors.len() + 1),
+                at: [f.x, f.y],
+                width_m: f.width_m,
+            });
+            added += 1;
+        }
+        added
+    }
+
+    /// The floor plan journeys drive on.
+    pub fn plan(&self) -> &FloorPlan {
+        &self.plan
+    }
 }
 
 /// Goal ids of journeys start here, apart from the scenario's own goals.

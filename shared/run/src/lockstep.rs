@@ -184,7 +184,8 @@ fn run(
         .collect();
     let mut recorder = Recorder::new(EPOCH_NS, &names)
         .with_decel_max(chair.limits.decel_max)
-        .with_walkers(scenario);
+        .with_walkers(scenario)
+        .with_doors(annotated_doors(scenario, world));
     // Data-flow order within a tick; the supervision's indices stay those of `procs`.
     let mut order: Vec<usize> = (0..procs.len()).collect();
     order.sort_by_key(|&i| (procs[i].declared, procs[i].name.clone()));
@@ -429,8 +430,22 @@ fn record(topic: &str, bus: &MemoryBus, recorder: &mut Recorder) {
         t if t == topics::MAP_CORRECTION.name => {
             on(bus, topics::MAP_CORRECTION, |c| recorder.on_correction(c))
         }
+        t if t == topics::MAP_DOORS.name => on(bus, topics::MAP_DOORS, |d| recorder.on_doors(d)),
         _ => {}
     }
+}
+
+/// The doors of the scenario's floor plan, if it is annotated (a broken annotation file is
+/// the localiser's error to report: the run does not score doors then).
+pub fn annotated_doors(
+    scenario: &Scenario,
+    world: &rolland_world::OccupancyMap,
+) -> Vec<rolland_routegraph::Door> {
+    rolland_routegraph::Annotations::of_scenario(scenario, world)
+        .ok()
+        .flatten()
+        .map(|a| a.doors)
+        .unwrap_or_default()
 }
 
 fn on<M: Message>(bus: &MemoryBus, topic: Topic<M>, f: impl FnOnce(&M)) {

@@ -70,6 +70,9 @@ pub struct Recorder {
     watching: Vec<WatchedFault>,
     decel_max: f64,
     walkers: Vec<Vec<[f64; 2]>>,
+    /// The floor plan's doors, how near the chair came to each, m, and the newest doors found.
+    annotated_doors: Vec<(rolland_routegraph::Door, f64)>,
+    doors_found: Vec<FoundDoor>,
     desired_moving: bool,
     /// Stamp of the newest `supervisor/stop` seen.
     last_stop_ns: u64,
@@ -186,6 +189,8 @@ impl Recorder {
             watching: Vec::new(),
             decel_max: 1.5,
             walkers: Vec::new(),
+            annotated_doors: Vec::new(),
+            doors_found: Vec::new(),
             desired_moving: false,
             last_stop_ns: 0,
             memory: BTreeMap::new(),
@@ -205,6 +210,41 @@ impl Recorder {
     pub fn with_walkers(mut self, scenario: &rolland_world::scenario::Scenario) -> Self {
         self.walkers = scenario.walkers.iter().map(|w| w.path.clone()).collect();
         self
+    }
+
+    /// The floor plan's annotated doors, to score the doors found against.
+    pub fn with_doors(mut self, doors: Vec<rolland_routegraph::Door>) -> Self {
+        self.annotated_doors = doors.into_iter().map(|d| (d, f64::INFINITY)).collect();
+        self
+    }
+
+    /// The doors found so far (`map/doors`).
+    pub fn on_doors(&mut self, d: &DoorList) {
+        self.doors_found.clear();
+        let n = (d.count as usize).min(MAX_DOORS);
+        self.doors_found.extend_from_slice(&d.doors[..n]);
+    }
+
+    fn door_report(&self) -> DoorReport {
+        let mut r = DoorReport::default();
+        for (i, (d, nearest)) in self.annotated_doors.iter().enumerate() {
+            let seen = self
+                .doors_found
+                .iter()
+                .any(|f| f.annotated as usize == i + 1);
+            match (seen, *nearest <= DOOR_PASSED_M) {
+                (true, _) => r.found.push(d.name.clone()),
+                (false, true) => r.missed.push(d.name.clone()),
+                (false, false) => {}
+            }
+        }
+        r.not_annotated = self
+            .doors_found
+            .iter()
+            .filter(|f| f.annotated == 0)
+            .map(|f| [f.x, f.y, f.width_m])
+            .collect();
+        r
     }
 
     /// Something ordered the chair to stop at `t_ns`: the first such order after a fault is
@@ -442,6 +482,9 @@ impl Recorder {
                 v: t.v,
             });
             self.last_trail_ns = now;
+            for (d, nearest) in self.annotated_doors.iter_mut() {
+                *nearest = nearest.min((d.at[0] - t.pose.x).hypot(d.at[1] - t.pose.y));
+            }
         }
         if t.v.abs() > 0.02 {
             let sign = t.v > 0.0;
@@ -753,6 +796,7 @@ impl Recorder {
         for p in std::mem::take(&mut self.pending) {
             self.stops.push((p.report, p.pose));
         }
+        let doors = self.door_report();
         self.stops.sort_by(|a, b| a.0.t_s.total_cmp(&b.0.t_s));
         let t = self.truth.unwrap_or_default();
         let processes: BTreeMap<String, ProcessReport> = self
@@ -839,6 +883,7 @@ impl Recorder {
                 },
                 ..self.localisation.report
             },
+            doors,
             journeys: self.journeys.into_iter().map(|j| j.1).collect(),
             soak,
             svg: None,

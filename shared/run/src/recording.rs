@@ -30,6 +30,7 @@ pub fn schema_name(topic: &str) -> &'static str {
         "hmi/status" => "rolland.v2.HmiStatus",
         "map/correction" => "rolland.v2.MapCorrection",
         "nav/route" => "rolland.v2.RouteStatus",
+        "map/doors" => "rolland.v2.DoorList",
         t if t.ends_with("/heartbeat") => "rolland.v2.Heartbeat",
         _ => "rolland.v2.Unknown",
     }
@@ -112,6 +113,15 @@ pub fn route_status(r: &RouteStatus) -> Vec<u8> {
         "header": header(&r.header), "state": r.state, "target": r.target,
         "targets": r.targets, "replans": r.replans, "journey": r.journey,
         "place": r.place.as_str(), "remaining_m": r.remaining_m
+    }))
+}
+
+pub fn door_list(d: &DoorList) -> Vec<u8> {
+    let doors = &d.doors[..(d.count as usize).min(MAX_DOORS)];
+    bytes(json!({
+        "header": header(&d.header), "count": d.count,
+        "doors": doors.iter().map(|f| json!({ "x": f.x, "y": f.y, "width_m": f.width_m,
+            "sightings": f.sightings, "annotated": f.annotated })).collect::<Vec<_>>()
     }))
 }
 

@@ -122,6 +122,22 @@ pub struct LocalisationReport {
     pub final_status: String,
 }
 
+/// Doors found in the scans while driving (`map/doors`) against the floor plan's annotated
+/// doors the chair passed within [`DOOR_PASSED_M`].
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct DoorReport {
+    /// Annotated doors passed and found, by name.
+    pub found: Vec<String>,
+    /// Annotated doors passed and not found.
+    pub missed: Vec<String>,
+    /// Found doors no annotated door is near: (x, y, width) — false doors where the floor
+    /// plan names every door, new ones where it does not.
+    pub not_annotated: Vec<[f64; 3]>,
+}
+
+/// An annotated door counts as passed when the chair came this near, m.
+pub const DOOR_PASSED_M: f64 = 3.0;
+
 /// One journey to a named place (`nav/route`).
 #[derive(Debug, Clone, Serialize, PartialEq, Default)]
 pub struct JourneyReport {
@@ -279,6 +295,7 @@ pub struct Report {
     pub navigation: NavigationReport,
     pub localisation: LocalisationReport,
     pub journeys: Vec<JourneyReport>,
+    pub doors: DoorReport,
     pub soak: SoakReport,
     /// The SVG of the run, if one was written.
     pub svg: Option<String>,

@@ -318,6 +318,23 @@ pub fn safety(c: &SafetyCheck, footprint: &[[f64; 2]], clock: WallClock) -> Scen
     }
 }
 
+/// The doors found in the scans, on the map: green where the floor plan has them, orange
+/// where it does not.
+pub fn doors(d: &DoorList, clock: WallClock) -> SceneUpdate {
+    let mut e = entity("doors_found", "map", clock.at(d.header.stamp_ns));
+    for f in &d.doors[..(d.count as usize).min(MAX_DOORS)] {
+        let c = match f.annotated {
+            0 => color(1.0, 0.5, 0.0, 0.9),
+            _ => color(0.1, 0.8, 0.2, 0.9),
+        };
+        e.spheres.push(sphere(f.x, f.y, f.width_m, c));
+    }
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities: vec![e],
+    }
+}
+
 /// The global route graph on the floor plan (`map`): its route segments along the diagram,
 /// junctions, the regions' outlines, the doors and the named places.
 pub fn route_graph(g: &RouteGraph, t: Timestamp) -> SceneUpdate {

@@ -15,5 +15,5 @@ pub use building::{building_doors, BuildingDoor};
 pub use builtin::{builtin_world, office_door_centres, BUILTIN_WORLDS};
 pub use fits::fits;
 pub use generated::{ClutterWorld, DoorSide, DoorWorld};
-pub use map::{Footprint, OccupancyMap};
+pub use map::{Footprint, OccupancyMap, ScanView};
 pub use ros::{load_ros_map, MapError};

@@ -1,5 +1,16 @@
 use rolland_chair::normalize_angle;
 
+/// One scan as the map's users read it (localisation, door detection): the scanner's pose on
+/// the chair (`base_link`: x, y, heading), its beams.
+#[derive(Debug, Clone, Copy)]
+pub struct ScanView<'a> {
+    pub mount: [f64; 3],
+    pub angle_min: f64,
+    pub angle_increment: f64,
+    pub range_max: f64,
+    pub ranges: &'a [f32],
+}
+
 /// A static occupancy map of the world, row 0 at `origin_y`, column 0 at `origin_x`.
 #[derive(Debug, Clone)]
 pub struct OccupancyMap {

@@ -168,3 +168,42 @@ fn journey_parameters_out_of_range_are_named() {
     assert!(p.validate("x").unwrap_err().contains("x.turn_mps"));
     assert!(JourneyParams::default().validate("x").is_ok());
 }
+
+#[test]
+fn a_door_found_that_the_floor_plan_lacks_joins_its_route_graph_once() {
+    let (plan, _) = office();
+    let before = plan.graph.annotations.doors.clone();
+    let mut nav = Navigator::new(plan.clone(), JourneyParams::default());
+    let mut list = DoorList::boxed();
+    list.count = 3;
+    // An annotated one (matched by the localiser), one the floor plan has within 0.4 m but
+    // the localiser did not match, and a new one.
+    let d0 = before[0].at;
+    list.doors[0] = FoundDoor {
+        x: d0[0],
+        y: d0[1],
+        width_m: 1.0,
+        sightings: 5,
+        annotated: 1,
+    };
+    list.doors[1] = FoundDoor {
+        x: d0[0] + 0.2,
+        annotated: 0,
+        ..list.doors[0]
+    };
+    list.doors[2] = FoundDoor {
+        x: 30.0,
+        y: 1.0,
+        annotated: 0,
+        ..list.doors[0]
+    };
+    assert_eq!(nav.learn_doors(&list), 1);
+    let doors = &nav.plan().graph.annotations.doors;
+    assert_eq!(doors.len(), before.len() + 1);
+    let new = doors.last().unwrap();
+    assert_eq!((new.at, new.width_m), ([30.0, 1.0], 1.0));
+    assert!(new.name.starts_with("found door"), "{}", new.name);
+    // Seen again: nothing more; the plan built at start is left as it was.
+    assert_eq!(nav.learn_doors(&list), 0);
+    assert_eq!(plan.graph.annotations.doors, before);
+}
