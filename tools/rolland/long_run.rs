@@ -83,6 +83,9 @@ pub fn long_run(args: &LongRunArgs) -> Result<(), String> {
         - report.journeys.first().map_or(0.0, |j| j.asked_t_s);
     let mean_speed = report.distance_m / driving_s.max(1e-9);
     let replans: u32 = report.journeys.iter().map(|j| j.replans).sum();
+    let doors = rolland_run::lockstep::annotated_doors(&prepared.scenario, &prepared.world);
+    let first_t = report.journeys.first().map_or(0.0, |j| j.asked_t_s);
+    let time = where_time_goes(&trace.trail, &doors, first_t, first_t + driving_s);
     let l = &report.localisation;
     let mut text = format!(
         "long run: {} ({} journeys asked)\n\
@@ -91,6 +94,7 @@ pub fn long_run(args: &LongRunArgs) -> Result<(), String> {
          localisation: mean error {:.1} cm, largest {:.1} cm, heading {:.2}°, lost {:.1} s\n\
          safety: interventions {:.1} s, braking {:.1} s\n\
          doors found in the scans: {} of {} passed, missed {:?}, not annotated (false) {}\n\
+         {time}\n\
          journey                   state          t_asked_s  t_arrived_s  distance_m  replans\n",
         report.scenario,
         report.journeys.len(),
@@ -144,6 +148,61 @@ pub fn long_run(args: &LongRunArgs) -> Result<(), String> {
     write_file(&args.report, &pretty)?;
     write_file(&args.report.with_extension("txt"), &text)?;
     Ok(())
+}
+
+/// Shares of the driving time by speed, and near doors.
+struct TimeShares {
+    /// Below 0.05 m/s (standing, turning on the spot), below 0.3, below 0.6, faster.
+    bands: [f64; 4],
+    /// Within 1 m of an annotated door, and the mean speed there.
+    near_doors: f64,
+    door_speed: f64,
+}
+
+impl std::fmt::Display for TimeShares {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let [a, b, c, d] = self.bands.map(|x| x * 100.0);
+        write!(
+            f,
+            "time by speed: < 0.05 m/s {a:.0} %, < 0.3 {b:.0} %, < 0.6 {c:.0} %, faster {d:.0} %; \
+             within 1 m of a door {:.0} % at {:.2} m/s",
+            self.near_doors * 100.0,
+            self.door_speed
+        )
+    }
+}
+
+/// Where the time between `from_s` and `to_s` went, from the trail (sampled evenly).
+fn where_time_goes(
+    trail: &[rolland_run::recorder::TrailPoint],
+    doors: &[rolland_routegraph::Door],
+    from_s: f64,
+    to_s: f64,
+) -> TimeShares {
+    let pts: Vec<_> = trail
+        .iter()
+        .filter(|p| (from_s..=to_s).contains(&p.t_s))
+        .collect();
+    let n = pts.len().max(1) as f64;
+    let mut bands = [0.0; 4];
+    let (mut near, mut near_v) = (0.0, 0.0);
+    for p in &pts {
+        let v = p.v.abs();
+        let band = [0.05, 0.3, 0.6].iter().filter(|&&b| v >= b).count();
+        bands[band] += 1.0 / n;
+        if doors
+            .iter()
+            .any(|d| (d.at[0] - p.x).hypot(d.at[1] - p.y) <= 1.0)
+        {
+            near += 1.0;
+            near_v += v;
+        }
+    }
+    TimeShares {
+        bands,
+        near_doors: near / n,
+        door_speed: near_v / near.max(1.0),
+    }
 }
 
 /// The process set reads its scenario from a file: the tour as this run drives it (its
