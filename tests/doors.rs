@@ -17,10 +17,8 @@ fn drive(planner: &str, scenario: &str) -> Report {
         dir.path(),
         "sim.toml",
         &[(
-            "[processes.planning]\n",
-            &format!(
-                "[processes.planning.params]\nplanner = \"{planner}\"\n\n[processes.planning]\n"
-            ),
+            "[processes.planning.params]\n",
+            &format!("[processes.planning.params]\nplanner = \"{planner}\"\n"),
         )],
     );
     let deployment = Deployment::load(&deployment).unwrap();

@@ -254,6 +254,7 @@ pub fn deployment_for(deployment: &Path, out: &Output, planner: &str) -> Result<
     let name = planning_process(deployment)?;
     if let Some(params) = params_of(&mut table, &name) {
         params.insert("planner".into(), planner.to_string().into());
+        crate::experiment::planner_speeds(params);
     }
     let text = toml::to_string(&table).map_err(|e| e.to_string())?;
     // Written beside it and renamed into place: runs on other threads that find it see it

@@ -115,6 +115,7 @@ pub fn door(args: &DoorArgs) -> Result<(), String> {
             );
             if let Some(params) = params_of(&mut table, &planning) {
                 params.insert("planner".into(), planner.to_string().into());
+                planner_speeds(params);
             }
             let deployment_path = dir.join(format!("{stem}-{planner}-{run}.deployment.toml"));
             write_file(
@@ -229,6 +230,22 @@ pub fn params_of<'t>(table: &'t mut toml::Table, process: &str) -> Option<&'t mu
             .as_table_mut()?;
     }
     Some(t)
+}
+
+/// The planner's own speed limits (`PlanningParams::default()`: 0.8 m/s, 1.5 m/s per metre of
+/// clearance) for the reproductions of the thesis's planner experiments; the deployment's
+/// autonomous speeds are the journeys'.
+pub fn planner_speeds(params: &mut toml::Table) {
+    let d = rolland_navigation::planning::PlanningParams::default();
+    for (k, v) in [
+        ("v_max", d.v_max),
+        ("omega_max", d.omega_max),
+        ("accel_max", d.accel_max),
+        ("decel_max", d.decel_max),
+        ("clearance_gain", d.clearance_gain),
+    ] {
+        params.insert(k.into(), v.into());
+    }
 }
 
 fn set_params(table: &mut toml::Table, process: &str, values: &[(&str, f64)]) {
