@@ -9,6 +9,7 @@ pub mod annotation;
 pub mod door_detection;
 pub mod global;
 pub mod journey;
+pub mod relations;
 pub mod route_graph;
 pub mod stability;
 pub mod svg;
