@@ -100,6 +100,7 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
     let mut trajectory = Trajectory::boxed();
     let mut routegraph = RouteGraphState::new(RouteGraphParams::default());
     let mut graph = VoronoiGraph::boxed();
+    let mut route_set = RouteSet::boxed();
     let s = &chair.scanners;
     let mut localisation = LocalisationState::new(
         LocalisationParams::default(),
@@ -171,7 +172,11 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
         });
         count[3] = n;
         if out.distance {
-            count[7] = counted(|| routegraph.step(&distance, &grid, &mut graph)).1;
+            count[7] = counted(|| {
+                routegraph.step(&distance, &grid, &mut graph);
+                routegraph.route_set(&graph, &distance, odom.as_ref(), &mut route_set);
+            })
+            .1;
         }
         if tick.scans_due[0] {
             let inputs = LocalisationInputs {

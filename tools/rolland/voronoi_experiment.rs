@@ -4,8 +4,10 @@
 
 use crate::doors::Output;
 use crate::{prepare, write_file, RunArgs};
-use rolland_routegraph::{Stability, StabilityParams};
-use rolland_run::graph_stability::{office_corridor_places, office_corridor_stability};
+use rolland_routegraph::{NameStability, Stability, StabilityParams};
+use rolland_run::graph_stability::{
+    office_corridor_places, office_corridor_stability, route_name_stability,
+};
 use rolland_run::lockstep;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -30,6 +32,8 @@ struct Row {
     phase: &'static str,
     #[serde(flatten)]
     stability: Stability,
+    /// The route sets' names (hmi/routes) over the same span.
+    names: NameStability,
 }
 
 pub fn voronoi(args: &VoronoiArgs) -> Result<(), String> {
@@ -50,17 +54,12 @@ pub fn voronoi(args: &VoronoiArgs) -> Result<(), String> {
         return Err("no graph/voronoi in the run: is routegraph in the deployment?".into());
     }
     let params = StabilityParams::default();
-    let phase = |span| office_corridor_stability(&trace, span, &params);
-    let rows = [
-        Row {
-            phase: "standing",
-            stability: phase(STILL_S),
-        },
-        Row {
-            phase: "driving",
-            stability: phase(DRIVING_S),
-        },
-    ];
+    let row = |phase, span| Row {
+        phase,
+        stability: office_corridor_stability(&trace, span, &params),
+        names: route_name_stability(&trace, span),
+    };
+    let rows = [row("standing", STILL_S), row("driving", DRIVING_S)];
     let text = text(&rows, report.distance_m);
     print!("{text}");
     let json = serde_json::json!({
@@ -106,6 +105,15 @@ fn text(rows: &[Row], distance_m: f64) -> String {
             s.known_vanished,
             s.known_in_view,
             s.longest_vanished_frames,
+        );
+    }
+    t += "\nRoute names (hmi/routes) on the same spans\n\
+          phase     sets routes_per_set routes_followed name_changes per_minute\n";
+    for r in rows {
+        let n = &r.names;
+        t += &format!(
+            "{:<9} {:>4} {:>14.1} {:>15} {:>12} {:>10.2}\n",
+            r.phase, n.frames, n.routes_per_frame, n.tracks, n.name_changes, n.changes_per_minute
         );
     }
     t

@@ -132,13 +132,13 @@ impl GazeInput {
         let near = (t[0] - chair[0]).hypot(t[1] - chair[1]) < self.p.min_distance_m;
         !near
             && grid
-                .and_then(|g| distance_at(g, t[0], t[1]))
+                .and_then(|g| g.distance_at(t[0], t[1]))
                 .is_some_and(|d| d >= self.p.clearance_m)
     }
 
     fn confirm(&mut self, now_ns: u64, at: [f64; 2], chair: [f64; 3], grid: Option<&DistanceGrid>) {
         let heading = target_heading(
-            |x, y| grid.and_then(|g| distance_at(g, x, y)),
+            |x, y| grid.and_then(|g| g.distance_at(x, y)),
             at,
             [chair[0], chair[1]],
             0.1,
@@ -162,18 +162,6 @@ impl GazeInput {
             g.active = 0;
         }
     }
-}
-
-/// The distance grid's value at (x, y) in its frame, m; `None` off the grid.
-pub fn distance_at(g: &DistanceGrid, x: f64, y: f64) -> Option<f64> {
-    let res = g.resolution as f64;
-    let side = (g.side as usize).min(GRID_SIDE);
-    let col = ((x - g.origin_x) / res).floor();
-    let row = ((y - g.origin_y) / res).floor();
-    if !(col >= 0.0 && row >= 0.0 && (col as usize) < side && (row as usize) < side) {
-        return None;
-    }
-    Some(g.cells_mm[row as usize * side + col as usize] as f64 * 1e-3)
 }
 
 #[cfg(test)]

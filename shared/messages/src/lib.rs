@@ -25,6 +25,8 @@ pub const MAX_TRAJECTORY_POINTS: usize = 256;
 pub const MAX_GRAPH_NODES: usize = 256;
 pub const MAX_GRAPH_EDGES: usize = 512;
 pub const MAX_ROUTES: usize = 16;
+/// Places along one offered route, the chair's position first.
+pub const MAX_ROUTE_POINTS: usize = 16;
 /// Processes a supervisor can watch.
 pub const MAX_PROCESSES: usize = 16;
 /// Bytes of a fixed-size name (process names, route names).
@@ -491,6 +493,21 @@ pub struct DistanceGrid {
     pub nearest: [u32; GRID_CELLS],
 }
 
+impl DistanceGrid {
+    /// The distance to the nearest occupied cell at (x, y) in the grid's frame, m; `None` off
+    /// the grid.
+    pub fn distance_at(&self, x: f64, y: f64) -> Option<f64> {
+        let res = self.resolution as f64;
+        let side = (self.side as usize).min(GRID_SIDE);
+        let col = ((x - self.origin_x) / res).floor();
+        let row = ((y - self.origin_y) / res).floor();
+        if !(col >= 0.0 && row >= 0.0 && (col as usize) < side && (row as usize) < side) {
+            return None;
+        }
+        Some(self.cells_mm[row as usize * side + col as usize] as f64 * 1e-3)
+    }
+}
+
 /// `DistanceGrid::nearest` of a grid without occupied cells.
 pub const NO_CELL: u32 = u32::MAX;
 
@@ -607,10 +624,16 @@ pub const NAV_BACKING_OFF: u32 = 3;
 #[repr(C)]
 #[type_name("rolland.v2.RouteOption")]
 pub struct RouteOption {
-    /// ICAO word: Alfa, Bravo, …
+    /// ICAO word: alfa, bravo, …
     pub name: Name,
+    /// The target place, heading along the route's last segment (odometry frame).
     pub target: Pose2,
+    /// Along the route, m.
     pub length: f64,
+    pub point_count: u32,
+    pub _pad: u32,
+    /// The chair's position, then the places passed, the target last (odometry frame).
+    pub points: [[f32; 2]; MAX_ROUTE_POINTS],
 }
 
 /// The routes the chair currently offers (`hmi/routes`).

@@ -1,16 +1,19 @@
-//! The route graph (thesis chapter 2): today its Voronoi layer of the chair's surroundings,
-//! built from every distance grid and published on `graph/voronoi`.
+//! The route graph (thesis chapter 2): its Voronoi layer of the chair's surroundings, built
+//! from every distance grid and published on `graph/voronoi`, and the route set the chair
+//! offers from it (Alg. 1, `hmi/routes`), both per grid.
 //!
 //! Its own process rather than part of mapping: mapping's evidence grid feeds the safety layer
 //! every scan, and nothing the graph costs may delay it; the graph is not safety-relevant
 //! (planning checks every curve on the grid itself), so `routegraph` is not critical either.
 
 pub mod annotation;
+pub mod directional;
 pub mod door_detection;
 pub mod global;
 pub mod journey;
 pub mod relations;
 pub mod route_graph;
+pub mod route_set;
 pub mod stability;
 pub mod svg;
 pub mod voronoi;
@@ -21,7 +24,11 @@ pub use journey::{targets_of, FloorPlan, JourneyParams, Navigator, NavigatorInpu
 use rolland_messages::*;
 use rolland_process::{Setting, SetupError, StepError};
 pub use route_graph::{Route, RouteError, RouteGraph, TopologicalPlace};
-pub use stability::{stability, KnownPlace, Observed, Stability, StabilityParams};
+pub use route_set::{RouteSetBuilder, RouteSetParams, ICAO};
+pub use stability::{
+    name_stability, stability, KnownPlace, NameStability, NamedRoutes, Observed, Stability,
+    StabilityParams,
+};
 pub use svg::route_graph_svg;
 pub use voronoi::{GridView, Place, Segment, VoronoiBuilder, VoronoiParams};
 
@@ -30,20 +37,31 @@ pub use voronoi::{GridView, Place, Segment, VoronoiBuilder, VoronoiParams};
 #[serde(deny_unknown_fields, default)]
 pub struct RouteGraphParams {
     pub voronoi: VoronoiParams,
+    pub routes: RouteSetParams,
 }
 
-/// The `routegraph` process: the Voronoi graph of each new distance grid.
+/// Odometry older than this against the grid gives no route set (the chair's place is not
+/// known), ns.
+pub const ODOM_MAX_AGE_NS: u64 = 500_000_000;
+
+/// A temporary route segment from the chair must keep this clearance (or the clearance where
+/// the chair stands, if less), m.
+pub const TEMPORARY_SEGMENT_CLEARANCE_M: f64 = 0.3;
+
+/// The `routegraph` process: the Voronoi graph of each new distance grid and its route set.
 pub struct RouteGraphState {
     params: RouteGraphParams,
     builder: VoronoiBuilder,
     /// The evidence grid moved onto the distance grid's window (they can be a scan apart).
     evidence: Vec<u8>,
     last_grid: u64,
+    routes: RouteSetBuilder,
 }
 
 impl RouteGraphState {
     pub fn new(params: RouteGraphParams) -> Self {
         Self {
+            routes: RouteSetBuilder::new(params.routes.clone()),
             params,
             builder: VoronoiBuilder::new(),
             evidence: vec![EVIDENCE_UNKNOWN; GRID_CELLS],
@@ -78,6 +96,40 @@ impl RouteGraphState {
         let left_out = write_graph(places, segments, out);
         Some(left_out + usize::from(self.builder.truncated()))
     }
+
+    /// The route set of `graph` (the one `step` wrote for `grid`) from the chair at `odom`,
+    /// into `out`; empty if odometry is missing, not finite or a grid's age apart.
+    pub fn route_set(
+        &mut self,
+        graph: &VoronoiGraph,
+        grid: &DistanceGrid,
+        odom: Option<&Odometry>,
+        out: &mut RouteSet,
+    ) {
+        out.count = 0;
+        let stamp = grid.header.stamp_ns;
+        let Some(o) = odom.filter(|o| o.header.stamp_ns.abs_diff(stamp) <= ODOM_MAX_AGE_NS) else {
+            return;
+        };
+        let ego = [o.pose.x, o.pose.y, o.pose.theta];
+        if !ego.iter().all(|v| v.is_finite()) {
+            return;
+        }
+        let here = grid.distance_at(ego[0], ego[1]).unwrap_or(0.0);
+        let needed = TEMPORARY_SEGMENT_CLEARANCE_M.min(here);
+        let clear = |a: [f64; 2], b: [f64; 2]| line_clear(grid, a, b, needed);
+        self.routes.build(graph, ego, stamp, clear, out);
+    }
+}
+
+/// Every 5 cm along a → b keeps `clearance` on `grid`.
+fn line_clear(grid: &DistanceGrid, a: [f64; 2], b: [f64; 2], clearance: f64) -> bool {
+    let n = ((a[0] - b[0]).hypot(a[1] - b[1]) / 0.05).ceil().max(1.0) as usize;
+    (0..=n).all(|k| {
+        let t = k as f64 / n as f64;
+        let (x, y) = (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]));
+        grid.distance_at(x, y).is_some_and(|d| d >= clearance)
+    })
 }
 
 /// `evidence` re-indexed onto `grid`'s window (unknown where it does not reach).
@@ -147,13 +199,18 @@ impl rolland_process::Process for RouteGraphState {
         params
             .voronoi
             .validate(&section)
-            .map_err(SetupError::Params)
+            .map_err(SetupError::Params)?;
+        let section = format!("processes.{}.params.routes", setting.name);
+        params.routes.validate(&section).map_err(SetupError::Params)
     }
     fn open<B: Bus>(bus: &mut B) -> Result<RouteGraphPorts<B>, PortError> {
         Ok(RouteGraphPorts {
             distance: bus.reader(topics::GRID_DISTANCE)?,
             evidence: bus.reader(topics::GRID_EVIDENCE)?,
+            odom: bus.reader(topics::ODOM)?,
             graph: bus.writer(topics::GRAPH_VORONOI)?,
+            routes: bus.writer(topics::HMI_ROUTES)?,
+            route_set: RouteSet::boxed(),
         })
     }
     fn set_up(params: &RouteGraphParams, _: &Setting, (): ()) -> Result<Self, SetupError> {
@@ -162,6 +219,7 @@ impl rolland_process::Process for RouteGraphState {
     fn cycle<B: Bus>(&mut self, _now_ns: u64, p: &mut RouteGraphPorts<B>) -> Result<(), StepError> {
         p.distance.refresh()?;
         p.evidence.refresh()?;
+        p.odom.refresh()?;
         let (Some(grid), Some(evidence)) = (p.distance.latest(), p.evidence.latest()) else {
             return Ok(());
         };
@@ -170,8 +228,14 @@ impl rolland_process::Process for RouteGraphState {
         }
         let stamps = (grid.header.stamp_ns, grid.header.origin_ns);
         let mut left_out = 0;
+        let (odom, set) = (p.odom.latest(), &mut p.route_set);
         p.graph.write(Some(stamps), |g| {
             left_out = self.step(grid, evidence, g).unwrap_or(0);
+            self.route_set(g, grid, odom, set);
+        })?;
+        p.routes.write(Some(stamps), |r| {
+            r.count = set.count;
+            r.routes = set.routes;
         })?;
         match left_out {
             0 => Ok(()),
@@ -186,5 +250,9 @@ impl rolland_process::Process for RouteGraphState {
 pub struct RouteGraphPorts<B: Bus> {
     distance: B::Reader<DistanceGrid>,
     evidence: B::Reader<EvidenceGrid>,
+    odom: B::Reader<Odometry>,
     graph: B::Writer<VoronoiGraph>,
+    routes: B::Writer<RouteSet>,
+    /// The route set built beside the graph, copied out after it.
+    route_set: Box<RouteSet>,
 }

@@ -146,6 +146,99 @@ pub fn stability(
     s
 }
 
+/// One route set: the time, the chair's position and each route's name and target, world
+/// frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NamedRoutes {
+    pub t_s: f64,
+    pub chair: [f64; 2],
+    pub routes: Vec<(String, [f64; 2])>,
+}
+
+/// How steadily route sets name the same physical routes (§3.1.1).
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct NameStability {
+    pub frames: usize,
+    pub routes_per_frame: f64,
+    /// Physical routes followed (a target tracked from frame to frame).
+    pub tracks: usize,
+    /// Times a tracked route was offered under another name than before.
+    pub name_changes: usize,
+    /// `name_changes` per minute of the frames' span.
+    pub changes_per_minute: f64,
+}
+
+/// A route target within this of a tracked one (plus how far the chair moved since) is the
+/// same physical route, m — judged on the world, independently of how the names are kept.
+pub const SAME_ROUTE_M: f64 = 0.4;
+/// A physical route unseen for this long is forgotten, s.
+pub const TRACK_MEMORY_S: f64 = 2.0;
+
+/// Name changes of the same physical route over `frames`: targets are followed on the world
+/// (nearest first); one that comes back under another name has been renamed.
+pub fn name_stability(frames: &[NamedRoutes]) -> NameStability {
+    struct Track {
+        name: String,
+        at: [f64; 2],
+        t_s: f64,
+        chair: [f64; 2],
+    }
+    let mut tracks: Vec<Track> = Vec::new();
+    let mut s = NameStability {
+        frames: frames.len(),
+        ..NameStability::default()
+    };
+    for f in frames {
+        tracks.retain(|t| f.t_s - t.t_s <= TRACK_MEMORY_S);
+        s.routes_per_frame += f.routes.len() as f64;
+        let mut pairs = Vec::new();
+        for (r, (_, at)) in f.routes.iter().enumerate() {
+            for (k, t) in tracks.iter().enumerate() {
+                let d = dist(*at, t.at);
+                if d <= SAME_ROUTE_M + dist(f.chair, t.chair) {
+                    pairs.push((d, r, k));
+                }
+            }
+        }
+        pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (mut route_done, mut track_done) =
+            (vec![false; f.routes.len()], vec![false; tracks.len()]);
+        for (_, r, k) in pairs {
+            if route_done[r] || track_done[k] {
+                continue;
+            }
+            (route_done[r], track_done[k]) = (true, true);
+            let (name, at) = &f.routes[r];
+            s.name_changes += usize::from(*name != tracks[k].name);
+            tracks[k] = Track {
+                name: name.clone(),
+                at: *at,
+                t_s: f.t_s,
+                chair: f.chair,
+            };
+        }
+        for (_, (name, at)) in f.routes.iter().enumerate().filter(|(r, _)| !route_done[*r]) {
+            s.tracks += 1;
+            tracks.push(Track {
+                name: name.clone(),
+                at: *at,
+                t_s: f.t_s,
+                chair: f.chair,
+            });
+        }
+    }
+    s.routes_per_frame /= frames.len().max(1) as f64;
+    let span_s = match (frames.first(), frames.last()) {
+        (Some(a), Some(b)) => b.t_s - a.t_s,
+        _ => 0.0,
+    };
+    s.changes_per_minute = match span_s > 0.0 {
+        true => s.name_changes as f64 / (span_s / 60.0),
+        false => 0.0,
+    };
+    s
+}
+
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
@@ -197,5 +290,38 @@ mod tests {
         // Outside the region looked at, nothing is spurious.
         let s = stability(&frames, &known, |q| q[0] < 3.0, &StabilityParams::default());
         assert_eq!(s.longest_spurious_frames, 0);
+    }
+
+    fn named(t_s: f64, chair: f64, routes: &[(&str, [f64; 2])]) -> NamedRoutes {
+        NamedRoutes {
+            t_s,
+            chair: [chair, 0.0],
+            routes: routes.iter().map(|(n, a)| (n.to_string(), *a)).collect(),
+        }
+    }
+
+    #[test]
+    fn a_renamed_route_is_counted_as_a_name_change() {
+        // The corridor ahead slides with the chair; a door stays put; then the door's route
+        // comes back after a frame's absence as "charlie".
+        let frames = [
+            named(0.0, 0.0, &[("alfa", [3.0, 0.0]), ("bravo", [1.0, 2.0])]),
+            named(0.5, 0.3, &[("alfa", [3.3, 0.0]), ("bravo", [1.05, 2.0])]),
+            named(1.0, 0.6, &[("alfa", [3.6, 0.0])]),
+            named(1.5, 0.9, &[("alfa", [3.9, 0.0]), ("charlie", [1.0, 2.0])]),
+        ];
+        let s = name_stability(&frames);
+        assert_eq!((s.name_changes, s.tracks), (1, 2), "{s:?}");
+        assert!((s.changes_per_minute - 40.0).abs() < 1e-9, "{s:?}");
+        // Negative control: the same names throughout are no change.
+        let mut same = frames.clone();
+        same[3].routes[1].0 = "bravo".into();
+        assert_eq!(name_stability(&same).name_changes, 0);
+        // A route far from any before is a new one, not a renamed one.
+        let far = [
+            frames[0].clone(),
+            named(0.5, 0.0, &[("delta", [-3.0, 0.0])]),
+        ];
+        assert_eq!(name_stability(&far).name_changes, 0);
     }
 }

@@ -1,8 +1,10 @@
 //! The Voronoi graph's stability in the office corridor (`rolland experiment voronoi` and its
 //! test): every graph of a run put on the world and compared with the corridor's places.
 
-use crate::recorder::{RunTrace, VoronoiFrame};
-use rolland_routegraph::{stability, KnownPlace, Observed, Stability, StabilityParams};
+use crate::recorder::{RouteSetFrame, RunTrace, VoronoiFrame};
+use rolland_routegraph::{
+    name_stability, stability, KnownPlace, NameStability, Observed, Stability, StabilityParams,
+};
 
 /// The office corridor: x ∈ [0.1, 23.9], y ∈ [5, 7].
 const CORRIDOR_X: (f64, f64) = (0.1, 23.9);
@@ -39,4 +41,15 @@ pub fn office_corridor_stability(
             && (CORRIDOR_Y.0..=CORRIDOR_Y.1).contains(&q[1])
     };
     stability(&frames, &office_corridor_places(), in_corridor, params)
+}
+
+/// How steadily the route sets of `trace` stamped within `[from_s, to_s)` name their routes.
+pub fn route_name_stability(trace: &RunTrace, (from_s, to_s): (f64, f64)) -> NameStability {
+    let frames: Vec<_> = trace
+        .route_sets
+        .iter()
+        .filter(|f| (from_s..to_s).contains(&f.t_s))
+        .map(RouteSetFrame::named)
+        .collect();
+    name_stability(&frames)
 }

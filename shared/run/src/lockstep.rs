@@ -427,6 +427,9 @@ fn record(topic: &str, bus: &MemoryBus, recorder: &mut Recorder) {
             on(bus, topics::GRAPH_VORONOI, |g| recorder.on_voronoi(g))
         }
         t if t == topics::NAV_ROUTE.name => on(bus, topics::NAV_ROUTE, |r| recorder.on_route(r)),
+        t if t == topics::HMI_ROUTES.name => {
+            on(bus, topics::HMI_ROUTES, |r| recorder.on_route_set(r))
+        }
         t if t == topics::MAP_CORRECTION.name => {
             on(bus, topics::MAP_CORRECTION, |c| recorder.on_correction(c))
         }

@@ -79,6 +79,7 @@ pub struct Recorder {
     /// Per process: (pid, series) of resident-set samples.
     memory: BTreeMap<String, (u32, MemoryReport)>,
     voronoi: Vec<VoronoiFrame>,
+    route_sets: Vec<RouteSetFrame>,
     localisation: LocalisationRecord,
     /// Per journey: its report, the truth's distance when it began, the newest stamp.
     journeys: Vec<(u32, JourneyReport, f64, u64)>,
@@ -108,20 +109,45 @@ pub struct VoronoiFrame {
 impl VoronoiFrame {
     /// Its places that are not frontiers, and the chair, on the world: `truth · odom⁻¹ · p`.
     pub fn observed(&self) -> rolland_routegraph::Observed {
-        let (o, t) = (self.odom, self.truth);
-        let (s, c) = (t[2] - o[2]).sin_cos();
         let places = self
             .places
             .iter()
             .filter(|p| p.frontier == 0)
-            .map(|p| {
-                let (dx, dy) = (p.x as f64 - o[0], p.y as f64 - o[1]);
-                [t[0] + c * dx - s * dy, t[1] + s * dx + c * dy]
-            })
+            .map(|p| on_world(self.odom, self.truth, [p.x as f64, p.y as f64]))
             .collect();
         rolland_routegraph::Observed {
-            chair: [t[0], t[1]],
+            chair: [self.truth[0], self.truth[1]],
             places,
+        }
+    }
+}
+
+/// `p` of the odometry frame on the world, the chair being at `odom` and truly at `truth`.
+fn on_world(odom: [f64; 3], truth: [f64; 3], p: [f64; 2]) -> [f64; 2] {
+    let (s, c) = (truth[2] - odom[2]).sin_cos();
+    let (dx, dy) = (p[0] - odom[0], p[1] - odom[1]);
+    [truth[0] + c * dx - s * dy, truth[1] + s * dx + c * dy]
+}
+
+/// One `hmi/routes` as published: names and targets (odometry frame), with the chair's
+/// odometry and true pose when it came.
+#[derive(Debug, Clone)]
+pub struct RouteSetFrame {
+    pub t_s: f64,
+    pub odom: [f64; 3],
+    pub truth: [f64; 3],
+    pub routes: Vec<(String, [f64; 2])>,
+}
+
+impl RouteSetFrame {
+    /// The names and targets on the world.
+    pub fn named(&self) -> rolland_routegraph::NamedRoutes {
+        rolland_routegraph::NamedRoutes {
+            t_s: self.t_s,
+            chair: [self.truth[0], self.truth[1]],
+            routes: (self.routes.iter())
+                .map(|(n, at)| (n.clone(), on_world(self.odom, self.truth, *at)))
+                .collect(),
         }
     }
 }
@@ -195,6 +221,7 @@ impl Recorder {
             last_stop_ns: 0,
             memory: BTreeMap::new(),
             voronoi: Vec::new(),
+            route_sets: Vec::new(),
             localisation: LocalisationRecord::default(),
             journeys: Vec::new(),
         }
@@ -323,6 +350,21 @@ impl Recorder {
             truth: [truth.pose.x, truth.pose.y, truth.pose.theta],
             places: g.nodes[..n].to_vec(),
             segments: g.edges[..e].to_vec(),
+        });
+    }
+
+    pub fn on_route_set(&mut self, r: &RouteSet) {
+        let (Some(odom), Some(truth)) = (self.odom_pose, self.truth.as_ref()) else {
+            return;
+        };
+        let routes = &r.routes[..(r.count as usize).min(MAX_ROUTES)];
+        self.route_sets.push(RouteSetFrame {
+            t_s: r.header.stamp_ns.saturating_sub(self.epoch_ns) as f64 * 1e-9,
+            odom,
+            truth: [truth.pose.x, truth.pose.y, truth.pose.theta],
+            routes: (routes.iter())
+                .map(|o| (o.name.as_str().to_string(), [o.target.x, o.target.y]))
+                .collect(),
         });
     }
 
@@ -894,6 +936,7 @@ impl Recorder {
             walkers: self.walkers,
             collisions: self.collision_points,
             voronoi: self.voronoi,
+            route_sets: self.route_sets,
             stops: self
                 .stops
                 .into_iter()
@@ -916,6 +959,8 @@ pub struct RunTrace {
     pub stops: Vec<(String, [f64; 3])>,
     /// Every `graph/voronoi` of the run.
     pub voronoi: Vec<VoronoiFrame>,
+    /// Every `hmi/routes` of the run.
+    pub route_sets: Vec<RouteSetFrame>,
 }
 
 #[cfg(test)]
