@@ -2,12 +2,14 @@
 //! and driving at 0.6 m/s past its seven doors, every graph/voronoi has the corridor's places
 //! — a junction at each door in view, once found never lost for more than a frame — and no
 //! spurious place lasts more than one frame. Negative control: c_d far below the thesis's
-//! 70 cm makes the diagram of every bump and corner, and spurious places stay.
+//! 70 cm makes the diagram of every bump and corner, and spurious places stay. The route sets
+//! (hmi/routes) name every route the same from frame to frame; negative control: names kept
+//! only for a target that has not moved are lost while driving.
 
 mod common;
 
 use rolland_routegraph::StabilityParams;
-use rolland_run::graph_stability::office_corridor_stability;
+use rolland_run::graph_stability::{office_corridor_stability, route_name_stability};
 use rolland_run::lockstep::run_lockstep;
 use rolland_run::recorder::RunTrace;
 use rolland_runtime::Deployment;
@@ -47,6 +49,24 @@ fn the_corridors_graph_has_its_door_junctions_and_no_spurious_place_beyond_a_fra
         driving.known_viewed, 8,
         "7 doors and the west end: {driving:?}"
     );
+    // The route sets beside the graphs keep every route's name.
+    for (phase, span) in [("standing", (3.0, 10.0)), ("driving", (10.5, 41.0))] {
+        let names = route_name_stability(&trace, span);
+        println!("{phase} names: {names:?}");
+        assert!(names.frames >= 60 && names.routes_per_frame >= 3.0, "{phase}: {names:?}");
+        assert_eq!(names.name_changes, 0, "{phase}: {names:?}");
+    }
+}
+
+#[test]
+fn negative_control_names_kept_only_for_an_unmoved_target_change_while_driving() {
+    let trace = run(&[
+        ("same_target_m = 1.0 ", "same_target_m = 0.05 "),
+        ("remember_s = 5.0 ", "remember_s = 0.0 "),
+    ]);
+    let names = route_name_stability(&trace, (10.5, 41.0));
+    println!("{names:?}");
+    assert!(names.name_changes > 0, "{names:?}");
 }
 
 #[test]

@@ -70,6 +70,10 @@ pub fn voronoi(args: &VoronoiArgs) -> Result<(), String> {
         "view_m": params.view_m,
         "phases": rows,
         "known": office_corridor_places().iter().map(|k| k.at).collect::<Vec<_>>(),
+        "route_sets": trace.route_sets.iter().map(|f| {
+            let n = f.named();
+            serde_json::json!({"t_s": n.t_s, "chair": n.chair, "routes": n.routes})
+        }).collect::<Vec<_>>(),
         "frames": trace.voronoi.iter().map(|f| {
             let o = f.observed();
             serde_json::json!({"t_s": f.t_s, "chair": o.chair, "places": o.places})

@@ -10,9 +10,11 @@
 //! place is that near, the nearest one a clear line reaches is joined instead.
 //!
 //! Names (§3.1.1): a route keeps the name of the route of a frame before whose target is
-//! within `same_target_m` of its own; a vanished route's name is remembered for `remember_s`
-//! so that a route flickering out for a frame comes back under its name; a new route takes
-//! the next word not in use, round the alphabet, so a word just freed is not reused at once.
+//! within `same_target_m` of its own — of where it was, or of where it would be had it moved
+//! with the chair, as a target at the grid's edge does; a vanished route's name is remembered
+//! for `remember_s` so that a route out of view for a while comes back under its name; a new
+//! route takes the next word not in use, round the alphabet, so a word just freed is not
+//! reused at once.
 
 use rolland_messages::{
     Name, RouteOption, RouteSet, VoronoiGraph, MAX_GRAPH_EDGES, MAX_GRAPH_NODES, MAX_ROUTES,
@@ -46,9 +48,9 @@ impl Default for RouteSetParams {
     fn default() -> Self {
         Self {
             max_dist_to_route_start_m: 1.5,
-            same_target_m: 0.75,
+            same_target_m: 1.0,
             min_length_m: 1.0,
-            remember_s: 2.0,
+            remember_s: 5.0,
         }
     }
 }
@@ -81,6 +83,8 @@ impl RouteSetParams {
 struct Named {
     word: usize,
     target: [f64; 2],
+    /// Where the chair was then.
+    ego: [f64; 2],
     seen_ns: u64,
     offered: bool,
 }
@@ -157,7 +161,7 @@ impl RouteSetBuilder {
         self.adjacency(graph, n, [ego[0], ego[1]], &clear);
         self.search(n);
         self.collect(n);
-        self.name(graph, now_ns);
+        self.name(graph, [ego[0], ego[1]], now_ns);
         self.write(graph, n, [ego[0], ego[1]], out);
     }
 
@@ -270,7 +274,7 @@ impl RouteSetBuilder {
     }
 
     /// Names for this frame's routes (`word_of`, per `found`), memory updated.
-    fn name(&mut self, graph: &VoronoiGraph, now_ns: u64) {
+    fn name(&mut self, graph: &VoronoiGraph, ego: [f64; 2], now_ns: u64) {
         let target = |f: &Found| [graph.nodes[f.place].x as f64, graph.nodes[f.place].y as f64];
         let remember_ns = (self.params.remember_s * 1e9) as u64;
         self.named
@@ -278,7 +282,13 @@ impl RouteSetBuilder {
         self.pairs.clear();
         for (r, f) in self.found.iter().enumerate() {
             for (k, m) in self.named.iter().enumerate() {
-                let d = dist(target(f), m.target);
+                // Where it was, or where it is had it moved with the chair (a target at the
+                // grid's edge does).
+                let moved = [
+                    m.target[0] + ego[0] - m.ego[0],
+                    m.target[1] + ego[1] - m.ego[1],
+                ];
+                let d = dist(target(f), m.target).min(dist(target(f), moved));
                 if d <= self.params.same_target_m {
                     // Offered last frame before remembered, then the nearest.
                     self.pairs
@@ -301,6 +311,7 @@ impl RouteSetBuilder {
                 self.kept[r] = score < 1e3;
                 taken[k] = true;
                 self.named[k].target = target(&self.found[r]);
+                self.named[k].ego = ego;
                 self.named[k].seen_ns = now_ns;
                 self.named[k].offered = true;
             }
@@ -316,6 +327,7 @@ impl RouteSetBuilder {
             self.named.push(Named {
                 word,
                 target: target(&self.found[r]),
+                ego,
                 seen_ns: now_ns,
                 offered: true,
             });

@@ -168,11 +168,13 @@ pub struct NameStability {
     pub changes_per_minute: f64,
 }
 
-/// A route target within this of a tracked one (plus how far the chair moved since) is the
-/// same physical route, m — judged on the world, independently of how the names are kept.
-pub const SAME_ROUTE_M: f64 = 0.4;
-/// A physical route unseen for this long is forgotten, s.
-pub const TRACK_MEMORY_S: f64 = 2.0;
+/// A route target within this of a tracked one — where it was, or where it would be had it
+/// moved with the chair (a target at the grid's edge does, in the grid's 0.5 m steps) — is
+/// the same physical route, m; judged on the world, independently of how names are kept.
+pub const SAME_ROUTE_M: f64 = 0.6;
+/// A physical route unseen for this long is forgotten, s (no shorter than the names' memory,
+/// or renaming after an absence would go uncounted).
+pub const TRACK_MEMORY_S: f64 = 5.0;
 
 /// Name changes of the same physical route over `frames`: targets are followed on the world
 /// (nearest first); one that comes back under another name has been renamed.
@@ -194,8 +196,12 @@ pub fn name_stability(frames: &[NamedRoutes]) -> NameStability {
         let mut pairs = Vec::new();
         for (r, (_, at)) in f.routes.iter().enumerate() {
             for (k, t) in tracks.iter().enumerate() {
-                let d = dist(*at, t.at);
-                if d <= SAME_ROUTE_M + dist(f.chair, t.chair) {
+                let moved = [
+                    t.at[0] + f.chair[0] - t.chair[0],
+                    t.at[1] + f.chair[1] - t.chair[1],
+                ];
+                let d = dist(*at, t.at).min(dist(*at, moved));
+                if d <= SAME_ROUTE_M {
                     pairs.push((d, r, k));
                 }
             }
@@ -302,13 +308,13 @@ mod tests {
 
     #[test]
     fn a_renamed_route_is_counted_as_a_name_change() {
-        // The corridor ahead slides with the chair; a door stays put; then the door's route
-        // comes back after a frame's absence as "charlie".
+        // The corridor ahead slides with the chair (by a whole metre once); a door stays put;
+        // then the door's route comes back after a frame's absence as "charlie".
         let frames = [
             named(0.0, 0.0, &[("alfa", [3.0, 0.0]), ("bravo", [1.0, 2.0])]),
-            named(0.5, 0.3, &[("alfa", [3.3, 0.0]), ("bravo", [1.05, 2.0])]),
-            named(1.0, 0.6, &[("alfa", [3.6, 0.0])]),
-            named(1.5, 0.9, &[("alfa", [3.9, 0.0]), ("charlie", [1.0, 2.0])]),
+            named(0.5, 1.0, &[("alfa", [4.0, 0.0]), ("bravo", [1.05, 2.0])]),
+            named(1.0, 1.3, &[("alfa", [4.3, 0.0])]),
+            named(1.5, 1.6, &[("alfa", [4.6, 0.0]), ("charlie", [1.0, 2.0])]),
         ];
         let s = name_stability(&frames);
         assert_eq!((s.name_changes, s.tracks), (1, 2), "{s:?}");

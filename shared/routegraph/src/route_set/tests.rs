@@ -153,10 +153,10 @@ fn a_route_that_flickers_out_keeps_its_name_and_a_freed_name_is_not_reused_at_on
     );
     assert_eq!(name_at(&set, [1.0, 3.0]), Some(north.clone()));
     // Gone for longer than remember_s: a new name, not one just given up.
-    for t in 2..5 {
+    for t in 2..8 {
         b.build(&without, [0.0, 0.0, 0.0], t * S, always, &mut set);
     }
-    b.build(&junction(0.0), [0.0, 0.0, 0.0], 5 * S, always, &mut set);
+    b.build(&junction(0.0), [0.0, 0.0, 0.0], 8 * S, always, &mut set);
     let renamed = name_at(&set, [1.0, 3.0]).unwrap();
     assert_ne!(renamed, north);
     assert_eq!(renamed, "delta");
