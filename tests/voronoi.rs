@@ -53,7 +53,10 @@ fn the_corridors_graph_has_its_door_junctions_and_no_spurious_place_beyond_a_fra
     for (phase, span) in [("standing", (3.0, 10.0)), ("driving", (10.5, 41.0))] {
         let names = route_name_stability(&trace, span);
         println!("{phase} names: {names:?}");
-        assert!(names.frames >= 60 && names.routes_per_frame >= 3.0, "{phase}: {names:?}");
+        assert!(
+            names.frames >= 60 && names.routes_per_frame >= 3.0,
+            "{phase}: {names:?}"
+        );
         assert_eq!(names.name_changes, 0, "{phase}: {names:?}");
     }
 }

@@ -6,6 +6,7 @@
 //! doing and why the chair does not move, if it does not. Route sets, route descriptions and
 //! BCI commands arrive as further inputs of this step.
 
+pub mod choice;
 pub mod gaze;
 pub mod params;
 
