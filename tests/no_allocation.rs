@@ -147,6 +147,8 @@ fn allocations_per_step(scenario: &Scenario, warm_up: u64, cycles: u64) -> ([u64
                 correction: None,
                 trajectory: None,
                 doors: None,
+                routes: None,
+                bci: None,
             };
             let (out, n) = counted(|| hmi.step(now, &inputs));
             count[2] = n;

@@ -4,25 +4,21 @@
 //! planning; the user stops it by tilting the head back (the goal is withdrawn), and a faulty
 //! tracker withdraws it too: a user who cannot be heard must not be driven.
 
+use crate::gestures::{Gesture, HeadGestures};
 use crate::params::GazeParams;
-use rolland_chair::normalize_angle;
 use rolland_head::gaze::{floor_point, target_heading, Dwell, DwellDetector, EyePoint};
-use rolland_head::gesture::{Direction, NodDetector};
+use rolland_head::gesture::Direction;
 use rolland_head::{HeadJoystick, JoystickStatus};
 use rolland_messages::*;
 
 pub struct GazeInput {
-    pub(crate) joystick: HeadJoystick,
+    pub(crate) head: HeadGestures,
     p: GazeParams,
     eye: EyePoint,
     dwell: DwellDetector,
-    nod: NodDetector,
     /// The newest directional command (a nod facing a direction) and how many were given.
     direction: Option<Direction>,
     directions: u32,
-    /// Tracker yaw minus the chair's odometry heading while the user looked ahead at rest
-    /// (the thesis's "sync"): taken each time the joystick is armed.
-    yaw_offset: Option<f64>,
     goal: Option<NavGoal>,
     next_goal_id: u32,
 }
@@ -40,9 +36,8 @@ pub struct GazeOutcome {
 impl GazeInput {
     pub fn new(joystick: HeadJoystick, p: GazeParams, eye: [f64; 3]) -> Self {
         Self {
-            joystick,
+            head: HeadGestures::new(joystick, p.nod(), p.cancel_pitch_share),
             dwell: DwellDetector::new(p.dwell()),
-            nod: NodDetector::new(p.nod()),
             direction: None,
             directions: 0,
             p,
@@ -51,7 +46,6 @@ impl GazeInput {
                 y: eye[1],
                 height: eye[2],
             },
-            yaw_offset: None,
             goal: None,
             next_goal_id: 1,
         }
@@ -59,7 +53,7 @@ impl GazeInput {
 
     /// Calibrates again; the goal is withdrawn meanwhile.
     pub fn calibrate(&mut self) {
-        self.joystick.calibrate();
+        self.head.calibrate();
         self.withdraw();
     }
 
@@ -75,38 +69,30 @@ impl GazeInput {
         odom: Option<&Odometry>,
         grid: Option<&DistanceGrid>,
     ) -> (JoystickStatus, GazeOutcome) {
-        let (_, status) = self.joystick.step(now_ns, head.map(crate::reading));
-        let (Some(h), Some(cal), JoystickStatus::Driving) =
-            (head, self.joystick.calibration(), status)
-        else {
+        let (status, view, gesture) = self.head.step(now_ns, head, odom);
+        let calibration = self.head.joystick.calibration();
+        let odom = odom.filter(|o| o.pose.x.is_finite() && o.pose.y.is_finite());
+        let (Some(view), Some(h), Some(cal), Some(o)) = (view, head, calibration, odom) else {
             self.dwell.reset();
-            self.yaw_offset = None;
             if matches!(status, JoystickStatus::TrackerFault(_)) {
                 self.withdraw();
             }
             return (status, GazeOutcome::default());
         };
-        let Some(o) = odom.filter(|o| o.pose.x.is_finite() && o.pose.theta.is_finite()) else {
-            self.dwell.reset();
-            return (status, GazeOutcome::default());
-        };
-        let offset = *self.yaw_offset.get_or_insert(h.yaw - o.pose.theta);
-        // Head tilted back: stop.
-        if self.joystick.pitch_share(h.pitch) < -self.p.cancel_pitch_share {
-            self.withdraw();
-            self.dwell.reset();
-            return (status, GazeOutcome::default());
+        match gesture {
+            // Head tilted back: stop.
+            Some(Gesture::TiltBack) => {
+                self.withdraw();
+                self.dwell.reset();
+                return (status, GazeOutcome::default());
+            }
+            Some(Gesture::Nod(d)) => {
+                (self.direction, self.directions) = (Some(d), self.directions + 1)
+            }
+            None => {}
         }
         let chair = [o.pose.x, o.pose.y, o.pose.theta];
-        let yaw = normalize_angle(h.yaw - offset - o.pose.theta);
-        let share = self.joystick.pitch_share(h.pitch);
-        if let Some(d) = self
-            .nod
-            .step(now_ns, share, yaw)
-            .and_then(Direction::of_yaw)
-        {
-            (self.direction, self.directions) = (Some(d), self.directions + 1);
-        }
+        let yaw = view.yaw;
         let pitch_down = h.pitch - cal.pitch_rest();
         let target = floor_point(chair, self.eye, pitch_down, yaw, self.p.max_distance_m)
             .filter(|t| self.reachable(chair, *t, grid));

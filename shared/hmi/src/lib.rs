@@ -7,9 +7,12 @@
 //! BCI commands arrive as further inputs of this step.
 
 pub mod choice;
+pub mod choice_input;
 pub mod gaze;
+pub mod gestures;
 pub mod params;
 
+use choice_input::ChoiceInput;
 use gaze::GazeInput;
 pub use params::{GazeParams, HandParams, HeadParams, HmiParams};
 use rolland_head::{HeadJoystick, JoystickStatus, Reading};
@@ -25,6 +28,8 @@ pub enum Input {
     Head(Box<HeadJoystick>),
     Gaze(Box<GazeInput>),
     Hand(HandParams),
+    /// A route of the offered set, chosen by head gestures or the BCI.
+    Choice(Box<ChoiceInput>),
 }
 
 impl Input {
@@ -39,6 +44,16 @@ impl Input {
             params.gaze.check()?;
             let g = GazeInput::new(joystick()?, params.gaze.clone(), eye);
             Ok(Self::Gaze(Box::new(g)))
+        };
+        let choice = || -> Result<Self, String> {
+            let head = match params.choice.source.as_str() {
+                "head" => Some(choice_input::head_gestures(joystick()?, &params.gaze)),
+                _ => None,
+            };
+            Ok(Self::Choice(Box::new(ChoiceInput::new(
+                &params.choice,
+                head,
+            )?)))
         };
         let hand = || -> Result<Self, String> {
             params.hand.check()?;
@@ -55,8 +70,9 @@ impl Input {
             "head" => head(),
             "gaze" => gaze(),
             "hand" => hand(),
+            "choice" => choice(),
             other => Err(format!(
-                "params.input: `{other}` is not one of scenario, script, head, gaze, hand"
+                "params.input: `{other}` is not one of scenario, script, head, gaze, hand, choice"
             )),
         }
     }
@@ -97,6 +113,9 @@ pub struct HmiInputs<'a> {
     pub trajectory: Option<&'a Trajectory>,
     /// The doors found in the scans (`map/doors`): new ones join the floor plan's route graph.
     pub doors: Option<&'a DoorList>,
+    /// For choosing a route: the offered set, and the BCI's newest command.
+    pub routes: Option<&'a RouteSet>,
+    pub bci: Option<&'a BciCommand>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -235,6 +254,7 @@ impl HmiState {
             Input::Head(j) => head_request(j, now_ns, inputs.head, &mut status),
             Input::Gaze(g) => gaze_request(g, now_ns, inputs, &mut status),
             Input::Hand(p) => hand_request(p, now_ns, inputs.hand, &mut status),
+            Input::Choice(c) => (0.0, 0.0, c.step(now_ns, inputs, &mut status)),
         };
         let header = Header {
             seq: 0,
@@ -250,6 +270,7 @@ impl HmiState {
         (status.header, status.v, status.omega) = (header, v, omega);
         let goal = match &self.input {
             Input::Gaze(g) => g.goal(),
+            Input::Choice(c) => c.goal(),
             _ => self.goal(t, header),
         };
         // A journey under way drives; its end (arrived, refused) leaves the goal cancelled.
@@ -285,6 +306,7 @@ impl HmiState {
             match &mut self.input {
                 Input::Head(j) => j.calibrate(),
                 Input::Gaze(g) => g.calibrate(),
+                Input::Choice(c) => c.calibrate(),
                 Input::Script | Input::Hand(_) => {}
             }
         }
@@ -354,7 +376,7 @@ fn head_request(
     (v, omega, head.map_or(now_ns, |h| h.header.origin_ns))
 }
 
-fn set_head_status(status: &mut HmiStatus, s: JoystickStatus) {
+pub(crate) fn set_head_status(status: &mut HmiStatus, s: JoystickStatus) {
     match s {
         JoystickStatus::Driving => status.state = HMI_DRIVING,
         JoystickStatus::Rearming => status.state = HMI_REARMING,
@@ -445,6 +467,8 @@ impl rolland_process::Process for HmiState {
             correction: bus.reader(topics::MAP_CORRECTION)?,
             trajectory: bus.reader(topics::NAV_TRAJECTORY)?,
             doors: bus.reader(topics::MAP_DOORS)?,
+            routes: bus.reader(topics::HMI_ROUTES)?,
+            bci: bus.reader(topics::HMI_BCI)?,
             user: bus.writer(topics::CMD_USER)?,
             goal: bus.writer(topics::NAV_GOAL)?,
             status: bus.writer(topics::HMI_STATUS)?,
@@ -486,25 +510,34 @@ impl rolland_process::Process for HmiState {
         p.hand.refresh()?;
         p.request.refresh()?;
         let gaze = matches!(self.input, Input::Gaze(_));
+        let choice = matches!(self.input, Input::Choice(_));
         let journeys = self.navigator.is_some();
-        if gaze || journeys {
+        if gaze || journeys || choice {
             p.odom.refresh()?;
             p.grid.refresh()?;
         }
+        if journeys || choice {
+            p.trajectory.refresh()?;
+        }
         if journeys {
             p.correction.refresh()?;
-            p.trajectory.refresh()?;
             p.doors.refresh()?;
+        }
+        if choice {
+            p.routes.refresh()?;
+            p.bci.refresh()?;
         }
         let inputs = HmiInputs {
             head: p.head.latest(),
             hand: p.hand.latest(),
-            odom: p.odom.latest().filter(|_| gaze || journeys),
-            grid: p.grid.latest().filter(|_| gaze || journeys),
+            odom: p.odom.latest().filter(|_| gaze || journeys || choice),
+            grid: p.grid.latest().filter(|_| gaze || journeys || choice),
             request: p.request.latest(),
             correction: p.correction.latest().filter(|_| journeys),
-            trajectory: p.trajectory.latest().filter(|_| journeys),
+            trajectory: p.trajectory.latest().filter(|_| journeys || choice),
             doors: p.doors.latest().filter(|_| journeys),
+            routes: p.routes.latest().filter(|_| choice),
+            bci: p.bci.latest().filter(|_| choice),
         };
         let out = self.step(now_ns, &inputs);
         p.user.write_copy(&out.cmd_user)?;
@@ -547,6 +580,8 @@ pub struct HmiPorts<B: Bus> {
     correction: B::Reader<MapCorrection>,
     trajectory: B::Reader<Trajectory>,
     doors: B::Reader<DoorList>,
+    routes: B::Reader<RouteSet>,
+    bci: B::Reader<BciCommand>,
     user: B::Writer<VelocityCommand>,
     goal: B::Writer<NavGoal>,
     status: B::Writer<HmiStatus>,

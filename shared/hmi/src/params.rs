@@ -10,13 +10,15 @@ use serde::Deserialize;
 #[serde(deny_unknown_fields, default)]
 pub struct HmiParams {
     /// `scenario` (whatever the scenario's user uses: its script, or its simulated person's
-    /// head tracker or hand joystick), `script`, `head`, `gaze` or `hand`.
+    /// head tracker or hand joystick), `script`, `head`, `gaze`, `hand` or `choice`.
     pub input: String,
     pub head: HeadParams,
     pub gaze: GazeParams,
     pub hand: HandParams,
     /// Journeys to named places (`[[goto]]`, `rolland goto`).
     pub journey: rolland_routegraph::JourneyParams,
+    /// Choosing a route of the offered set (`input = "choice"`).
+    pub choice: crate::choice::ChoiceParams,
 }
 
 /// `[processes.hmi.params.gaze]`: the qualitative head joystick (the head joystick's
@@ -113,6 +115,7 @@ impl Default for HmiParams {
             gaze: GazeParams::default(),
             hand: HandParams::default(),
             journey: rolland_routegraph::JourneyParams::default(),
+            choice: crate::choice::ChoiceParams::default(),
         }
     }
 }

@@ -297,7 +297,52 @@ pub struct HmiStatus {
     /// many were given (a new one raises it), for the route graph's Alg. 4.
     pub direction: u32,
     pub directions: u32,
+    /// Choosing a route (`choice` input): the highlighted route and the one driven (empty:
+    /// none), and why the newest command did nothing or what ended the route (`NOTE_*` of
+    /// `rolland_hmi::choice`).
+    pub highlighted: Name,
+    pub chosen: Name,
+    pub choice_note: u32,
+    /// The newest command the user gave (`CHOICE_*`) and how many so far.
+    pub choice_command: u32,
+    pub choice_commands: u32,
+    /// The BCI's newest command as received (`BCI_*`).
+    pub bci_command: u32,
 }
+
+pub const CHOICE_PREVIOUS: u32 = 1;
+pub const CHOICE_NEXT: u32 = 2;
+pub const CHOICE_CONFIRM: u32 = 3;
+pub const CHOICE_CANCEL: u32 = 4;
+pub const CHOICE_AHEAD: u32 = 5;
+pub const CHOICE_LEFT: u32 = 6;
+pub const CHOICE_RIGHT: u32 = 7;
+pub const CHOICE_TURN_AROUND: u32 = 8;
+
+/// One block's decision of the brain-computer interface (`hmi/bci`): the command whose
+/// stimulation frequency the EEG follows, or none.
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v2.BciCommand")]
+pub struct BciCommand {
+    pub header: Header,
+    /// `BCI_*`.
+    pub command: u32,
+    /// The stimulation frequency detected, Hz (0: none).
+    pub frequency_hz: f32,
+    /// The winning test statistic and the threshold it had to pass.
+    pub statistic: f64,
+    pub threshold: f64,
+    /// Blocks decided since the detector started.
+    pub block: u64,
+}
+
+/// No stimulation frequency stood out: no command.
+pub const BCI_NONE: u32 = 0;
+pub const BCI_AHEAD: u32 = 1;
+pub const BCI_LEFT: u32 = 2;
+pub const BCI_RIGHT: u32 = 3;
+pub const BCI_TURN_AROUND: u32 = 4;
 
 /// A request to the user interface (`hmi/request`) from the display or a carer's button
 /// (`rolland calibrate`, the `c` key of `rolland drive`).
@@ -418,6 +463,8 @@ pub const INPUT_SCRIPT: u32 = 0;
 pub const INPUT_HEAD_JOYSTICK: u32 = 1;
 pub const INPUT_HAND_JOYSTICK: u32 = 2;
 pub const INPUT_GAZE: u32 = 3;
+/// A route of the offered set, chosen by head gestures or the BCI.
+pub const INPUT_CHOICE: u32 = 4;
 
 /// The user's commands go through.
 pub const HMI_DRIVING: u32 = 0;
@@ -965,6 +1012,7 @@ message!(
     MapCorrection,
     RouteStatus,
     DoorList,
+    BciCommand,
 );
 
 /// A service name bound to its payload type, so a topic can only be opened with its own type.
@@ -1021,9 +1069,10 @@ pub mod topics {
     pub const MAP_CORRECTION: Topic<MapCorrection> = Topic::new("map/correction");
     pub const NAV_ROUTE: Topic<RouteStatus> = Topic::new("nav/route");
     pub const MAP_DOORS: Topic<DoorList> = Topic::new("map/doors");
+    pub const HMI_BCI: Topic<BciCommand> = Topic::new("hmi/bci");
 
     /// Every topic's name (heartbeats aside: `<process>/heartbeat`).
-    pub const NAMES: [&str; 25] = [
+    pub const NAMES: [&str; 26] = [
         LASER_FRONT.name,
         LASER_REAR.name,
         ODOM.name,
@@ -1049,6 +1098,7 @@ pub mod topics {
         MAP_CORRECTION.name,
         NAV_ROUTE.name,
         MAP_DOORS.name,
+        HMI_BCI.name,
     ];
 
     /// `<process>/heartbeat`: one service per process so a dead publisher's leftovers only

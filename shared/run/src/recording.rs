@@ -31,6 +31,7 @@ pub fn schema_name(topic: &str) -> &'static str {
         "map/correction" => "rolland.v2.MapCorrection",
         "nav/route" => "rolland.v2.RouteStatus",
         "map/doors" => "rolland.v2.DoorList",
+        "hmi/bci" => "rolland.v2.BciCommand",
         t if t.ends_with("/heartbeat") => "rolland.v2.Heartbeat",
         _ => "rolland.v2.Unknown",
     }
@@ -132,7 +133,17 @@ pub fn hmi_status(h: &HmiStatus) -> Vec<u8> {
         "tracker_fault": h.tracker_fault, "calibration_progress": h.calibration_progress,
         "v": h.v, "omega": h.omega, "gaze_x": h.gaze_x, "gaze_y": h.gaze_y, "dwell": h.dwell,
         "goal_id": h.goal_id, "goal_active": h.goal_active, "direction": h.direction,
-        "directions": h.directions
+        "directions": h.directions, "highlighted": h.highlighted.as_str(),
+        "chosen": h.chosen.as_str(), "choice_note": h.choice_note,
+        "choice_command": h.choice_command, "choice_commands": h.choice_commands,
+        "bci_command": h.bci_command
+    }))
+}
+
+pub fn bci_command(b: &BciCommand) -> Vec<u8> {
+    bytes(json!({
+        "header": header(&b.header), "command": b.command, "frequency_hz": b.frequency_hz,
+        "statistic": b.statistic, "threshold": b.threshold, "block": b.block
     }))
 }
 
