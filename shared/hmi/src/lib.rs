@@ -64,6 +64,7 @@ impl Input {
                 Some(PersonModel::Head) => head(),
                 Some(PersonModel::Gaze) => gaze(),
                 Some(PersonModel::Hand) => hand(),
+                Some(PersonModel::Routes) => choice(),
                 None => Ok(Self::Script),
             },
             "script" => Ok(Self::Script),

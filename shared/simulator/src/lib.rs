@@ -17,6 +17,7 @@ use rolland_world::scenario::Scenario;
 use rolland_world::{Footprint, OccupancyMap};
 
 pub mod person;
+pub mod route_person;
 pub mod walkers;
 use person::{DeviceInput, Person};
 use walkers::Walker;
@@ -138,6 +139,14 @@ impl SimState {
                 .map(|p| Person::new(p, scenario.seed, chair.geometry.eye)),
             display: None,
             walkers: scenario.walkers.iter().map(Walker::new).collect(),
+        }
+    }
+
+    /// The routes the display (`hmi/routes`) shows the simulated person.
+    pub fn set_routes(&mut self, routes: Option<&RouteSet>) {
+        let (o, t) = (self.odom_pose, self.pose);
+        if let Some(p) = self.person.as_mut() {
+            p.see_routes(routes, [o.0, o.1, o.2], [t.0, t.1, t.2]);
         }
     }
 
@@ -421,6 +430,7 @@ impl rolland_process::Process for SimState {
             cmd_safe: bus.reader(topics::CMD_SAFE)?,
             stop: bus.reader(topics::SUPERVISOR_STOP)?,
             display: bus.reader(topics::HMI_STATUS)?,
+            routes: bus.reader(topics::HMI_ROUTES)?,
             hand: bus.writer(topics::JOYSTICK_HAND)?,
             lasers: [
                 bus.writer(topics::LASER_FRONT)?,
@@ -443,6 +453,8 @@ impl rolland_process::Process for SimState {
         p.stop.refresh()?;
         p.display.refresh()?;
         self.set_display(p.display.latest().copied());
+        p.routes.refresh()?;
+        self.set_routes(p.routes.latest());
         let tick = self.step(now, p.cmd_safe.latest(), p.stop.latest());
         if !self.publishes_sensors {
             return Ok(()); // a replay publishes the sensor side
@@ -470,6 +482,7 @@ pub struct SimPorts<B: Bus> {
     stop: B::Reader<SupervisorStop>,
     /// What the simulated person sees on the display.
     display: B::Reader<HmiStatus>,
+    routes: B::Reader<RouteSet>,
     hand: B::Writer<HandJoystick>,
     lasers: [B::Writer<LaserScan>; 2],
     odom: B::Writer<Odometry>,

@@ -12,6 +12,7 @@
 //! for, and rests the head when it asks for rest.
 
 use crate::gauss;
+use crate::route_person::{decide, gesture, Gesturing, NodToward, SeenRoute, AIM_AHEAD_M, END_M};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rolland_chair::normalize_angle;
@@ -59,10 +60,10 @@ impl Traits {
         let (reaction_s, head_damping, tremor) = match (model, untrained) {
             (PersonModel::Hand, true) => (u(0.18, 0.28), 0.8, 0.0),
             (PersonModel::Hand, false) => (u(0.12, 0.2), 0.8, 0.0),
-            (PersonModel::Head | PersonModel::Gaze, true) => {
+            (PersonModel::Head | PersonModel::Gaze | PersonModel::Routes, true) => {
                 (u(0.35, 0.6), u(0.35, 0.55), deg(u(0.5, 1.5)))
             }
-            (PersonModel::Head | PersonModel::Gaze, false) => {
+            (PersonModel::Head | PersonModel::Gaze | PersonModel::Routes, false) => {
                 (u(0.2, 0.3), u(0.6, 0.8), deg(u(0.3, 0.8)))
             }
         };
@@ -142,6 +143,11 @@ pub struct Person {
     arrived: bool,
     eye: [f64; 3],
     gaze: GazeChoice,
+    /// The routes on the display, on the world, and the nod under way.
+    routes: Vec<SeenRoute>,
+    gesturing: Gesturing,
+    /// Untrained: the share of nods given the wrong way.
+    wrong_way: f64,
 }
 
 /// A gaze user's choice of spot (the qualitative head joystick).
@@ -196,6 +202,30 @@ impl Person {
                 reach: GAZE_REACH_M,
                 ..Default::default()
             },
+            routes: Vec::with_capacity(MAX_ROUTES),
+            gesturing: Gesturing::Looking,
+            wrong_way: match spec.participant {
+                Participant::Untrained => 0.1,
+                Participant::Trained => 0.0,
+            },
+        }
+    }
+
+    /// The routes the display shows (`hmi/routes`, odometry frame), put on the world with the
+    /// chair at `odom` and truly at `truth`: what the person sees of them.
+    pub fn see_routes(&mut self, set: Option<&RouteSet>, odom: [f64; 3], truth: [f64; 3]) {
+        self.routes.clear();
+        let Some(set) = set else {
+            return;
+        };
+        let (s, c) = (truth[2] - odom[2]).sin_cos();
+        for r in &set.routes[..(set.count as usize).min(MAX_ROUTES)] {
+            let (dx, dy) = (r.target.x - odom[0], r.target.y - odom[1]);
+            let target = [truth[0] + c * dx - s * dy, truth[1] + s * dx + c * dy];
+            self.routes.push(SeenRoute {
+                name: r.name,
+                target,
+            });
         }
     }
 
@@ -221,6 +251,7 @@ impl Person {
         let want = self.unless_stuck(t, v_want, aim, seen_motion);
         match self.model {
             PersonModel::Gaze => self.gaze(t, pose, seen_motion, dt, display),
+            PersonModel::Routes => self.choose_route(t, pose, dt, display),
             PersonModel::Hand => self.hand(want, seen_motion, dt),
             PersonModel::Head => self.head(t, want, seen_motion, dt, pose[2], aim, display),
         }
@@ -477,6 +508,68 @@ impl Person {
             roll: (roll + tremor + gauss(&mut self.rng, tr.noise)).clamp(-3.0, 3.0),
             yaw: normalize_angle(yaw + 0.3 * tremor + gauss(&mut self.rng, tr.noise)),
         }
+    }
+
+    /// A route chooser: the calibration's postures when asked, otherwise nods toward the
+    /// route wanted (`route_person`).
+    fn choose_route(
+        &mut self,
+        t: f64,
+        pose: [f64; 3],
+        dt: f64,
+        display: Option<&HmiStatus>,
+    ) -> DeviceInput {
+        let tr = self.traits;
+        let (mut share, mut yaw) = (calibration_posture(display), 0.0);
+        if let Some(d) = display.filter(|d| d.state == HMI_DRIVING) {
+            let next = match self.gesturing {
+                Gesturing::Looking => self.next_nod(pose, d),
+                _ => None,
+            };
+            let ((pitch, rel_yaw), state) =
+                gesture(self.gesturing, t, d.choice_commands, tr.reaction_s, || next);
+            (share, yaw, self.gesturing) = ((pitch, 0.0), rel_yaw, state);
+        }
+        let pitch = self.pitch.follow(
+            tr.rest_pitch + share.0 * tr.pitch_range,
+            tr.head_hz,
+            tr.head_damping,
+            dt,
+        );
+        let roll = self.roll.follow(
+            tr.rest_roll + share.1 * tr.roll_range,
+            tr.head_hz,
+            tr.head_damping,
+            dt,
+        );
+        let tremor = tr.tremor * (std::f64::consts::TAU * 5.0 * t + self.tremor_phase).sin();
+        DeviceInput::Head {
+            pitch: (pitch + 0.3 * tremor + gauss(&mut self.rng, tr.noise)).clamp(-1.5, 1.5),
+            roll: (roll + tremor + gauss(&mut self.rng, tr.noise)).clamp(-3.0, 3.0),
+            yaw: normalize_angle(pose[2] + yaw + gauss(&mut self.rng, tr.noise)),
+        }
+    }
+
+    /// The next nod: toward the route wanted, or, at the course's end, ahead to stop.
+    fn next_nod(&mut self, pose: [f64; 3], d: &HmiStatus) -> Option<NodToward> {
+        let end = self.course[self.course.len() - 1];
+        if (end[0] - pose[0]).hypot(end[1] - pose[1]) < END_M {
+            self.arrived = true;
+        }
+        let (highlighted, chosen) = (d.highlighted, d.chosen);
+        if self.arrived {
+            let driving = chosen != Name::default() && chosen == highlighted;
+            return driving.then_some(NodToward::Ahead);
+        }
+        let seen = self.seen(self.traits.reaction_s);
+        let aim = self.course_point_ahead(seen, AIM_AHEAD_M);
+        let nod = decide(&self.routes, seen, aim, highlighted, chosen)?;
+        let wrong = self.rng.gen_bool(self.wrong_way);
+        Some(match (nod, wrong) {
+            (NodToward::Left, true) => NodToward::Right,
+            (NodToward::Right, true) => NodToward::Left,
+            (n, _) => n,
+        })
     }
 
     /// The spot to look at now, if any.

@@ -16,7 +16,7 @@
 //! # … or, instead of the script, a simulated person steering along a course with the head
 //! # tracker (`imu/head`) or a hand joystick (`joystick/hand`):
 //! # [user]
-//! # model = "head"            # or "hand", or "gaze"
+//! # model = "head"            # or "hand", "gaze", "routes"
 //! # participant = "untrained" # or "trained"
 //! # seed = 3                  # the participant's own (default: the scenario's)
 //! # course = [[1.5, 6.0], [8.0, 6.0], [12.0, 9.0]]   # x, y (m) in the world
@@ -119,6 +119,8 @@ pub enum PersonModel {
     /// Looking at spots on the floor along the course and holding the gaze there (the
     /// qualitative head joystick).
     Gaze,
+    /// Choosing routes of the offered set by nods toward them (the route choice).
+    Routes,
 }
 
 /// How practised the simulated person is with the interface.

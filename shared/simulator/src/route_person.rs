@@ -1,0 +1,191 @@
+//! A simulated person choosing routes from the display with head gestures (thesis A.7's
+//! participants, with nods instead of speech): they look at the routes the display offers
+//! (`hmi/routes`, chair-up, left to right) and want the one whose target is nearest the point
+//! `AIM_AHEAD_M` along their course; they nod toward it until it is highlighted, nod ahead to
+//! drive it, and nod ahead again at the course's end to stop. A nod is the head pitched down
+//! well beyond half its range and back within half a second, facing ±50° or ahead; after each,
+//! the person waits until the display shows it counted (or gives up after 3 s) and a reaction
+//! time more. An untrained person nods the wrong way now and then.
+
+use rolland_messages::*;
+
+/// How far along the course the person aims, m.
+pub const AIM_AHEAD_M: f64 = 3.0;
+/// A route being driven is kept while its target is no more than this further from the aim
+/// than the best one's, m (a person does not change for a little).
+pub const GOOD_ENOUGH_M: f64 = 1.0;
+/// The person is at the end within this, m.
+pub const END_M: f64 = 0.6;
+/// The nod: down this share of the range for this long, facing this yaw.
+const NOD_SHARE: f64 = 1.0;
+const NOD_S: f64 = 0.3;
+const NOD_YAW: f64 = 0.87;
+
+/// A route as the person sees it, on the world.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SeenRoute {
+    pub name: Name,
+    pub target: [f64; 2],
+}
+
+/// Which way to nod.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NodToward {
+    Left,
+    Ahead,
+    Right,
+}
+
+impl NodToward {
+    fn yaw(self) -> f64 {
+        match self {
+            Self::Left => NOD_YAW,
+            Self::Ahead => 0.0,
+            Self::Right => -NOD_YAW,
+        }
+    }
+}
+
+/// The route to want, and the nod that gets closer to driving it (`None`: nothing to do).
+pub fn decide(
+    routes: &[SeenRoute],
+    pose: [f64; 3],
+    aim: [f64; 2],
+    highlighted: Name,
+    chosen: Name,
+) -> Option<NodToward> {
+    let off = |r: &SeenRoute| (r.target[0] - aim[0]).hypot(r.target[1] - aim[1]);
+    let wanted = routes.iter().min_by(|a, b| off(a).total_cmp(&off(b)))?;
+    if let Some(c) = routes
+        .iter()
+        .find(|r| r.name == chosen && chosen != Name::default())
+    {
+        if off(c) <= off(wanted) + GOOD_ENOUGH_M {
+            return None;
+        }
+    }
+    if highlighted == wanted.name {
+        return Some(NodToward::Ahead);
+    }
+    // Left to right as the display shows them, from the chair.
+    let bearing = |r: &SeenRoute| {
+        let b = (r.target[1] - pose[1]).atan2(r.target[0] - pose[0]) - pose[2];
+        rolland_chair::normalize_angle(b)
+    };
+    let mut order: Vec<&SeenRoute> = routes.iter().collect();
+    order.sort_by(|a, b| bearing(b).total_cmp(&bearing(a)));
+    let n = order.len() as i64;
+    let w = order.iter().position(|r| r.name == wanted.name)? as i64;
+    let Some(h) = order.iter().position(|r| r.name == highlighted) else {
+        return Some(NodToward::Right);
+    };
+    let right = (w - h as i64).rem_euclid(n);
+    let left = (h as i64 - w).rem_euclid(n);
+    Some(if right <= left {
+        NodToward::Right
+    } else {
+        NodToward::Left
+    })
+}
+
+/// Where the person is in giving one command.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub enum Gesturing {
+    #[default]
+    Looking,
+    /// Nodding since `since` toward `toward`.
+    Nodding { since: f64, toward: NodToward },
+    /// Waiting for the display to count it (its count before), from `since`.
+    Waiting { since: f64, count: u32 },
+}
+
+/// The head's (pitch share, yaw relative to the chair) this tick, and the next state. `next`
+/// is the nod to give if the person is free to (decided by the caller).
+pub fn gesture(
+    state: Gesturing,
+    t: f64,
+    display_count: u32,
+    reaction_s: f64,
+    next: impl FnOnce() -> Option<NodToward>,
+) -> ((f64, f64), Gesturing) {
+    match state {
+        Gesturing::Looking => match next() {
+            Some(toward) => ((0.0, toward.yaw()), Gesturing::Nodding { since: t, toward }),
+            None => ((0.0, 0.0), Gesturing::Looking),
+        },
+        Gesturing::Nodding { since, toward } if t - since < NOD_S => {
+            ((NOD_SHARE, toward.yaw()), state)
+        }
+        Gesturing::Nodding { toward, .. } => (
+            (0.0, toward.yaw()),
+            Gesturing::Waiting {
+                since: t,
+                count: display_count,
+            },
+        ),
+        Gesturing::Waiting { since, count } => {
+            let counted = display_count > count;
+            let done = (counted && t - since > 0.6 + reaction_s) || t - since > 3.0;
+            let state = if done { Gesturing::Looking } else { state };
+            ((0.0, 0.0), state)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn seen(name: &str, x: f64, y: f64) -> SeenRoute {
+        SeenRoute {
+            name: Name::new(name),
+            target: [x, y],
+        }
+    }
+
+    #[test]
+    fn the_person_steps_toward_the_wanted_route_confirms_it_and_keeps_it() {
+        let routes = [
+            seen("alfa", 4.0, 0.0),
+            seen("bravo", 1.0, 3.0),
+            seen("charlie", 1.0, -3.0),
+        ];
+        let pose = [0.0, 0.0, 0.0];
+        let (aim, none) = ([1.0, 3.5], Name::default());
+        // Highlighted ahead (alfa); bravo is to its left.
+        let d = decide(&routes, pose, aim, Name::new("alfa"), none);
+        assert_eq!(d, Some(NodToward::Left));
+        assert_eq!(
+            decide(&routes, pose, aim, Name::new("charlie"), none),
+            Some(NodToward::Right)
+        );
+        assert_eq!(
+            decide(&routes, pose, aim, Name::new("bravo"), none),
+            Some(NodToward::Ahead)
+        );
+        let driving = Name::new("bravo");
+        assert_eq!(decide(&routes, pose, aim, driving, driving), None);
+        // Driving a route far worse than the wanted one: change.
+        assert!(decide(&routes, pose, [4.0, 0.5], driving, driving).is_some());
+        assert_eq!(decide(&[], pose, aim, none, none), None);
+    }
+
+    #[test]
+    fn a_nod_goes_down_and_back_and_then_waits_for_the_display() {
+        let next = || Some(NodToward::Right);
+        let (head, s) = gesture(Gesturing::Looking, 0.0, 0, 0.3, next);
+        assert_eq!(head.1, -NOD_YAW);
+        let (head, s) = gesture(s, 0.1, 0, 0.3, || None);
+        assert_eq!(head.0, NOD_SHARE);
+        let (head, s) = gesture(s, 0.4, 0, 0.3, || None);
+        assert_eq!(head.0, 0.0);
+        assert!(matches!(s, Gesturing::Waiting { count: 0, .. }));
+        // Not counted yet: waits; counted and a reaction time later: free again.
+        let (_, s2) = gesture(s, 1.0, 0, 0.3, || None);
+        assert!(matches!(s2, Gesturing::Waiting { .. }));
+        let (_, s3) = gesture(s, 1.5, 1, 0.3, || None);
+        assert_eq!(s3, Gesturing::Looking);
+        let (_, s4) = gesture(s, 3.5, 0, 0.3, || None);
+        assert_eq!(s4, Gesturing::Looking, "gives up after 3 s");
+    }
+}
