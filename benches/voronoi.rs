@@ -4,7 +4,7 @@
 //! evidence grid moved onto the distance grid's window, the graph, the message); target
 //! ≤ 1 ms per grid. Prints p50 and p99 of single builds too. Then the global route graphs of
 //! the annotated office and building (built once at start) and one route query on each (A*,
-//! by name).
+//! by name). And the route set the chair offers from each local graph (Alg. 1 with its names).
 
 #[path = "common/office.rs"]
 mod office;
@@ -63,9 +63,32 @@ fn bench(c: &mut Criterion) {
             t[(0.99 * 500.0) as usize - 1]
         );
         g.bench_function(name, |b| b.iter(|| step(&mut out)));
+        route_set(&mut g, name, &mut state, &out, &mut distance);
     }
     g.finish();
     global(c);
+}
+
+/// The route set of that graph from the chair (Alg. 1 and the names), per grid after it.
+fn route_set(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    name: &str,
+    state: &mut RouteGraphState,
+    graph: &VoronoiGraph,
+    grid: &mut DistanceGrid,
+) {
+    // The grids are in the odometry frame of a chair standing at its origin.
+    let mut odom = Odometry::default();
+    let mut set = RouteSet::boxed();
+    let mut stamp = grid.header.stamp_ns;
+    let mut build = |set: &mut RouteSet| {
+        stamp += 100_000_000;
+        (grid.header.stamp_ns, odom.header.stamp_ns) = (stamp, stamp);
+        state.route_set(graph, &grid, Some(&odom), set);
+    };
+    build(&mut set);
+    println!("{name}: {} routes offered", set.count);
+    g.bench_function(format!("route set, {name}"), |b| b.iter(|| build(&mut set)));
 }
 
 fn global(c: &mut Criterion) {
