@@ -84,7 +84,7 @@ fn route_set(
     let mut build = |set: &mut RouteSet| {
         stamp += 100_000_000;
         (grid.header.stamp_ns, odom.header.stamp_ns) = (stamp, stamp);
-        state.route_set(graph, &grid, Some(&odom), set);
+        state.route_set(graph, grid, Some(&odom), set);
     };
     build(&mut set);
     println!("{name}: {} routes offered", set.count);
