@@ -12,7 +12,9 @@
 //! for, and rests the head when it asks for rest.
 
 use crate::gauss;
-use crate::route_person::{decide, gesture, Gesturing, NodToward, SeenRoute, AIM_AHEAD_M, END_M};
+use crate::route_person::{
+    decide, gesture, no_route_nearer, Gesturing, NodToward, SeenRoute, AIM_AHEAD_M, END_M,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rolland_chair::normalize_angle;
@@ -563,6 +565,11 @@ impl Person {
         }
         let seen = self.seen(self.traits.reaction_s);
         let aim = self.course_point_ahead(seen, AIM_AHEAD_M);
+        if no_route_nearer(&self.routes, seen, aim) {
+            // Nearer the aim than anything offered: stop here, if driving.
+            let driving = chosen != Name::default() && chosen == highlighted;
+            return driving.then_some(NodToward::Ahead);
+        }
         let nod = decide(&self.routes, seen, aim, highlighted, chosen)?;
         let wrong = self.rng.gen_bool(self.wrong_way);
         Some(match (nod, wrong) {

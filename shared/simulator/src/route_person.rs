@@ -15,7 +15,7 @@ pub const AIM_AHEAD_M: f64 = 3.0;
 /// than the best one's, m (a person does not change for a little).
 pub const GOOD_ENOUGH_M: f64 = 1.0;
 /// The person is at the end within this, m.
-pub const END_M: f64 = 0.6;
+pub const END_M: f64 = 1.0;
 /// The nod: down this share of the range for this long, facing this yaw.
 const NOD_SHARE: f64 = 1.0;
 const NOD_S: f64 = 0.3;
@@ -44,6 +44,14 @@ impl NodToward {
             Self::Right => -NOD_YAW,
         }
     }
+}
+
+/// Whether the chair is nearer the aim than every route's target (by a margin of 0.2 m): no
+/// route on offer brings the person closer.
+pub fn no_route_nearer(routes: &[SeenRoute], pose: [f64; 3], aim: [f64; 2]) -> bool {
+    let here = (pose[0] - aim[0]).hypot(pose[1] - aim[1]);
+    let off = |r: &SeenRoute| (r.target[0] - aim[0]).hypot(r.target[1] - aim[1]);
+    routes.iter().all(|r| off(r) + 0.2 >= here)
 }
 
 /// The route to want, and the nod that gets closer to driving it (`None`: nothing to do).
@@ -168,6 +176,9 @@ mod tests {
         // Driving a route far worse than the wanted one: change.
         assert!(decide(&routes, pose, [4.0, 0.5], driving, driving).is_some());
         assert_eq!(decide(&[], pose, aim, none, none), None);
+        // At the aim already: nothing on offer is nearer; 3 m short of it, bravo is.
+        assert!(no_route_nearer(&routes, [1.0, 3.4, 0.0], aim));
+        assert!(!no_route_nearer(&routes, pose, aim));
     }
 
     #[test]
