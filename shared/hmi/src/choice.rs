@@ -236,7 +236,7 @@ impl RouteChooser {
                 stamp_ns: now_ns,
                 origin_ns: now_ns,
             },
-            pose: r.target,
+            pose: rolland_routegraph::route_set::goal_of(r),
             goal_id: id,
             active: 1,
             speed: 0.0,
@@ -267,7 +267,8 @@ impl RouteChooser {
         }
         match find(set, c.name) {
             Some(r) => {
-                let moved = (r.target.x - c.goal.pose.x).hypot(r.target.y - c.goal.pose.y);
+                let to = rolland_routegraph::route_set::goal_of(&r);
+                let moved = (to.x - c.goal.pose.x).hypot(to.y - c.goal.pose.y);
                 let goal = match moved >= self.p.resend_m {
                     true => self.goal_to(now_ns, &r),
                     false => c.goal,

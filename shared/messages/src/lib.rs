@@ -678,7 +678,9 @@ pub struct RouteOption {
     /// Along the route, m.
     pub length: f64,
     pub point_count: u32,
-    pub _pad: u32,
+    /// 1: the target is at the grid's edge, where the way goes on (the chair is driven to
+    /// short of it: `rolland_routegraph::route_set::goal_of`).
+    pub frontier: u32,
     /// The chair's position, then the places passed, the target last (odometry frame).
     pub points: [[f32; 2]; MAX_ROUTE_POINTS],
 }

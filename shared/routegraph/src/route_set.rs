@@ -399,40 +399,44 @@ impl RouteSetBuilder {
                 k += 1;
             }
             o.points[..k].reverse();
+            o.point_count = k as u32;
+            o.frontier = graph.nodes[f.place].frontier;
             let (a, b) = (o.points[k - 2], o.points[k - 1]);
             let heading = ((b[1] - a[1]) as f64).atan2((b[0] - a[0]) as f64);
-            if graph.nodes[f.place].frontier != 0 {
-                let short = shorten(&mut o.points[..k], FRONTIER_BACK_M);
-                (k, o.length) = (short.0, (f.length - short.1).max(0.0));
-            }
-            o.point_count = k as u32;
-            let t = o.points[k - 1];
-            o.target = rolland_messages::Pose2::new(t[0] as f64, t[1] as f64, heading);
+            let t = place(f.place);
+            o.target = rolland_messages::Pose2::new(t[0], t[1], heading);
             out.count += 1;
         }
     }
 }
 
-/// A route ending at the grid's edge (a frontier) ends this much before it: the chair must fit
-/// on the grid at its target, m.
+/// A route ending at the grid's edge (a frontier) is driven to this much before it: the chair
+/// must fit on the grid at its goal, m.
 pub const FRONTIER_BACK_M: f64 = 1.0;
 
-/// `points` cut back by `by` m from their end (at least the first leg's start kept): how many
-/// points remain, and the length taken off.
-fn shorten(points: &mut [[f32; 2]], by: f64) -> (usize, f64) {
-    let (mut k, mut left) = (points.len(), by);
-    while k >= 2 && left > 0.0 {
-        let (a, b) = (points[k - 2], points[k - 1]);
-        let leg = ((b[0] - a[0]) as f64).hypot((b[1] - a[1]) as f64);
+/// Where to drive for `route`: its target, or, for a route to the grid's edge, the point
+/// [`FRONTIER_BACK_M`] before it along the route (heading along the last segment).
+pub fn goal_of(route: &RouteOption) -> rolland_messages::Pose2 {
+    let k = (route.point_count as usize).min(MAX_ROUTE_POINTS);
+    if route.frontier == 0 || k < 2 {
+        return route.target;
+    }
+    let (mut k, mut left) = (k, FRONTIER_BACK_M);
+    let p = &route.points;
+    let mut end = p[k - 1];
+    while k >= 2 {
+        let a = p[k - 2];
+        let leg = ((end[0] - a[0]) as f64).hypot((end[1] - a[1]) as f64);
         if leg > left || k == 2 {
             let f = (left / leg.max(1e-9)).min(1.0) as f32;
-            points[k - 1] = [b[0] - f * (b[0] - a[0]), b[1] - f * (b[1] - a[1])];
-            return (k, by - left + left.min(leg));
+            end = [end[0] - f * (end[0] - a[0]), end[1] - f * (end[1] - a[1])];
+            break;
         }
         left -= leg;
         k -= 1;
+        end = a;
     }
-    (k, by - left)
+    rolland_messages::Pose2::new(end[0] as f64, end[1] as f64, route.target.theta)
 }
 
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {

@@ -294,7 +294,7 @@ pub fn routes(r: &RouteSet) -> Vec<u8> {
     bytes(json!({
         "header": header(&r.header), "count": r.count,
         "routes": routes.iter().map(|o| json!({ "name": o.name.as_str(),
-            "target": pose(&o.target), "length": o.length,
+            "target": pose(&o.target), "length": o.length, "frontier": o.frontier,
             "points": o.points[..(o.point_count as usize).min(MAX_ROUTE_POINTS)] })).collect::<Vec<_>>()
     }))
 }

@@ -222,7 +222,9 @@ impl Person {
         };
         let (s, c) = (truth[2] - odom[2]).sin_cos();
         for r in &set.routes[..(set.count as usize).min(MAX_ROUTES)] {
-            let (dx, dy) = (r.target.x - odom[0], r.target.y - odom[1]);
+            // Where the chair would drive for it (short of the grid's edge).
+            let goal = rolland_routegraph::route_set::goal_of(r);
+            let (dx, dy) = (goal.x - odom[0], goal.y - odom[1]);
             let target = [truth[0] + c * dx - s * dy, truth[1] + s * dx + c * dy];
             self.routes.push(SeenRoute {
                 name: r.name,

@@ -218,23 +218,21 @@ fn parameters_out_of_range_are_named() {
 }
 
 #[test]
-fn a_route_to_the_grids_edge_ends_a_metre_short_of_it() {
+fn a_route_to_the_grids_edge_is_driven_to_a_metre_short_of_it() {
     let mut g = junction(0.0);
     g.nodes[1].frontier = 1;
     let mut b = RouteSetBuilder::new(RouteSetParams::default());
     let mut set = RouteSet::boxed();
     b.build(&g, [0.0, 0.0, 0.0], S, always, &mut set);
-    let east = set.routes[..set.count as usize]
-        .iter()
-        .find(|r| r.target.x > 2.0)
-        .unwrap();
-    assert!((east.target.x - 3.0).abs() < 1e-6, "{:?}", east.target);
-    assert!((east.length - 3.0).abs() < 1e-6, "{}", east.length);
-    assert_eq!(east.point_count, 3);
-    // Negative control: a dead end (no frontier) is reached at the place itself.
-    let north = set.routes[..set.count as usize]
-        .iter()
-        .find(|r| r.target.y > 2.0)
-        .unwrap();
-    assert!((north.target.y - 3.0).abs() < 1e-6);
+    let routes = &set.routes[..set.count as usize];
+    let east = routes.iter().find(|r| r.target.x > 2.0).unwrap();
+    assert_eq!((east.target.x, east.frontier), (4.0, 1));
+    let goal = goal_of(east);
+    assert!(
+        (goal.x - 3.0).abs() < 1e-6 && goal.y.abs() < 1e-6,
+        "{goal:?}"
+    );
+    // Negative control: a dead end (no frontier) is driven to itself.
+    let north = routes.iter().find(|r| r.target.y > 2.0).unwrap();
+    assert_eq!(goal_of(north), north.target);
 }
