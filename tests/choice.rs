@@ -7,26 +7,15 @@
 
 mod common;
 
-use rolland_run::lockstep::run_lockstep;
 use rolland_run::report::Report;
-use rolland_runtime::Deployment;
 use rolland_world::scenario::Scenario;
-use rolland_world::Footprint;
 use std::path::Path;
 
 fn run(course_end: &str) -> Report {
     let path = common::repo().join("scenarios/office_routes.toml");
     let text = std::fs::read_to_string(&path).unwrap();
     let text = text.replace("[8.95, 6.0], [8.95, 9.0]]", course_end);
-    let scenario = Scenario::parse(&text, Path::new(&path)).unwrap();
-    let deployment = Deployment::load(&common::repo().join("rt_config/sim.toml")).unwrap();
-    let chair = rolland_chair::load_chair_file(&deployment.chair_path).unwrap();
-    let world = scenario
-        .load_world(&Footprint::new(&chair.geometry.footprint, 0.0125))
-        .unwrap();
-    run_lockstep(&deployment, &chair, &scenario, &world)
-        .unwrap()
-        .0
+    common::lockstep_report(&Scenario::parse(&text, Path::new(&path)).unwrap())
 }
 
 #[test]

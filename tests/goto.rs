@@ -6,21 +6,11 @@
 
 mod common;
 
-use rolland_run::lockstep::run_lockstep;
 use rolland_run::report::Report;
-use rolland_runtime::Deployment;
 use rolland_world::scenario::Scenario;
-use rolland_world::Footprint;
 
 fn run(scenario: Scenario) -> Report {
-    let deployment = Deployment::load(&common::repo().join("rt_config/sim.toml")).unwrap();
-    let chair = rolland_chair::load_chair_file(&deployment.chair_path).unwrap();
-    let world = scenario
-        .load_world(&Footprint::new(&chair.geometry.footprint, 0.0125))
-        .unwrap();
-    run_lockstep(&deployment, &chair, &scenario, &world)
-        .unwrap()
-        .0
+    common::lockstep_report(&scenario)
 }
 
 #[test]

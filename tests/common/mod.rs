@@ -189,3 +189,20 @@ pub fn processes_of_run(id: &str) -> Vec<u32> {
 pub fn f(v: &serde_json::Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
 }
+
+/// `scenario` run in lockstep on the default deployment (rt_config/sim.toml): its report.
+pub fn lockstep_report(
+    scenario: &rolland_world::scenario::Scenario,
+) -> rolland_run::report::Report {
+    let deployment = rolland_runtime::Deployment::load(&repo().join("rt_config/sim.toml")).unwrap();
+    let chair = rolland_chair::load_chair_file(&deployment.chair_path).unwrap();
+    let world = scenario
+        .load_world(&rolland_world::Footprint::new(
+            &chair.geometry.footprint,
+            0.0125,
+        ))
+        .unwrap();
+    rolland_run::lockstep::run_lockstep(&deployment, &chair, scenario, &world)
+        .unwrap()
+        .0
+}
