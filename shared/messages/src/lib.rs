@@ -337,6 +337,43 @@ pub struct BciCommand {
     pub block: u64,
 }
 
+/// Channels an EEG window carries at most.
+pub const MAX_EEG_CHANNELS: usize = 8;
+/// Samples per channel an EEG window carries: 2 s at 256 Hz, so a reader that missed a few
+/// windows still finds every sample of its next block.
+pub const EEG_WINDOW_SAMPLES: usize = 512;
+
+/// The newest samples of the EEG amplifier (`eeg/window`): `samples[..count]` by time, oldest
+/// first, interleaved by channel (`samples[i * MAX_EEG_CHANNELS + c]`), µV. A reader takes only the newest message, so each
+/// window repeats the last 2 s: the BCI cuts its blocks out of it by `end_index`.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v2.EegWindow")]
+pub struct EegWindow {
+    pub header: Header,
+    pub sample_rate_hz: f32,
+    /// Channels in use (≤ `MAX_EEG_CHANNELS`).
+    pub channels: u32,
+    /// Samples in use (≤ `EEG_WINDOW_SAMPLES`), from the start, the newest last.
+    pub count: u32,
+    /// The amplifier's index of the sample after the newest one.
+    pub end_index: u64,
+    pub samples: [f32; EEG_WINDOW_SAMPLES * MAX_EEG_CHANNELS],
+}
+
+impl Default for EegWindow {
+    fn default() -> Self {
+        Self {
+            header: Header::default(),
+            sample_rate_hz: 0.0,
+            channels: 0,
+            count: 0,
+            end_index: 0,
+            samples: [0.0; EEG_WINDOW_SAMPLES * MAX_EEG_CHANNELS],
+        }
+    }
+}
+
 /// No stimulation frequency stood out: no command.
 pub const BCI_NONE: u32 = 0;
 pub const BCI_AHEAD: u32 = 1;
@@ -1015,6 +1052,7 @@ message!(
     RouteStatus,
     DoorList,
     BciCommand,
+    EegWindow,
 );
 
 /// A service name bound to its payload type, so a topic can only be opened with its own type.
@@ -1072,9 +1110,10 @@ pub mod topics {
     pub const NAV_ROUTE: Topic<RouteStatus> = Topic::new("nav/route");
     pub const MAP_DOORS: Topic<DoorList> = Topic::new("map/doors");
     pub const HMI_BCI: Topic<BciCommand> = Topic::new("hmi/bci");
+    pub const EEG_WINDOW: Topic<EegWindow> = Topic::new("eeg/window");
 
     /// Every topic's name (heartbeats aside: `<process>/heartbeat`).
-    pub const NAMES: [&str; 26] = [
+    pub const NAMES: [&str; 27] = [
         LASER_FRONT.name,
         LASER_REAR.name,
         ODOM.name,
@@ -1101,6 +1140,7 @@ pub mod topics {
         NAV_ROUTE.name,
         MAP_DOORS.name,
         HMI_BCI.name,
+        EEG_WINDOW.name,
     ];
 
     /// `<process>/heartbeat`: one service per process so a dead publisher's leftovers only
