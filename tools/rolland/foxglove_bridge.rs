@@ -238,6 +238,8 @@ impl Bridge {
         take!(i.cmd_safe, "cmd/safe", rec::command);
         take!(i.routes, "hmi/routes", rec::routes);
         take!(i.hmi_status, "hmi/status", rec::hmi_status);
+        take!(i.bci, "hmi/bci", rec::bci_command);
+        take!(i.eeg, "eeg/window", rec::eeg_window);
         take!(i.route, "nav/route", rec::route_status);
         take!(i.state, "supervisor/state", rec::supervisor_state);
         take!(i.stop, "supervisor/stop", rec::supervisor_stop);

@@ -151,6 +151,7 @@ fn record(
     let mut correction = ipc.subscriber(topics::MAP_CORRECTION).map_err(e)?;
     let mut route = ipc.subscriber(topics::NAV_ROUTE).map_err(e)?;
     let mut doors = ipc.subscriber(topics::MAP_DOORS).map_err(e)?;
+    let mut bci = ipc.subscriber(topics::HMI_BCI).map_err(e)?;
     let mut lasers = [
         ipc.subscriber(topics::LASER_FRONT).map_err(e)?,
         ipc.subscriber(topics::LASER_REAR).map_err(e)?,
@@ -188,6 +189,7 @@ fn record(
         correction.drain(|c| recorder.on_correction(c)).map_err(e)?;
         route.drain(|r| recorder.on_route(r)).map_err(e)?;
         doors.drain(|d| recorder.on_doors(d)).map_err(e)?;
+        bci.drain(|b| recorder.on_bci(b)).map_err(e)?;
         cmd_desired
             .drain(|c| recorder.on_cmd_desired(c))
             .map_err(e)?;

@@ -27,6 +27,8 @@ pub struct Taps {
     pub hmi_status: Latest<HmiStatus>,
     pub route: Latest<RouteStatus>,
     pub doors: Latest<DoorList>,
+    pub bci: Latest<BciCommand>,
+    pub eeg: Latest<EegWindow>,
     /// `(process, its heartbeat)`.
     pub heartbeats: Vec<(String, Latest<Heartbeat>)>,
 }
@@ -59,6 +61,8 @@ impl Taps {
             hmi_status: ipc.subscriber(topics::HMI_STATUS)?,
             route: ipc.subscriber(topics::NAV_ROUTE)?,
             doors: ipc.subscriber(topics::MAP_DOORS)?,
+            bci: ipc.subscriber(topics::HMI_BCI)?,
+            eeg: ipc.subscriber(topics::EEG_WINDOW)?,
             heartbeats: processes
                 .iter()
                 .map(|n| {

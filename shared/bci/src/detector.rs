@@ -57,7 +57,10 @@ impl DetectorParams {
             return bad("noise_band_hz", "must be within 1–5 Hz");
         }
         if !(self.threshold.is_finite() && self.threshold > 1.0) {
-            return bad("threshold", "must be above 1 (the statistic of noise alone)");
+            return bad(
+                "threshold",
+                "must be above 1 (the statistic of noise alone)",
+            );
         }
         Ok(())
     }
@@ -77,7 +80,9 @@ pub struct Decision {
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum DetectError {
     /// The block is not `samples × channels` as the detector was made for.
-    #[error("the block is {rows}×{cols}, the detector wants {samples} samples of 1–{channels} channels")]
+    #[error(
+        "the block is {rows}×{cols}, the detector wants {samples} samples of 1–{channels} channels"
+    )]
     Shape {
         rows: usize,
         cols: usize,

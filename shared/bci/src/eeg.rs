@@ -70,7 +70,10 @@ impl EegParams {
         }
         let share = |v: f64| (0.0..=1.0).contains(&v);
         if !share(self.alpha_share) || !share(self.sensor_share) {
-            return bad("alpha_share", "alpha_share and sensor_share must be within 0–1");
+            return bad(
+                "alpha_share",
+                "alpha_share and sensor_share must be within 0–1",
+            );
         }
         if !(0.0..=100.0).contains(&self.mains_share) {
             return bad("mains_share", "must be within 0–100");
@@ -171,7 +174,9 @@ impl EegGenerator {
         let mut mains_gain = [0.0; MAX_EEG_CHANNELS];
         for i in 0..p.channels {
             ssvep_gain[i] = rng.gen_range(0.4..1.0);
-            phase[i].iter_mut().for_each(|f| *f = rng.gen_range(0.0..TAU));
+            phase[i]
+                .iter_mut()
+                .for_each(|f| *f = rng.gen_range(0.0..TAU));
             mains_gain[i] = rng.gen_range(0.5..1.5) * (2.0 * p.mains_share).sqrt();
         }
         let n = p.channels as f64;

@@ -7,16 +7,21 @@
 //! - [`decoder`]: blocks into commands: a light detected in `confirm` decisions in a row is
 //!   one command, sent once per look.
 //! - [`BciState`]: the `bci` process: `eeg/window` in, `hmi/bci` out.
+//! - [`evaluation`]: accuracy, false commands and information transfer rate at an SNR.
 
 pub mod decoder;
 pub mod detector;
 pub mod eeg;
+pub mod evaluation;
 mod process;
+mod ring;
 
 pub use decoder::BciDecoder;
 pub use detector::{Decision, DetectError, DetectorParams, SsvepDetector, LIGHTS};
 pub use eeg::{EegGenerator, EegParams, STIMULATION_HZ};
+pub use evaluation::{evaluate, Figures, Session};
 pub use process::{BciParams, BciPorts, BciState};
+pub use ring::EegRing;
 
 use rolland_messages::{BCI_AHEAD, BCI_LEFT, BCI_RIGHT, BCI_TURN_AROUND};
 

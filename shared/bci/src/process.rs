@@ -37,7 +37,9 @@ impl BciParams {
     pub fn validate(&self, section: &str) -> Result<(), String> {
         self.detector.validate(&format!("{section}.detector"))?;
         if !(0.1..=self.detector.block_s).contains(&self.step_s) {
-            return Err(format!("{section}.step_s: must be within 0.1 s and detector.block_s"));
+            return Err(format!(
+                "{section}.step_s: must be within 0.1 s and detector.block_s"
+            ));
         }
         if !(1..=10).contains(&self.confirm) {
             return Err(format!("{section}.confirm: must be within 1–10"));
@@ -108,7 +110,9 @@ impl BciState {
         let step = ((self.p.step_s * rate as f64).round() as u64).max(1);
         self.next_end += step;
         self.blocks += 1;
-        let decision = detector.decide(&block).map_err(|e| format!("eeg/window: {e}"))?;
+        let decision = detector
+            .decide(&block)
+            .map_err(|e| format!("eeg/window: {e}"))?;
         let command = self.decoder.step(decision.light);
         *out = BciCommand {
             header: out.header,

@@ -11,8 +11,9 @@ use rolland_head::{HeadJoystick, JoystickStatus};
 use rolland_messages::*;
 use rolland_routegraph::directional::Command;
 
-/// The BCI decides a block a second: this long without one, it is taken for dead, ns.
-pub const BCI_SILENT_NS: u64 = 3_000_000_000;
+/// The BCI decides every 0.5 s: this long (three decisions) without one, it is taken for
+/// dead, ns.
+pub const BCI_SILENT_NS: u64 = 1_500_000_000;
 
 pub enum ChoiceSource {
     Head(Box<HeadGestures>),

@@ -12,6 +12,7 @@ pub mod gaze;
 pub mod gestures;
 pub mod params;
 
+use choice::ChoiceParams;
 use choice_input::ChoiceInput;
 use gaze::GazeInput;
 pub use params::{GazeParams, HandParams, HeadParams, HmiParams};
@@ -55,6 +56,15 @@ impl Input {
                 head,
             )?)))
         };
+        // A BCI user gives the four directional commands (thesis §3.3).
+        let bci = || -> Result<Self, String> {
+            let p = ChoiceParams {
+                mode: "directions".into(),
+                source: "bci".into(),
+                ..params.choice.clone()
+            };
+            Ok(Self::Choice(Box::new(ChoiceInput::new(&p, None)?)))
+        };
         let hand = || -> Result<Self, String> {
             params.hand.check()?;
             Ok(Self::Hand(params.hand.clone()))
@@ -65,6 +75,7 @@ impl Input {
                 Some(PersonModel::Gaze) => gaze(),
                 Some(PersonModel::Hand) => hand(),
                 Some(PersonModel::Routes) => choice(),
+                Some(PersonModel::Bci) => bci(),
                 None => Ok(Self::Script),
             },
             "script" => Ok(Self::Script),

@@ -826,6 +826,9 @@ pub struct SimTruth {
     /// Number of collision events (footprint entering the world's obstacles).
     pub collisions: u32,
     pub in_collision: u32,
+    /// The BCI light the simulated person looks at (1–4, as `BCI_*`), 0: none.
+    pub bci_light: u32,
+    pub _pad: u32,
 }
 
 /// Process states in heartbeats and supervisor state.

@@ -8,13 +8,19 @@
 //! ahead" means ahead of the chair, and turning at the chair's own place is turning on the
 //! spot); "turn around" is the turn back at the chair's place; places closer than
 //! [`MIN_SEGMENT_M`] to the one before are skipped (a few centimetres' jog of the diagram has
-//! no direction worth judging).
+//! no direction worth judging); and "go left" is the *next* left: a turn further along the
+//! route than [`NEAR_TURN_M`] scores less by e^{−(d − NEAR_TURN_M)/TURN_DECAY_M} (a later
+//! left that happens to end straight must not win over the door beside the chair).
 
 use crate::relations::{turn, NatLangDir};
 use rolland_messages::{RouteOption, RouteSet, MAX_ROUTES, MAX_ROUTE_POINTS};
 
 /// Segments shorter than this are merged into the next, m.
 pub const MIN_SEGMENT_M: f64 = 0.4;
+/// A turn this far along the route is as good as at the chair, m; beyond, it decays by
+/// `TURN_DECAY_M`.
+pub const NEAR_TURN_M: f64 = 1.5;
+pub const TURN_DECAY_M: f64 = 3.0;
 
 /// The four commands of the BCI and of the head gestures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -69,12 +75,23 @@ pub fn route_score(route: &RouteOption, heading: f64, cmd: Command) -> (f64, usi
     let mut best = (0.0, 0);
     for b in 0..choices {
         let others: f64 = (0..places).filter(|&k| k != b).map(|k| front[k]).product();
-        let score = others * turn(headings[b], headings[b + 1], dir);
+        let far = (length_to(route, at[b]) - NEAR_TURN_M).max(0.0);
+        let next = (-far / TURN_DECAY_M).exp();
+        let score = others * turn(headings[b], headings[b + 1], dir) * next;
         if score > best.0 {
             best = (score, at[b]);
         }
     }
     best
+}
+
+/// The length of `route` from the chair to its point `i`, m.
+fn length_to(route: &RouteOption, i: usize) -> f64 {
+    let n = (route.point_count as usize).min(MAX_ROUTE_POINTS);
+    route.points[..(i + 1).min(n)]
+        .windows(2)
+        .map(|w| ((w[1][0] - w[0][0]) as f64).hypot((w[1][1] - w[0][1]) as f64))
+        .sum()
 }
 
 /// Headings of the chair and of the route's segments (short ones merged), and the point each

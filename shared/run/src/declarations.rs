@@ -11,6 +11,8 @@ pub fn declarations<B: rolland_messages::Bus + 'static>() -> Vec<Box<dyn Declare
         Box::new(Declaration::<rolland_mapping::MappingState>::new()),
         Box::new(Declaration::<rolland_routegraph::RouteGraphState>::new()),
         Box::new(Declaration::<rolland_localisation::LocalisationState>::new()),
+        // Before hmi: its commands are hmi's input.
+        Box::new(Declaration::<rolland_bci::BciState>::new()),
         // After mapping (the gaze target is found on the distance grid) and localisation (a
         // journey's targets are put into the odometry frame by its correction).
         Box::new(Declaration::<rolland_hmi::HmiState>::new()),
@@ -28,16 +30,14 @@ mod tests {
     /// Topics a process reads from the instant before, not from a process earlier in the
     /// order: the command the motors execute, the supervisor's order (the runner's own), the
     /// display the simulated person sees (its status and routes), a carer's request (from outside the set), the
-    /// trajectory a journey watches for its target reached or blocked, and the BCI's commands
-    /// (a BCI outside the set until the `bci` process is declared).
-    const FEEDBACK: [&str; 7] = [
+    /// trajectory a journey watches for its target reached or blocked.
+    const FEEDBACK: [&str; 6] = [
         topics::CMD_SAFE.name,
         topics::SUPERVISOR_STOP.name,
         topics::HMI_STATUS.name,
         topics::HMI_ROUTES.name,
         topics::HMI_REQUEST.name,
         topics::NAV_TRAJECTORY.name,
-        topics::HMI_BCI.name,
     ];
 
     #[test]

@@ -434,6 +434,7 @@ fn record(topic: &str, bus: &MemoryBus, recorder: &mut Recorder) {
             on(bus, topics::MAP_CORRECTION, |c| recorder.on_correction(c))
         }
         t if t == topics::MAP_DOORS.name => on(bus, topics::MAP_DOORS, |d| recorder.on_doors(d)),
+        t if t == topics::HMI_BCI.name => on(bus, topics::HMI_BCI, |b| recorder.on_bci(b)),
         _ => {}
     }
 }

@@ -59,6 +59,10 @@ pub struct Recorder {
     was_backing_off: bool,
     safety: SafetyReport,
     hmi: HmiReport,
+    bci: BciReport,
+    /// The light looked at (`sim/truth`), since when, and whether its command came.
+    bci_look: (u32, u64, bool),
+    bci_answer_s: Vec<f64>,
     /// The newest `hmi/status` (stamp, state).
     hmi_last: Option<(u64, u32)>,
     latencies_ns: Vec<u64>,
@@ -206,6 +210,9 @@ impl Recorder {
                 input: "none".into(),
                 ..Default::default()
             },
+            bci: BciReport::default(),
+            bci_look: (0, 0, false),
+            bci_answer_s: Vec::new(),
             hmi_last: None,
             latencies_ns: Vec::new(),
             procs,
@@ -513,8 +520,34 @@ impl Recorder {
         ns.saturating_sub(self.epoch_ns) as f64 * 1e-9
     }
 
+    /// A BCI decision: a command is held against the light looked at.
+    pub fn on_bci(&mut self, b: &BciCommand) {
+        if b.command == BCI_NONE {
+            return;
+        }
+        let (light, since, answered) = self.bci_look;
+        let r = &mut self.bci;
+        r.commands += 1;
+        match light {
+            0 => r.unintended += 1,
+            l if l == b.command => {
+                r.correct += 1;
+                if !answered {
+                    let s = b.header.stamp_ns.saturating_sub(since) as f64 * 1e-9;
+                    self.bci_answer_s.push(s);
+                    self.bci_look.2 = true;
+                }
+            }
+            _ => r.wrong += 1,
+        }
+    }
+
     pub fn on_truth(&mut self, t: &SimTruth) {
         let now = t.header.stamp_ns;
+        if t.bci_light != self.bci_look.0 {
+            self.bci.looks += (t.bci_light != 0) as u32;
+            self.bci_look = (t.bci_light, now, false);
+        }
         if now.saturating_sub(self.last_trail_ns) >= 50_000_000 || self.trail.is_empty() {
             self.trail.push(TrailPoint {
                 t_s: self.t_s(now),
@@ -738,9 +771,11 @@ impl Recorder {
             INPUT_HEAD_JOYSTICK => "head",
             INPUT_HAND_JOYSTICK => "hand",
             INPUT_GAZE => "gaze",
+            INPUT_CHOICE => "choice",
             _ => "script",
         }
         .into();
+        h.choice_commands = h.choice_commands.max(s.choice_commands);
         if s.input == INPUT_GAZE {
             h.goals_sent = h.goals_sent.max(s.goal_id);
         }
@@ -914,6 +949,14 @@ impl Recorder {
             },
             safety: self.safety,
             hmi: self.hmi,
+            bci: BciReport {
+                accuracy: (self.bci.commands > 0)
+                    .then(|| self.bci.correct as f64 / self.bci.commands as f64),
+                mean_time_to_command_s: (!self.bci_answer_s.is_empty()).then(|| {
+                    self.bci_answer_s.iter().sum::<f64>() / self.bci_answer_s.len() as f64
+                }),
+                ..self.bci
+            },
             navigation: NavigationReport {
                 final_odom_pose: self.odom_pose,
                 ..self.navigation

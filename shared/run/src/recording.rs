@@ -32,6 +32,7 @@ pub fn schema_name(topic: &str) -> &'static str {
         "nav/route" => "rolland.v2.RouteStatus",
         "map/doors" => "rolland.v2.DoorList",
         "hmi/bci" => "rolland.v2.BciCommand",
+        "eeg/window" => "rolland.v2.EegWindow",
         t if t.ends_with("/heartbeat") => "rolland.v2.Heartbeat",
         _ => "rolland.v2.Unknown",
     }
@@ -76,7 +77,8 @@ pub fn truth(t: &SimTruth) -> Vec<u8> {
     bytes(json!({
         "header": header(&t.header), "pose": pose(&t.pose), "v": t.v, "omega": t.omega,
         "distance_m": t.distance_m, "min_clearance_m": t.min_clearance_m,
-        "clearance_m": t.clearance_m, "collisions": t.collisions, "in_collision": t.in_collision
+        "clearance_m": t.clearance_m, "collisions": t.collisions, "in_collision": t.in_collision,
+        "bci_light": t.bci_light
     }))
 }
 
@@ -144,6 +146,26 @@ pub fn bci_command(b: &BciCommand) -> Vec<u8> {
     bytes(json!({
         "header": header(&b.header), "command": b.command, "frequency_hz": b.frequency_hz,
         "statistic": b.statistic, "threshold": b.threshold, "block": b.block
+    }))
+}
+
+/// An EEG window: its samples in use as little-endian f32, base64 (`count × channels`, by
+/// time then channel).
+pub fn eeg_window(w: &EegWindow) -> Vec<u8> {
+    let (count, ch) = (
+        (w.count as usize).min(EEG_WINDOW_SAMPLES),
+        (w.channels as usize).min(MAX_EEG_CHANNELS),
+    );
+    let mut raw = Vec::with_capacity(count * ch * 4);
+    for i in 0..count {
+        for v in &w.samples[i * MAX_EEG_CHANNELS..i * MAX_EEG_CHANNELS + ch] {
+            raw.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    bytes(json!({
+        "header": header(&w.header), "sample_rate_hz": w.sample_rate_hz, "channels": w.channels,
+        "count": w.count, "end_index": w.end_index,
+        "samples_f32le": base64::engine::general_purpose::STANDARD.encode(raw)
     }))
 }
 

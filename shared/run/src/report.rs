@@ -210,8 +210,11 @@ pub struct SafetyReport {
 #[derive(Debug, Clone, Serialize, PartialEq, Default)]
 pub struct HmiReport {
     /// `script`, `head` (joystick), `gaze` (the qualitative head joystick), `hand`
-    /// (joystick); `none` if no status was seen.
+    /// (joystick), `choice` (routes chosen by head gestures or the BCI); `none` if no status
+    /// was seen.
     pub input: String,
+    /// Commands the user gave the route choice (gestures or BCI commands counted).
+    pub choice_commands: u32,
     /// Navigation goals the interface sent (the gaze's confirmed targets: the thesis's "go"
     /// commands).
     pub goals_sent: u32,
@@ -226,6 +229,23 @@ pub struct HmiReport {
     /// Each time the input device became faulty: when, and why (`silent`, `frozen`,
     /// `not finite`, `out of range`).
     pub input_faults: Vec<HmiFaultReport>,
+}
+
+/// The BCI's commands (`hmi/bci`) against the light the simulated person looked at
+/// (`sim/truth`).
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct BciReport {
+    /// Looks at a light the person began.
+    pub looks: u32,
+    /// Commands sent: of the light looked at, of another one, while none was looked at.
+    pub commands: u32,
+    pub correct: u32,
+    pub wrong: u32,
+    pub unintended: u32,
+    /// `correct / commands`.
+    pub accuracy: Option<f64>,
+    /// From a look's start to its light's command, mean, s.
+    pub mean_time_to_command_s: Option<f64>,
 }
 
 #[derive(Debug, Clone, Serialize, PartialEq, Default)]
@@ -296,6 +316,7 @@ pub struct Report {
     pub localisation: LocalisationReport,
     pub journeys: Vec<JourneyReport>,
     pub doors: DoorReport,
+    pub bci: BciReport,
     pub soak: SoakReport,
     /// The SVG of the run, if one was written.
     pub svg: Option<String>,

@@ -13,16 +13,21 @@ use rand_distr::{Distribution, Normal};
 use rolland_chair::{integrate_pose, BaseWatchdog, ChairConfig, ScannerConfig};
 use rolland_messages::*;
 use rolland_process::{Needs, Setting, SetupError, StepError};
-use rolland_world::scenario::Scenario;
+use rolland_world::scenario::{PersonModel, Scenario};
 use rolland_world::{Footprint, OccupancyMap};
 
+pub mod bci_person;
+pub mod eeg_amp;
 pub mod person;
 pub mod route_person;
 pub mod walkers;
+use eeg_amp::EegAmp;
 use person::{DeviceInput, Person};
 use walkers::Walker;
 
 /// How far the simulated world catches up after the simulator was late.
+/// A BCI user's SSVEP over the EEG's background when the scenario does not say, dB.
+pub const DEFAULT_SNR_DB: f64 = -16.0;
 const MAX_CATCH_UP_NS: u64 = 250_000_000;
 /// Integration and collision-check step: 10 ms, 1.5 cm at full speed.
 const SUB_STEP_NS: u64 = 10_000_000;
@@ -81,6 +86,8 @@ pub struct SimState {
     display: Option<HmiStatus>,
     /// People walking (the scenario's `[[walker]]`s).
     walkers: Vec<Walker>,
+    /// A BCI user's EEG amplifier.
+    eeg: Option<Box<EegAmp>>,
 }
 
 /// What one simulator step produced.
@@ -94,6 +101,8 @@ pub struct SimTick {
     /// Which scanners (front, rear) finished a scan this tick; render them with
     /// [`SimState::render_scan`].
     pub scans_due: [bool; 2],
+    /// An EEG window is due (a BCI user's); fill it with [`SimState::fill_eeg`].
+    pub eeg_due: bool,
 }
 
 impl SimState {
@@ -139,6 +148,21 @@ impl SimState {
                 .map(|p| Person::new(p, scenario.seed, chair.geometry.eye)),
             display: None,
             walkers: scenario.walkers.iter().map(Walker::new).collect(),
+            eeg: scenario
+                .person
+                .as_ref()
+                .filter(|p| p.model == PersonModel::Bci)
+                .map(|p| {
+                    let seed = p.seed.unwrap_or(scenario.seed);
+                    Box::new(EegAmp::new(p.snr_db.unwrap_or(DEFAULT_SNR_DB), seed))
+                }),
+        }
+    }
+
+    /// The newest EEG window of a BCI user's amplifier, into `w`.
+    pub fn fill_eeg(&mut self, w: &mut EegWindow) {
+        if let Some(e) = self.eeg.as_mut() {
+            e.fill(w);
         }
     }
 
@@ -237,6 +261,7 @@ impl SimState {
             yaw,
         };
         let mut hand = None;
+        let mut light = None;
         if let Some(p) = self.person.as_mut() {
             match p.step(t, [x, y, th], self.display.as_ref()) {
                 DeviceInput::Head { pitch, roll, yaw } => {
@@ -249,8 +274,10 @@ impl SimState {
                         left,
                     })
                 }
+                DeviceInput::Bci { light: l } => light = l,
             }
         }
+        let eeg_due = self.eeg.as_mut().is_some_and(|e| e.advance(t, light));
         let truth = SimTruth {
             header: h,
             pose: Pose2::new(x, y, th),
@@ -261,6 +288,8 @@ impl SimState {
             clearance_m: self.clearance_m,
             collisions: self.collisions,
             in_collision: self.in_collision as u32,
+            bci_light: light.map_or(0, |l| l as u32 + 1),
+            _pad: 0,
         };
         let mut scans_due = [false; 2];
         for (i, s) in [&self.chair.scanners.front, &self.chair.scanners.rear]
@@ -282,6 +311,7 @@ impl SimState {
             truth,
             hand,
             scans_due,
+            eeg_due,
         }
     }
 
@@ -439,6 +469,7 @@ impl rolland_process::Process for SimState {
             odom: bus.writer(topics::ODOM)?,
             head: bus.writer(topics::IMU_HEAD)?,
             truth: bus.writer(topics::SIM_TRUTH)?,
+            eeg: bus.writer(topics::EEG_WINDOW)?,
         })
     }
     fn set_up(params: &SimParams, setting: &Setting, (): ()) -> Result<Self, SetupError> {
@@ -472,6 +503,9 @@ impl rolland_process::Process for SimState {
             p.hand.write_copy(hand)?;
         }
         p.truth.write_copy(&tick.truth)?;
+        if tick.eeg_due {
+            p.eeg.write(Some((now, now)), |w| self.fill_eeg(w))?;
+        }
         Ok(())
     }
 }
@@ -488,6 +522,7 @@ pub struct SimPorts<B: Bus> {
     odom: B::Writer<Odometry>,
     head: B::Writer<HeadOrientation>,
     truth: B::Writer<SimTruth>,
+    eeg: B::Writer<EegWindow>,
 }
 
 #[cfg(test)]

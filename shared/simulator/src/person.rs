@@ -11,6 +11,7 @@
 //! steers continuously. During a calibration the person takes the posture the display asks
 //! for, and rests the head when it asks for rest.
 
+use crate::bci_person::{first_turn, look, wanted, Looking};
 use crate::gauss;
 use crate::route_person::{
     decide, gesture, no_route_nearer, Gesturing, NodToward, SeenRoute, AIM_AHEAD_M, END_M,
@@ -62,12 +63,14 @@ impl Traits {
         let (reaction_s, head_damping, tremor) = match (model, untrained) {
             (PersonModel::Hand, true) => (u(0.18, 0.28), 0.8, 0.0),
             (PersonModel::Hand, false) => (u(0.12, 0.2), 0.8, 0.0),
-            (PersonModel::Head | PersonModel::Gaze | PersonModel::Routes, true) => {
-                (u(0.35, 0.6), u(0.35, 0.55), deg(u(0.5, 1.5)))
-            }
-            (PersonModel::Head | PersonModel::Gaze | PersonModel::Routes, false) => {
-                (u(0.2, 0.3), u(0.6, 0.8), deg(u(0.3, 0.8)))
-            }
+            (
+                PersonModel::Head | PersonModel::Gaze | PersonModel::Routes | PersonModel::Bci,
+                true,
+            ) => (u(0.35, 0.6), u(0.35, 0.55), deg(u(0.5, 1.5))),
+            (
+                PersonModel::Head | PersonModel::Gaze | PersonModel::Routes | PersonModel::Bci,
+                false,
+            ) => (u(0.2, 0.3), u(0.6, 0.8), deg(u(0.3, 0.8))),
         };
         let intermittent = model == PersonModel::Head && untrained;
         Self {
@@ -99,6 +102,8 @@ pub enum DeviceInput {
     Head { pitch: f64, roll: f64, yaw: f64 },
     /// Stick deflection (forward, left) in [−1, 1].
     Hand { forward: f64, left: f64 },
+    /// The BCI's light looked at (`rolland_bci::STIMULATION_HZ`'s index), if any.
+    Bci { light: Option<usize> },
 }
 
 /// A damped second-order axis: the head moving toward where the person wants it.
@@ -150,6 +155,8 @@ pub struct Person {
     gesturing: Gesturing,
     /// Untrained: the share of nods given the wrong way.
     wrong_way: f64,
+    /// A BCI user's eyes.
+    looking: Looking,
 }
 
 /// A gaze user's choice of spot (the qualitative head joystick).
@@ -210,6 +217,7 @@ impl Person {
                 Participant::Untrained => 0.1,
                 Participant::Trained => 0.0,
             },
+            looking: Looking::Around,
         }
     }
 
@@ -224,11 +232,16 @@ impl Person {
         for r in &set.routes[..(set.count as usize).min(MAX_ROUTES)] {
             // Where the chair would drive for it (short of the grid's edge).
             let goal = rolland_routegraph::route_set::goal_of(r);
-            let (dx, dy) = (goal.x - odom[0], goal.y - odom[1]);
-            let target = [truth[0] + c * dx - s * dy, truth[1] + s * dx + c * dy];
+            let world = |x: f64, y: f64| {
+                let (dx, dy) = (x - odom[0], y - odom[1]);
+                [truth[0] + c * dx - s * dy, truth[1] + s * dx + c * dy]
+            };
+            let n = (r.point_count as usize).min(MAX_ROUTE_POINTS);
+            let points = r.points[..n].iter().map(|p| [p[0] as f64, p[1] as f64]);
             self.routes.push(SeenRoute {
                 name: r.name,
-                target,
+                target: world(goal.x, goal.y),
+                way: first_turn(points, odom),
             });
         }
     }
@@ -256,6 +269,7 @@ impl Person {
         match self.model {
             PersonModel::Gaze => self.gaze(t, pose, seen_motion, dt, display),
             PersonModel::Routes => self.choose_route(t, pose, dt, display),
+            PersonModel::Bci => self.look_at_lights(t, display),
             PersonModel::Hand => self.hand(want, seen_motion, dt),
             PersonModel::Head => self.head(t, want, seen_motion, dt, pose[2], aim, display),
         }
@@ -552,6 +566,27 @@ impl Person {
             roll: (roll + tremor + gauss(&mut self.rng, tr.noise)).clamp(-3.0, 3.0),
             yaw: normalize_angle(pose[2] + yaw + gauss(&mut self.rng, tr.noise)),
         }
+    }
+
+    /// A BCI user: looks at the light of the direction wanted (`bci_person`).
+    fn look_at_lights(&mut self, t: f64, display: Option<&HmiStatus>) -> DeviceInput {
+        let Some(d) = display.filter(|d| d.state == HMI_DRIVING) else {
+            return DeviceInput::Bci { light: None };
+        };
+        let seen = self.seen(self.traits.reaction_s);
+        let aim = self.course_point_ahead(seen, AIM_AHEAD_M);
+        let end = self.course[self.course.len() - 1];
+        self.arrived |= (end[0] - seen[0]).hypot(end[1] - seen[1]) < END_M;
+        let routes = &self.routes;
+        let (light, looking) = look(
+            self.looking,
+            t,
+            d.choice_commands,
+            self.traits.reaction_s,
+            || wanted(routes, seen, aim, end, d),
+        );
+        self.looking = looking;
+        DeviceInput::Bci { light }
     }
 
     /// The next nod: toward the route wanted, or, at the course's end, ahead to stop.

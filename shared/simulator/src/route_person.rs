@@ -26,6 +26,8 @@ const NOD_YAW: f64 = 0.87;
 pub struct SeenRoute {
     pub name: Name,
     pub target: [f64; 2],
+    /// The way its drawn line first turns from the chair's heading (`bci_person::first_turn`).
+    pub way: crate::bci_person::Direction,
 }
 
 /// Which way to nod.
@@ -148,6 +150,7 @@ mod tests {
         SeenRoute {
             name: Name::new(name),
             target: [x, y],
+            way: crate::bci_person::Direction::Ahead,
         }
     }
 

@@ -121,6 +121,9 @@ pub enum PersonModel {
     Gaze,
     /// Choosing routes of the offered set by nods toward them (the route choice).
     Routes,
+    /// Directional commands by looking at the BCI's flickering lights; the simulator makes
+    /// the EEG (`eeg/window`) at the person's `snr_db`.
+    Bci,
 }
 
 /// How practised the simulated person is with the interface.
@@ -142,6 +145,9 @@ pub struct PersonSpec {
     pub seed: Option<u64>,
     /// The reference course, x and y (m) in the world, from the start on.
     pub course: Vec<[f64; 2]>,
+    /// A BCI user's SSVEP over the EEG's background, dB (default −16).
+    #[serde(default)]
+    pub snr_db: Option<f64>,
 }
 
 /// `user`: the script (an array of tables) or a simulated person (a table).
@@ -160,6 +166,9 @@ fn parse_user(
                 .map_err(|e: toml::de::Error| ("user".into(), e.message().to_string()))?;
             if p.course.len() < 2 {
                 return Err(("user.course".into(), "needs at least two points".into()));
+            }
+            if p.snr_db.is_some_and(|s| !(-60.0..=40.0).contains(&s)) {
+                return Err(("user.snr_db".into(), "must be within −60–40 dB".into()));
             }
             if let Some(i) = p
                 .course

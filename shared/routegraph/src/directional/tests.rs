@@ -87,3 +87,20 @@ fn a_jog_shorter_than_a_segment_is_no_turn() {
     let (s, _) = route_score(&jog, 0.0, Command::Ahead);
     assert!(s > 0.99, "{s}");
 }
+
+#[test]
+fn go_left_is_the_next_left() {
+    // A door beside the chair whose way bends a little behind it, and a left 3 m on that
+    // ends straight: the door is meant.
+    let mut set = RouteSet::boxed();
+    set.routes[0] = route("hotel", &[[0.0, 0.0], [0.0, 2.7], [-0.7, 3.7]]);
+    set.routes[1] = route("juliett", &[[0.0, 0.0], [2.9, -0.1], [2.9, 0.9]]);
+    set.count = 2;
+    assert_eq!(chosen(&set, 0.0, Command::Left).unwrap().0, "hotel");
+    // Negative control: without the door, the later left is taken.
+    set.routes[0] = set.routes[1];
+    set.count = 1;
+    let (name, score, _) = chosen(&set, 0.0, Command::Left).unwrap();
+    assert_eq!(name, "juliett");
+    assert!(score < 0.7, "a left 2.9 m on scores less: {score}");
+}
