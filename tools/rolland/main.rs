@@ -9,9 +9,11 @@
 //! rolland fault ACTION [--run-id ID] [--process P] [--topic T] [--fraction F] [--delay-ms D] [--duration S]
 //! rolland experiment door [--planner cbcpp|dwa|nd|all] [--report FILE] [--realtime]
 //! rolland experiment head-joystick [--participants N] [--participant untrained|trained] [--safety brake|assist] [--report FILE]
+//! rolland experiment bci [--snr DB] [--snrs A,B,…] [--looks N] [--drives N] [--quick] [--report FILE]
 //! ```
 
 mod attach;
+mod bci_experiment;
 mod doors;
 mod drive;
 mod exact_replay;
@@ -143,6 +145,9 @@ enum Experiment {
     /// Thesis A.6 Table 1: simulated participants on the s-shaped course with a hand
     /// joystick, the basic and the refined head joystick.
     HeadJoystick(head_experiment::HeadArgs),
+    /// Thesis A.8 / §3.3: the SSVEP BCI's accuracy, false commands and ITR against SNR, and
+    /// drives through the building's hallways by its four directional commands.
+    Bci(bci_experiment::BciArgs),
 }
 
 #[derive(clap::Args, Clone)]
@@ -221,6 +226,7 @@ fn main() -> ExitCode {
         Command::Experiment(Experiment::Doors(args)) => doors::doors(&args),
         Command::Experiment(Experiment::Clutter(args)) => doors::clutter(&args),
         Command::Experiment(Experiment::Voronoi(args)) => voronoi_experiment::voronoi(&args),
+        Command::Experiment(Experiment::Bci(args)) => bci_experiment::bci(&args),
         Command::Experiment(Experiment::LongRun(args)) => long_run::long_run(&args),
         Command::Experiment(Experiment::HeadJoystick(args)) => {
             head_experiment::head_joystick(&args)

@@ -279,6 +279,14 @@ impl RouteChooser {
                     ..c
                 });
             }
+            None if c.command == Some(Command::Ahead)
+                && self.ahead_route(set, heading).is_some() =>
+            {
+                // Straight ahead lasts until the next command: the route most ahead now.
+                if let Some(r) = self.ahead_route(set, heading) {
+                    self.choose(now_ns, r, Some(Command::Ahead));
+                }
+            }
             None => {
                 let since = c.missing_since_ns.unwrap_or(now_ns);
                 if now_ns.saturating_sub(since) as f64 * 1e-9 > self.p.vanished_s {
@@ -291,6 +299,13 @@ impl RouteChooser {
                 }
             }
         }
+    }
+
+    /// The route most straight ahead, if one fits.
+    fn ahead_route(&self, set: Option<&RouteSet>, heading: f64) -> Option<RouteOption> {
+        let s = set?;
+        let (i, ..) = best_route(s, heading, Command::Ahead, self.p.min_score)?;
+        Some(s.routes[i])
     }
 
     /// Straight ahead: the best route, if the one driven scores less than `keep_share` of it.
@@ -328,7 +343,13 @@ impl RouteChooser {
         let on = set
             .and_then(|s| best_route(s, heading, Command::Ahead, self.p.min_score))
             .and_then(|(i, ..)| set.map(|s| s.routes[i]))
-            .filter(|r| r.name != c.name || c.command != Some(Command::Ahead));
+            // Not the route just reached again, unless its target went on (a corridor's
+            // frontier keeps its name as the grid moves along it).
+            .filter(|r| {
+                let to = rolland_routegraph::route_set::goal_of(r);
+                let moved = (to.x - c.goal.pose.x).hypot(to.y - c.goal.pose.y) >= self.p.resend_m;
+                r.name != c.name || c.command != Some(Command::Ahead) || moved
+            });
         match on {
             Some(r) => self.choose(now_ns, r, Some(Command::Ahead)),
             None => self.stop(NOTE_ARRIVED),

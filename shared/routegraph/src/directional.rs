@@ -17,6 +17,9 @@ use rolland_messages::{RouteOption, RouteSet, MAX_ROUTES, MAX_ROUTE_POINTS};
 
 /// Segments shorter than this are merged into the next, m.
 pub const MIN_SEGMENT_M: f64 = 0.4;
+/// A route's first place this near the chair is where the chair is, m: a junction passed by
+/// half a metre when a command comes still has its left and right.
+pub const HERE_M: f64 = 0.8;
 /// A turn this far along the route is as good as at the chair, m; beyond, it decays by
 /// `TURN_DECAY_M`.
 pub const NEAR_TURN_M: f64 = 1.5;
@@ -110,6 +113,12 @@ fn segment_headings(
         let q = points[from];
         let (dx, dy) = ((p[0] - q[0]) as f64, (p[1] - q[1]) as f64);
         let last = i + 1 == points.len();
+        if from == 0 && n == 1 && dx.hypot(dy) < HERE_M && !last {
+            // The chair stands on this place (a junction just passed or just ahead): the
+            // route's directions are judged from it.
+            from = i;
+            continue;
+        }
         if dx.hypot(dy) < MIN_SEGMENT_M && !last {
             continue;
         }

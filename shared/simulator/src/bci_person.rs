@@ -30,14 +30,6 @@ impl Direction {
     pub fn light(self) -> usize {
         self as usize
     }
-    fn choice_command(self) -> u32 {
-        match self {
-            Self::Ahead => CHOICE_AHEAD,
-            Self::Left => CHOICE_LEFT,
-            Self::Right => CHOICE_RIGHT,
-            Self::TurnAround => CHOICE_TURN_AROUND,
-        }
-    }
 }
 
 /// The way `target` lies from the chair at `pose`.
@@ -93,10 +85,10 @@ pub fn wanted(
         return None;
     }
     let way = best.way;
-    let repeated = driving && d.choice_command == way.choice_command();
-    // Straight ahead again would stop a chair that is already going straight ahead.
+    // Straight ahead again would stop a chair that is already going straight ahead; any other
+    // command is given again while the chair does not do what it should.
     let stops = driving && way == Direction::Ahead && d.choice_command == CHOICE_AHEAD;
-    (!repeated && !stops).then_some(way)
+    (!stops).then_some(way)
 }
 
 /// Where the person's eyes are.

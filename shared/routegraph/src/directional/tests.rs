@@ -104,3 +104,22 @@ fn go_left_is_the_next_left() {
     assert_eq!(name, "juliett");
     assert!(score < 0.7, "a left 2.9 m on scores less: {score}");
 }
+
+#[test]
+fn a_junction_just_passed_still_has_its_left() {
+    // The chair 0.46 m past the junction, facing north along the cross corridor (odometry
+    // frame of a run: east is its +x).
+    let mut set = RouteSet::boxed();
+    set.routes[0] = route("juliett", &[[14.44, 0.07], [13.99, 0.06], [13.94, 3.79]]);
+    set.routes[1] = route("hotel", &[[14.44, 0.07], [13.99, 0.06], [17.74, 0.11]]);
+    set.routes[2] = route("delta", &[[14.44, 0.07], [13.99, 0.06], [10.26, 0.01]]);
+    set.count = 3;
+    assert_eq!(chosen(&set, 0.0, Command::Left).unwrap().0, "juliett");
+    assert_eq!(chosen(&set, 0.0, Command::Ahead).unwrap().0, "hotel");
+    assert_eq!(chosen(&set, 0.0, Command::TurnAround).unwrap().0, "delta");
+    // Negative control: 1.5 m past it, the junction is behind: left is no longer offered.
+    for r in &mut set.routes[..3] {
+        r.points[0] = [15.5, 0.07];
+    }
+    assert_eq!(chosen(&set, 0.0, Command::Left), None);
+}
