@@ -141,10 +141,19 @@ pub fn best_route(
     min_score: f64,
 ) -> Option<(usize, f64, usize)> {
     let routes = &set.routes[..(set.count as usize).min(MAX_ROUTES)];
-    let scored = routes.iter().enumerate().map(|(i, r)| {
-        let (s, b) = route_score(r, heading, cmd);
-        (i, s, b)
-    });
+    // A route that ends where the chair stands goes nowhere, whichever way it sets off.
+    let goes = |r: &RouteOption| {
+        let (p, t) = (r.points[0], r.target);
+        (t.x - p[0] as f64).hypot(t.y - p[1] as f64) >= HERE_M
+    };
+    let scored = routes
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| goes(r))
+        .map(|(i, r)| {
+            let (s, b) = route_score(r, heading, cmd);
+            (i, s, b)
+        });
     scored
         .filter(|&(_, s, _)| s > min_score)
         .max_by(|a, b| a.1.total_cmp(&b.1))

@@ -194,8 +194,14 @@ impl RouteSetBuilder {
                 .min_by(|&a, &b| dist(place(a), ego).total_cmp(&dist(place(b), ego))),
             _ => None,
         };
-        joined += usize::from(nearest.is_some());
-        let is_joined = |i: usize| Some(i) == nearest || (near(i) && clear(ego, place(i)));
+        // And the two ends of the edge the chair is on (a long corridor's segment has its
+        // places far behind and far ahead): its routes set off both ways from the chair.
+        let on = edge_beside(graph, n, ego)
+            .filter(|&(a, b)| clear(ego, place(a)) && clear(ego, place(b)));
+        let on_edge = |i: usize| on.is_some_and(|(a, b)| i == a || i == b);
+        let is_joined =
+            |i: usize| Some(i) == nearest || (near(i) && clear(ego, place(i))) || on_edge(i);
+        joined = (0..n).filter(|&i| is_joined(i)).count();
         for i in (0..n).filter(|&i| is_joined(i)) {
             self.start[i + 1] += 1;
         }
@@ -437,6 +443,34 @@ pub fn goal_of(route: &RouteOption) -> rolland_messages::Pose2 {
         end = a;
     }
     rolland_messages::Pose2::new(end[0] as f64, end[1] as f64, route.target.theta)
+}
+
+/// How near the middle of an edge the chair must be to stand on it, m.
+const ON_EDGE_M: f64 = 0.6;
+
+/// The ends of the graph's edge nearest the chair, if it passes within `ON_EDGE_M`.
+fn edge_beside(graph: &VoronoiGraph, n: usize, ego: [f64; 2]) -> Option<(usize, usize)> {
+    let place = |i: usize| [graph.nodes[i].x as f64, graph.nodes[i].y as f64];
+    let edges = &graph.edges[..(graph.edge_count as usize).min(graph.edges.len())];
+    edges
+        .iter()
+        .map(|e| (e.from as usize, e.to as usize))
+        .filter(|&(a, b)| a < n && b < n)
+        .map(|(a, b)| ((a, b), segment_distance(ego, place(a), place(b))))
+        .filter(|&(_, d)| d < ON_EDGE_M)
+        .min_by(|x, y| x.1.total_cmp(&y.1))
+        .map(|(e, _)| e)
+}
+
+/// The distance of `p` from the segment `a`–`b`.
+fn segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = dx * dx + dy * dy;
+    let t = match len2 > 1e-12 {
+        true => (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0),
+        false => 0.0,
+    };
+    dist(p, [a[0] + t * dx, a[1] + t * dy])
 }
 
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {

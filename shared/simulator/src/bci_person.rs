@@ -5,9 +5,12 @@
 //! display shows a command counted (or for `GIVE_UP_S`), then rest their eyes on the
 //! surroundings for a while. What the EEG makes of a look is the BCI's business.
 
-use crate::route_person::{no_route_nearer, SeenRoute, END_M, GOOD_ENOUGH_M};
+use crate::route_person::{no_route_nearer, SeenRoute, GOOD_ENOUGH_M};
 use rolland_messages::*;
 
+/// The person looks at the light to stop this far before the course's end: a command takes
+/// about 2 s, m.
+pub const STOP_BEFORE_M: f64 = 2.0;
 /// A look at a light that the display has not counted by then is given up, s.
 pub const GIVE_UP_S: f64 = 6.0;
 /// After a look, the eyes rest on the surroundings this long at least, s.
@@ -62,16 +65,17 @@ pub fn first_turn(points: impl Iterator<Item = [f64; 2]>, pose: [f64; 3]) -> Dir
 }
 
 /// The command to give now (`None`: the chair does what the person wants, or nothing would
-/// help). `end`: the course's end.
+/// help). `arrived`: the person has come within `STOP_BEFORE_M` of the course's end and only wants
+/// to stop.
 pub fn wanted(
     routes: &[SeenRoute],
     pose: [f64; 3],
     aim: [f64; 2],
-    end: [f64; 2],
+    arrived: bool,
     d: &HmiStatus,
 ) -> Option<Direction> {
     let driving = d.chosen != Name::default();
-    if (end[0] - pose[0]).hypot(end[1] - pose[1]) < END_M {
+    if arrived {
         // Straight ahead given while driving straight ahead stops the chair.
         return driving.then_some(Direction::Ahead);
     }
@@ -196,28 +200,28 @@ mod tests {
     #[test]
     fn a_person_asks_for_the_route_toward_their_aim_once() {
         let routes = [route("alfa", 4.0, 0.0), route("bravo", 0.5, 4.0)];
-        let (pose, aim, end) = ([0.0, 0.0, 0.0], [0.5, 5.0], [0.5, 9.0]);
+        let (pose, aim) = ([0.0, 0.0, 0.0], [0.5, 5.0]);
         let stopped = status("", 0);
         assert_eq!(
-            wanted(&routes, pose, aim, end, &stopped),
+            wanted(&routes, pose, aim, false, &stopped),
             Some(Direction::Left)
         );
         // Already turning left onto it: nothing more.
         let turning = status("bravo", CHOICE_LEFT);
-        assert_eq!(wanted(&routes, pose, aim, end, &turning), None);
+        assert_eq!(wanted(&routes, pose, aim, false, &turning), None);
         // Driving alfa straight ahead while bravo is wanted: left.
         let ahead = status("alfa", CHOICE_AHEAD);
         assert_eq!(
-            wanted(&routes, pose, aim, end, &ahead),
+            wanted(&routes, pose, aim, false, &ahead),
             Some(Direction::Left)
         );
         // At the end, driving: straight ahead (to stop); stopped there: nothing.
         let at_end = [0.5, 8.5, 1.57];
         assert_eq!(
-            wanted(&routes, at_end, aim, end, &ahead),
+            wanted(&routes, at_end, aim, true, &ahead),
             Some(Direction::Ahead)
         );
-        assert_eq!(wanted(&routes, at_end, aim, end, &stopped), None);
+        assert_eq!(wanted(&routes, at_end, aim, true, &stopped), None);
     }
 
     #[test]

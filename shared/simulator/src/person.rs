@@ -11,7 +11,7 @@
 //! steers continuously. During a calibration the person takes the posture the display asks
 //! for, and rests the head when it asks for rest.
 
-use crate::bci_person::{first_turn, look, wanted, Looking};
+use crate::bci_person::{first_turn, look, wanted, Looking, STOP_BEFORE_M};
 use crate::gauss;
 use crate::route_person::{
     decide, gesture, no_route_nearer, Gesturing, NodToward, SeenRoute, AIM_AHEAD_M, END_M,
@@ -576,14 +576,14 @@ impl Person {
         let seen = self.seen(self.traits.reaction_s);
         let aim = self.course_point_ahead(seen, AIM_AHEAD_M);
         let end = self.course[self.course.len() - 1];
-        self.arrived |= (end[0] - seen[0]).hypot(end[1] - seen[1]) < END_M;
-        let routes = &self.routes;
+        self.arrived |= (end[0] - seen[0]).hypot(end[1] - seen[1]) < STOP_BEFORE_M;
+        let (routes, arrived) = (&self.routes, self.arrived);
         let (light, looking) = look(
             self.looking,
             t,
             d.choice_commands,
             self.traits.reaction_s,
-            || wanted(routes, seen, aim, end, d),
+            || wanted(routes, seen, aim, arrived, d),
         );
         self.looking = looking;
         DeviceInput::Bci { light }
