@@ -32,8 +32,8 @@ pub struct HeadArgs {
     pub deployment: PathBuf,
 }
 
-const START: [f64; 3] = [1.5, 1.5, 0.0];
-const COURSE: [[f64; 2]; 8] = [
+pub(crate) const START: [f64; 3] = [1.5, 1.5, 0.0];
+pub(crate) const COURSE: [[f64; 2]; 8] = [
     [1.5, 1.5],
     [4.0, 1.8],
     [5.8, 3.6],
@@ -51,17 +51,17 @@ const ARRIVED_M: f64 = 0.5;
 const GAZE_ARRIVED_M: f64 = 0.8;
 /// Thesis A.5 §6: 32 "go" commands for a 127 m route.
 const THESIS_GO_PER_10M: f64 = 32.0 / 12.7;
-const DURATION_S: f64 = 150.0;
+pub(crate) const DURATION_S: f64 = 150.0;
 
 /// One interface: its name, the person's device, the hmi's head parameters.
-struct Interface {
-    name: &'static str,
-    model: &'static str,
+pub(crate) struct Interface {
+    pub(crate) name: &'static str,
+    pub(crate) model: &'static str,
     /// `[processes.hmi.params.head]` of the interface.
-    head: &'static str,
-    colour: &'static str,
+    pub(crate) head: &'static str,
+    pub(crate) colour: &'static str,
     /// Thesis A.6 Table 1: time (s), length (m), speed (m/s), interventions (ms).
-    thesis: [f64; 4],
+    pub(crate) thesis: [f64; 4],
 }
 
 const GAZE: Interface = Interface {
@@ -304,7 +304,7 @@ fn drive_all(
     Ok(summarise(i, mode, each, &svg))
 }
 
-fn scenario_text(i: &Interface, participant: &str, seed: u64) -> String {
+pub(crate) fn scenario_text(i: &Interface, participant: &str, seed: u64) -> String {
     let course: Vec<String> = COURSE
         .iter()
         .map(|p| format!("[{}, {}]", p[0], p[1]))
@@ -323,7 +323,7 @@ fn scenario_text(i: &Interface, participant: &str, seed: u64) -> String {
 }
 
 /// The run's figures from its trail: from the first motion to arrival at the course's end.
-fn measure(
+pub(crate) fn measure(
     participant: u64,
     trail: &[TrailPoint],
     report: &rolland_run::report::Report,

@@ -9,6 +9,7 @@
 //! rolland fault ACTION [--run-id ID] [--process P] [--topic T] [--fraction F] [--delay-ms D] [--duration S]
 //! rolland experiment door [--planner cbcpp|dwa|nd|all] [--report FILE] [--realtime]
 //! rolland experiment head-joystick [--participants N] [--participant untrained|trained] [--safety brake|assist] [--report FILE]
+//! rolland experiment routes [--participants N] [--participant untrained|trained] [--report FILE]
 //! rolland experiment bci [--snr DB] [--snrs A,B,…] [--looks N] [--drives N] [--quick] [--report FILE]
 //! ```
 
@@ -27,6 +28,7 @@ mod long_run;
 mod realtime;
 mod record;
 mod route_graph;
+mod routes_experiment;
 mod taps;
 mod view;
 mod voronoi_experiment;
@@ -148,6 +150,9 @@ enum Experiment {
     /// Thesis A.8 / §3.3: the SSVEP BCI's accuracy, false commands and ITR against SNR, and
     /// drives through the building's hallways by its four directional commands.
     Bci(bci_experiment::BciArgs),
+    /// Thesis A.7's route-selection trial: simulated participants choose routes by head
+    /// gestures along the lab course.
+    Routes(routes_experiment::RoutesArgs),
 }
 
 #[derive(clap::Args, Clone)]
@@ -227,6 +232,7 @@ fn main() -> ExitCode {
         Command::Experiment(Experiment::Clutter(args)) => doors::clutter(&args),
         Command::Experiment(Experiment::Voronoi(args)) => voronoi_experiment::voronoi(&args),
         Command::Experiment(Experiment::Bci(args)) => bci_experiment::bci(&args),
+        Command::Experiment(Experiment::Routes(args)) => routes_experiment::routes(&args),
         Command::Experiment(Experiment::LongRun(args)) => long_run::long_run(&args),
         Command::Experiment(Experiment::HeadJoystick(args)) => {
             head_experiment::head_joystick(&args)

@@ -65,6 +65,8 @@ pub struct Recorder {
     bci_answer_s: Vec<f64>,
     /// The newest `hmi/status` (stamp, state).
     hmi_last: Option<(u64, u32)>,
+    /// The route choice's newest note.
+    hmi_note: Option<u32>,
     latencies_ns: Vec<u64>,
     procs: BTreeMap<String, ProcRecord>,
     navigation: NavigationReport,
@@ -214,6 +216,7 @@ impl Recorder {
             bci_look: (0, 0, false),
             bci_answer_s: Vec::new(),
             hmi_last: None,
+            hmi_note: None,
             latencies_ns: Vec::new(),
             procs,
             navigation: NavigationReport::default(),
@@ -776,6 +779,11 @@ impl Recorder {
         }
         .into();
         h.choice_commands = h.choice_commands.max(s.choice_commands);
+        let vanished = rolland_hmi::choice::NOTE_ROUTE_VANISHED;
+        let was = self.hmi_note.replace(s.choice_note);
+        if s.choice_note == vanished && was != Some(vanished) {
+            h.route_vanished += 1;
+        }
         if s.input == INPUT_GAZE {
             h.goals_sent = h.goals_sent.max(s.goal_id);
         }

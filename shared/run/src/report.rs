@@ -215,6 +215,9 @@ pub struct HmiReport {
     pub input: String,
     /// Commands the user gave the route choice (gestures or BCI commands counted).
     pub choice_commands: u32,
+    /// Times the route being driven vanished from the set and the chair stopped (the thesis's
+    /// aborts from Voronoi instability).
+    pub route_vanished: u32,
     /// Navigation goals the interface sent (the gaze's confirmed targets: the thesis's "go"
     /// commands).
     pub goals_sent: u32,
