@@ -194,14 +194,18 @@ fn text(sweep: &[Figures], drives: &[Drive], snr: f64, v_max: f64) -> String {
         "  SNR dB   accuracy  missed  false/min  to command s  ITR bits/min"
     );
     for f in sweep {
+        let to_command = match f.correct {
+            0 => "-".to_string(),
+            _ => format!("{:.2}", f.time_to_command_s),
+        };
         let _ = writeln!(
             t,
-            "  {:>6.1}   {:>7.1} %  {:>6}  {:>9.2}  {:>12.2}  {:>12.1}",
+            "  {:>6.1}   {:>7.1} %  {:>6}  {:>9.2}  {:>12}  {:>12.1}",
             f.snr_db,
             100.0 * f.accuracy,
             f.missed,
             f.false_per_min,
-            f.time_to_command_s,
+            to_command,
             f.itr_bits_per_min
         );
     }
