@@ -36,8 +36,8 @@ const ROUTES: Interface = Interface {
     colour: "#ff7f0e",
     thesis: [f64::NAN; 4],
 };
-/// A route chooser stops within 1 m of the course's end.
-const ARRIVED_M: f64 = 1.2;
+/// Completed: within 1 m of the course's end (where a route chooser stops), in the end room.
+const ARRIVED_M: f64 = 1.0;
 
 #[derive(Serialize)]
 struct Run {

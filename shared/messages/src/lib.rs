@@ -710,7 +710,9 @@ pub const NAV_BACKING_OFF: u32 = 3;
 pub struct RouteOption {
     /// ICAO word: alfa, bravo, …
     pub name: Name,
-    /// The target place, heading along the route's last segment (odometry frame).
+    /// The target place (odometry frame), heading along the route's last segment — or, where
+    /// the chair would not fit at the route's goal so headed, the nearest heading it fits
+    /// (`rolland_routegraph::fit`).
     pub target: Pose2,
     /// Along the route, m.
     pub length: f64,

@@ -9,6 +9,7 @@
 pub mod annotation;
 pub mod directional;
 pub mod door_detection;
+pub mod fit;
 pub mod global;
 pub mod journey;
 pub mod relations;
@@ -56,6 +57,8 @@ pub struct RouteGraphState {
     evidence: Vec<u8>,
     last_grid: u64,
     routes: RouteSetBuilder,
+    /// The chair's outline, for the heading it fits at a route's goal (none: as built).
+    outline: Option<fit::Outline>,
 }
 
 impl RouteGraphState {
@@ -66,7 +69,14 @@ impl RouteGraphState {
             builder: VoronoiBuilder::new(),
             evidence: vec![EVIDENCE_UNKNOWN; GRID_CELLS],
             last_grid: 0,
+            outline: None,
         }
+    }
+
+    /// Goals offered are headed so that a chair of this footprint fits there (`fit`).
+    pub fn with_footprint(mut self, footprint: &[[f64; 2]]) -> Self {
+        self.outline = Some(fit::Outline::new(footprint));
+        self
     }
 
     /// The graph of `grid`, its cells known from `evidence`, into `out`; `None` if `grid` is
@@ -119,6 +129,14 @@ impl RouteGraphState {
         let needed = TEMPORARY_SEGMENT_CLEARANCE_M.min(here);
         let clear = |a: [f64; 2], b: [f64; 2]| line_clear(grid, a, b, needed);
         self.routes.build(graph, ego, stamp, clear, out);
+        let Some(outline) = self.outline.as_ref() else {
+            return;
+        };
+        let n = (out.count as usize).min(MAX_ROUTES);
+        for r in &mut out.routes[..n] {
+            let g = route_set::goal_of(r);
+            r.target.theta = outline.heading(grid, [g.x, g.y], g.theta);
+        }
     }
 }
 
@@ -213,8 +231,8 @@ impl rolland_process::Process for RouteGraphState {
             route_set: RouteSet::boxed(),
         })
     }
-    fn set_up(params: &RouteGraphParams, _: &Setting, (): ()) -> Result<Self, SetupError> {
-        Ok(RouteGraphState::new(params.clone()))
+    fn set_up(params: &RouteGraphParams, s: &Setting, (): ()) -> Result<Self, SetupError> {
+        Ok(RouteGraphState::new(params.clone()).with_footprint(&s.chair.geometry.footprint))
     }
     fn cycle<B: Bus>(&mut self, _now_ns: u64, p: &mut RouteGraphPorts<B>) -> Result<(), StepError> {
         p.distance.refresh()?;
