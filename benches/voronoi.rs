@@ -36,7 +36,10 @@ fn bench(c: &mut Criterion) {
         ("room with furniture", [3.0, 9.5, 0.5]),
     ] {
         let (evidence, mut distance) = office_grids(pose);
-        let mut state = RouteGraphState::new(RouteGraphParams::default());
+        // As the process sets it up: goals fitted to the chair's outline.
+        let chair = rolland_chair::ChairConfig::rolland3();
+        let mut state = RouteGraphState::new(RouteGraphParams::default())
+            .with_footprint(&chair.geometry.footprint);
         let mut out = VoronoiGraph::boxed();
         let mut seq = 1;
         let mut step = |out: &mut VoronoiGraph| {

@@ -714,6 +714,9 @@ pub struct RouteOption {
     /// the chair would not fit at the route's goal so headed, the nearest heading it fits
     /// (`rolland_routegraph::fit`).
     pub target: Pose2,
+    /// Where the chair is driven for it (`rolland_routegraph::route_set::goal_of`): the target,
+    /// or short of a frontier, moved along the route to where the chair fits (odometry frame).
+    pub goal: Pose2,
     /// Along the route, m.
     pub length: f64,
     pub point_count: u32,

@@ -134,8 +134,7 @@ impl RouteGraphState {
         };
         let n = (out.count as usize).min(MAX_ROUTES);
         for r in &mut out.routes[..n] {
-            let g = route_set::goal_of(r);
-            r.target.theta = outline.heading(grid, [g.x, g.y], g.theta);
+            r.goal = outline.fitting_goal(grid, r);
         }
     }
 }

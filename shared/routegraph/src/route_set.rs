@@ -411,6 +411,7 @@ impl RouteSetBuilder {
             let heading = ((b[1] - a[1]) as f64).atan2((b[0] - a[0]) as f64);
             let t = place(f.place);
             o.target = rolland_messages::Pose2::new(t[0], t[1], heading);
+            o.goal = goal_along(o);
             out.count += 1;
         }
     }
@@ -420,9 +421,14 @@ impl RouteSetBuilder {
 /// must fit on the grid at its goal, m.
 pub const FRONTIER_BACK_M: f64 = 1.0;
 
-/// Where to drive for `route`: its target, or, for a route to the grid's edge, the point
-/// [`FRONTIER_BACK_M`] before it along the route (heading along the last segment).
+/// Where to drive for `route`, as its set says (`RouteOption::goal`).
 pub fn goal_of(route: &RouteOption) -> rolland_messages::Pose2 {
+    route.goal
+}
+
+/// Where to drive for a route by its points: its target, or, for a route to the grid's edge,
+/// the point [`FRONTIER_BACK_M`] before it along the route (heading along the last segment).
+pub fn goal_along(route: &RouteOption) -> rolland_messages::Pose2 {
     let k = (route.point_count as usize).min(MAX_ROUTE_POINTS);
     if route.frontier == 0 || k < 2 {
         return route.target;

@@ -12,6 +12,7 @@ fn route(name: &str, points: &[[f32; 2]]) -> RouteOption {
     let (a, b) = (points[points.len() - 2], points[points.len() - 1]);
     let heading = ((b[1] - a[1]) as f64).atan2((b[0] - a[0]) as f64);
     r.target = Pose2::new(b[0] as f64, b[1] as f64, heading);
+    r.goal = r.target;
     r
 }
 
