@@ -159,21 +159,12 @@ fn drive(args: &BciArgs, out: &Output, seed: u64) -> Result<Drive, String> {
         &prepared.scenario,
         &prepared.world,
     )?;
-    let trail = &trace.trail;
-    let start = trail.iter().position(|p| p.v.abs() > 0.05).unwrap_or(0);
-    let at_end = trail
-        .iter()
-        .position(|p| (p.x - end[0]).hypot(p.y - end[1]) < ARRIVED_M);
-    let to = at_end.unwrap_or(trail.len().saturating_sub(1));
-    let span = trail.get(start..=to).unwrap_or(&[]);
-    let distance_m: f64 = span
-        .windows(2)
-        .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
-        .sum();
-    let time_s = span.last().map_or(0.0, |l| l.t_s) - span.first().map_or(0.0, |f| f.t_s);
+    let (arrived, span) = crate::head_experiment::span_to(&trace.trail, end, ARRIVED_M);
+    let distance_m = crate::head_experiment::span_length(span);
+    let time_s = crate::head_experiment::span_time(span);
     Ok(Drive {
         seed,
-        arrived: at_end.is_some(),
+        arrived,
         time_s,
         distance_m,
         mean_speed_mps: distance_m / time_s.max(1e-9),

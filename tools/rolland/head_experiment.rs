@@ -6,8 +6,7 @@
 //! plus the path's oscillation on the straight corridor, and one SVG of all paths per
 //! interface (the thesis's Fig. 3).
 
-use crate::{prepare, write_file, RunArgs};
-use rolland_run::lockstep;
+use crate::{write_file, RunArgs};
 use rolland_run::recorder::TrailPoint;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
@@ -262,13 +261,7 @@ fn drive_all(
         write_file(&scenario, &scenario_text(i, &args.participant, participant))?;
         let report = dir.join(format!("{stem}-{tag}-{participant}.json"));
         let run_args = RunArgs::lockstep_run(deployment.clone(), scenario, report);
-        let prepared = prepare(&run_args)?;
-        let (report, trace) = lockstep::run_lockstep(
-            &prepared.deployment,
-            &prepared.chair,
-            &prepared.scenario,
-            &prepared.world,
-        )?;
+        let (report, trace) = crate::lockstep_of(&run_args)?;
         let arrived_m = if i.model == "gaze" {
             GAZE_ARRIVED_M
         } else {
@@ -323,13 +316,13 @@ pub(crate) fn scenario_text(i: &Interface, participant: &str, seed: u64) -> Stri
 }
 
 /// The run's figures from its trail: from the first motion to arrival at the course's end.
-pub(crate) fn measure(
-    participant: u64,
+/// The trail from the first motion to the first point within `arrived_m` of `end` (or to its
+/// last point), and whether it got there.
+pub(crate) fn span_to(
     trail: &[TrailPoint],
-    report: &rolland_run::report::Report,
+    end: [f64; 2],
     arrived_m: f64,
-) -> HeadRun {
-    let end = COURSE[COURSE.len() - 1];
+) -> (bool, &[TrailPoint]) {
     let first = trail.iter().position(|p| p.v.abs() > 0.05);
     let arrival = first.and_then(|f| {
         trail[f..]
@@ -341,15 +334,31 @@ pub(crate) fn measure(
         first.unwrap_or(0),
         arrival.unwrap_or(trail.len().saturating_sub(1)),
     );
-    let span = trail.get(from..=to).unwrap_or(&[]);
-    let length_m: f64 = span
-        .windows(2)
+    (arrival.is_some(), trail.get(from..=to).unwrap_or(&[]))
+}
+
+pub(crate) fn span_length(span: &[TrailPoint]) -> f64 {
+    span.windows(2)
         .map(|w| (w[1].x - w[0].x).hypot(w[1].y - w[0].y))
-        .sum();
-    let time_s = match (span.first(), span.last()) {
+        .sum()
+}
+
+pub(crate) fn span_time(span: &[TrailPoint]) -> f64 {
+    match (span.first(), span.last()) {
         (Some(a), Some(b)) => b.t_s - a.t_s,
         _ => 0.0,
-    };
+    }
+}
+
+pub(crate) fn measure(
+    participant: u64,
+    trail: &[TrailPoint],
+    report: &rolland_run::report::Report,
+    arrived_m: f64,
+) -> HeadRun {
+    let end = COURSE[COURSE.len() - 1];
+    let (arrived, span) = span_to(trail, end, arrived_m);
+    let (length_m, time_s) = (span_length(span), span_time(span));
     let straight: Vec<&TrailPoint> = span
         .iter()
         .filter(|p| (STRAIGHT.0..=STRAIGHT.1).contains(&p.x) && (p.y - STRAIGHT.2).abs() < 1.0)
@@ -362,7 +371,7 @@ pub(crate) fn measure(
     };
     HeadRun {
         participant,
-        arrived: arrival.is_some(),
+        arrived,
         collisions: report.collisions,
         time_s,
         length_m,

@@ -257,6 +257,12 @@ pub struct Prepared {
     pub safety_mode: String,
 }
 
+/// A quiet lockstep run of `args` (deployment, scenario): its report and trace.
+pub fn lockstep_of(args: &RunArgs) -> Result<(Report, rolland_run::recorder::RunTrace), String> {
+    let p = prepare(args)?;
+    lockstep::run_lockstep(&p.deployment, &p.chair, &p.scenario, &p.world)
+}
+
 pub fn prepare(args: &RunArgs) -> Result<Prepared, String> {
     for file in [&args.deployment, &args.scenario] {
         if let Some(hint) = not_found_hint(file) {

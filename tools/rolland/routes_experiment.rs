@@ -7,8 +7,7 @@
 //! Thesis: 3 of 15 runs aborted (one map-reading, two Voronoi instability).
 
 use crate::head_experiment::{measure, scenario_text, Interface};
-use crate::{prepare, write_file, RunArgs};
-use rolland_run::lockstep;
+use crate::{write_file, RunArgs};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -77,13 +76,7 @@ pub fn routes(args: &RoutesArgs) -> Result<(), String> {
         )?;
         let report = runs_dir.join(format!("{stem}-{participant}.json"));
         let run_args = RunArgs::lockstep_run(args.deployment.clone(), scenario, report);
-        let prepared = prepare(&run_args)?;
-        let (report, trace) = lockstep::run_lockstep(
-            &prepared.deployment,
-            &prepared.chair,
-            &prepared.scenario,
-            &prepared.world,
-        )?;
+        let (report, trace) = crate::lockstep_of(&run_args)?;
         let m = measure(participant, &trace.trail, &report, ARRIVED_M);
         let run = Run {
             participant,
