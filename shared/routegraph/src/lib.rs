@@ -7,6 +7,7 @@
 //! (planning checks every curve on the grid itself), so `routegraph` is not critical either.
 
 pub mod annotation;
+pub mod description;
 pub mod directional;
 pub mod door_detection;
 pub mod fit;

@@ -339,18 +339,18 @@ impl Ord for Open {
     }
 }
 
-fn xy(g: &GlobalVoronoi, i: usize) -> [f64; 2] {
+pub(crate) fn xy(g: &GlobalVoronoi, i: usize) -> [f64; 2] {
     [g.places[i].x, g.places[i].y]
 }
 
-fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+pub(crate) fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
 /// Places a route may start from: the nearest this many that a clear line reaches, within
 /// [`START_RADIUS_M`] (a line farther than the local grid sees is no route segment).
-const START_CANDIDATES: usize = 6;
-const START_RADIUS_M: f64 = 3.0;
+pub(crate) const START_CANDIDATES: usize = 6;
+pub(crate) const START_RADIUS_M: f64 = 3.0;
 
 /// A place on the diagram's line nearest `at` that a clear straight line reaches: the segment
 /// it lies on is split there (a place of degree 2), so that a named place beside a long
@@ -375,7 +375,12 @@ fn join(g: &GlobalVoronoi, map: &OccupancyMap, at: [f64; 2]) -> Option<usize> {
 }
 
 /// The `n` Voronoi places nearest `at` that a clear straight line reaches, nearest first.
-fn joinable(g: &GlobalVoronoi, map: &OccupancyMap, at: [f64; 2], n: usize) -> Vec<usize> {
+pub(crate) fn joinable(
+    g: &GlobalVoronoi,
+    map: &OccupancyMap,
+    at: [f64; 2],
+    n: usize,
+) -> Vec<usize> {
     let mut order: Vec<usize> = (0..g.places.len()).collect();
     order.sort_by(|&a, &b| dist(xy(g, a), at).total_cmp(&dist(xy(g, b), at)));
     let clear = |&i: &usize| clear_line(map, at, xy(g, i));
