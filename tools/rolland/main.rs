@@ -15,6 +15,7 @@
 
 mod attach;
 mod bci_experiment;
+mod descriptions_experiment;
 mod doors;
 mod drive;
 mod exact_replay;
@@ -153,6 +154,9 @@ enum Experiment {
     /// Thesis A.7's route-selection trial: simulated participants choose routes by head
     /// gestures along the lab course.
     Routes(routes_experiment::RoutesArgs),
+    /// Thesis §3.1.2 / A.4 §5: coarse route descriptions interpreted by Algorithm 2 on the
+    /// building's route graph; accuracy and time per description.
+    Descriptions(descriptions_experiment::DescriptionsArgs),
 }
 
 #[derive(clap::Args, Clone)]
@@ -233,6 +237,9 @@ fn main() -> ExitCode {
         Command::Experiment(Experiment::Voronoi(args)) => voronoi_experiment::voronoi(&args),
         Command::Experiment(Experiment::Bci(args)) => bci_experiment::bci(&args),
         Command::Experiment(Experiment::Routes(args)) => routes_experiment::routes(&args),
+        Command::Experiment(Experiment::Descriptions(args)) => {
+            descriptions_experiment::descriptions(&args)
+        }
         Command::Experiment(Experiment::LongRun(args)) => long_run::long_run(&args),
         Command::Experiment(Experiment::HeadJoystick(args)) => {
             head_experiment::head_joystick(&args)

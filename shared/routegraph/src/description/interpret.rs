@@ -374,7 +374,8 @@ impl<'a> Interpreter<'a> {
             } => relations::until(&self.feature_scores(node, route, *feature, *side), *index),
             // The first door passed: the least λ-score of the doors the route goes through.
             Rel::Through(doors) => {
-                let passed = doors.iter().map(|&d| {
+                let near = |d: &&usize| near_line(line, a.doors[**d].at, a.doors[**d].width_m);
+                let passed = doors.iter().filter(near).map(|&d| {
                     let door = &a.doors[d];
                     let h = door.width_m / 2.0;
                     relations::through(
@@ -897,6 +898,24 @@ fn line_of(g: &GlobalVoronoi, prefix: &[[f64; 2]], chain: &[usize], at: [f64; 2]
     }
     push(&mut r, at);
     r
+}
+
+/// Whether `p` lies within `margin` of the polyline's bounding box (a cheap test before
+/// sampling the line against a door).
+fn near_line(line: &[[f64; 2]], p: [f64; 2], margin: f64) -> bool {
+    let (lo, hi) = line.iter().fold(
+        ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
+        |(lo, hi), q| {
+            (
+                [lo[0].min(q[0]), lo[1].min(q[1])],
+                [hi[0].max(q[0]), hi[1].max(q[1])],
+            )
+        },
+    );
+    p[0] >= lo[0] - margin
+        && p[0] <= hi[0] + margin
+        && p[1] >= lo[1] - margin
+        && p[1] <= hi[1] + margin
 }
 
 /// How straight a route segment runs (A.3 §IV: "along a route segment without directional
