@@ -1,15 +1,35 @@
-//! `rolland goto PLACE --run-id ID`: asks the running set's hmi to drive to a named place,
-//! and waits for its answer on `nav/route` (under way, or why not).
+//! `rolland goto PLACE --run-id ID` and `rolland describe "TEXT" --run-id ID`: ask the
+//! running set's hmi to drive to a named place or where a route description leads, and wait
+//! for its answer on `nav/route` (under way, or why not).
 
 use rolland_messages::*;
 use rolland_runtime::monotonic_ns;
 use std::time::Duration;
+
+/// What is asked of the hmi.
+enum Ask<'a> {
+    Place(&'a str),
+    Description(&'a str),
+    Cancel,
+}
 
 /// Sends the journey (or, with `cancel`, ends it); the state the hmi answered with.
 pub fn goto(place: Option<&str>, run_id: &str) -> Result<(), String> {
     if let Some(p) = place.filter(|p| p.len() > NAME_LEN || p.trim().is_empty()) {
         return Err(format!("`{p}`: a place name is 1 to {NAME_LEN} bytes"));
     }
+    ask(place.map_or(Ask::Cancel, Ask::Place), run_id)
+}
+
+/// Sends a route description; the target the hmi found, or the phrase that failed.
+pub fn describe(text: &str, run_id: &str) -> Result<(), String> {
+    if text.len() > TEXT_LEN || text.trim().is_empty() {
+        return Err(format!("a description is 1 to {TEXT_LEN} bytes"));
+    }
+    ask(Ask::Description(text), run_id)
+}
+
+fn ask(what: Ask, run_id: &str) -> Result<(), String> {
     let ipc = crate::attach::attach(run_id, "goto")?;
     let e = |e: rolland_runtime::IpcError| e.to_string();
     let mut route = ipc.subscriber(topics::NAV_ROUTE).map_err(e)?;
@@ -17,13 +37,15 @@ pub fn goto(place: Option<&str>, run_id: &str) -> Result<(), String> {
     route.drain(|_| {}).map_err(e)?;
     let before = route.get().map_or(0, |r| r.journey);
     let now = monotonic_ns();
+    // A description waits for the chair to be localised and the search (milliseconds).
     let deadline = now + 3_000_000_000;
     while monotonic_ns() < deadline {
         // Published until heard: a subscriber may connect after the first sample.
         request
-            .publish_with(now, now, |r| match place {
-                Some(p) => (r.request, r.place) = (HMI_REQUEST_GOTO, Name::new(p)),
-                None => r.request = HMI_REQUEST_CANCEL,
+            .publish_with(now, now, |r| match what {
+                Ask::Place(p) => (r.request, r.place) = (HMI_REQUEST_GOTO, Name::new(p)),
+                Ask::Description(t) => (r.request, r.text) = (HMI_REQUEST_DESCRIBE, Text::new(t)),
+                Ask::Cancel => r.request = HMI_REQUEST_CANCEL,
             })
             .map_err(e)?;
         std::thread::sleep(Duration::from_millis(50));
@@ -31,31 +53,42 @@ pub fn goto(place: Option<&str>, run_id: &str) -> Result<(), String> {
         let Some(r) = route.get().filter(|r| r.header.stamp_ns > now) else {
             continue;
         };
-        match (place, r.state) {
-            (None, ROUTE_CANCELLED) => {
-                println!("cancelled: the chair stops");
-                return Ok(());
-            }
-            (Some(_), _) if r.journey == before => continue,
-            (Some(p), ROUTE_UNKNOWN_PLACE) => {
-                return Err(format!("no place named `{p}` on this floor plan"))
-            }
-            (Some(p), ROUTE_UNREACHABLE) => {
-                return Err(format!("`{p}` cannot be reached from where the chair is"))
-            }
-            (Some(p), ROUTE_NOT_LOCALISED) => {
-                println!("`{p}`: waiting — the chair does not know where it is on the map");
-                return Ok(());
-            }
-            (Some(p), _) => {
-                println!(
-                    "driving to `{p}`: {} targets, {:.1} m to go",
-                    r.targets, r.remaining_m
-                );
-                return Ok(());
-            }
-            _ => {}
+        if let Some(answer) = answer(&what, r, before) {
+            return answer.map(|said| println!("{said}"));
         }
     }
     Err("no answer on nav/route: is the hmi running with a floor plan?".into())
+}
+
+/// The hmi's answer (what to tell the user), once it has one for this request.
+fn answer(what: &Ask, r: &RouteStatus, before: u32) -> Option<Result<String, String>> {
+    let place = r.place.as_str();
+    let answered = |s: String| Some(Ok(s));
+    match (what, r.state) {
+        (Ask::Cancel, ROUTE_CANCELLED) => answered("cancelled: the chair stops".into()),
+        (Ask::Cancel, _) => None,
+        _ if r.journey == before => None,
+        (_, ROUTE_UNKNOWN_PLACE) => {
+            Some(Err(format!("no place named `{place}` on this floor plan")))
+        }
+        (_, ROUTE_UNREACHABLE) => Some(Err(format!(
+            "`{place}` cannot be reached from where the chair is"
+        ))),
+        (_, ROUTE_NOT_UNDERSTOOD) => Some(Err(r.note.as_str().to_string())),
+        (_, ROUTE_NOT_LOCALISED) => answered(format!(
+            "`{place}`: waiting — the chair does not know where it is on the map"
+        )),
+        // A description is driving once its target is found (the note says where).
+        (Ask::Description(_), _) if r.note.as_str().is_empty() => None,
+        (Ask::Description(_), _) => answered(format!(
+            "driving to {place}: {}; {} targets, {:.1} m to go",
+            r.note.as_str(),
+            r.targets,
+            r.remaining_m
+        )),
+        _ => answered(format!(
+            "driving to `{place}`: {} targets, {:.1} m to go",
+            r.targets, r.remaining_m
+        )),
+    }
 }

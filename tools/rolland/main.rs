@@ -110,6 +110,14 @@ enum Command {
         #[arg(long)]
         cancel: bool,
     },
+    /// Drive a running set where a route description leads ("leave the room, turn left, take
+    /// the first door on the left"), interpreted on its floor plan from where the chair is.
+    Describe {
+        /// The description (see the README's grammar).
+        text: String,
+        #[arg(long)]
+        run_id: String,
+    },
     /// Reproducible experiments from the thesis.
     #[command(subcommand)]
     Experiment(Experiment),
@@ -223,6 +231,7 @@ fn main() -> ExitCode {
             run_id,
             cancel,
         } => goto::goto(place.as_deref().filter(|_| !cancel), &run_id),
+        Command::Describe { text, run_id } => goto::describe(&text, &run_id),
         Command::Clear { run_id } => realtime::clear(&run_id),
         Command::Fault(args) => fault::command(&args),
         Command::Latency(args) => latency::command(&args),

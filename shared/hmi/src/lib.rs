@@ -173,10 +173,12 @@ impl HmiState {
         self.goals_sent = self.scenario.goals.iter().take_while(|g| g.t < t).count();
         // The newest journey asked for before now is taken up again.
         self.gotos_sent = self.scenario.gotos.iter().take_while(|g| g.t < t).count();
+        // A description is not: it meant the way from where it was given, not from here.
         if let Some(g) = self
             .gotos_sent
             .checked_sub(1)
             .map(|i| self.scenario.gotos[i].clone())
+            .filter(|g| g.description.is_none())
         {
             self.go_to(&g.place);
         }
@@ -190,6 +192,19 @@ impl HmiState {
                 self.route.journey += 1;
                 self.route.place = Name::new(place);
                 self.route.state = ROUTE_UNKNOWN_PLACE;
+            }
+        }
+    }
+
+    /// Starts the journey a route description leads to; without a floor plan it is refused.
+    fn describe(&mut self, text: &str) {
+        match &mut self.navigator {
+            Some(n) => n.describe(text),
+            None => {
+                self.route.journey += 1;
+                self.route.place = Name::new("description");
+                self.route.state = ROUTE_NOT_UNDERSTOOD;
+                self.route.note = Text::new("no floor plan to interpret it on");
             }
         }
     }
@@ -229,9 +244,12 @@ impl HmiState {
             .get(self.gotos_sent)
             .filter(|g| g.t <= t)
         {
-            let place = g.place.clone();
+            let g = g.clone();
             self.gotos_sent += 1;
-            self.go_to(&place);
+            match &g.description {
+                Some(text) => self.describe(text),
+                None => self.go_to(&g.place),
+            }
         }
         self.next_of_tour(t);
         let Some(n) = &mut self.navigator else {
@@ -307,6 +325,7 @@ impl HmiState {
         self.request_stamp_ns = r.header.stamp_ns;
         match r.request {
             HMI_REQUEST_GOTO => self.go_to(r.place.as_str()),
+            HMI_REQUEST_DESCRIBE => self.describe(r.text.as_str()),
             HMI_REQUEST_CANCEL => {
                 if let Some(n) = &mut self.navigator {
                     n.cancel();

@@ -161,44 +161,65 @@ pub fn wrap_angle(a: f64) -> f64 {
     }
 }
 
-/// A fixed-size, NUL-padded UTF-8 name.
-#[derive(Clone, Copy, PartialEq, Eq, ZeroCopySend)]
-#[repr(C)]
-#[type_name("rolland.v2.Name")]
-pub struct Name {
-    pub bytes: [u8; NAME_LEN],
-}
-
-impl Name {
-    /// Truncates at a character boundary to fit.
-    pub fn new(s: &str) -> Self {
-        let mut bytes = [0u8; NAME_LEN];
-        let mut end = s.len().min(NAME_LEN);
-        while !s.is_char_boundary(end) {
-            end -= 1;
+/// A fixed-size, NUL-padded UTF-8 string type: `new` truncates at a character boundary to
+/// fit, `as_str` reads it back.
+macro_rules! fixed_text {
+    ($(#[$doc:meta])* $name:ident, $len:expr, $type_name:literal) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, PartialEq, Eq, ZeroCopySend)]
+        #[repr(C)]
+        #[type_name($type_name)]
+        pub struct $name {
+            pub bytes: [u8; $len],
         }
-        bytes[..end].copy_from_slice(&s.as_bytes()[..end]);
-        Self { bytes }
-    }
-    pub fn as_str(&self) -> &str {
-        let end = self.bytes.iter().position(|&b| b == 0).unwrap_or(NAME_LEN);
-        core::str::from_utf8(&self.bytes[..end]).unwrap_or("?")
-    }
-}
 
-impl Default for Name {
-    fn default() -> Self {
-        Self {
-            bytes: [0; NAME_LEN],
+        impl $name {
+            /// Truncates at a character boundary to fit.
+            pub fn new(s: &str) -> Self {
+                let mut bytes = [0u8; $len];
+                let mut end = s.len().min($len);
+                while !s.is_char_boundary(end) {
+                    end -= 1;
+                }
+                bytes[..end].copy_from_slice(&s.as_bytes()[..end]);
+                Self { bytes }
+            }
+            pub fn as_str(&self) -> &str {
+                let end = self.bytes.iter().position(|&b| b == 0).unwrap_or($len);
+                core::str::from_utf8(&self.bytes[..end]).unwrap_or("?")
+            }
         }
-    }
+
+        impl Default for $name {
+            fn default() -> Self {
+                Self { bytes: [0; $len] }
+            }
+        }
+
+        impl core::fmt::Debug for $name {
+            fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                write!(f, "{:?}", self.as_str())
+            }
+        }
+    };
 }
 
-impl core::fmt::Debug for Name {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(f, "{:?}", self.as_str())
-    }
-}
+fixed_text!(
+    /// A fixed-size, NUL-padded UTF-8 name.
+    Name,
+    NAME_LEN,
+    "rolland.v2.Name"
+);
+
+/// Bytes of a [`Text`]: a route description, or why one led nowhere.
+pub const TEXT_LEN: usize = 240;
+
+fixed_text!(
+    /// A fixed-size, NUL-padded UTF-8 sentence (a route description, a reason).
+    Text,
+    TEXT_LEN,
+    "rolland.v2.Text"
+);
 
 /// Which scanner a scan comes from.
 pub const SCANNER_FRONT: u32 = 0;
@@ -393,6 +414,8 @@ pub struct HmiRequest {
     pub _pad: u32,
     /// `HMI_REQUEST_GOTO`: the place (or room, region) to drive to, by its annotated name.
     pub place: Name,
+    /// `HMI_REQUEST_DESCRIBE`: the route description ("leave the room, turn left, …").
+    pub text: Text,
 }
 
 /// Calibrate the head joystick again (the chair stands until it is done and the head rests).
@@ -401,6 +424,8 @@ pub const HMI_REQUEST_CALIBRATE: u32 = 1;
 pub const HMI_REQUEST_GOTO: u32 = 2;
 /// Cancel the journey to a place: the chair stops.
 pub const HMI_REQUEST_CANCEL: u32 = 3;
+/// Drive where the route description in `text` leads (`rolland describe`).
+pub const HMI_REQUEST_DESCRIBE: u32 = 4;
 
 /// Where the odometry frame lies on the floor plan (`map/correction`), from the localiser.
 /// A pose `p` in the odometry frame is `correction ⊕ p` on the map; `pose` is the chair's.
@@ -472,10 +497,12 @@ pub struct RouteStatus {
     /// Counts the journeys asked for (a new request raises it; 0: none yet).
     pub journey: u32,
     pub _pad: u32,
-    /// The place asked for.
+    /// The place asked for (a description's: the room, region or place its target is in).
     pub place: Name,
     /// Along the route still to go, m.
     pub remaining_m: f64,
+    /// `ROUTE_NOT_UNDERSTOOD`: why (the phrase that failed); a description's target otherwise.
+    pub note: Text,
 }
 
 pub const ROUTE_IDLE: u32 = 0;
@@ -489,6 +516,8 @@ pub const ROUTE_UNREACHABLE: u32 = 4;
 pub const ROUTE_NOT_LOCALISED: u32 = 5;
 /// Cancelled by the user.
 pub const ROUTE_CANCELLED: u32 = 6;
+/// A route description was not understood or matched no place (`note` says which phrase).
+pub const ROUTE_NOT_UNDERSTOOD: u32 = 7;
 
 pub const DIRECTION_LEFT: u32 = 1;
 pub const DIRECTION_FRONT_LEFT: u32 = 2;

@@ -1,4 +1,4 @@
-//! Global navigation: a place asked for by name → a route on the route graph → a chain of
+//! Global navigation: a place asked for by name (or where a route description leads) → a route on the route graph → a chain of
 //! local targets handed to planning one after another, each passed at speed but the last.
 //!
 //! The chain lives on the map; each target is put into the odometry frame by the newest
@@ -8,6 +8,7 @@
 //! `blocked_s` is taken off the route graph and the route found again. No localisation, no
 //! journey: the chair is held (the goal cancelled) until the localiser tracks again.
 
+use crate::description::{InterpretParams, Interpreter};
 use crate::route_graph::{Route, RouteError, RouteGraph};
 use rolland_messages::*;
 use rolland_world::OccupancyMap;
@@ -215,10 +216,21 @@ fn wrap(a: f64) -> f64 {
     wrap_angle(a)
 }
 
+/// Where a journey goes.
+#[derive(Debug, Clone, PartialEq)]
+enum Destination {
+    /// A place, room or region by its annotated name.
+    Named(Name),
+    /// A route description, interpreted from where the chair is once it is localised.
+    Described(String),
+    /// A point on the map (a description's target): its Voronoi place, position, heading.
+    Point(usize, [f64; 2], Option<f64>),
+}
+
 /// A journey under way.
 #[derive(Debug, Clone)]
 struct Journey {
-    place: Name,
+    to: Destination,
     /// `None` until the chair knows where it is.
     route: Option<(Route, Vec<Target>)>,
     index: usize,
@@ -294,6 +306,20 @@ impl Navigator {
 /// Goal ids of journeys start here, apart from the scenario's own goals.
 pub const JOURNEY_GOAL_IDS: u32 = 1 << 20;
 
+impl Journey {
+    fn new(to: Destination) -> Self {
+        Self {
+            to,
+            route: None,
+            index: 0,
+            goal_id: 0,
+            blocked_since: None,
+            blocked: Vec::new(),
+            replans: 0,
+        }
+    }
+}
+
 impl Navigator {
     pub fn new(plan: Arc<FloorPlan>, params: JourneyParams) -> Self {
         Self {
@@ -308,25 +334,81 @@ impl Navigator {
     /// Starts a journey to `place` (the route is found on the next step). An unknown name is
     /// refused at once.
     pub fn go_to(&mut self, place: &str) {
-        self.status.journey += 1;
-        self.status.place = Name::new(place);
-        (self.status.target, self.status.targets, self.status.replans) = (0, 0, 0);
-        self.status.remaining_m = 0.0;
+        self.start(Name::new(place));
         if self.plan.graph.knows(place).is_err() {
             self.status.state = ROUTE_UNKNOWN_PLACE;
-            self.journey = None;
             return;
         }
+        self.journey = Some(Journey::new(Destination::Named(Name::new(place))));
+    }
+
+    /// Starts a journey where a route description leads (thesis §3.1.2), interpreted from
+    /// where the chair is once it is localised. Words outside the grammar are refused at once.
+    pub fn describe(&mut self, text: &str) {
+        self.start(Name::new("description"));
+        if let Err(e) = crate::description::parse(text) {
+            self.refuse(ROUTE_NOT_UNDERSTOOD, &e.to_string());
+            return;
+        }
+        self.journey = Some(Journey::new(Destination::Described(text.to_string())));
+    }
+
+    /// A new journey's status: driving, nothing done yet.
+    fn start(&mut self, place: Name) {
+        self.status.journey += 1;
+        self.status.place = place;
+        (self.status.target, self.status.targets, self.status.replans) = (0, 0, 0);
+        self.status.remaining_m = 0.0;
+        self.status.note = Text::default();
         self.status.state = ROUTE_DRIVING;
-        self.journey = Some(Journey {
-            place: Name::new(place),
-            route: None,
-            index: 0,
-            goal_id: 0,
-            blocked_since: None,
-            blocked: Vec::new(),
-            replans: 0,
-        });
+        self.journey = None;
+    }
+
+    fn refuse(&mut self, state: u32, why: &str) {
+        self.status.state = state;
+        self.status.note = Text::new(why);
+        self.journey = None;
+    }
+
+    /// A description's journey, once the chair's pose on the map is known: its target (and
+    /// the room or place it is in), or the refusal naming the phrase that failed. False when
+    /// the description was refused.
+    fn interpret(&mut self, chair: [f64; 3]) -> bool {
+        let Some(Destination::Described(text)) = self.journey.as_ref().map(|j| j.to.clone()) else {
+            return true;
+        };
+        let plan = &self.plan;
+        let it = Interpreter::new(&plan.graph, &plan.map, InterpretParams::default());
+        let found = crate::description::parse(&text).and_then(|d| it.interpret(chair, &d));
+        let (i, place) = match found {
+            Ok(i) => match i.place {
+                Some(p) => (i, p),
+                None => {
+                    self.refuse(ROUTE_NOT_UNDERSTOOD, "it leads nowhere");
+                    return false;
+                }
+            },
+            Err(e) => {
+                self.refuse(ROUTE_NOT_UNDERSTOOD, &e.to_string());
+                return false;
+            }
+        };
+        let [x, y, heading] = i.target;
+        let a = &plan.graph.annotations;
+        let name = a
+            .region_of([x, y])
+            .map_or("its target", |r| a.regions[r].name.as_str());
+        self.status.place = Name::new(name);
+        let note = format!(
+            "target ({x:.1}, {y:.1}, {:.0}°), score {:.2}",
+            heading.to_degrees(),
+            i.score
+        );
+        self.status.note = Text::new(&note);
+        if let Some(j) = &mut self.journey {
+            j.to = Destination::Point(place, [x, y], Some(heading));
+        }
+        true
     }
 
     /// Ends the journey; the chair stops (the goal is cancelled).
@@ -361,6 +443,10 @@ impl Navigator {
         };
         self.status.state = ROUTE_DRIVING;
         let chair = on_map(&c.correction, &o.pose);
+        if !self.interpret(chair) {
+            return Some(cancel(0, now_ns));
+        }
+        let journey = self.journey.as_mut()?;
         let plan = &self.plan;
         let outcome = step_journey(journey, plan, &self.params, chair, now_ns, inputs);
         match outcome {
@@ -403,12 +489,11 @@ fn step_journey(
 ) -> Result<Option<Target>, u32> {
     if j.route.is_none() {
         let from = [chair[0], chair[1]];
-        let g = &plan.graph;
-        let r = match g.route_avoiding(&plan.map, from, j.place.as_str(), &j.blocked) {
+        let r = match route_to(plan, from, &j.to, &j.blocked) {
             // The blocked legs were the only way: try it again (someone may have moved).
             Err(RouteError::Unreachable(..)) if !j.blocked.is_empty() => {
                 j.blocked.clear();
-                g.route(&plan.map, from, j.place.as_str())
+                route_to(plan, from, &j.to, &[])
             }
             r => r,
         }
@@ -455,6 +540,25 @@ fn step_journey(
         (true, Some(_)) => {}
     }
     Ok(targets.get(j.index).copied())
+}
+
+/// The route to a journey's destination, not along the `blocked` route segments.
+fn route_to(
+    plan: &FloorPlan,
+    from: [f64; 2],
+    to: &Destination,
+    blocked: &[[usize; 2]],
+) -> Result<Route, RouteError> {
+    let g = &plan.graph;
+    match to {
+        Destination::Named(n) => g.route_avoiding(&plan.map, from, n.as_str(), blocked),
+        Destination::Point(p, at, heading) => {
+            g.route_to_point(&plan.map, from, (*p, *at, *heading), blocked)
+        }
+        Destination::Described(_) => Err(RouteError::UnknownPlace(
+            "a description not interpreted".into(),
+        )),
+    }
 }
 
 /// The route segment (pair of Voronoi places) of leg `leg`, if both its ends are places.

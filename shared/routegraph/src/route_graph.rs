@@ -177,6 +177,29 @@ impl RouteGraph {
         blocked: &[[usize; 2]],
     ) -> Result<Route, RouteError> {
         let (target, at, heading) = self.target(to)?;
+        self.route_to_point(map, from, (target, at, heading), blocked)
+            .map_err(|e| match e {
+                RouteError::Unreachable(_, x, y) => RouteError::Unreachable(to.to_string(), x, y),
+                e => e,
+            })
+    }
+
+    /// As [`RouteGraph::route_avoiding`] to a point on the map: `to` is the Voronoi place it
+    /// is joined to, the point, and the heading to arrive with (if any).
+    pub fn route_to_point(
+        &self,
+        map: &OccupancyMap,
+        from: [f64; 2],
+        to: (usize, [f64; 2], Option<f64>),
+        blocked: &[[usize; 2]],
+    ) -> Result<Route, RouteError> {
+        let (target, at, heading) = to;
+        if target >= self.voronoi.places.len() {
+            return Err(RouteError::NotJoined(format!(
+                "({:.2}, {:.2})",
+                at[0], at[1]
+            )));
+        }
         let starts = joinable(&self.voronoi, map, from, START_CANDIDATES);
         if starts.is_empty() {
             return Err(RouteError::StartNotJoined(from[0], from[1]));
@@ -199,7 +222,10 @@ impl RouteGraph {
         let places = routes
             .min_by(|a, b| a.0.total_cmp(&b.0))
             .map(|(_, p)| p)
-            .ok_or_else(|| RouteError::Unreachable(to.to_string(), from[0], from[1]))?;
+            .ok_or_else(|| {
+                let name = format!("({:.2}, {:.2})", at[0], at[1]);
+                RouteError::Unreachable(name, from[0], from[1])
+            })?;
         let (waypoints, legs) = self.line_of(from, &places, at);
         let length_m = waypoints.windows(2).map(|w| dist(w[0], w[1])).sum();
         Ok(Route {

@@ -406,6 +406,8 @@ impl Recorder {
             j.not_localised_s += now.saturating_sub(*last) as f64 * 1e-9;
         }
         *last = now;
+        // A description names its target's room once it is interpreted.
+        (j.place, j.note) = (r.place.as_str().to_string(), r.note.as_str().to_string());
         j.state = match r.state {
             ROUTE_IDLE => "idle",
             ROUTE_DRIVING => "driving",
@@ -414,6 +416,7 @@ impl Recorder {
             ROUTE_UNREACHABLE => "unreachable",
             ROUTE_NOT_LOCALISED => "not localised",
             ROUTE_CANCELLED => "cancelled",
+            ROUTE_NOT_UNDERSTOOD => "not understood",
             _ => "unknown",
         }
         .into();

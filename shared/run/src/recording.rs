@@ -115,7 +115,7 @@ pub fn route_status(r: &RouteStatus) -> Vec<u8> {
     bytes(json!({
         "header": header(&r.header), "state": r.state, "target": r.target,
         "targets": r.targets, "replans": r.replans, "journey": r.journey,
-        "place": r.place.as_str(), "remaining_m": r.remaining_m
+        "place": r.place.as_str(), "remaining_m": r.remaining_m, "note": r.note.as_str()
     }))
 }
 

@@ -145,8 +145,11 @@ pub struct JourneyReport {
     /// When it was asked for, s since the run's start.
     pub asked_t_s: f64,
     /// Its last state: `driving`, `arrived`, `unknown place`, `unreachable`,
-    /// `not localised`, `cancelled`.
+    /// `not localised`, `cancelled`, `not understood` (a route description).
     pub state: String,
+    /// A description's target, or why it led nowhere (empty for a named place).
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub note: String,
     pub arrived_t_s: Option<f64>,
     pub targets: u32,
     pub replans: u32,

@@ -31,7 +31,7 @@
 //! speed = 0.0                 # pass it at this speed, m/s (default 0: stop there)
 //! [[goto]]                    # a journey to a named place (the world's annotations)
 //! t = 6.0
-//! place = "kitchen"
+//! place = "kitchen"           # … or: description = "leave the room, turn left, …"
 //! # [tour]                    # or: journeys one after another, the next once one ends
 //! # t = 3.0
 //! # places = ["kitchen", "lift", "reception"]
@@ -199,12 +199,16 @@ pub struct GoalSpec {
     pub speed: f64,
 }
 
-/// A journey to a named place (`[[goto]]`): at `t`, drive to the place, room or region.
+/// A journey (`[[goto]]`): at `t`, drive to the place, room or region named `place`, or
+/// where the route `description` leads (exactly one of the two).
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct GotoSpec {
     pub t: f64,
+    #[serde(default)]
     pub place: String,
+    #[serde(default)]
+    pub description: Option<String>,
 }
 
 /// A tour (`[tour]`): from `t` on, journeys to `places` one after another — the next as soon
@@ -577,8 +581,21 @@ impl Scenario {
         check_times(f.goal.iter().map(|u| u.t).collect(), "goal")?;
         check_times(f.goto.iter().map(|u| u.t).collect(), "goto")?;
         for (i, g) in f.goto.iter().enumerate() {
-            if g.place.trim().is_empty() {
-                return Err(bad(format!("goto[{i}].place"), "must name a place"));
+            match (&g.description, g.place.trim().is_empty()) {
+                (None, true) => {
+                    return Err(bad(format!("goto[{i}].place"), "must name a place"));
+                }
+                (Some(_), false) => {
+                    let why = "a place or a description, not both";
+                    return Err(bad(format!("goto[{i}].description"), why));
+                }
+                (Some(d), true) if d.trim().is_empty() => {
+                    return Err(bad(
+                        format!("goto[{i}].description"),
+                        "must describe a route",
+                    ));
+                }
+                _ => {}
             }
         }
         if let Some(tour) = &f.tour {
@@ -867,6 +884,33 @@ process = "safety"
         let s = with("path = [[2.0, 5.5], [9.0, 5.5]]").unwrap();
         assert!(s.load_world(&fp).is_ok());
         assert_eq!(s.walkers[0].speed, 1.0);
+    }
+
+    #[test]
+    fn a_goto_names_a_place_or_describes_a_route_not_both() {
+        let with = |goto: &str| {
+            Scenario::parse(
+                &format!("{S}[[goto]]\nt = 1.0\n{goto}\n"),
+                Path::new("s.toml"),
+            )
+        };
+        let s = with("description = \"take the second door on the left\"").unwrap();
+        assert_eq!(
+            s.gotos[0].description.as_deref(),
+            Some("take the second door on the left")
+        );
+        assert!(with("place = \"kitchen\"").is_ok());
+        let e = with("place = \"kitchen\"\ndescription = \"turn left\"")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("goto[0].description") && e.contains("not both"),
+            "{e}"
+        );
+        let e = with("description = \"  \"").unwrap_err().to_string();
+        assert!(e.contains("goto[0].description"), "{e}");
+        let e = with("").unwrap_err().to_string();
+        assert!(e.contains("goto[0].place"), "{e}");
     }
 
     #[test]

@@ -75,6 +75,8 @@ pub struct Interpretation {
     pub trail: Vec<[f64; 3]>,
     /// Nodes the search tree grew to.
     pub nodes: usize,
+    /// The Voronoi place of the target (`None`: the description did not move the chair).
+    pub place: Option<usize>,
 }
 
 /// A route segment leaving a place: where it goes, its direction, whether through a door.
@@ -247,6 +249,7 @@ impl<'a> Interpreter<'a> {
                 score: best.score,
                 trail: best.trail,
                 nodes: s.nodes,
+                place: best.place,
             }),
             None => Err(no_match(description, &steps, &s.passed)),
         }
