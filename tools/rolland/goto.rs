@@ -1,6 +1,7 @@
-//! `rolland goto PLACE --run-id ID` and `rolland describe "TEXT" --run-id ID`: ask the
-//! running set's hmi to drive to a named place or where a route description leads, and wait
-//! for its answer on `nav/route` (under way, or why not).
+//! `rolland goto PLACE --run-id ID`, `rolland describe "TEXT" --run-id ID` and `rolland
+//! annotate NAME --run-id ID`: ask the running set's hmi to drive to a named place or where a
+//! route description leads, and wait for its answer on `nav/route` (under way, or why not);
+//! or to name the chair's place, answered on `hmi/status`.
 
 use rolland_messages::*;
 use rolland_runtime::monotonic_ns;
@@ -27,6 +28,39 @@ pub fn describe(text: &str, run_id: &str) -> Result<(), String> {
         return Err(format!("a description is 1 to {TEXT_LEN} bytes"));
     }
     ask(Ask::Description(text), run_id)
+}
+
+/// Names the place where the chair stands; where it was put, or why not.
+pub fn annotate(name: &str, run_id: &str) -> Result<(), String> {
+    if name.len() > NAME_LEN || name.trim().is_empty() {
+        return Err(format!("`{name}`: a place name is 1 to {NAME_LEN} bytes"));
+    }
+    let ipc = crate::attach::attach(run_id, "annotate")?;
+    let e = |e: rolland_runtime::IpcError| e.to_string();
+    let mut status = ipc.subscriber(topics::HMI_STATUS).map_err(e)?;
+    let mut request = ipc.publisher(topics::HMI_REQUEST).map_err(e)?;
+    status.drain(|_| {}).map_err(e)?;
+    let before = status.get().map_or(0, |s| s.namings);
+    let now = monotonic_ns();
+    while monotonic_ns() < now + 3_000_000_000 {
+        request
+            .publish_with(now, now, |r| {
+                (r.request, r.place) = (HMI_REQUEST_NAME_HERE, Name::new(name))
+            })
+            .map_err(e)?;
+        std::thread::sleep(Duration::from_millis(50));
+        status.drain(|_| {}).map_err(e)?;
+        let Some(s) = status.get().filter(|s| s.namings != before) else {
+            continue;
+        };
+        let note = s.naming_note.as_str();
+        if s.naming != NAMING_NAMED {
+            return Err(format!("`{name}` not named: {note}"));
+        }
+        println!("`{name}`: {note}");
+        return Ok(());
+    }
+    Err("no answer on hmi/status: is the hmi running?".into())
 }
 
 fn ask(what: Ask, run_id: &str) -> Result<(), String> {

@@ -118,6 +118,15 @@ enum Command {
         #[arg(long)]
         run_id: String,
     },
+    /// Name the place where the chair of a running set stands (thesis A.1 §8): the name goes
+    /// into the floor plan's annotation file and works at once in goto, descriptions and the
+    /// route choice.
+    Annotate {
+        /// The name (unique on the floor plan, up to 24 bytes).
+        name: String,
+        #[arg(long)]
+        run_id: String,
+    },
     /// Reproducible experiments from the thesis.
     #[command(subcommand)]
     Experiment(Experiment),
@@ -232,6 +241,7 @@ fn main() -> ExitCode {
             cancel,
         } => goto::goto(place.as_deref().filter(|_| !cancel), &run_id),
         Command::Describe { text, run_id } => goto::describe(&text, &run_id),
+        Command::Annotate { name, run_id } => goto::annotate(&name, &run_id),
         Command::Clear { run_id } => realtime::clear(&run_id),
         Command::Fault(args) => fault::command(&args),
         Command::Latency(args) => latency::command(&args),

@@ -53,6 +53,10 @@ pub struct ChoiceParams {
     pub vanished_s: f64,
     /// Straight ahead, the route driven is kept while it scores this share of the best.
     pub keep_share: f64,
+    /// The naming menu's names, in order (`rolland_hmi::naming_menu`; empty: no menu).
+    pub names: Vec<String>,
+    /// Two tilts back (BCI: two "turn around") this close together open the menu, s.
+    pub menu_open_s: f64,
 }
 
 impl Default for ChoiceParams {
@@ -64,6 +68,10 @@ impl Default for ChoiceParams {
             resend_m: 0.3,
             vanished_s: 1.0,
             keep_share: 0.5,
+            names: ["home", "bed", "table", "window", "kitchen", "bathroom"]
+                .map(String::from)
+                .to_vec(),
+            menu_open_s: 2.0,
         }
     }
 }
@@ -90,10 +98,18 @@ impl ChoiceParams {
             ("resend_m", self.resend_m, 0.01, 2.0),
             ("vanished_s", self.vanished_s, 0.0, 30.0),
             ("keep_share", self.keep_share, 0.0, 1.0),
+            ("menu_open_s", self.menu_open_s, 0.5, 10.0),
         ];
         for (name, v, lo, hi) in fields {
             if !(lo..=hi).contains(&v) {
                 return Err(format!("choice.{name} = {v}: must be in {lo}..={hi}"));
+            }
+        }
+        for (i, n) in self.names.iter().enumerate() {
+            if n.trim().is_empty() || n.len() > NAME_LEN || self.names[..i].contains(n) {
+                return Err(format!(
+                    "choice.names[{i}] = `{n}`: names are 1 to {NAME_LEN} bytes, each once"
+                ));
             }
         }
         Ok((mode, bci))

@@ -5,6 +5,7 @@
 
 use crate::choice::{ChoiceMode, ChoiceOutcome, ChoiceParams, RouteChooser, UserCommand};
 use crate::gestures::{Gesture, HeadGestures};
+use crate::naming_menu::NamingMenu;
 use crate::HmiInputs;
 use rolland_head::gesture::Direction;
 use rolland_head::{HeadJoystick, JoystickStatus};
@@ -27,6 +28,9 @@ pub struct ChoiceInput {
     last: Option<UserCommand>,
     commands: u32,
     outcome: ChoiceOutcome,
+    menu: NamingMenu,
+    /// A name the menu gave the chair's place, for the hmi to put on the floor plan.
+    named: Option<String>,
 }
 
 impl ChoiceInput {
@@ -45,6 +49,8 @@ impl ChoiceInput {
             last: None,
             commands: 0,
             outcome: ChoiceOutcome::default(),
+            menu: NamingMenu::new(p.names.clone(), p.menu_open_s),
+            named: None,
         })
     }
 
@@ -52,6 +58,11 @@ impl ChoiceInput {
         if let ChoiceSource::Head(h) = &mut self.source {
             h.calibrate();
         }
+    }
+
+    /// The name the user gave the chair's place from the menu, once.
+    pub fn take_named(&mut self) -> Option<String> {
+        self.named.take()
     }
 
     /// The goal being driven to (or the last one, withdrawn), republished every cycle.
@@ -66,6 +77,13 @@ impl ChoiceInput {
         if let Some(c) = command {
             (self.last, self.commands) = (Some(c), self.commands + 1);
         }
+        let still = inputs
+            .odom
+            .is_some_and(|o| o.v.abs() < 0.05 && o.omega.abs() < 0.1);
+        let standing = still && self.outcome.chosen.is_none();
+        let (command, named) = self.menu.step(now_ns, command, standing);
+        self.named = named.or(self.named.take());
+        status.menu = Name::new(self.menu.highlighted().unwrap_or(""));
         self.outcome = self.chooser.step(
             now_ns,
             inputs.routes,

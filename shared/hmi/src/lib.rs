@@ -10,6 +10,8 @@ pub mod choice;
 pub mod choice_input;
 pub mod gaze;
 pub mod gestures;
+pub mod names_file;
+pub mod naming_menu;
 pub mod params;
 
 use choice::ChoiceParams;
@@ -19,7 +21,7 @@ pub use params::{GazeParams, HandParams, HeadParams, HmiParams};
 use rolland_head::{HeadJoystick, JoystickStatus, Reading};
 use rolland_messages::*;
 use rolland_process::{Needs, Setting, SetupError, StepError};
-use rolland_routegraph::{FloorPlan, JourneyParams, Navigator, NavigatorInputs};
+use rolland_routegraph::{FloorPlan, JourneyParams, NamedPlace, Navigator, NavigatorInputs};
 use rolland_world::scenario::{PersonModel, Scenario};
 use std::sync::Arc;
 
@@ -106,6 +108,21 @@ pub struct HmiState {
     request_stamp_ns: u64,
     /// Stamp of the newest door list taken in.
     doors_stamp_ns: u64,
+    /// The newest answer to a naming request, for `hmi/status`.
+    naming: Naming,
+    /// Places named on the spot not yet handed to the annotation file ([`Self::take_named`]).
+    named: Vec<NamedPlace>,
+    /// The writer of the scenario's annotation file (none: the world's are built in).
+    names_file: Option<names_file::NamesFile>,
+}
+
+/// The newest answer to `HMI_REQUEST_NAME_HERE`.
+#[derive(Debug, Clone, Copy, Default)]
+struct Naming {
+    state: u32,
+    count: u32,
+    name: Name,
+    note: Text,
 }
 
 /// The newest reading of each input device, or `None`.
@@ -158,6 +175,9 @@ impl HmiState {
             input,
             request_stamp_ns: 0,
             doors_stamp_ns: 0,
+            naming: Naming::default(),
+            named: Vec::new(),
+            names_file: None,
         }
     }
 
@@ -209,6 +229,58 @@ impl HmiState {
         }
     }
 
+    /// Names the chair's place `name` on the floor plan (refused without one, or while the
+    /// chair is not localised); the answer goes out on `hmi/status`.
+    fn name_here(&mut self, name: &str, now_ns: u64, inputs: &HmiInputs) {
+        let nav = navigator_inputs(inputs);
+        let named = match &mut self.navigator {
+            Some(n) => n.name_here(name, now_ns, &nav),
+            None => Err("no floor plan to name it on".into()),
+        };
+        let n = &mut self.naming;
+        n.count += 1;
+        n.name = Name::new(name);
+        match named {
+            Ok(p) => {
+                n.state = NAMING_NAMED;
+                let [x, y] = p.at;
+                let h = p.heading_deg.unwrap_or(0.0);
+                n.note = Text::new(&format!("named at ({x:.2}, {y:.2}), heading {h:.0}°"));
+                self.named.push(p);
+            }
+            Err(why) => (n.state, n.note) = (NAMING_REFUSED, Text::new(&why)),
+        }
+    }
+
+    /// The places named since the last call, for the annotation file (the process writes
+    /// them; the step has no I/O).
+    pub fn take_named(&mut self) -> Vec<NamedPlace> {
+        std::mem::take(&mut self.named)
+    }
+
+    /// Hands the places named this step to the annotation file, and says on `status` (and
+    /// the next ones) when one could not be saved — the name still works in this run.
+    fn save_names(&mut self, status: &mut HmiStatus) {
+        let mut unsaved = Vec::new();
+        for place in self.take_named() {
+            let handed = match &self.names_file {
+                Some(f) => f.add(place),
+                None => Err(
+                    "the world's annotations are built in: name an annotation file \
+                             in the scenario's [world] annotations to keep names"
+                        .into(),
+                ),
+            };
+            unsaved.extend(handed.err());
+        }
+        let outcomes = self.names_file.as_ref().map(|f| f.outcomes());
+        unsaved.extend(outcomes.into_iter().flatten().filter_map(Result::err));
+        if let Some(why) = unsaved.pop() {
+            self.naming.note = Text::new(&format!("named for this run only: {why}"));
+            status.naming_note = self.naming.note;
+        }
+    }
+
     /// The tour's next journey, once the one before has ended.
     fn next_of_tour(&mut self, t: f64) {
         let Some(tour) = self.scenario.tour.as_ref().filter(|tour| t >= tour.t) else {
@@ -255,13 +327,7 @@ impl HmiState {
         let Some(n) = &mut self.navigator else {
             return (None, (self.route.journey > 0).then_some(self.route));
         };
-        let nav = NavigatorInputs {
-            correction: inputs.correction,
-            odom: inputs.odom,
-            trajectory: inputs.trajectory,
-            grid: inputs.grid,
-        };
-        let goal = n.step(now_ns, &nav);
+        let goal = n.step(now_ns, &navigator_inputs(inputs));
         let status = *n.status();
         (goal, (status.journey > 0).then_some(status))
     }
@@ -271,7 +337,7 @@ impl HmiState {
     }
 
     pub fn step(&mut self, now_ns: u64, inputs: &HmiInputs) -> HmiOutput {
-        self.on_request(inputs.request);
+        self.on_request(now_ns, inputs);
         let t = self.t(now_ns);
         let (journey_goal, route) = self.journey(now_ns, t, inputs);
         let mut status = HmiStatus::default();
@@ -298,6 +364,18 @@ impl HmiState {
             ..Default::default()
         };
         (status.header, status.v, status.omega) = (header, v, omega);
+        if let Some(name) = match &mut self.input {
+            Input::Choice(c) => c.take_named(),
+            _ => None,
+        } {
+            self.name_here(&name, now_ns, inputs);
+        }
+        let n = &self.naming;
+        (status.naming, status.namings, status.named) = (n.state, n.count, n.name);
+        status.naming_note = n.note;
+        if let (Some(n), Some(routes)) = (&self.navigator, inputs.routes) {
+            status.route_places = n.places_of(now_ns, &navigator_inputs(inputs), routes);
+        }
         let goal = match &self.input {
             Input::Gaze(g) => g.goal(),
             Input::Choice(c) => c.goal(),
@@ -318,14 +396,16 @@ impl HmiState {
     }
 
     /// A new calibration request starts the head joystick's calibration again.
-    fn on_request(&mut self, request: Option<&HmiRequest>) {
-        let Some(r) = request.filter(|r| r.header.stamp_ns != self.request_stamp_ns) else {
+    fn on_request(&mut self, now_ns: u64, inputs: &HmiInputs) {
+        let stamp = self.request_stamp_ns;
+        let Some(r) = inputs.request.filter(|r| r.header.stamp_ns != stamp) else {
             return;
         };
         self.request_stamp_ns = r.header.stamp_ns;
         match r.request {
             HMI_REQUEST_GOTO => self.go_to(r.place.as_str()),
             HMI_REQUEST_DESCRIBE => self.describe(r.text.as_str()),
+            HMI_REQUEST_NAME_HERE => self.name_here(r.place.as_str(), now_ns, inputs),
             HMI_REQUEST_CANCEL => {
                 if let Some(n) = &mut self.navigator {
                     n.cancel();
@@ -532,6 +612,8 @@ impl rolland_process::Process for HmiState {
         let mut hmi = HmiState::with_input(scenario, setting.epoch_ns, input);
         if let Some(plan) = plan {
             hmi = hmi.with_floor_plan(plan, params.journey.clone());
+            let file = scenario.annotations_path().map(names_file::NamesFile::new);
+            hmi.names_file = file.transpose().map_err(SetupError::Params)?;
         }
         hmi.resume_at(setting.now_ns);
         Ok(hmi)
@@ -570,7 +652,8 @@ impl rolland_process::Process for HmiState {
             routes: p.routes.latest().filter(|_| choice),
             bci: p.bci.latest().filter(|_| choice),
         };
-        let out = self.step(now_ns, &inputs);
+        let mut out = self.step(now_ns, &inputs);
+        self.save_names(&mut out.status);
         p.user.write_copy(&out.cmd_user)?;
         p.status.write_copy(&out.status)?;
         if let Some(g) = out.goal {
@@ -580,6 +663,16 @@ impl rolland_process::Process for HmiState {
             p.route.write_copy(&r)?;
         }
         Ok(())
+    }
+}
+
+/// What the navigator reads of the hmi's inputs.
+fn navigator_inputs<'a>(inputs: &HmiInputs<'a>) -> NavigatorInputs<'a> {
+    NavigatorInputs {
+        correction: inputs.correction,
+        odom: inputs.odom,
+        trajectory: inputs.trajectory,
+        grid: inputs.grid,
     }
 }
 

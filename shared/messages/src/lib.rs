@@ -329,7 +329,24 @@ pub struct HmiStatus {
     pub choice_commands: u32,
     /// The BCI's newest command as received (`BCI_*`).
     pub bci_command: u32,
+    /// Naming the chair's place on the spot (`HMI_REQUEST_NAME_HERE`): `NAMING_*` of the
+    /// newest request, how many were answered (a new answer raises it), the name, and where
+    /// it was put or why not.
+    pub naming: u32,
+    pub namings: u32,
+    pub named: Name,
+    pub naming_note: Text,
+    /// The naming menu's highlighted name while it is open (empty: closed).
+    pub menu: Name,
+    /// Per route of the newest `hmi/routes` set, in its order: the named place (or room,
+    /// region) its target is at on the floor plan; empty where none.
+    pub route_places: [Name; MAX_ROUTES],
 }
+
+/// The newest naming request named the place.
+pub const NAMING_NAMED: u32 = 1;
+/// … was refused (`naming_note` says why).
+pub const NAMING_REFUSED: u32 = 2;
 
 pub const CHOICE_PREVIOUS: u32 = 1;
 pub const CHOICE_NEXT: u32 = 2;
@@ -412,7 +429,8 @@ pub struct HmiRequest {
     /// `HMI_REQUEST_*`.
     pub request: u32,
     pub _pad: u32,
-    /// `HMI_REQUEST_GOTO`: the place (or room, region) to drive to, by its annotated name.
+    /// `HMI_REQUEST_GOTO`: the place (or room, region) to drive to, by its annotated name;
+    /// `HMI_REQUEST_NAME_HERE`: the name to give the chair's place.
     pub place: Name,
     /// `HMI_REQUEST_DESCRIBE`: the route description ("leave the room, turn left, …").
     pub text: Text,
@@ -426,6 +444,9 @@ pub const HMI_REQUEST_GOTO: u32 = 2;
 pub const HMI_REQUEST_CANCEL: u32 = 3;
 /// Drive where the route description in `text` leads (`rolland describe`).
 pub const HMI_REQUEST_DESCRIBE: u32 = 4;
+/// Name the place where the chair stands `place`, in the floor plan's annotation file
+/// (`rolland annotate`); answered on `hmi/status`.
+pub const HMI_REQUEST_NAME_HERE: u32 = 5;
 
 /// Where the odometry frame lies on the floor plan (`map/correction`), from the localiser.
 /// A pose `p` in the odometry frame is `correction ⊕ p` on the map; `pose` is the chair's.

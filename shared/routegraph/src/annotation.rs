@@ -167,7 +167,7 @@ impl Annotations {
     }
 
     /// The field and message of the first thing wrong.
-    fn check(&self) -> Result<(), (String, String)> {
+    pub(crate) fn check(&self) -> Result<(), (String, String)> {
         let mut names = std::collections::BTreeSet::new();
         let mut unique = |field: String, name: &str| {
             if name.trim().is_empty() {
@@ -223,6 +223,42 @@ impl Annotations {
     }
 }
 
+/// The annotation file's text with `place` added to its `places:` list as one more line,
+/// so that its comments and layout stay as written; `None` when the file's layout is not one
+/// this edit knows (the caller then writes the whole file from the parsed annotations).
+pub fn with_place(text: &str, place: &NamedPlace) -> Option<String> {
+    let name = serde_json::to_string(&place.name).ok()?;
+    let [x, y] = place.at;
+    let heading = place
+        .heading_deg
+        .map_or(String::new(), |h| format!(", heading_deg: {h:.1}"));
+    let entry = format!("- {{name: {name}, at: [{x:.3}, {y:.3}]{heading}}}");
+    let lines: Vec<&str> = text.lines().collect();
+    let top_level = |l: &str| !l.is_empty() && !l.starts_with([' ', '\t', '-', '#']);
+    let mut out: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+    match lines.iter().position(|l| l.starts_with("places:")) {
+        None => out.extend(["places:".to_string(), format!("  {entry}")]),
+        Some(k) if lines[k].trim_end() == "places: []" => {
+            out[k] = "places:".into();
+            out.insert(k + 1, format!("  {entry}"));
+        }
+        Some(k) if lines[k].trim_end() != "places:" => return None,
+        Some(k) => {
+            let end = (k + 1..lines.len())
+                .find(|&i| top_level(lines[i]))
+                .unwrap_or(lines.len());
+            let last = (k + 1..end).rev().find(|&i| !lines[i].trim().is_empty());
+            let first = (k + 1..end).find(|&i| lines[i].trim_start().starts_with('-'));
+            let indent = first.map_or("  ", |i| {
+                let l = lines[i];
+                &l[..l.len() - l.trim_start().len()]
+            });
+            out.insert(last.map_or(k + 1, |i| i + 1), format!("{indent}{entry}"));
+        }
+    }
+    Some(out.join("\n") + "\n")
+}
+
 /// Whether `p` is inside `polygon` (even–odd rule).
 pub use rolland_chair::plane::point_in_polygon as inside;
 
@@ -232,6 +268,36 @@ mod tests {
 
     fn parse(text: &str) -> Result<Annotations, String> {
         Annotations::parse(text, Path::new("floor.annotations.yaml")).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn a_named_place_is_added_to_the_files_places_keeping_its_comments() {
+        let spot = NamedPlace {
+            name: "Anna's \"desk\"".into(),
+            at: [3.25, 9.5],
+            heading_deg: Some(-90.0),
+        };
+        let file = "builtin: office\n# the rooms\nregions: []\nplaces:\n  # by hand\n  - {name: kitchen, at: [20, 3.5]}\n  - name: lift\n    at: [23.2, 6.0]\n\ndoors: []\n";
+        let text = with_place(file, &spot).unwrap();
+        assert!(
+            text.contains("# the rooms") && text.contains("# by hand"),
+            "{text}"
+        );
+        let a = parse(&text).unwrap();
+        let names: Vec<_> = a.places.iter().map(|p| p.name.as_str()).collect();
+        assert_eq!(names, ["kitchen", "lift", "Anna's \"desk\""]);
+        assert_eq!(a.places[2].at, [3.25, 9.5]);
+        assert_eq!(a.places[2].heading_deg, Some(-90.0));
+        // No places yet, or an empty list: the list is made.
+        for file in [
+            "builtin: office\n",
+            "builtin: office\nplaces: []\ndoors: []\n",
+        ] {
+            let a = parse(&with_place(file, &spot).unwrap()).unwrap();
+            assert_eq!(a.places.len(), 1, "{file}");
+        }
+        // A layout the edit does not know is left to the caller.
+        assert_eq!(with_place("places: [{name: a, at: [1, 1]}]\n", &spot), None);
     }
 
     #[test]

@@ -8,6 +8,7 @@
 //! `blocked_s` is taken off the route graph and the route found again. No localisation, no
 //! journey: the chair is held (the goal cancelled) until the localiser tracks again.
 
+use crate::annotation::NamedPlace;
 use crate::description::{InterpretParams, Interpreter};
 use crate::route_graph::{Route, RouteError, RouteGraph};
 use rolland_messages::*;
@@ -303,6 +304,9 @@ impl Navigator {
     }
 }
 
+/// A route leads to a named place whose position is this near its target, m.
+pub const PLACE_OF_ROUTE_M: f64 = 1.5;
+
 /// Goal ids of journeys start here, apart from the scenario's own goals.
 pub const JOURNEY_GOAL_IDS: u32 = 1 << 20;
 
@@ -427,22 +431,77 @@ impl Navigator {
         &self.status
     }
 
-    /// One step: the goal for planning (a cancel while the chair waits for localisation)
-    /// and the journey's status. `None` when there is no journey.
-    pub fn step(&mut self, now_ns: u64, inputs: &NavigatorInputs) -> Option<NavGoal> {
-        let journey = self.journey.as_mut()?;
+    /// Names the place where the chair stands `name` (A.1 §8's annotation), headed as the
+    /// chair is: at once a place `go_to`, descriptions and the route choice know. Refused
+    /// while the chair is not localised, and as [`RouteGraph::add_place`] refuses.
+    pub fn name_here(
+        &mut self,
+        name: &str,
+        now_ns: u64,
+        inputs: &NavigatorInputs,
+    ) -> Result<NamedPlace, String> {
+        let [x, y, heading] = self
+            .chair_on_map(now_ns, inputs)
+            .ok_or("the chair does not know where it is on the map")?;
+        let place = NamedPlace {
+            name: name.trim().to_string(),
+            at: [x, y],
+            heading_deg: Some(heading.to_degrees()),
+        };
+        let plan = Arc::make_mut(&mut self.plan);
+        plan.graph
+            .add_place(&plan.map, place.clone())
+            .map_err(|e| e.to_string())?;
+        Ok(place)
+    }
+
+    /// What each offered route leads to on the floor plan, in the set's order: the named
+    /// place within [`PLACE_OF_ROUTE_M`] of its target (the nearest), else the room or region
+    /// it is in; empty where none, and all empty while the chair is not localised.
+    pub fn places_of(
+        &self,
+        now_ns: u64,
+        inputs: &NavigatorInputs,
+        routes: &RouteSet,
+    ) -> [Name; MAX_ROUTES] {
+        let mut names = [Name::default(); MAX_ROUTES];
+        let (Some(_), Some(c)) = (self.chair_on_map(now_ns, inputs), inputs.correction) else {
+            return names;
+        };
+        let a = &self.plan.graph.annotations;
+        let n = (routes.count as usize).min(MAX_ROUTES);
+        for (name, r) in names.iter_mut().zip(&routes.routes[..n]) {
+            let [x, y, _] = on_map(&c.correction, &r.target);
+            let d = |p: &&NamedPlace| (p.at[0] - x).hypot(p.at[1] - y);
+            let place = a.places.iter().filter(|p| d(p) <= PLACE_OF_ROUTE_M);
+            let place = place.min_by(|p, q| d(p).total_cmp(&d(q)));
+            let region = || a.region_of([x, y]).map(|i| a.regions[i].name.as_str());
+            *name = Name::new(place.map(|p| p.name.as_str()).or_else(region).unwrap_or(""));
+        }
+        names
+    }
+
+    /// The chair's pose on the map, while the localiser tracks it.
+    pub fn chair_on_map(&self, now_ns: u64, inputs: &NavigatorInputs) -> Option<[f64; 3]> {
         let timeout = (self.params.correction_timeout_ms * 1e6) as u64;
-        let localised = inputs.correction.filter(|c| {
+        let c = inputs.correction.filter(|c| {
             c.status == LOC_TRACKING
                 && now_ns.saturating_sub(c.header.stamp_ns) <= timeout
                 && c.correction.is_finite()
-        });
-        let (Some(c), Some(o)) = (localised, inputs.odom.filter(|o| o.pose.is_finite())) else {
+        })?;
+        let o = inputs.odom.filter(|o| o.pose.is_finite())?;
+        Some(on_map(&c.correction, &o.pose))
+    }
+
+    /// One step: the goal for planning (a cancel while the chair waits for localisation)
+    /// and the journey's status. `None` when there is no journey.
+    pub fn step(&mut self, now_ns: u64, inputs: &NavigatorInputs) -> Option<NavGoal> {
+        let journey = self.journey.as_ref()?;
+        let (Some(chair), Some(c)) = (self.chair_on_map(now_ns, inputs), inputs.correction) else {
             self.status.state = ROUTE_NOT_LOCALISED;
             return Some(cancel(journey.goal_id, now_ns));
         };
         self.status.state = ROUTE_DRIVING;
-        let chair = on_map(&c.correction, &o.pose);
         if !self.interpret(chair) {
             return Some(cancel(0, now_ns));
         }

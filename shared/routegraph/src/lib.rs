@@ -25,7 +25,7 @@ pub use global::GlobalVoronoi;
 pub use journey::{targets_of, FloorPlan, JourneyParams, Navigator, NavigatorInputs, Target};
 use rolland_messages::*;
 use rolland_process::{Setting, SetupError, StepError};
-pub use route_graph::{Route, RouteError, RouteGraph, TopologicalPlace};
+pub use route_graph::{NamingError, Route, RouteError, RouteGraph, TopologicalPlace};
 pub use route_set::{RouteSetBuilder, RouteSetParams, ICAO};
 pub use stability::{
     name_stability, stability, KnownPlace, NameStability, NamedRoutes, Observed, Stability,

@@ -2,7 +2,7 @@
 //! topological layer of its annotated rooms and regions, the transitions between the two, and
 //! the annotated places joined to the Voronoi layer — queried by name.
 
-use crate::annotation::{Annotations, RegionKind};
+use crate::annotation::{Annotations, NamedPlace, RegionKind};
 use crate::global::GlobalVoronoi;
 use crate::voronoi::VoronoiParams;
 use rolland_world::OccupancyMap;
@@ -52,6 +52,17 @@ pub enum RouteError {
     /// No route segments lead from the start to the place.
     #[error("`{0}` cannot be reached from ({1:.2}, {2:.2})")]
     Unreachable(String, f64, f64),
+}
+
+/// Why a place could not be named on the spot.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NamingError {
+    /// The name is empty, too long, or already names a place, room, region or door.
+    #[error("{0}")]
+    Name(String),
+    /// The chair stands where no clear line reaches the route graph (or off the free floor).
+    #[error("`{0}` cannot be joined to the route graph from here")]
+    NotJoined(String),
 }
 
 /// A route: the positions to pass, start to goal, and its length along them.
@@ -122,6 +133,35 @@ impl RouteGraph {
             topological_segments,
             joined,
         })
+    }
+
+    /// Names a place on the spot (A.1 §8's annotation): `place` joins the graph as the
+    /// annotation file's places do, and its region (if any) gains the Voronoi place it is
+    /// joined to. Refused, the graph unchanged: a name already given, or a place no clear
+    /// line joins.
+    pub fn add_place(&mut self, map: &OccupancyMap, place: NamedPlace) -> Result<(), NamingError> {
+        let mut named = self.annotations.clone();
+        named.places.push(place.clone());
+        named.check().map_err(|(_, why)| NamingError::Name(why))?;
+        let [x, y] = place.at;
+        if map.is_occupied(x, y) || map.distance_at(x, y) <= 0.0 {
+            return Err(NamingError::NotJoined(place.name));
+        }
+        let before = self.voronoi.places.len();
+        let j = split_at_nearest(&mut self.voronoi, map, place.at)
+            .or_else(|| join(&self.voronoi, map, place.at))
+            .ok_or_else(|| NamingError::NotJoined(place.name.clone()))?;
+        if j >= before {
+            let at = xy(&self.voronoi, j);
+            let regions = self.topological.iter_mut();
+            let mut holding = regions.zip(&self.annotations.regions);
+            if let Some((t, _)) = holding.find(|(_, r)| crate::annotation::inside(&r.polygon, at)) {
+                t.voronoi.push(j);
+            }
+        }
+        self.annotations = named;
+        self.joined.push(j);
+        Ok(())
     }
 
     /// The graph as JSON, to be read back with [`RouteGraph::from_json`].
@@ -466,6 +506,45 @@ mod tests {
             "{:?}",
             g.topological_segments
         );
+    }
+
+    #[test]
+    fn a_place_named_on_the_spot_is_reached_by_its_name_and_a_name_given_twice_is_refused() {
+        let (mut g, map) = office();
+        let spot = |name: &str, at| NamedPlace {
+            name: name.into(),
+            at,
+            heading_deg: Some(90.0),
+        };
+        // Negative control: before it is named, the name is unknown.
+        let e = g.route(&map, [1.5, 6.0], "my window").unwrap_err();
+        assert_eq!(e, RouteError::UnknownPlace("my window".into()));
+        g.add_place(&map, spot("my window", [4.0, 9.0])).unwrap();
+        let r = g.route(&map, [1.5, 6.0], "my window").unwrap();
+        let end = *r.waypoints.last().unwrap();
+        assert!(dist(end, [4.0, 9.0]) < 0.01, "{end:?}");
+        assert_eq!(r.heading, Some(90f64.to_radians()));
+        let room = g
+            .topological
+            .iter()
+            .find(|t| t.name == "room 1.01")
+            .unwrap();
+        assert!(room.voronoi.contains(g.joined.last().unwrap()), "{room:?}");
+        // The same name again, or a room's name: refused, the graph as it was.
+        let before = g.clone();
+        let e = g
+            .add_place(&map, spot("my window", [3.0, 9.0]))
+            .unwrap_err();
+        assert!(e.to_string().contains("named twice"), "{e}");
+        let e = g
+            .add_place(&map, spot("room 1.01", [3.0, 9.0]))
+            .unwrap_err();
+        assert!(e.to_string().contains("named twice"), "{e}");
+        let e = g
+            .add_place(&map, spot("in the wall", [0.02, 6.0]))
+            .unwrap_err();
+        assert_eq!(e, NamingError::NotJoined("in the wall".into()));
+        assert_eq!(g, before);
     }
 
     #[test]

@@ -360,12 +360,13 @@ fn statement(w: &[&str]) -> Option<Vec<Element>> {
     ))])
 }
 
-/// The landmark's words without articles; `None` if nothing is left.
+/// The landmark's words without articles; `None` if nothing is left. "my" and "your" stay:
+/// a place named on the spot may be "my window" (the lookup tries the name without them).
 fn relatum(words: &[&str]) -> Option<String> {
     let w: Vec<&str> = words
         .iter()
         .copied()
-        .skip_while(|w| matches!(*w, "the" | "a" | "an" | "my" | "your" | "this" | "that"))
+        .skip_while(|w| matches!(*w, "the" | "a" | "an" | "this" | "that"))
         .collect();
     let ok = !w.is_empty() && w.iter().all(|x| !CLAUSE_WORDS.contains(x) || *x == "to");
     ok.then(|| w.join(" "))

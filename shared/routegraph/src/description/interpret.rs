@@ -731,9 +731,12 @@ enum Lookup {
 impl Lookup {
     fn of(g: &RouteGraph, words: &str, phrase: &str) -> Result<Self, DescriptionError> {
         let a = &g.annotations;
+        let bare = ["my ", "your "].iter().find_map(|p| words.strip_prefix(p));
         let same = |name: &str| {
-            name.eq_ignore_ascii_case(words)
-                || name.eq_ignore_ascii_case(words.trim_end_matches('s'))
+            let is = |w: &str| {
+                name.eq_ignore_ascii_case(w) || name.eq_ignore_ascii_case(w.trim_end_matches('s'))
+            };
+            is(words) || bare.is_some_and(is)
         };
         if let Some(i) = a.places.iter().position(|p| same(&p.name)) {
             return Ok(Lookup::Place(i));

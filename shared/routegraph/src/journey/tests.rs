@@ -1,6 +1,7 @@
 use super::*;
 use crate::annotation::Annotations;
 use crate::voronoi::VoronoiParams;
+use std::f64::consts::FRAC_PI_2;
 
 fn office() -> (Arc<FloorPlan>, Arc<OccupancyMap>) {
     let map = rolland_world::builtin_world("office").unwrap();
@@ -206,4 +207,81 @@ fn a_door_found_that_the_floor_plan_lacks_joins_its_route_graph_once() {
     // Seen again: nothing more; the plan built at start is left as it was.
     assert_eq!(nav.learn_doors(&list), 0);
     assert_eq!(plan.graph.annotations.doors, before);
+}
+
+#[test]
+fn a_place_named_where_the_chair_stands_works_at_once_in_journeys_and_descriptions() {
+    let (g, _) = office();
+    let mut n = Navigator::new(g, JourneyParams::default());
+    let (c, o) = (correction(S, LOC_LOST), odom(S, [15.0, 9.5, FRAC_PI_2]));
+    let lost = NavigatorInputs {
+        correction: Some(&c),
+        odom: Some(&o),
+        ..Default::default()
+    };
+    let e = n.name_here("my window", S, &lost).unwrap_err();
+    assert!(e.contains("does not know where it is"), "{e}");
+    let c = correction(S, LOC_TRACKING);
+    let here = NavigatorInputs {
+        correction: Some(&c),
+        ..lost
+    };
+    let p = n.name_here("my window", S, &here).unwrap();
+    assert_eq!((p.at, p.heading_deg), ([15.0, 9.5], Some(90.0)));
+    // From the corridor: by name, and as a description's goal.
+    let o = odom(S, [1.5, 6.0, 0.0]);
+    let corridor = NavigatorInputs {
+        odom: Some(&o),
+        ..here
+    };
+    n.go_to("my window");
+    assert!(n.step(S, &corridor).is_some_and(|g| g.active == 1));
+    assert_eq!(n.status().state, ROUTE_DRIVING);
+    n.describe("go along the corridor to my window");
+    n.step(S, &corridor);
+    let note = n.status().note.as_str().to_string();
+    assert_eq!(n.status().state, ROUTE_DRIVING, "{note}");
+    assert!(note.starts_with("target (15.0, 9.5"), "{note}");
+    // Negative control: a name never given is no goal.
+    n.describe("go along the corridor to her window");
+    n.step(S, &corridor);
+    assert_eq!(n.status().state, ROUTE_NOT_UNDERSTOOD);
+}
+
+#[test]
+fn the_offered_routes_are_labelled_with_the_places_they_lead_to_names_given_on_the_spot_at_once() {
+    let (g, _) = office();
+    let mut n = Navigator::new(g, JourneyParams::default());
+    let mut set = RouteSet::zeroed();
+    set.count = 3;
+    for (r, [x, y]) in set
+        .routes
+        .iter_mut()
+        .zip([[19.6, 3.2], [3.0, 9.0], [15.2, 9.6]])
+    {
+        r.target = Pose2::new(x, y, 0.0);
+    }
+    let (c, o) = (correction(S, LOC_TRACKING), odom(S, [15.0, 9.5, FRAC_PI_2]));
+    let here = NavigatorInputs {
+        correction: Some(&c),
+        odom: Some(&o),
+        ..Default::default()
+    };
+    let names = |n: &Navigator, i: &NavigatorInputs| {
+        let p = n.places_of(S, i, &set);
+        p[..4]
+            .iter()
+            .map(|n| n.as_str().to_string())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(names(&n, &here), ["kitchen", "room 1.01", "room 1.03", ""]);
+    n.name_here("my window", S, &here).unwrap();
+    assert_eq!(names(&n, &here), ["kitchen", "room 1.01", "my window", ""]);
+    // Not localised: nothing is claimed.
+    let c = correction(S, LOC_LOST);
+    let lost = NavigatorInputs {
+        correction: Some(&c),
+        ..here
+    };
+    assert_eq!(names(&n, &lost), ["", "", "", ""]);
 }
