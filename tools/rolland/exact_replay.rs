@@ -32,6 +32,7 @@ pub fn replay(a: &ReplayArgs) -> Result<(), String> {
         now_ns: 0,
         scenario: None,
         world: None,
+        live: false,
     };
     let e = |e: rolland_process::SetupError| e.to_string();
     let params = SafetyState::params(&section.params, &setting).map_err(e)?;

@@ -325,6 +325,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared, String> {
             now_ns: 0,
             scenario: Some(&scenario),
             world: None,
+            live: false,
         };
         check_section(d.as_ref(), &p.params, &p.triggers, &setting)
             .map_err(|e| format!("{}: {e}", deployment.path.display()))?;

@@ -32,6 +32,9 @@ pub struct Setting<'a> {
     pub scenario: Option<&'a Scenario>,
     /// The scenario's world, given to processes that declare [`Needs::world`].
     pub world: Option<&'a OccupancyMap>,
+    /// A process of a live set, in an OS process of its own: false in the lockstep runner,
+    /// a replay and a tool's check, where nothing may listen on ports or touch devices.
+    pub live: bool,
 }
 
 impl<'a> Setting<'a> {

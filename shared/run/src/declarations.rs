@@ -19,6 +19,8 @@ pub fn declarations<B: rolland_messages::Bus + 'static>() -> Vec<Box<dyn Declare
         Box::new(Declaration::<rolland_navigation::planning::PlanningState>::new()),
         Box::new(Declaration::<rolland_navigation::control::ControlState>::new()),
         Box::new(Declaration::<rolland_safety::SafetyState>::new()),
+        // Last: it shows what the others made of this instant.
+        Box::new(Declaration::<rolland_display::DisplayState>::new()),
     ]
 }
 

@@ -69,6 +69,7 @@ impl<'a> World<'a> {
             now_ns,
             scenario: Some(self.scenario),
             world: Some(self.world),
+            live: false,
         }
     }
 }

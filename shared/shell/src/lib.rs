@@ -25,6 +25,7 @@ pub fn serve<P: Process>() -> ExitCode {
             now_ns: monotonic_ns(),
             scenario: scenario.as_ref(),
             world: world.as_ref(),
+            live: true,
         };
         let setup = |e: rolland_process::SetupError| ShellError::Setup(e.to_string());
         let params = P::params(&ctx.section.params, &setting).map_err(setup)?;
