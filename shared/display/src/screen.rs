@@ -248,6 +248,7 @@ fn note(s: &HmiStatus) -> String {
         NOTE_ARRIVED => "arrived".into(),
         NOTE_STOPPED => "stopped".into(),
         NOTE_NO_ROUTES => "no routes here".into(),
+        NOTE_NO_PATH => "no way along that route: stopped".into(),
         _ => String::new(),
     }
 }

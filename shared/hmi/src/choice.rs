@@ -53,6 +53,9 @@ pub struct ChoiceParams {
     pub vanished_s: f64,
     /// Straight ahead, the route driven is kept while it scores this share of the best.
     pub keep_share: f64,
+    /// Planning finding no path to the chosen goal this long moves it back along the route
+    /// to the place before it, s.
+    pub fall_back_s: f64,
     /// The naming menu's names, in order (`rolland_hmi::naming_menu`; empty: no menu).
     pub names: Vec<String>,
     /// Two tilts back (BCI: two "turn around") this close together open the menu, s.
@@ -68,6 +71,7 @@ impl Default for ChoiceParams {
             resend_m: 0.3,
             vanished_s: 1.0,
             keep_share: 0.5,
+            fall_back_s: 3.0,
             names: ["home", "bed", "table", "window", "kitchen", "bathroom"]
                 .map(String::from)
                 .to_vec(),
@@ -99,6 +103,7 @@ impl ChoiceParams {
             ("vanished_s", self.vanished_s, 0.0, 30.0),
             ("keep_share", self.keep_share, 0.0, 1.0),
             ("menu_open_s", self.menu_open_s, 0.5, 10.0),
+            ("fall_back_s", self.fall_back_s, 0.5, 60.0),
         ];
         for (name, v, lo, hi) in fields {
             if !(lo..=hi).contains(&v) {
@@ -123,6 +128,8 @@ pub const NOTE_ROUTE_VANISHED: u32 = 2;
 pub const NOTE_ARRIVED: u32 = 3;
 pub const NOTE_STOPPED: u32 = 4;
 pub const NOTE_NO_ROUTES: u32 = 5;
+/// Planning found no path to the chosen route's goal, nor to any of its places before it.
+pub const NOTE_NO_PATH: u32 = 6;
 
 #[derive(Debug, Clone, Copy)]
 struct Chosen {
@@ -131,6 +138,9 @@ struct Chosen {
     command: Option<Command>,
     goal: NavGoal,
     missing_since_ns: Option<u64>,
+    /// How far the goal has fallen back along the route (`fallback_goal`'s stage).
+    back: usize,
+    no_path_since_ns: Option<u64>,
 }
 
 /// What the chooser shows and sends this step.
@@ -190,6 +200,7 @@ impl RouteChooser {
         }
         // Arrival first: planning's status is about the goal sent before this step.
         self.arrive(now_ns, set, heading, trajectory);
+        self.fall_back(now_ns, set, trajectory);
         self.follow(now_ns, set, heading, fresh);
         self.keep_highlight(set, heading);
         ChoiceOutcome {
@@ -238,12 +249,18 @@ impl RouteChooser {
             command,
             goal,
             missing_since_ns: None,
+            back: 0,
+            no_path_since_ns: None,
         });
         self.highlighted = Some(r.name);
         self.note = NOTE_NONE;
     }
 
     fn goal_to(&mut self, now_ns: u64, r: &RouteOption) -> NavGoal {
+        self.goal_at(now_ns, rolland_routegraph::route_set::goal_of(r))
+    }
+
+    fn goal_at(&mut self, now_ns: u64, pose: Pose2) -> NavGoal {
         let id = self.next_goal_id;
         self.next_goal_id += 1;
         NavGoal {
@@ -252,7 +269,7 @@ impl RouteChooser {
                 stamp_ns: now_ns,
                 origin_ns: now_ns,
             },
-            pose: rolland_routegraph::route_set::goal_of(r),
+            pose,
             goal_id: id,
             active: 1,
             speed: 0.0,
@@ -283,10 +300,12 @@ impl RouteChooser {
         }
         match find(set, c.name) {
             Some(r) => {
-                let to = rolland_routegraph::route_set::goal_of(&r);
+                let Some(to) = fallback_goal(&r, c.back) else {
+                    return self.stop(NOTE_NO_PATH);
+                };
                 let moved = (to.x - c.goal.pose.x).hypot(to.y - c.goal.pose.y);
                 let goal = match moved >= self.p.resend_m {
-                    true => self.goal_to(now_ns, &r),
+                    true => self.goal_at(now_ns, to),
                     false => c.goal,
                 };
                 self.chosen = Some(Chosen {
@@ -372,6 +391,47 @@ impl RouteChooser {
         }
     }
 
+    /// Planning finding no path to the chosen goal for `fall_back_s`: the goal turns round
+    /// (the chair may back in where it cannot turn), then moves back to the route's place
+    /// before it, and so on towards the chair; none left, the chair stops. A route whose end
+    /// the chair cannot reach as drawn (a target in a shallow room beyond a narrow door)
+    /// still takes it as far along as it goes, rather than holding it where it stands.
+    fn fall_back(&mut self, now_ns: u64, set: Option<&RouteSet>, t: Option<&Trajectory>) {
+        let Some(c) = self.chosen else {
+            return;
+        };
+        let ours = t.filter(|t| t.goal_id == c.goal.goal_id);
+        let since = match ours.map(|t| t.status) {
+            Some(TRAJ_NO_PATH) => c.no_path_since_ns.unwrap_or(now_ns),
+            Some(_) => {
+                self.chosen = Some(Chosen {
+                    no_path_since_ns: None,
+                    ..c
+                });
+                return;
+            }
+            None => return,
+        };
+        let waited = now_ns.saturating_sub(since) as f64 * 1e-9;
+        if waited < self.p.fall_back_s {
+            self.chosen = Some(Chosen {
+                no_path_since_ns: Some(since),
+                ..c
+            });
+            return;
+        }
+        let Some(pose) = find(set, c.name).and_then(|r| fallback_goal(&r, c.back + 1)) else {
+            return self.stop(NOTE_NO_PATH);
+        };
+        let goal = self.goal_at(now_ns, pose);
+        self.chosen = Some(Chosen {
+            goal,
+            back: c.back + 1,
+            no_path_since_ns: None,
+            ..c
+        });
+    }
+
     /// A highlight that left the set falls back to the route most straight ahead.
     fn keep_highlight(&mut self, set: Option<&RouteSet>, heading: f64) {
         if self.highlighted.is_some_and(|h| find(set, h).is_some()) {
@@ -419,6 +479,31 @@ fn find(set: Option<&RouteSet>, name: Name) -> Option<RouteOption> {
         .iter()
         .find(|r| r.name == name)
         .copied()
+}
+
+/// Where to drive for `route` at fall-back `stage`: even stages are `goal_back(stage / 2)`
+/// headed along the route, odd ones the same place with the heading turned round.
+pub fn fallback_goal(route: &RouteOption, stage: usize) -> Option<Pose2> {
+    let p = goal_back(route, stage / 2)?;
+    let turned = rolland_chair::normalize_angle(p.theta + std::f64::consts::PI);
+    Some(match stage % 2 {
+        0 => p,
+        _ => Pose2::new(p.x, p.y, turned),
+    })
+}
+
+/// Where to drive for `route` fallen `back` places from its goal: the goal itself, else its
+/// `back`-th place before the target, headed along the route into it; `None` once only the
+/// chair's own position would be left.
+pub fn goal_back(route: &RouteOption, back: usize) -> Option<Pose2> {
+    if back == 0 {
+        return Some(rolland_routegraph::route_set::goal_of(route));
+    }
+    let n = (route.point_count as usize).min(MAX_ROUTE_POINTS);
+    let k = n.checked_sub(1 + back).filter(|&k| k >= 1)?;
+    let (a, b) = (route.points[k - 1], route.points[k]);
+    let heading = ((b[1] - a[1]) as f64).atan2((b[0] - a[0]) as f64);
+    Some(Pose2::new(b[0] as f64, b[1] as f64, heading))
 }
 
 #[cfg(test)]

@@ -1,6 +1,6 @@
 //! A simulated person driving by the BCI's four directional commands (thesis §3.3's pilot):
-//! they look at the routes the display offers, want the one whose target is nearest the point
-//! `AIM_AHEAD_M` along their course, and say which way its line on the display first turns
+//! they look at the routes the display offers, want the one whose drawn line passes nearest the
+//! point `AIM_AHEAD_M` along their course (`route_person::SeenRoute::off`), and say which way its line on the display first turns
 //! from the chair's heading — straight ahead, left, right or back (`first_turn`) — by looking at that command's flickering light until the
 //! display shows a command counted (or for `GIVE_UP_S`), then rest their eyes on the
 //! surroundings for a while. What the EEG makes of a look is the BCI's business.
@@ -82,7 +82,7 @@ pub fn wanted(
     if no_route_nearer(routes, pose, aim) {
         return None;
     }
-    let off = |r: &SeenRoute| (r.target[0] - aim[0]).hypot(r.target[1] - aim[1]);
+    let off = |r: &SeenRoute| r.off(aim);
     let best = routes.iter().min_by(|a, b| off(a).total_cmp(&off(b)))?;
     let chosen = routes.iter().find(|r| driving && r.name == d.chosen);
     if chosen.is_some_and(|c| off(c) <= off(best) + GOOD_ENOUGH_M) {
@@ -153,11 +153,11 @@ mod tests {
     use super::*;
 
     fn route(name: &str, x: f64, y: f64) -> SeenRoute {
-        SeenRoute {
-            name: Name::new(name),
-            target: [x, y],
-            way: direction_of([0.0, 0.0, 0.0], [x, y]),
-        }
+        SeenRoute::to(
+            Name::new(name),
+            [x, y],
+            direction_of([0.0, 0.0, 0.0], [x, y]),
+        )
     }
 
     fn status(chosen: &str, last: u32) -> HmiStatus {

@@ -238,11 +238,15 @@ impl Person {
             };
             let n = (r.point_count as usize).min(MAX_ROUTE_POINTS);
             let points = r.points[..n].iter().map(|p| [p[0] as f64, p[1] as f64]);
-            self.routes.push(SeenRoute {
-                name: r.name,
-                target: world(goal.x, goal.y),
-                way: first_turn(points, odom),
-            });
+            let target = world(goal.x, goal.y);
+            let mut seen = SeenRoute::to(r.name, target, first_turn(points, odom));
+            // The line as far as the chair would drive: its places, the goal last.
+            for (k, p) in r.points[..n.saturating_sub(1)].iter().enumerate() {
+                seen.line[k] = world(p[0] as f64, p[1] as f64);
+            }
+            seen.line_len = n.max(1);
+            seen.line[seen.line_len - 1] = target;
+            self.routes.push(seen);
         }
     }
 

@@ -1,7 +1,7 @@
 //! A simulated person choosing routes from the display with head gestures (thesis A.7's
 //! participants, with nods instead of speech): they look at the routes the display offers
-//! (`hmi/routes`, chair-up, left to right) and want the one whose target is nearest the point
-//! `AIM_AHEAD_M` along their course; they nod toward it until it is highlighted, nod ahead to
+//! (`hmi/routes`, chair-up, left to right) and want the one whose drawn line passes nearest
+//! the point `AIM_AHEAD_M` along their course (`SeenRoute::off`); they nod toward it until it is highlighted, nod ahead to
 //! drive it, and nod ahead again at the course's end to stop. A nod is the head pitched down
 //! well beyond half its range and back within half a second, facing ±50° or ahead; after each,
 //! the person waits until the display shows it counted (or gives up after 3 s) and a reaction
@@ -28,6 +28,46 @@ pub struct SeenRoute {
     pub target: [f64; 2],
     /// The way its drawn line first turns from the chair's heading (`bci_person::first_turn`).
     pub way: crate::bci_person::Direction,
+    /// Its drawn line from the chair to where the chair would drive for it (`line_len`
+    /// points; none: the target alone).
+    pub line: [[f64; 2]; MAX_ROUTE_POINTS],
+    pub line_len: usize,
+}
+
+impl SeenRoute {
+    /// A route seen by its target alone.
+    pub fn to(name: Name, target: [f64; 2], way: crate::bci_person::Direction) -> Self {
+        Self {
+            name,
+            target,
+            way,
+            line: [[0.0; 2]; MAX_ROUTE_POINTS],
+            line_len: 0,
+        }
+    }
+
+    /// How far from `aim` driving it leaves the person: the nearest point of its line — a
+    /// person reads the line drawn, and stops where it passes nearest (a route into a room
+    /// that turns along it still leads into the room) — and a tenth of its target's distance,
+    /// so that of two lines passing alike the one ending nearer is wanted.
+    pub fn off(&self, aim: [f64; 2]) -> f64 {
+        let d = |p: [f64; 2]| (p[0] - aim[0]).hypot(p[1] - aim[1]);
+        let line = &self.line[..self.line_len.min(MAX_ROUTE_POINTS)];
+        let passes = line.windows(2).map(|w| to_segment(aim, w[0], w[1]));
+        let nearest = passes.fold(d(self.target), f64::min);
+        nearest + 0.1 * d(self.target)
+    }
+}
+
+/// The distance from `p` to the segment `a`–`b`.
+fn to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len2 = dx * dx + dy * dy;
+    let t = match len2 > 1e-12 {
+        true => (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0),
+        false => 0.0,
+    };
+    (a[0] + t * dx - p[0]).hypot(a[1] + t * dy - p[1])
 }
 
 /// Which way to nod.
@@ -52,8 +92,7 @@ impl NodToward {
 /// route on offer brings the person closer.
 pub fn no_route_nearer(routes: &[SeenRoute], pose: [f64; 3], aim: [f64; 2]) -> bool {
     let here = (pose[0] - aim[0]).hypot(pose[1] - aim[1]);
-    let off = |r: &SeenRoute| (r.target[0] - aim[0]).hypot(r.target[1] - aim[1]);
-    routes.iter().all(|r| off(r) + 0.2 >= here)
+    routes.iter().all(|r| r.off(aim) + 0.2 >= here)
 }
 
 /// The route to want, and the nod that gets closer to driving it (`None`: nothing to do).
@@ -64,7 +103,7 @@ pub fn decide(
     highlighted: Name,
     chosen: Name,
 ) -> Option<NodToward> {
-    let off = |r: &SeenRoute| (r.target[0] - aim[0]).hypot(r.target[1] - aim[1]);
+    let off = |r: &SeenRoute| r.off(aim);
     let wanted = routes.iter().min_by(|a, b| off(a).total_cmp(&off(b)))?;
     if let Some(c) = routes
         .iter()
@@ -147,11 +186,7 @@ mod tests {
     use super::*;
 
     fn seen(name: &str, x: f64, y: f64) -> SeenRoute {
-        SeenRoute {
-            name: Name::new(name),
-            target: [x, y],
-            way: crate::bci_person::Direction::Ahead,
-        }
+        SeenRoute::to(Name::new(name), [x, y], crate::bci_person::Direction::Ahead)
     }
 
     #[test]
@@ -182,6 +217,25 @@ mod tests {
         // At the aim already: nothing on offer is nearer; 3 m short of it, bravo is.
         assert!(no_route_nearer(&routes, [1.0, 3.4, 0.0], aim));
         assert!(!no_route_nearer(&routes, pose, aim));
+    }
+
+    #[test]
+    fn a_drawn_line_passing_the_aim_is_read_by_where_it_passes() {
+        // Into a room through its door at (2, 0): the line turns along the room's far wall.
+        let mut into_room = seen("alfa", 2.0, 3.0);
+        into_room.line[..3].copy_from_slice(&[[0.0, 0.0], [2.0, 0.0], [2.0, 3.0]]);
+        into_room.line_len = 3;
+        let aim = [2.5, 1.0];
+        let to_end = 0.5f64.hypot(2.0);
+        // Passing 0.5 m from the aim, plus a tenth of its end's distance.
+        assert!((into_room.off(aim) - (0.5 + 0.1 * to_end)).abs() < 1e-9);
+        // Negative control: seen by its target alone, the same route looks 2.06 m off and
+        // loses to a route ending 1 m from the aim.
+        let by_target = seen("alfa", 2.0, 3.0);
+        assert!((by_target.off(aim) - 1.1 * to_end).abs() < 1e-9);
+        let near = seen("bravo", 3.5, 1.0);
+        assert!(into_room.off(aim) < near.off(aim));
+        assert!(by_target.off(aim) > near.off(aim));
     }
 
     #[test]

@@ -243,6 +243,88 @@ fn a_command_no_route_fits_is_refused_and_the_chair_goes_on() {
     assert_eq!(out.goal.unwrap().active, 1);
 }
 
+fn with_status(goal: &NavGoal, status: u32) -> Box<Trajectory> {
+    let mut t = reached(goal);
+    t.status = status;
+    t
+}
+
+/// Steps `secs` of 100 ms with planning reporting `status` for the goal in force.
+fn hold(rig: &mut Rig, set: &RouteSet, goal: NavGoal, status: u32, secs: f64) -> ChoiceOutcome {
+    let (mut goal, mut out) = (goal, ChoiceOutcome::default());
+    for _ in 0..(secs * 10.0).round() as usize {
+        out = rig.step(Some(set), Some(&with_status(&goal, status)), None);
+        goal = out.goal.unwrap_or(goal);
+    }
+    out
+}
+
+#[test]
+fn goal_back_walks_the_routes_places_towards_the_chair() {
+    let r = route("alfa", &[[0.0, 0.0], [1.0, 0.0], [1.0, 2.0], [3.0, 2.0]]);
+    let at = |k| goal_back(&r, k).map(|p| (p.x, p.y, (p.theta * 100.0).round() / 100.0));
+    assert_eq!(at(0), Some((3.0, 2.0, 0.0)), "the goal itself");
+    assert_eq!(
+        at(1),
+        Some((1.0, 2.0, 1.57)),
+        "the place before, headed along the route"
+    );
+    assert_eq!(at(2), Some((1.0, 0.0, 0.0)));
+    assert_eq!(at(3), None, "only the chair's own position is left");
+    let stage = |k| fallback_goal(&r, k).map(|p| (p.x, p.y, p.theta.to_degrees().round()));
+    assert_eq!(
+        stage(0).map(|(x, y, _)| (x, y)),
+        at(0).map(|(x, y, _)| (x, y))
+    );
+    assert_eq!(
+        stage(1),
+        Some((3.0, 2.0, 180.0)),
+        "the goal, arriving backwards"
+    );
+    assert_eq!(stage(2), Some((1.0, 2.0, 90.0)));
+    assert_eq!(stage(3), Some((1.0, 2.0, -90.0)));
+    assert_eq!(stage(6), None);
+}
+
+#[test]
+fn no_path_to_the_target_falls_back_along_the_route_then_stops() {
+    let mut rig = Rig::new(ChoiceMode::Select);
+    let set = junction(1, 4.0);
+    rig.step(Some(&set), None, Some(UserCommand::Next));
+    let goal = rig
+        .step(Some(&set), None, Some(UserCommand::Confirm))
+        .goal
+        .unwrap();
+    assert_eq!((goal.pose.x, goal.pose.y), (1.0, -3.0), "charlie's target");
+    // Negative control: planning following its path as long: the goal stays.
+    let out = hold(&mut rig, &set, goal, TRAJ_FOLLOW, 4.0);
+    assert_eq!(out.goal.unwrap().goal_id, goal.goal_id);
+    // Under fall_back_s of no path: still the target.
+    let out = hold(&mut rig, &set, goal, TRAJ_NO_PATH, 2.5);
+    assert_eq!(out.goal.unwrap().goal_id, goal.goal_id);
+    // Past it: the target again, arriving backwards (facing north).
+    let out = hold(&mut rig, &set, goal, TRAJ_NO_PATH, 1.0);
+    let turned = out.goal.unwrap();
+    assert_eq!(
+        (turned.pose.x, turned.pose.y, turned.active),
+        (1.0, -3.0, 1)
+    );
+    assert!((turned.pose.theta - std::f64::consts::FRAC_PI_2).abs() < 1e-9);
+    // No path that way either: the junction before the target, headed as the route comes
+    // into it.
+    let out = hold(&mut rig, &set, turned, TRAJ_NO_PATH, 3.0);
+    let back = out.goal.unwrap();
+    assert_eq!((back.pose.x, back.pose.y, back.active), (1.0, 0.0, 1));
+    assert!(back.goal_id > goal.goal_id);
+    assert_eq!(back.pose.theta, 0.0);
+    assert_eq!(name(out.chosen), "charlie");
+    // No path there either, nor backwards: nothing left but the chair's place, so it stops
+    // and says why.
+    let out = hold(&mut rig, &set, back, TRAJ_NO_PATH, 6.5);
+    assert_eq!((out.goal.unwrap().active, out.note), (0, NOTE_NO_PATH));
+    assert_eq!(name(out.chosen), "none");
+}
+
 #[test]
 fn parameters_out_of_range_are_named() {
     let bad = ChoiceParams {
