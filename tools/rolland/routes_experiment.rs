@@ -2,7 +2,9 @@
 //! (15 runs, as the thesis's five participants' three each) choose routes from the display
 //! by head gestures (`[user] model = "routes"`) along the ≈ 25 m s-shaped `lab_course` of the
 //! head-joystick experiment — coffee area, 13 m of corridor, a narrow entrance. Per run:
-//! completed (at the course's end) or aborted, time, length, gestures counted, stops because
+//! completed (at the course's end) or aborted, time, length, gestures counted, selection
+//! errors (gestures the participant gave the wrong way, moving the highlight off the route they
+//! want, `SimTruth::wrong_choices`), stops because
 //! the route driven vanished from the set (the thesis's two Voronoi aborts), collisions.
 //! Thesis: 3 of 15 runs aborted (one map-reading, two Voronoi instability).
 
@@ -46,6 +48,7 @@ struct Run {
     length_m: f64,
     speed_mps: f64,
     gestures: u32,
+    selection_errors: u32,
     route_vanished: u32,
     collisions: u32,
     final_pose: [f64; 3],
@@ -85,6 +88,7 @@ pub fn routes(args: &RoutesArgs) -> Result<(), String> {
             length_m: m.length_m,
             speed_mps: m.speed_mps,
             gestures: report.hmi.choice_commands,
+            selection_errors: report.hmi.wrong_choices,
             route_vanished: report.hmi.route_vanished,
             collisions: report.collisions,
             final_pose: report.final_pose,
@@ -123,18 +127,19 @@ pub fn routes(args: &RoutesArgs) -> Result<(), String> {
 
 fn text(runs: &[Run]) -> String {
     let mut t = String::from(
-        "run  completed  time s  length m  speed m/s  gestures  route vanished  collisions\n",
+        "run  completed  time s  length m  speed m/s  gestures  selection errors  route vanished  collisions\n",
     );
     for r in runs {
         let _ = writeln!(
             t,
-            "{:>3}  {:>9}  {:>6.1}  {:>8.1}  {:>9.2}  {:>8}  {:>14}  {:>10}",
+            "{:>3}  {:>9}  {:>6.1}  {:>8.1}  {:>9.2}  {:>8}  {:>16}  {:>14}  {:>10}",
             r.participant,
             if r.completed { "yes" } else { "ABORTED" },
             r.time_s,
             r.length_m,
             r.speed_mps,
             r.gestures,
+            r.selection_errors,
             r.route_vanished,
             r.collisions
         );
@@ -144,13 +149,14 @@ fn text(runs: &[Run]) -> String {
         |f: &dyn Fn(&Run) -> f64| done.iter().map(|r| f(r)).sum::<f64>() / done.len().max(1) as f64;
     let _ = writeln!(
         t,
-        "aborted {} of {} (thesis A.7: 3 of 15); completed runs: {:.1} s, {:.1} m, {:.2} m/s, {:.1} gestures",
+        "aborted {} of {} (thesis A.7: 3 of 15); completed runs: {:.1} s, {:.1} m, {:.2} m/s, {:.1} gestures, {:.1} selection errors",
         runs.len() - done.len(),
         runs.len(),
         mean(&|r| r.time_s),
         mean(&|r| r.length_m),
         mean(&|r| r.speed_mps),
-        mean(&|r| r.gestures as f64)
+        mean(&|r| r.gestures as f64),
+        mean(&|r| r.selection_errors as f64)
     );
     t
 }

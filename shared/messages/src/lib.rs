@@ -883,7 +883,9 @@ pub struct SimTruth {
     pub in_collision: u32,
     /// The BCI light the simulated person looks at (1–4, as `BCI_*`), 0: none.
     pub bci_light: u32,
-    pub _pad: u32,
+    /// The simulated person's selection errors so far: nods given the wrong way, moving the
+    /// highlight away from the route they want.
+    pub wrong_choices: u32,
 }
 
 /// Process states in heartbeats and supervisor state.

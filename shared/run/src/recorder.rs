@@ -550,6 +550,7 @@ impl Recorder {
 
     pub fn on_truth(&mut self, t: &SimTruth) {
         let now = t.header.stamp_ns;
+        self.hmi.wrong_choices = self.hmi.wrong_choices.max(t.wrong_choices);
         if t.bci_light != self.bci_look.0 {
             self.bci.looks += (t.bci_light != 0) as u32;
             self.bci_look = (t.bci_light, now, false);
@@ -1062,6 +1063,18 @@ mod tests {
         assert_eq!(s.cause, "safety: died");
         assert!((s.stopped_after_ms.unwrap() - 695.0).abs() < 1e-6);
         assert!((s.distance_m.unwrap() - 0.34).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_persons_selection_errors_are_their_newest_count() {
+        let mut r = Recorder::new(0, &[]);
+        for (k, wrong) in [0, 1, 3, 3].into_iter().enumerate() {
+            let mut t = truth(k as u64 * 100 * MS, 0.5, 0.1 * k as f64);
+            t.wrong_choices = wrong;
+            r.on_truth(&t);
+        }
+        let (rep, _) = r.finish("s", "d", "realtime", 0, 1.0);
+        assert_eq!(rep.hmi.wrong_choices, 3);
     }
 
     #[test]

@@ -78,7 +78,7 @@ pub fn truth(t: &SimTruth) -> Vec<u8> {
         "header": header(&t.header), "pose": pose(&t.pose), "v": t.v, "omega": t.omega,
         "distance_m": t.distance_m, "min_clearance_m": t.min_clearance_m,
         "clearance_m": t.clearance_m, "collisions": t.collisions, "in_collision": t.in_collision,
-        "bci_light": t.bci_light
+        "bci_light": t.bci_light, "wrong_choices": t.wrong_choices
     }))
 }
 

@@ -221,6 +221,9 @@ pub struct HmiReport {
     /// Times the route being driven vanished from the set and the chair stopped (the thesis's
     /// aborts from Voronoi instability).
     pub route_vanished: u32,
+    /// The simulated person's selection errors (`SimTruth::wrong_choices`: gestures given the
+    /// wrong way); 0 without one.
+    pub wrong_choices: u32,
     /// Navigation goals the interface sent (the gaze's confirmed targets: the thesis's "go"
     /// commands).
     pub goals_sent: u32,

@@ -289,7 +289,7 @@ impl SimState {
             collisions: self.collisions,
             in_collision: self.in_collision as u32,
             bci_light: light.map_or(0, |l| l as u32 + 1),
-            _pad: 0,
+            wrong_choices: self.person.as_ref().map_or(0, |p| p.wrong_choices),
         };
         let mut scans_due = [false; 2];
         for (i, s) in [&self.chair.scanners.front, &self.chair.scanners.rear]

@@ -155,6 +155,8 @@ pub struct Person {
     gesturing: Gesturing,
     /// Untrained: the share of nods given the wrong way.
     wrong_way: f64,
+    /// Nods given the wrong way so far (the route choice's selection errors).
+    pub wrong_choices: u32,
     /// A BCI user's eyes.
     looking: Looking,
 }
@@ -217,6 +219,7 @@ impl Person {
                 Participant::Untrained => 0.1,
                 Participant::Trained => 0.0,
             },
+            wrong_choices: 0,
             looking: Looking::Around,
         }
     }
@@ -612,7 +615,8 @@ impl Person {
             return driving.then_some(NodToward::Ahead);
         }
         let nod = decide(&self.routes, seen, aim, highlighted, chosen)?;
-        let wrong = self.rng.gen_bool(self.wrong_way);
+        let wrong = self.rng.gen_bool(self.wrong_way) && nod != NodToward::Ahead;
+        self.wrong_choices += wrong as u32;
         Some(match (nod, wrong) {
             (NodToward::Left, true) => NodToward::Right,
             (NodToward::Right, true) => NodToward::Left,
