@@ -1,11 +1,11 @@
 //! A simulated person driving by the BCI's four directional commands (thesis §3.3's pilot):
-//! they look at the routes the display offers, want the one whose drawn line passes nearest the
-//! point `AIM_AHEAD_M` along their course (`route_person::SeenRoute::off`), and say which way its line on the display first turns
+//! they look at the routes the display offers, want the one whose target is nearest the point
+//! `AIM_AHEAD_M` along their course, and say which way its line on the display first turns
 //! from the chair's heading — straight ahead, left, right or back (`first_turn`) — by looking at that command's flickering light until the
 //! display shows a command counted (or for `GIVE_UP_S`), then rest their eyes on the
 //! surroundings for a while. What the EEG makes of a look is the BCI's business.
 
-use crate::route_person::{no_route_nearer, SeenRoute, GOOD_ENOUGH_M};
+use crate::route_person::{SeenRoute, GOOD_ENOUGH_M, NEARER_M};
 use rolland_messages::*;
 
 /// The person looks at the light to stop this far before the course's end: a command takes
@@ -79,10 +79,14 @@ pub fn wanted(
         // Straight ahead given while driving straight ahead stops the chair.
         return driving.then_some(Direction::Ahead);
     }
-    if no_route_nearer(routes, pose, aim) {
+    // Judged by where each route ends, not where its line passes (as the head-gesture
+    // participant does): a BCI user says the way a route first turns, and a route passing the
+    // aim to turn beyond it would have them say that turn too early.
+    let off = |r: &SeenRoute| (r.target[0] - aim[0]).hypot(r.target[1] - aim[1]);
+    let here = (pose[0] - aim[0]).hypot(pose[1] - aim[1]);
+    if routes.iter().all(|r| off(r) + NEARER_M >= here) {
         return None;
     }
-    let off = |r: &SeenRoute| r.off(aim);
     let best = routes.iter().min_by(|a, b| off(a).total_cmp(&off(b)))?;
     let chosen = routes.iter().find(|r| driving && r.name == d.chosen);
     if chosen.is_some_and(|c| off(c) <= off(best) + GOOD_ENOUGH_M) {

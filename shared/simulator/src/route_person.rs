@@ -88,11 +88,14 @@ impl NodToward {
     }
 }
 
-/// Whether the chair is nearer the aim than every route's target (by a margin of 0.2 m): no
-/// route on offer brings the person closer.
+/// A route brings the person closer only by more than this, m.
+pub const NEARER_M: f64 = 0.2;
+
+/// Whether the chair is nearer the aim than every route leads (`SeenRoute::off`, by a margin
+/// of `NEARER_M`): no route on offer brings the person closer.
 pub fn no_route_nearer(routes: &[SeenRoute], pose: [f64; 3], aim: [f64; 2]) -> bool {
     let here = (pose[0] - aim[0]).hypot(pose[1] - aim[1]);
-    routes.iter().all(|r| r.off(aim) + 0.2 >= here)
+    routes.iter().all(|r| r.off(aim) + NEARER_M >= here)
 }
 
 /// The route to want, and the nod that gets closer to driving it (`None`: nothing to do).
