@@ -52,7 +52,11 @@ impl DeviceClock {
         self.offsets[self.next] = offset;
         self.next = (self.next + 1) % WINDOW;
         self.count = (self.count + 1).min(WINDOW);
-        let least = self.offsets[..self.count].iter().copied().min().unwrap_or(offset);
+        let least = self.offsets[..self.count]
+            .iter()
+            .copied()
+            .min()
+            .unwrap_or(offset);
         if self.count == WINDOW && self.first.is_none() {
             self.first = Some((host_ns, least));
         }
@@ -123,14 +127,21 @@ mod tests {
         let mut clock = DeviceClock::default();
         let runs = drive(&mut clock, 1_000, 50.0, 4_000);
         let late = |f: &dyn Fn(&(u64, u64, Stamped)) -> u64| {
-            runs[WINDOW..].iter().map(|r| f(r).abs_diff(r.0)).max().unwrap_or(0)
+            runs[WINDOW..]
+                .iter()
+                .map(|r| f(r).abs_diff(r.0))
+                .max()
+                .unwrap_or(0)
         };
         // Within the least latency (1 ms) and a counter tick, drifting 50 ppm all along.
         let ours = late(&|r| r.2.stamp_ns);
         assert!(ours <= 2_100_000, "{ours} ns");
         // Negative control: stamped on arrival, up to 9 ms late.
         assert!(late(&|r| r.1) > 8_000_000);
-        assert!(runs.iter().all(|r| r.2.stamp_ns <= r.1), "never after arrival");
+        assert!(
+            runs.iter().all(|r| r.2.stamp_ns <= r.1),
+            "never after arrival"
+        );
         let drift = clock.drift_ppm(runs[runs.len() - 1].1).unwrap();
         assert!((drift - 50.0).abs() < 10.0, "{drift} ppm");
     }

@@ -1,0 +1,198 @@
+use super::*;
+use crate::scip::ReplyReader;
+
+const MS: u64 = 1_000_000;
+
+/// A UTM-30LX as far as the session sees it: answers each command, streams a scan every
+/// 25 ms after MD (its counter 1000 ms behind the PC's clock), until told to stop.
+struct Device {
+    streaming: bool,
+    /// Goes silent (sends nothing more) from this time.
+    silent_from_ns: u64,
+    /// Answers MD with this status.
+    md_status: [u8; 2],
+    next_scan_ns: u64,
+}
+
+impl Device {
+    fn new() -> Self {
+        Self {
+            streaming: false,
+            silent_from_ns: u64::MAX,
+            md_status: STATUS_OK,
+            next_scan_ns: 0,
+        }
+    }
+
+    fn answer(&mut self, now_ns: u64, c: Command, out: &mut Vec<u8>) {
+        let mut echo = Vec::new();
+        c.encode(&mut echo);
+        echo.pop();
+        let status = |command: &[u8; 2]| Reply::Status {
+            command: *command,
+            status: STATUS_OK,
+        };
+        let info = |command: &[u8; 2], f: &[(&str, &str)]| Reply::Info {
+            command: *command,
+            fields: f
+                .iter()
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .collect(),
+        };
+        let reply = match c {
+            Command::Scip2 => status(b"SC"),
+            Command::Version => info(b"VV", &[("VEND", "Hokuyo"), ("PROT", "SCIP 2.0")]),
+            Command::Parameters => info(
+                b"PP",
+                &[
+                    ("MODL", "UTM-30LX"),
+                    ("DMIN", "23"),
+                    ("DMAX", "60000"),
+                    ("ARES", "1440"),
+                    ("AMIN", "0"),
+                    ("AMAX", "1080"),
+                    ("AFRT", "540"),
+                    ("SCAN", "2400"),
+                ],
+            ),
+            Command::Measure { .. } => {
+                self.streaming = self.md_status == STATUS_OK;
+                self.next_scan_ns = now_ns + 25 * MS;
+                Reply::Status {
+                    command: *b"MD",
+                    status: self.md_status,
+                }
+            }
+            Command::Quit => {
+                self.streaming = false;
+                status(b"QT")
+            }
+            _ => status(b"RS"),
+        };
+        reply.encode(&echo, out);
+    }
+
+    fn tick(&mut self, now_ns: u64, out: &mut Vec<u8>) {
+        if !self.streaming || now_ns < self.next_scan_ns || now_ns >= self.silent_from_ns {
+            return;
+        }
+        self.next_scan_ns += 25 * MS;
+        let s = Scan {
+            command: *b"MD",
+            status: STATUS_SCAN,
+            start: 0,
+            end: 1080,
+            cluster: 3,
+            timestamp_ms: ((now_ns / MS).saturating_sub(1000) % (1 << 24)) as u32,
+            ranges_mm: vec![1500; 361],
+        };
+        let mut echo = Vec::new();
+        let md = Command::Measure {
+            start: 0,
+            end: 1080,
+            cluster: 3,
+            skip: 0,
+            scans: 0,
+        };
+        md.encode(&mut echo);
+        echo.pop();
+        Reply::Scan(s).encode(&echo, out);
+    }
+}
+
+/// Runs session and device for `secs` in 5 ms steps; the scans' stamps.
+fn run(session: &mut Session, device: &mut Device, from_ns: u64, secs: f64) -> Vec<Stamped> {
+    let mut reader = ReplyReader::new();
+    let mut stamps = Vec::new();
+    let steps = (secs * 200.0) as u64;
+    for k in 0..steps {
+        let now = from_ns + k * 5 * MS;
+        let mut wire = Vec::new();
+        device.tick(now, &mut wire);
+        reader.push(&wire);
+        let mut reply = reader.next_reply();
+        loop {
+            let out = session.step(now, reply.take());
+            if let Some(c) = out.send {
+                let mut answer = Vec::new();
+                device.answer(now, c, &mut answer);
+                reader.push(&answer);
+            }
+            stamps.extend(out.scan.map(|(_, s)| s));
+            reply = reader.next_reply();
+            if reply.is_none() {
+                break;
+            }
+        }
+    }
+    stamps
+}
+
+fn config() -> SessionConfig {
+    SessionConfig {
+        cluster: 3,
+        ..SessionConfig::default()
+    }
+}
+
+#[test]
+fn the_handshake_reads_the_geometry_and_scans_stream_stamped() {
+    let (mut session, mut device) = (Session::new(config()), Device::new());
+    let stamps = run(&mut session, &mut device, 10_000 * MS, 2.0);
+    assert_eq!(session.phase, Phase::Streaming);
+    let g = session.geometry.unwrap();
+    assert_eq!((g.ares, g.afrt, g.amax), (1440, 540, 1080));
+    assert!((g.angle(0.0).to_degrees() + 135.0).abs() < 1e-9);
+    assert!(stamps.len() >= 75, "{} scans in 2 s at 40 Hz", stamps.len());
+    assert!(stamps.windows(2).all(|w| w[1].stamp_ns > w[0].stamp_ns));
+    assert_eq!(session.counters.restarts, 0);
+}
+
+#[test]
+fn a_silent_scanner_is_stopped_and_started_again() {
+    let (mut session, mut device) = (Session::new(config()), Device::new());
+    run(&mut session, &mut device, 10_000 * MS, 1.0);
+    // Negative control: a scanner that keeps streaming is never restarted.
+    let mut quiet = session.clone();
+    let mut steady = Device {
+        streaming: true,
+        next_scan_ns: 11_000 * MS,
+        ..Device::new()
+    };
+    run(&mut quiet, &mut steady, 11_000 * MS, 2.0);
+    assert_eq!((quiet.counters.timeouts, quiet.counters.restarts), (0, 0));
+    // Silent from 11 s for half a second: timed out, stopped, no scans, started again.
+    device.silent_from_ns = 11_000 * MS;
+    let during = run(&mut session, &mut device, 11_000 * MS, 0.5);
+    assert!(during.is_empty());
+    assert_eq!(session.counters.timeouts, 1);
+    assert!(matches!(session.phase, Phase::Recovering { .. }));
+    device.silent_from_ns = u64::MAX;
+    let after = run(&mut session, &mut device, 11_500 * MS, 2.0);
+    assert_eq!(session.counters.restarts, 1);
+    assert_eq!(session.phase, Phase::Streaming);
+    assert!(!after.is_empty());
+}
+
+#[test]
+fn a_refused_acquisition_is_counted_and_retried() {
+    let (mut session, mut device) = (Session::new(config()), Device::new());
+    device.md_status = *b"10";
+    let stamps = run(&mut session, &mut device, 10_000 * MS, 2.5);
+    assert!(stamps.is_empty());
+    assert_eq!(session.counters.refused, 3, "{:?}", session.counters);
+    assert_eq!(session.counters.restarts, 2);
+}
+
+#[test]
+fn a_broken_reply_while_streaming_is_counted_and_passed_over() {
+    let (mut session, mut device) = (Session::new(config()), Device::new());
+    run(&mut session, &mut device, 10_000 * MS, 1.0);
+    let before = session.counters.scans;
+    let out = session.step(11_000 * MS, Some(Err(ScipError::Short("status"))));
+    assert!(out.scan.is_none() && out.send.is_none());
+    assert_eq!(session.counters.broken, 1);
+    run(&mut session, &mut device, 11_000 * MS, 0.5);
+    assert!(session.counters.scans > before);
+    assert_eq!(session.phase, Phase::Streaming);
+}
