@@ -3,5 +3,6 @@
 //! [`clock`] maps the scanner's counter onto the PC's clock.
 
 pub mod clock;
+pub mod emulator;
 pub mod scip;
 pub mod session;

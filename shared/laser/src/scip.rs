@@ -146,6 +146,43 @@ impl Command {
     }
 }
 
+/// The command a line (without its LF) asks for: what a scanner — the emulator — reads.
+pub fn parse_command(line: &[u8]) -> Result<Command, ScipError> {
+    let bad = || ScipError::Echo(String::from_utf8_lossy(line).into());
+    let d = |at, n| digits(line, at, n).ok_or_else(bad);
+    let fixed = match line {
+        b"SCIP2.0" => Some(Command::Scip2),
+        b"VV" => Some(Command::Version),
+        b"PP" => Some(Command::Parameters),
+        b"BM" => Some(Command::LaserOn),
+        b"QT" => Some(Command::Quit),
+        b"RS" => Some(Command::Reset),
+        b"TM0" => Some(Command::Time(0)),
+        b"TM1" => Some(Command::Time(1)),
+        b"TM2" => Some(Command::Time(2)),
+        _ => None,
+    };
+    if let Some(c) = fixed {
+        return Ok(c);
+    }
+    let (start, end, cluster) = (d(2, 4)? as u16, d(6, 4)? as u16, d(10, 2)? as u8);
+    match (line.get(..2), line.len()) {
+        (Some(b"GD"), 12) => Ok(Command::Get {
+            start,
+            end,
+            cluster,
+        }),
+        (Some(b"MD"), 15) => Ok(Command::Measure {
+            start,
+            end,
+            cluster,
+            skip: d(12, 1)? as u8,
+            scans: d(13, 2)? as u8,
+        }),
+        _ => Err(bad()),
+    }
+}
+
 /// One scan of MD or GD: distances in mm (below 20: the device's error codes), one per
 /// (cluster of) step(s) from `start`.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]

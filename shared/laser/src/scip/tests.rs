@@ -87,6 +87,19 @@ fn commands_are_the_lines_the_specification_gives() {
         cluster: 3,
     };
     assert_eq!(line(gd), "GD0000108003\n");
+    for c in [
+        md,
+        gd,
+        Command::LaserOn,
+        Command::Time(1),
+        Command::Scip2,
+        Command::Quit,
+    ] {
+        let text = line(c);
+        assert_eq!(parse_command(text.trim_end().as_bytes()), Ok(c), "{text}");
+    }
+    assert!(parse_command(b"MD00440725010").is_err(), "cut short");
+    assert!(parse_command(b"XX").is_err());
     assert_eq!(line(Command::LaserOn), "BM\n");
     assert_eq!(line(Command::Time(1)), "TM1\n");
     assert_eq!(line(Command::Scip2), "SCIP2.0\n");
