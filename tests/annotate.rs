@@ -49,15 +49,7 @@ fn a_place_named_on_the_spot_is_saved_works_at_once_and_survives_a_restart() {
          annotations = \"office.annotations.yaml\"\n[start]\npose = [1.5, 6.0, 0.0]\n",
     );
     let id = common::run_id("annotate");
-    let mut run = Command::new(common::bin("rolland"))
-        .args(["run", "--quiet", "--run-id", &id, "--report"])
-        .arg(dir.path().join("r.json"))
-        .arg(&dep)
-        .arg("--scenario")
-        .arg(&scenario)
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut run = common::spawn_run(dir.path(), &dep, &scenario, &id);
     std::thread::sleep(Duration::from_secs(4));
     let named = name_once_localised("my spot", &id);
     let other = rolland(&["annotate", "fleeting", "--run-id", &id]);

@@ -100,15 +100,7 @@ fn rolland_goto_sends_a_running_set_to_a_named_place() {
          pose = [1.5, 6.0, 0.0]\n",
     );
     let id = common::run_id("goto");
-    let mut run = std::process::Command::new(common::bin("rolland"))
-        .args(["run", "--quiet", "--run-id", &id, "--report"])
-        .arg(dir.path().join("r.json"))
-        .arg(&dep)
-        .arg("--scenario")
-        .arg(&scenario)
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut run = common::spawn_run(dir.path(), &dep, &scenario, &id);
     std::thread::sleep(std::time::Duration::from_secs(6));
     let goto = |place: &str| {
         let out = std::process::Command::new(common::bin("rolland"))

@@ -89,15 +89,8 @@ fn a_carer_asks_a_running_set_for_a_new_calibration() {
     let dir = tempfile::tempdir().unwrap();
     let dep = sim_deployment(dir.path(), "sim.toml", &[]);
     let id = run_id("cal");
-    let mut run = std::process::Command::new(bin("rolland"))
-        .args(["run", "--quiet", "--run-id", &id, "--report"])
-        .arg(dir.path().join("r.json"))
-        .arg(&dep)
-        .arg("--scenario")
-        .arg(scenario(dir.path(), ""))
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let scenario = scenario(dir.path(), "");
+    let mut run = common::spawn_run(dir.path(), &dep, &scenario, &id);
     // Calibrated by 10 s (8 s of postures); then the request.
     std::thread::sleep(std::time::Duration::from_secs(12));
     let out = std::process::Command::new(bin("rolland"))

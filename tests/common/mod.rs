@@ -93,6 +93,21 @@ pub fn rolland_run(dir: &Path, deployment: &Path, scenario: &Path, extra: &[&str
     rolland_run_env(dir, deployment, scenario, extra, &[])
 }
 
+/// `rolland run` with `id` started in the background (its report in `dir`, stderr dropped):
+/// for tests that talk to a running set (`goto`, `annotate`, a carer's request).
+#[allow(dead_code)]
+pub fn spawn_run(dir: &Path, deployment: &Path, scenario: &Path, id: &str) -> std::process::Child {
+    Command::new(bin("rolland"))
+        .args(["run", "--quiet", "--run-id", id, "--report"])
+        .arg(dir.join("r.json"))
+        .arg(deployment)
+        .arg("--scenario")
+        .arg(scenario)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("rolland run starts")
+}
+
 /// The default safety parameters' virtual-sensor table in the cache before a run, so the
 /// scripted timings of the suites (the chair drives from t = 3.5 s, faults follow) do not
 /// depend on the first, cold build of a fresh machine. `tests/startup.rs` starts cold on a

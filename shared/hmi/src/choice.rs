@@ -495,7 +495,7 @@ pub fn fallback_goal(route: &RouteOption, stage: usize) -> Option<Pose2> {
 /// Where to drive for `route` fallen `back` places from its goal: the goal itself, else its
 /// `back`-th place before the target, headed along the route into it; `None` once only the
 /// chair's own position would be left.
-pub fn goal_back(route: &RouteOption, back: usize) -> Option<Pose2> {
+fn goal_back(route: &RouteOption, back: usize) -> Option<Pose2> {
     if back == 0 {
         return Some(rolland_routegraph::route_set::goal_of(route));
     }

@@ -26,6 +26,8 @@ pub struct ScipScanner {
     streaming: Option<(Vec<u8>, u16, u16, u8)>,
     next_scan_ns: u64,
     pub counter_lag_ms: u64,
+    /// Answers MD with this status instead of starting (a fault to inject: `None`, it starts).
+    pub refuse_md: Option<[u8; 2]>,
     /// The command line being received.
     line: Vec<u8>,
 }
@@ -66,6 +68,9 @@ impl ScipScanner {
                 info(b"VV", &[("VEND", "Rolland emulator"), ("PROT", "SCIP 2.0")])
             }
             Ok(Command::Parameters) => info(b"PP", &UTM_30LX),
+            Ok(Command::Measure { .. }) if self.refuse_md.is_some() => {
+                status(b"MD", self.refuse_md.unwrap_or(*b"0E"))
+            }
             Ok(Command::Measure {
                 start,
                 end,

@@ -1,102 +1,37 @@
 use super::*;
+use crate::emulator::ScipScanner;
 use crate::scip::ReplyReader;
 
 const MS: u64 = 1_000_000;
 
-/// A UTM-30LX as far as the session sees it: answers each command, streams a scan every
-/// 25 ms after MD (its counter 1000 ms behind the PC's clock), until told to stop.
+/// The emulated UTM-30LX (its counter 1000 ms behind the PC's clock), gone silent — sending
+/// nothing more — from `silent_from_ns`.
+#[derive(Clone)]
 struct Device {
-    streaming: bool,
-    /// Goes silent (sends nothing more) from this time.
+    scanner: ScipScanner,
     silent_from_ns: u64,
-    /// Answers MD with this status.
-    md_status: [u8; 2],
-    next_scan_ns: u64,
 }
 
 impl Device {
     fn new() -> Self {
+        let mut scanner = ScipScanner::default();
+        scanner.counter_lag_ms = 1000;
         Self {
-            streaming: false,
+            scanner,
             silent_from_ns: u64::MAX,
-            md_status: STATUS_OK,
-            next_scan_ns: 0,
         }
     }
 
     fn answer(&mut self, now_ns: u64, c: Command, out: &mut Vec<u8>) {
-        let mut echo = Vec::new();
-        c.encode(&mut echo);
-        echo.pop();
-        let status = |command: &[u8; 2]| Reply::Status {
-            command: *command,
-            status: STATUS_OK,
-        };
-        let info = |command: &[u8; 2], f: &[(&str, &str)]| Reply::Info {
-            command: *command,
-            fields: f
-                .iter()
-                .map(|(k, v)| (k.to_string(), v.to_string()))
-                .collect(),
-        };
-        let reply = match c {
-            Command::Scip2 => status(b"SC"),
-            Command::Version => info(b"VV", &[("VEND", "Hokuyo"), ("PROT", "SCIP 2.0")]),
-            Command::Parameters => info(
-                b"PP",
-                &[
-                    ("MODL", "UTM-30LX"),
-                    ("DMIN", "23"),
-                    ("DMAX", "60000"),
-                    ("ARES", "1440"),
-                    ("AMIN", "0"),
-                    ("AMAX", "1080"),
-                    ("AFRT", "540"),
-                    ("SCAN", "2400"),
-                ],
-            ),
-            Command::Measure { .. } => {
-                self.streaming = self.md_status == STATUS_OK;
-                self.next_scan_ns = now_ns + 25 * MS;
-                Reply::Status {
-                    command: *b"MD",
-                    status: self.md_status,
-                }
-            }
-            Command::Quit => {
-                self.streaming = false;
-                status(b"QT")
-            }
-            _ => status(b"RS"),
-        };
-        reply.encode(&echo, out);
+        let mut line = Vec::new();
+        c.encode(&mut line);
+        self.scanner.receive(now_ns, &line, out);
     }
 
     fn tick(&mut self, now_ns: u64, out: &mut Vec<u8>) {
-        if !self.streaming || now_ns < self.next_scan_ns || now_ns >= self.silent_from_ns {
-            return;
+        if now_ns < self.silent_from_ns {
+            self.scanner.tick(now_ns, |_| 1500, out);
         }
-        self.next_scan_ns += 25 * MS;
-        let s = Scan {
-            command: *b"MD",
-            status: STATUS_SCAN,
-            start: 0,
-            end: 1080,
-            cluster: 3,
-            timestamp_ms: ((now_ns / MS).saturating_sub(1000) % (1 << 24)) as u32,
-            ranges_mm: vec![1500; 361],
-        };
-        let mut echo = Vec::new();
-        let md = Command::Measure {
-            start: 0,
-            end: 1080,
-            cluster: 3,
-            skip: 0,
-            scans: 0,
-        };
-        md.encode(&mut echo);
-        echo.pop();
-        Reply::Scan(s).encode(&echo, out);
     }
 }
 
@@ -154,11 +89,7 @@ fn a_silent_scanner_is_stopped_and_started_again() {
     run(&mut session, &mut device, 10_000 * MS, 1.0);
     // Negative control: a scanner that keeps streaming is never restarted.
     let mut quiet = session.clone();
-    let mut steady = Device {
-        streaming: true,
-        next_scan_ns: 11_000 * MS,
-        ..Device::new()
-    };
+    let mut steady = device.clone();
     run(&mut quiet, &mut steady, 11_000 * MS, 2.0);
     assert_eq!((quiet.counters.timeouts, quiet.counters.restarts), (0, 0));
     // Silent from 11 s for half a second: timed out, stopped, no scans, started again.
@@ -177,7 +108,7 @@ fn a_silent_scanner_is_stopped_and_started_again() {
 #[test]
 fn a_refused_acquisition_is_counted_and_retried() {
     let (mut session, mut device) = (Session::new(config()), Device::new());
-    device.md_status = *b"10";
+    device.scanner.refuse_md = Some(*b"10");
     let stamps = run(&mut session, &mut device, 10_000 * MS, 2.5);
     assert!(stamps.is_empty());
     assert_eq!(session.counters.refused, 3, "{:?}", session.counters);
