@@ -1,0 +1,251 @@
+//! The byte links of the drivers and the emulators (issue 16): a driver's [`SerialLink`] to a
+//! device named by its path, read without blocking inside a cycle; an emulator's
+//! [`EmulatedPort`], a pseudo-terminal whose driver side is linked at a path, so a driver opens
+//! an emulated device exactly as it opens a real one. The protocols live with their drivers;
+//! this crate only moves bytes.
+
+use serialport::{SerialPort, TTYPort};
+use std::io::{ErrorKind, Read, Write};
+use std::os::fd::AsRawFd;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// The prefix of a device path that names an emulated device of the run: `emulated:NAME` is
+/// `<the run's folder>/devices/NAME`, where the simulator's emulate mode links it.
+pub const EMULATED: &str = "emulated:";
+
+/// Why a link could not be opened or was lost.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum LinkError {
+    /// Nothing is at the path (unplugged, or never there).
+    #[error("{path}: no such device")]
+    Missing { path: String },
+    /// The path is there but could not be opened as a serial device.
+    #[error("{path}: cannot open: {why}")]
+    Open { path: String, why: String },
+    /// The open device failed (unplugged, or the emulator gone).
+    #[error("{path}: lost: {why}")]
+    Lost { path: String, why: String },
+    /// An `emulated:` path outside a live run (no run folder to find it in).
+    #[error("{device}: an emulated device exists only in a live run (rolland run)")]
+    NoRun { device: String },
+}
+
+/// The path a driver's `device` parameter names: `emulated:NAME` inside the run's folder,
+/// anything else as it is.
+pub fn resolve(device: &str, run_dir: Option<&Path>) -> Result<PathBuf, LinkError> {
+    match device.strip_prefix(EMULATED) {
+        None => Ok(PathBuf::from(device)),
+        Some(name) => match run_dir {
+            Some(dir) => Ok(emulated_path(dir, name)),
+            None => Err(LinkError::NoRun {
+                device: device.to_string(),
+            }),
+        },
+    }
+}
+
+/// Where emulated device `name` of the run in `run_dir` is linked.
+pub fn emulated_path(run_dir: &Path, name: &str) -> PathBuf {
+    run_dir.join("devices").join(name)
+}
+
+/// A driver's open serial device.
+pub struct SerialLink {
+    port: TTYPort,
+    path: String,
+}
+
+impl SerialLink {
+    /// Opens `path` raw, 8N1, at `baud` (a USB device's ACM port ignores it), exclusively.
+    pub fn open(path: &Path, baud: u32) -> Result<Self, LinkError> {
+        let name = path.display().to_string();
+        if !path.exists() {
+            return Err(LinkError::Missing { path: name });
+        }
+        let port = serialport::new(name.clone(), baud)
+            .timeout(Duration::ZERO)
+            .open_native()
+            .map_err(|e| LinkError::Open {
+                path: name.clone(),
+                why: e.to_string(),
+            })?;
+        Ok(Self { port, path: name })
+    }
+
+    /// Appends what has come to `out` without waiting; the count, or why the device is gone.
+    pub fn read_available(&mut self, out: &mut Vec<u8>) -> Result<usize, LinkError> {
+        read_available(&mut self.port, out).map_err(|why| LinkError::Lost {
+            path: self.path.clone(),
+            why,
+        })
+    }
+
+    /// Writes all of `bytes` (a command line: short, the device's buffer takes it).
+    pub fn write_all(&mut self, bytes: &[u8]) -> Result<(), LinkError> {
+        let lost = |e: std::io::Error| LinkError::Lost {
+            path: self.path.clone(),
+            why: e.to_string(),
+        };
+        let _ = self.port.set_timeout(Duration::from_millis(20));
+        let written = self.port.write_all(bytes).map_err(lost);
+        let _ = self.port.set_timeout(Duration::ZERO);
+        written
+    }
+
+    pub fn path(&self) -> &str {
+        &self.path
+    }
+}
+
+/// Reads until nothing more is waiting; `Err` once the other side has hung up or failed.
+fn read_available(port: &mut TTYPort, out: &mut Vec<u8>) -> Result<usize, String> {
+    let mut buf = [0u8; 4096];
+    let mut total = 0;
+    loop {
+        match port.read(&mut buf) {
+            Ok(0) => return Err("end of file".into()),
+            Ok(n) => {
+                out.extend_from_slice(&buf[..n]);
+                total += n;
+            }
+            Err(e) if e.kind() == ErrorKind::TimedOut || e.kind() == ErrorKind::WouldBlock => {
+                return Ok(total)
+            }
+            Err(e) if e.kind() == ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e.to_string()),
+        }
+    }
+}
+
+/// An emulated device: a pseudo-terminal whose driver side is linked at `link`. The emulator
+/// keeps the driver side open too, so a driver that closes and reopens it (a restart) finds
+/// the device as it left it.
+pub struct EmulatedPort {
+    device: TTYPort,
+    _driver_side: TTYPort,
+    link: PathBuf,
+    /// Bytes the driver did not take in time (its side's buffer full), dropped as a real
+    /// device's transmit buffer overflows.
+    pub dropped: u64,
+}
+
+impl EmulatedPort {
+    /// A new pseudo-terminal linked at `link` (its folder made; a stale link replaced).
+    pub fn create(link: &Path) -> Result<Self, LinkError> {
+        let fail = |why: String| LinkError::Open {
+            path: link.display().to_string(),
+            why,
+        };
+        let (device, driver_side) = TTYPort::pair().map_err(|e| fail(e.to_string()))?;
+        let target = driver_side
+            .name()
+            .ok_or_else(|| fail("the pseudo-terminal has no name".into()))?;
+        if let Some(dir) = link.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| fail(format!("{}: {e}", dir.display())))?;
+        }
+        let _ = std::fs::remove_file(link);
+        std::os::unix::fs::symlink(&target, link).map_err(|e| fail(e.to_string()))?;
+        set_nonblocking(&device).map_err(|e| fail(e.to_string()))?;
+        let mut device = device;
+        let _ = device.set_timeout(Duration::ZERO);
+        Ok(Self {
+            device,
+            _driver_side: driver_side,
+            link: link.to_path_buf(),
+            dropped: 0,
+        })
+    }
+
+    /// Appends what the driver has written to `out` (nothing, if it failed).
+    pub fn read_available(&mut self, out: &mut Vec<u8>) -> usize {
+        read_available(&mut self.device, out).unwrap_or(0)
+    }
+
+    /// Sends `bytes` as far as the driver side takes them; the rest is dropped and counted.
+    pub fn send(&mut self, mut bytes: &[u8]) {
+        while !bytes.is_empty() {
+            match self.device.write(bytes) {
+                Ok(0) => break,
+                Ok(n) => bytes = &bytes[n..],
+                Err(e) if e.kind() == ErrorKind::Interrupted => continue,
+                Err(_) => break,
+            }
+        }
+        self.dropped += bytes.len() as u64;
+    }
+
+    pub fn link(&self) -> &Path {
+        &self.link
+    }
+}
+
+impl Drop for EmulatedPort {
+    /// The device unplugged: its link goes with it.
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.link);
+    }
+}
+
+fn set_nonblocking(port: &TTYPort) -> std::io::Result<()> {
+    let fd = port.as_raw_fd();
+    // SAFETY: fcntl on a descriptor this port owns; only the status flags change.
+    let flags = unsafe { libc::fcntl(fd, libc::F_GETFL) };
+    if flags < 0 || unsafe { libc::fcntl(fd, libc::F_SETFL, flags | libc::O_NONBLOCK) } < 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn wait_for(mut f: impl FnMut() -> bool) -> bool {
+        (0..2000).any(|_| {
+            std::thread::sleep(Duration::from_millis(2));
+            f()
+        })
+    }
+
+    #[test]
+    fn a_driver_opens_an_emulated_device_by_its_path_and_bytes_flow_both_ways() {
+        let dir = std::env::temp_dir().join(format!("rolland-devices-{}", std::process::id()));
+        let path = resolve("emulated:scanner", Some(&dir)).unwrap();
+        let mut device = EmulatedPort::create(&path).unwrap();
+        let mut link = SerialLink::open(&path, 115_200).unwrap();
+        link.write_all(b"VV\n").unwrap();
+        let mut got = Vec::new();
+        assert!(wait_for(|| {
+            device.read_available(&mut got);
+            got == b"VV\n"
+        }));
+        device.send(b"VV\n00P\n\n");
+        let mut back = Vec::new();
+        assert!(wait_for(|| {
+            link.read_available(&mut back).unwrap();
+            back == b"VV\n00P\n\n"
+        }));
+        // Unplugged: the link is gone and the driver's reads fail.
+        drop(device);
+        assert!(!path.exists());
+        assert!(wait_for(|| link.read_available(&mut back).is_err()));
+        assert!(matches!(
+            SerialLink::open(&path, 115_200),
+            Err(LinkError::Missing { .. })
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn an_emulated_path_needs_a_run_and_a_real_one_is_taken_as_it_is() {
+        assert!(matches!(
+            resolve("emulated:x", None),
+            Err(LinkError::NoRun { .. })
+        ));
+        assert_eq!(
+            resolve("/dev/ttyACM0", None).unwrap(),
+            PathBuf::from("/dev/ttyACM0")
+        );
+    }
+}
