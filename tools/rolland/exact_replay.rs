@@ -33,6 +33,7 @@ pub fn replay(a: &ReplayArgs) -> Result<(), String> {
         scenario: None,
         world: None,
         live: false,
+        run_dir: None,
     };
     let e = |e: rolland_process::SetupError| e.to_string();
     let params = SafetyState::params(&section.params, &setting).map_err(e)?;

@@ -326,6 +326,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared, String> {
             scenario: Some(&scenario),
             world: None,
             live: false,
+            run_dir: None,
         };
         check_section(d.as_ref(), &p.params, &p.triggers, &setting)
             .map_err(|e| format!("{}: {e}", deployment.path.display()))?;

@@ -211,12 +211,18 @@ mod tests {
     #[test]
     fn the_chairs_scanner_as_a_scip_device_keeps_its_field_of_view_and_rate() {
         let ls4 = ScipModel::covering(190.0, 528, 25.0, 50.0);
-        assert_eq!((ls4.ares, ls4.afrt, ls4.amax, ls4.dmax_mm), (999, 263, 527, 50_000));
+        assert_eq!(
+            (ls4.ares, ls4.afrt, ls4.amax, ls4.dmax_mm),
+            (999, 263, 527, 50_000)
+        );
         let fov = (ls4.angle(527) - ls4.angle(0)).to_degrees();
         assert!((fov - 190.0).abs() < 0.5, "{fov}");
         assert!(ls4.angle(0) < 0.0 && ls4.angle(527) > 0.0);
         assert_eq!(ls4.period_ns, 40_000_000);
         let pp = ls4.parameters();
-        assert!(pp.contains(&("SCAN".to_string(), "1500".to_string())), "{pp:?}");
+        assert!(
+            pp.contains(&("SCAN".to_string(), "1500".to_string())),
+            "{pp:?}"
+        );
     }
 }

@@ -375,6 +375,45 @@ pub struct BciCommand {
     pub block: u64,
 }
 
+/// A device driver's state (`DeviceStatus::state`).
+pub const DEVICE_ABSENT: u32 = 0;
+/// Opened; the start-up handshake under way.
+pub const DEVICE_STARTING: u32 = 1;
+/// Handing out data.
+pub const DEVICE_STREAMING: u32 = 2;
+/// Stopped after a fault, starting over.
+pub const DEVICE_RECOVERING: u32 = 3;
+
+/// A device driver's state and fault counts since it started (`laser/front/device`, …), once a
+/// second and whenever its state changes: what the fault matrix and a technician read.
+#[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rolland.v2.DeviceStatus")]
+pub struct DeviceStatus {
+    pub header: Header,
+    /// `DEVICE_*`.
+    pub state: u32,
+    /// Times the device was opened, and times it went away (unplugged, failed).
+    pub opens: u32,
+    pub lost: u32,
+    /// Frames that did not parse (checksum, garbage, cut off).
+    pub broken: u32,
+    /// Answers that refused a command.
+    pub refused: u32,
+    /// Answers that did not come, and silences while streaming.
+    pub timeouts: u32,
+    /// Times the start-up handshake began again.
+    pub restarts: u32,
+    pub _pad: u32,
+    /// Good data frames read, and messages published from them.
+    pub frames: u64,
+    pub published: u64,
+    /// The device clock's drift against CLOCK_MONOTONIC, ppm (NaN until known), and the least
+    /// latency from the device's stamp to the frame's arrival, ns.
+    pub drift_ppm: f64,
+    pub latency_ns: u64,
+}
+
 /// Channels an EEG window carries at most.
 pub const MAX_EEG_CHANNELS: usize = 8;
 /// Samples per channel an EEG window carries: 2 s at 256 Hz, so a reader that missed a few
@@ -1113,6 +1152,7 @@ message!(
     DoorList,
     BciCommand,
     EegWindow,
+    DeviceStatus,
 );
 
 /// A service name bound to its payload type, so a topic can only be opened with its own type.
@@ -1171,9 +1211,11 @@ pub mod topics {
     pub const MAP_DOORS: Topic<DoorList> = Topic::new("map/doors");
     pub const HMI_BCI: Topic<BciCommand> = Topic::new("hmi/bci");
     pub const EEG_WINDOW: Topic<EegWindow> = Topic::new("eeg/window");
+    pub const LASER_FRONT_DEVICE: Topic<DeviceStatus> = Topic::new("laser/front/device");
+    pub const LASER_REAR_DEVICE: Topic<DeviceStatus> = Topic::new("laser/rear/device");
 
     /// Every topic's name (heartbeats aside: `<process>/heartbeat`).
-    pub const NAMES: [&str; 27] = [
+    pub const NAMES: [&str; 29] = [
         LASER_FRONT.name,
         LASER_REAR.name,
         ODOM.name,
@@ -1201,6 +1243,8 @@ pub mod topics {
         MAP_DOORS.name,
         HMI_BCI.name,
         EEG_WINDOW.name,
+        LASER_FRONT_DEVICE.name,
+        LASER_REAR_DEVICE.name,
     ];
 
     /// `<process>/heartbeat`: one service per process so a dead publisher's leftovers only

@@ -35,6 +35,8 @@ pub struct Setting<'a> {
     /// A process of a live set, in an OS process of its own: false in the lockstep runner,
     /// a replay and a tool's check, where nothing may listen on ports or touch devices.
     pub live: bool,
+    /// The live run's own folder (its emulated devices are in `devices/`); `None` elsewhere.
+    pub run_dir: Option<&'a std::path::Path>,
 }
 
 impl<'a> Setting<'a> {

@@ -70,6 +70,7 @@ impl<'a> World<'a> {
             scenario: Some(self.scenario),
             world: Some(self.world),
             live: false,
+            run_dir: None,
         }
     }
 }

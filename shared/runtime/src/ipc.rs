@@ -66,6 +66,8 @@ const RECEIVE: IpcFailure = IpcFailure::Port(PortFailure::Receive);
 const MAX_BORROWED: usize = 4;
 /// Queue per subscriber; older samples are overwritten (safe overflow), newest kept.
 const BUFFER: usize = 16;
+/// Payloads above this many bytes (the grids, the EEG window) allow fewer readers.
+const LARGE_PAYLOAD: usize = 16 * 1024;
 
 /// The environment variables through which a run reaches its processes.
 pub const ENV_PREFIX: &str = "ROLLAND_IPC_PREFIX";
@@ -246,11 +248,17 @@ impl Ipc {
         IpcError,
     > {
         // Every side opens with the same settings, so whoever comes first creates the service.
+        // Every process and tool reads the small topics (fault/inject: all of them); a large
+        // one's shared memory grows with its readers (a grid's: 1.8 MB each), and few read it.
+        let max_subscribers = match core::mem::size_of::<T>() {
+            n if n > LARGE_PAYLOAD => 12,
+            _ => 24,
+        };
         self.node
             .service_builder(&Self::service_name(name)?)
             .publish_subscribe::<T>()
             .max_publishers(4)
-            .max_subscribers(12)
+            .max_subscribers(max_subscribers)
             .history_size(1)
             .subscriber_max_buffer_size(BUFFER)
             .subscriber_max_borrowed_samples(MAX_BORROWED)

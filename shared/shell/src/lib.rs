@@ -18,6 +18,7 @@ pub fn serve<P: Process>() -> ExitCode {
     let default_name = P::BINARY.strip_prefix("rolland-").unwrap_or(P::BINARY);
     process_main(default_name, |ctx| {
         let (scenario, world) = needs::<P>(ctx)?;
+        let run = rolland_runtime::RunIdentity::from_env();
         let setting = Setting {
             name: &ctx.name,
             chair: &ctx.chair,
@@ -26,6 +27,7 @@ pub fn serve<P: Process>() -> ExitCode {
             scenario: scenario.as_ref(),
             world: world.as_ref(),
             live: true,
+            run_dir: Some(&run.root),
         };
         let setup = |e: rolland_process::SetupError| ShellError::Setup(e.to_string());
         let params = P::params(&ctx.section.params, &setting).map_err(setup)?;

@@ -17,6 +17,7 @@ use rolland_world::scenario::{PersonModel, Scenario};
 use rolland_world::{Footprint, OccupancyMap};
 
 pub mod bci_person;
+pub mod devices;
 pub mod eeg_amp;
 pub mod person;
 pub mod route_person;
@@ -43,6 +44,9 @@ pub struct SimParams {
     pub sensors: bool,
     /// Publish the head tracker; `false` when a person at the keyboard is it (`rolland drive`).
     pub head_tracker: bool,
+    /// Devices presented on pseudo-terminals for the real drivers to read, instead of their
+    /// topics (names of [`devices::DEVICES`]; a live set only).
+    pub emulate: Vec<String>,
 }
 
 impl Default for SimParams {
@@ -50,6 +54,7 @@ impl Default for SimParams {
         Self {
             sensors: true,
             head_tracker: true,
+            emulate: Vec::new(),
         }
     }
 }
@@ -88,6 +93,8 @@ pub struct SimState {
     walkers: Vec<Walker>,
     /// A BCI user's EEG amplifier.
     eeg: Option<Box<EegAmp>>,
+    /// The scanners presented as devices (front, rear), whose topics the drivers publish.
+    emulated: [Option<devices::EmulatedScanner>; 2],
 }
 
 /// What one simulator step produced.
@@ -156,6 +163,42 @@ impl SimState {
                     let seed = p.seed.unwrap_or(scenario.seed);
                     Box::new(EegAmp::new(p.snr_db.unwrap_or(DEFAULT_SNR_DB), seed))
                 }),
+            emulated: [None, None],
+        }
+    }
+
+    /// Presents the devices `names` on pseudo-terminals in `run_dir` (see [`devices`]).
+    pub fn emulate(
+        &mut self,
+        names: &[String],
+        run_dir: &std::path::Path,
+        now_ns: u64,
+    ) -> Result<(), String> {
+        for (i, name) in devices::DEVICES.iter().enumerate() {
+            if names.iter().any(|n| n == name) {
+                let s = self.scanner(i).clone();
+                self.emulated[i] =
+                    Some(devices::EmulatedScanner::create(run_dir, name, &s, now_ns)?);
+            }
+        }
+        Ok(())
+    }
+
+    /// Serves the emulated scanners: answers their drivers, sends the scans due.
+    fn serve_devices(&mut self, now_ns: u64) {
+        for i in 0..self.emulated.len() {
+            let Some(mut scanner) = self.emulated[i].take() else {
+                continue;
+            };
+            if scanner.answer(now_ns) {
+                let (angles, ranges) = scanner.beams();
+                let mm = |r: f64| (r * 1000.0).round() as u32;
+                self.cast_beams(i, now_ns, angles.iter().copied(), |k, r| ranges[k] = mm(r));
+                scanner.send_scan(now_ns);
+            } else {
+                scanner.flush();
+            }
+            self.emulated[i] = Some(scanner);
         }
     }
 
@@ -383,21 +426,11 @@ impl SimState {
 
     /// Ray-casts scanner `which` (0 front, 1 rear) from the true pose into `out`.
     pub fn render_scan(&mut self, which: usize, stamp_ns: u64, out: &mut LaserScan) {
-        let s = if which == 0 {
-            &self.chair.scanners.front
-        } else {
-            &self.chair.scanners.rear
-        };
-        let (x, y, th) = self.pose;
-        let [sx, sy, sth] = s.pose;
-        let (sin, cos) = th.sin_cos();
-        let ox = x + cos * sx - sin * sy;
-        let oy = y + sin * sx + cos * sy;
+        let s = self.scanner(which).clone();
         let n = s.beams.min(MAX_BEAMS);
         let fov = s.fov_deg.to_radians();
         let inc = fov / (n - 1) as f64;
         let amin = -fov / 2.0;
-        let noise_sd = s.range_noise_m;
         out.header = Header {
             seq: 0,
             stamp_ns,
@@ -408,9 +441,38 @@ impl SimState {
         out.angle_min = amin as f32;
         out.angle_increment = inc as f32;
         out.range_max = s.range_max_m as f32;
+        let angles = (0..n).map(|i| amin + inc * i as f64);
+        self.cast_beams(which, stamp_ns, angles, |i, r| out.ranges[i] = r as f32);
+        for r in out.ranges.iter_mut().skip(n) {
+            *r = 0.0;
+        }
+    }
+
+    fn scanner(&self, which: usize) -> &ScannerConfig {
+        match which {
+            0 => &self.chair.scanners.front,
+            _ => &self.chair.scanners.rear,
+        }
+    }
+
+    /// What scanner `which` measures from the true pose at `stamp_ns` along each of `angles`
+    /// (rad in the scanner's frame): `put(i, metres)`; nothing in range reads `range_max_m`.
+    pub fn cast_beams(
+        &mut self,
+        which: usize,
+        stamp_ns: u64,
+        angles: impl Iterator<Item = f64>,
+        mut put: impl FnMut(usize, f64),
+    ) {
+        let s = self.scanner(which).clone();
+        let (x, y, th) = self.pose;
+        let [sx, sy, sth] = s.pose;
+        let (sin, cos) = th.sin_cos();
+        let ox = x + cos * sx - sin * sy;
+        let oy = y + sin * sx + cos * sy;
         let t = stamp_ns.saturating_sub(self.scenario_epoch_ns) as f64 * 1e-9;
-        for i in 0..n {
-            let a = th + sth + amin + inc * i as f64;
+        for (i, a) in angles.enumerate() {
+            let a = th + sth + a;
             let walls = self.world.cast_ray(ox, oy, a, s.range_max_m);
             let r = self.walkers_at(t).fold(walls, |r, (p, radius)| {
                 walkers::ray_to([ox, oy], a, p, radius, r).unwrap_or(r)
@@ -419,13 +481,10 @@ impl SimState {
                 s.range_max_m
             } else {
                 // The LS4 reports in 5 mm steps.
-                let noisy = (r + gauss(&mut self.rng, noise_sd)).clamp(0.0, s.range_max_m);
+                let noisy = (r + gauss(&mut self.rng, s.range_noise_m)).clamp(0.0, s.range_max_m);
                 (noisy / 0.005).round() * 0.005
             };
-            out.ranges[i] = r as f32;
-        }
-        for r in out.ranges.iter_mut().skip(n) {
-            *r = 0.0;
+            put(i, r);
         }
     }
 }
@@ -455,6 +514,27 @@ impl rolland_process::Process for SimState {
     type Resource = ();
     type Ports<B: Bus> = SimPorts<B>;
 
+    fn check(params: &SimParams, setting: &Setting) -> Result<(), SetupError> {
+        let field = format!("processes.{}.params.emulate", setting.name);
+        for (k, name) in params.emulate.iter().enumerate() {
+            if !devices::DEVICES.contains(&name.as_str()) {
+                let known = devices::DEVICES;
+                return Err(SetupError::Params(format!(
+                    "{field}: `{name}` is not a device the simulator emulates ({known:?})"
+                )));
+            }
+            if params.emulate[..k].contains(name) {
+                return Err(SetupError::Params(format!("{field}: `{name}` twice")));
+            }
+        }
+        if !params.sensors && !params.emulate.is_empty() {
+            return Err(SetupError::Params(format!(
+                "{field}: a simulator without sensors (a replay) emulates no devices"
+            )));
+        }
+        Ok(())
+    }
+
     fn open<B: Bus>(bus: &mut B) -> Result<SimPorts<B>, PortError> {
         Ok(SimPorts {
             cmd_safe: bus.reader(topics::CMD_SAFE)?,
@@ -477,6 +557,16 @@ impl rolland_process::Process for SimState {
         let mut sim = SimState::new(world, setting.chair, setting.scenario()?, setting.epoch_ns);
         sim.publishes_sensors = params.sensors;
         sim.publishes_head = params.head_tracker;
+        if !params.emulate.is_empty() {
+            let field = format!("processes.{}.params.emulate", setting.name);
+            let run_dir = setting.run_dir.filter(|_| setting.live).ok_or_else(|| {
+                SetupError::Params(format!(
+                    "{field}: emulated devices exist only in a live set (rolland run)"
+                ))
+            })?;
+            sim.emulate(&params.emulate, run_dir, setting.now_ns)
+                .map_err(|e| SetupError::Params(format!("{field}: {e}")))?;
+        }
         Ok(sim)
     }
     fn cycle<B: Bus>(&mut self, now: u64, p: &mut SimPorts<B>) -> Result<(), StepError> {
@@ -490,8 +580,10 @@ impl rolland_process::Process for SimState {
         if !self.publishes_sensors {
             return Ok(()); // a replay publishes the sensor side
         }
+        self.serve_devices(now);
         for (i, laser) in p.lasers.iter_mut().enumerate() {
-            if tick.scans_due[i] {
+            // An emulated scanner's scans reach the set through its driver.
+            if tick.scans_due[i] && self.emulated[i].is_none() {
                 laser.write(Some((now, now)), |scan| self.render_scan(i, now, scan))?;
             }
         }
