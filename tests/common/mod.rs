@@ -38,7 +38,12 @@ pub fn run_id(tag: &str) -> String {
 /// The default deployment, with the chair file made absolute and `edits` applied
 /// (plain text replacements; each must match).
 pub fn sim_deployment(dir: &Path, name: &str, edits: &[(&str, &str)]) -> PathBuf {
-    let mut text = std::fs::read_to_string(repo().join("rt_config/sim.toml")).unwrap();
+    deployment_copy(dir, "rt_config/sim.toml", name, edits)
+}
+
+/// As [`sim_deployment`], of the project's deployment `source`.
+pub fn deployment_copy(dir: &Path, source: &str, name: &str, edits: &[(&str, &str)]) -> PathBuf {
+    let mut text = std::fs::read_to_string(repo().join(source)).unwrap();
     text = text.replace(
         "chair = \"chair.toml\"",
         &format!(
