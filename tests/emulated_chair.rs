@@ -27,13 +27,27 @@ fn the_emulated_chair_drives_the_office_demo_as_the_simulation_does() {
     assert_eq!(r["stops"].as_array().map(Vec::len), Some(sim.stops.len()));
     assert_eq!(common::f(&r["safety"]["interventions_ms"]), 0.0);
     assert_eq!(sim.safety.interventions_ms, 0.0);
-    // The scans came through the drivers: each streamed without a fault from its first open.
-    for p in ["laser_front", "laser_rear"] {
+    // The scans came through the drivers: each streamed from its first opening, nothing
+    // refused, every scan read published (28 s at 25 Hz: some 650).
+    for (p, topic) in [
+        ("laser_front", "laser/front/device"),
+        ("laser_rear", "laser/rear/device"),
+    ] {
         assert_eq!(r["processes"][p]["restarts"], 0, "{p}");
-        assert!(common::f(&r["processes"][p]["cycles"]) > 1000.0, "{p}");
+        let d = &r["devices"][topic];
+        assert_eq!(
+            (d["opens"].as_u64(), d["lost"].as_u64()),
+            (Some(1), Some(0)),
+            "{d}"
+        );
+        assert_eq!(
+            (d["broken"].as_u64(), d["restarts"].as_u64()),
+            (Some(0), Some(0)),
+            "{d}"
+        );
+        assert!(common::f(&d["frames"]) > 500.0, "{d}");
+        assert_eq!(d["frames"], d["published"], "{d}");
     }
-    let latency = &r["latency_ms"]["scan_to_cmd_safe"];
-    assert!(common::f(&latency["samples"]) > 100.0, "{latency}");
 }
 
 /// The emulated deployment is sim.toml with the scanners' drivers: nothing else may drift.
@@ -52,7 +66,7 @@ fn the_emulated_deployment_is_the_simulated_one_with_the_drivers() {
         assert!(processes.contains_key(d), "{d}");
     }
     let mut kept = processes.clone();
-    kept.retain(|k, _| !drivers.iter().any(|d| *d == k));
+    kept.retain(|k, _| !drivers.contains(&k));
     let sim_section = kept["sim"].as_table().unwrap().clone();
     let mut sim_section = sim_section;
     let emulate = sim_section.remove("params").unwrap();

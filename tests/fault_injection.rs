@@ -151,8 +151,26 @@ fn groups() -> Vec<(&'static str, Vec<Case>)> {
                     "non-critical, restarted in 0.1–0.3 s; meanwhile cmd/user is stale (150 ms), control sends 0 and the chair slows"),
             ],
         ),
+        (
+            // On the emulated chair (rt_config/chair_emulated.toml): the real laser drivers
+            // read the simulator's scanners as SCIP devices on pseudo-terminals.
+            DEVICES,
+            vec![
+                case("unplug", "sim", Some("laser-front"), "", Stop(GRID),
+                    "the driver loses the device and reopens it every second; nothing is published meanwhile → grids withheld → stop; plugged back → streams again"),
+                case("corrupt_bytes", "sim", Some("laser-rear"), "", Stop(GRID),
+                    "every scan spoilt by a byte: refused by its checksum and counted; silent 200 ms → the driver restarts the scanner → grids withheld → stop"),
+                case("drop_frame", "sim", Some("laser-front"), "", Stop(GRID),
+                    "scans not sent → scanner silent → stop; the driver restarts the scanner"),
+                case("corrupt_bytes", "sim", Some("laser-rear"), "fraction = 0.2", Tolerated,
+                    "one scan in five spoilt: each refused and counted, the rest stream; two in a row (a 120 ms gap) stop the chair briefly"),
+            ],
+        ),
     ]
 }
+
+/// The group of device faults, run on the emulated chair.
+const DEVICES: &str = "devices";
 
 fn scenario(cases: &[Case]) -> String {
     let mut s = String::from(
@@ -214,7 +232,11 @@ fn opt(v: &serde_json::Value) -> Option<f64> {
 /// Runs one group and checks every fault in it; the rows of the matrix.
 fn run_group(name: &str, cases: &[Case], edits: &[(&str, &str)]) -> (Vec<Row>, Vec<String>) {
     let dir = tempfile::tempdir().unwrap();
-    let dep = sim_deployment(dir.path(), "sim.toml", edits);
+    let source = match name == DEVICES {
+        true => "rt_config/chair_emulated.toml",
+        false => "rt_config/sim.toml",
+    };
+    let dep = deployment_copy(dir.path(), source, "deployment.toml", edits);
     let scen = write(dir.path(), "faults.toml", &scenario(cases));
     let _serial = serial();
     let run = rolland_run(dir.path(), &dep, &scen, &[]);
@@ -327,8 +349,39 @@ fn run_group(name: &str, cases: &[Case], edits: &[(&str, &str)]) -> (Vec<Row>, V
                 .unwrap_or_else(|| "—".into()),
         });
     }
+    if name == DEVICES {
+        failures.extend(device_counts(&r["devices"]));
+    }
     assert_nothing_left(&run.run_id);
     (rows, failures)
+}
+
+/// The drivers counted the device faults: the front scanner lost once and reopened, the
+/// rear's spoilt scans refused, both restarted and streaming at the end.
+fn device_counts(d: &serde_json::Value) -> Vec<String> {
+    let (front, rear) = (&d["laser/front/device"], &d["laser/rear/device"]);
+    let n = |v: &serde_json::Value| v.as_u64().unwrap_or(0);
+    let mut failures = Vec::new();
+    let mut want = |ok: bool, what: &str| {
+        if !ok {
+            failures.push(format!("devices: {what}: {d:#}"));
+        }
+    };
+    want(
+        n(&front["lost"]) == 1 && n(&front["opens"]) == 2,
+        "front lost once, opened twice",
+    );
+    want(n(&rear["lost"]) == 0, "rear never lost");
+    want(n(&rear["broken"]) >= 1, "rear's spoilt scans counted");
+    want(
+        n(&front["restarts"]) >= 1 && n(&rear["restarts"]) >= 1,
+        "both restarted",
+    );
+    want(
+        front["state"] == "streaming" && rear["state"] == "streaming",
+        "both streaming",
+    );
+    failures
 }
 
 fn check(index: usize) {
@@ -377,6 +430,38 @@ fn safety_faults_stop_the_chair_and_it_recovers() {
 #[test]
 fn user_side_and_supervisor_faults_stop_the_chair_or_are_tolerated() {
     check(5);
+}
+
+#[test]
+fn device_faults_on_the_emulated_chair_stop_it_and_it_recovers() {
+    check(6);
+}
+
+/// Negative control: with mapping's scanner timeout raised to 5 s, an unplugged scanner is not
+/// noticed while it matters and the suite's check fails — so the device group's stop comes from
+/// the silent topic, not from anything else.
+#[test]
+fn negative_control_an_unplugged_scanner_unnoticed_fails_the_suite() {
+    let cases = [case(
+        "unplug",
+        "sim",
+        Some("laser-front"),
+        "",
+        Expect::Stop(GRID),
+        "",
+    )];
+    let (_, failures) = run_group(
+        DEVICES,
+        &cases,
+        &[(
+            "[processes.mapping]\n",
+            "[processes.mapping.params]\nscan_timeout_ms = 5000.0\n\n[processes.mapping]\n",
+        )],
+    );
+    assert!(
+        failures.iter().any(|f| f.contains("not detected")),
+        "with the timeout raised the unplugging must go unnoticed: {failures:?}"
+    );
 }
 
 /// Negative control: with mapping's frozen-scan check off, a frozen scanner goes unnoticed

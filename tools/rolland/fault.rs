@@ -266,7 +266,8 @@ fn hog(cpu: Option<usize>, deadline_ns: u64, stop: &AtomicBool) {
 #[derive(clap::Args)]
 pub struct FaultArgs {
     /// kill, stop, cont, clear, hog, drop, duplicate, delay, non_finite, frozen, odom_jump,
-    /// stalled_clock, or cancel (ends the topic faults on --process [--topic]).
+    /// stalled_clock; the emulated devices' corrupt_bytes, drop_frame, unplug (with
+    /// --device); or cancel (ends the topic faults on --process [--topic]).
     pub action: String,
     /// The run (printed by `rolland run`; default: the deployment name `sim`).
     #[arg(long, default_value = "sim")]
@@ -278,6 +279,10 @@ pub struct FaultArgs {
     pub process: Option<String>,
     #[arg(long)]
     pub topic: Option<String>,
+    /// The emulated device of a device fault (laser-front, laser-rear); its process defaults
+    /// to `sim`, which emulates it.
+    #[arg(long)]
+    pub device: Option<String>,
     #[arg(long, default_value_t = 1.0)]
     pub fraction: f64,
     #[arg(long, default_value_t = 0.0)]
@@ -319,8 +324,9 @@ pub fn command(a: &FaultArgs) -> Result<(), String> {
             names.join(", ")
         )
     })?;
-    let mut spec = FaultSpec::new(0.0, action, a.process.as_deref());
-    spec.topic = a.topic.clone();
+    let process = a.process.as_deref().or(a.device.as_ref().map(|_| "sim"));
+    let mut spec = FaultSpec::new(0.0, action, process);
+    spec.topic = a.device.clone().or(a.topic.clone());
     spec.fraction = a.fraction;
     spec.delay_ms = a.delay_ms;
     spec.magnitude_m = a.magnitude_m;

@@ -152,6 +152,11 @@ fn record(
     let mut route = ipc.subscriber(topics::NAV_ROUTE).map_err(e)?;
     let mut doors = ipc.subscriber(topics::MAP_DOORS).map_err(e)?;
     let mut bci = ipc.subscriber(topics::HMI_BCI).map_err(e)?;
+    let device = |t: Topic<DeviceStatus>| ipc.subscriber(t).map(|s| (t.name, s)).map_err(e);
+    let mut devices = [
+        device(topics::LASER_FRONT_DEVICE)?,
+        device(topics::LASER_REAR_DEVICE)?,
+    ];
     let mut lasers = [
         ipc.subscriber(topics::LASER_FRONT).map_err(e)?,
         ipc.subscriber(topics::LASER_REAR).map_err(e)?,
@@ -190,6 +195,9 @@ fn record(
         route.drain(|r| recorder.on_route(r)).map_err(e)?;
         doors.drain(|d| recorder.on_doors(d)).map_err(e)?;
         bci.drain(|b| recorder.on_bci(b)).map_err(e)?;
+        for (name, d) in devices.iter_mut() {
+            d.drain(|s| recorder.on_device(name, s)).map_err(e)?;
+        }
         cmd_desired
             .drain(|c| recorder.on_cmd_desired(c))
             .map_err(e)?;

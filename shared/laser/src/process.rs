@@ -91,6 +91,8 @@ pub struct LaserDriver<const REAR: bool> {
     received: Vec<u8>,
     send: Vec<u8>,
     status: DeviceStatus,
+    /// The counts of the device's earlier openings (its protocol starts from 0 each time).
+    earlier: DeviceStatus,
     next_status_ns: u64,
     /// Why the device could not be opened, last said (said again only when it changes).
     said: Option<LinkError>,
@@ -119,6 +121,9 @@ impl<const REAR: bool> LaserDriver<REAR> {
                 eprintln!("{}: {} opened", Self::SCANS.name, link.path());
                 self.link = Some(link);
                 self.status.opens += 1;
+                // The protocol's counts of the last opening, kept before it starts over.
+                self.protocol.status(now_ns, &mut self.status);
+                add_counts(&mut self.earlier, &self.status);
                 self.protocol.restart();
                 self.said = None;
             }
@@ -165,9 +170,14 @@ impl<const REAR: bool> LaserDriver<REAR> {
 
     fn status_due(&mut self, now_ns: u64) -> bool {
         let was = self.status.state;
-        match self.link {
-            Some(_) => self.protocol.status(now_ns, &mut self.status),
-            None => self.status.state = DEVICE_ABSENT,
+        self.protocol.status(now_ns, &mut self.status);
+        let mut total = self.earlier;
+        add_counts(&mut total, &self.status);
+        (self.status.frames, self.status.broken, self.status.refused) =
+            (total.frames, total.broken, total.refused);
+        (self.status.timeouts, self.status.restarts) = (total.timeouts, total.restarts);
+        if self.link.is_none() {
+            self.status.state = DEVICE_ABSENT;
         }
         let due = now_ns >= self.next_status_ns || self.status.state != was;
         if due {
@@ -227,6 +237,7 @@ impl<const REAR: bool> rolland_process::Process for LaserDriver<REAR> {
             received: Vec::with_capacity(16 * 1024),
             send: Vec::with_capacity(256),
             status,
+            earlier: DeviceStatus::zeroed(),
             next_status_ns: 0,
             said: None,
         })
@@ -249,6 +260,15 @@ impl<const REAR: bool> rolland_process::Process for LaserDriver<REAR> {
         }
         Ok(())
     }
+}
+
+/// Adds the protocol's counts of `from` to `into`.
+fn add_counts(into: &mut DeviceStatus, from: &DeviceStatus) {
+    into.frames += from.frames;
+    into.broken += from.broken;
+    into.refused += from.refused;
+    into.timeouts += from.timeouts;
+    into.restarts += from.restarts;
 }
 
 /// The ports of a [`LaserDriver`].

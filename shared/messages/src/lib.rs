@@ -1088,6 +1088,16 @@ pub const FAULT_FROZEN_DATA: u32 = 5;
 pub const FAULT_ODOM_JUMP: u32 = 6;
 /// The header stamps stay what they were when the fault began (a stalled clock source).
 pub const FAULT_STALLED_CLOCK: u32 = 7;
+/// Device faults, carried out by the simulator on an emulated device (`topic` names the device,
+/// one of [`DEVICE_NAMES`]): a share `fraction` of its frames get one byte changed …
+pub const FAULT_DEVICE_CORRUPT: u32 = 8;
+/// … a share of its frames is not sent …
+pub const FAULT_DEVICE_DROP: u32 = 9;
+/// … it is unplugged until the order ends, then plugged in again (powered up afresh).
+pub const FAULT_DEVICE_UNPLUG: u32 = 10;
+
+/// The devices the simulator emulates, as device faults and `emulated:NAME` paths name them.
+pub const DEVICE_NAMES: [&str; 2] = ["laser-front", "laser-rear"];
 
 pub fn fault_kind_name(kind: u32) -> &'static str {
     match kind {
@@ -1099,6 +1109,9 @@ pub fn fault_kind_name(kind: u32) -> &'static str {
         FAULT_FROZEN_DATA => "frozen",
         FAULT_ODOM_JUMP => "odom_jump",
         FAULT_STALLED_CLOCK => "stalled_clock",
+        FAULT_DEVICE_CORRUPT => "corrupt_bytes",
+        FAULT_DEVICE_DROP => "drop_frame",
+        FAULT_DEVICE_UNPLUG => "unplug",
         _ => "unknown",
     }
 }

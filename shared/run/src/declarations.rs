@@ -35,14 +35,16 @@ mod tests {
     /// Topics a process reads from the instant before, not from a process earlier in the
     /// order: the command the motors execute, the supervisor's order (the runner's own), the
     /// display the simulated person sees (its status and routes), a carer's request (from outside the set), the
-    /// trajectory a journey watches for its target reached or blocked.
-    const FEEDBACK: [&str; 6] = [
+    /// trajectory a journey watches for its target reached or blocked, the fault orders the
+    /// simulator's emulated devices take (from `rolland fault`).
+    const FEEDBACK: [&str; 7] = [
         topics::CMD_SAFE.name,
         topics::SUPERVISOR_STOP.name,
         topics::HMI_STATUS.name,
         topics::HMI_ROUTES.name,
         topics::HMI_REQUEST.name,
         topics::NAV_TRAJECTORY.name,
+        topics::FAULT_INJECT.name,
     ];
 
     #[test]

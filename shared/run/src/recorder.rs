@@ -60,6 +60,7 @@ pub struct Recorder {
     safety: SafetyReport,
     hmi: HmiReport,
     bci: BciReport,
+    devices: BTreeMap<String, DeviceReport>,
     /// The light looked at (`sim/truth`), since when, and whether its command came.
     bci_look: (u32, u64, bool),
     bci_answer_s: Vec<f64>,
@@ -213,6 +214,7 @@ impl Recorder {
                 ..Default::default()
             },
             bci: BciReport::default(),
+            devices: BTreeMap::new(),
             bci_look: (0, 0, false),
             bci_answer_s: Vec::new(),
             hmi_last: None,
@@ -527,6 +529,11 @@ impl Recorder {
     }
 
     /// A BCI decision: a command is held against the light looked at.
+    /// A driver's status on `topic`: the newest is reported.
+    pub fn on_device(&mut self, topic: &str, s: &DeviceStatus) {
+        self.devices.insert(topic.to_string(), DeviceReport::of(s));
+    }
+
     pub fn on_bci(&mut self, b: &BciCommand) {
         if b.command == BCI_NONE {
             return;
@@ -969,6 +976,7 @@ impl Recorder {
                 }),
                 ..self.bci
             },
+            devices: self.devices,
             navigation: NavigationReport {
                 final_odom_pose: self.odom_pose,
                 ..self.navigation

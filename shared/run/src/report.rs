@@ -257,6 +257,51 @@ pub struct BciReport {
     pub mean_time_to_command_s: Option<f64>,
 }
 
+/// A device driver's newest status (`laser/front/device`, …): its state and fault counts.
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct DeviceReport {
+    /// absent, starting, streaming, recovering.
+    pub state: String,
+    pub opens: u32,
+    pub lost: u32,
+    pub broken: u32,
+    pub refused: u32,
+    pub timeouts: u32,
+    pub restarts: u32,
+    pub frames: u64,
+    pub published: u64,
+    /// The device clock's drift, ppm (`None` until known).
+    pub drift_ppm: Option<f64>,
+    /// The newest frame's arrival after its device stamp, ms.
+    pub latency_ms: f64,
+}
+
+impl DeviceReport {
+    pub fn of(s: &rolland_messages::DeviceStatus) -> Self {
+        use rolland_messages::*;
+        Self {
+            state: match s.state {
+                DEVICE_ABSENT => "absent",
+                DEVICE_STARTING => "starting",
+                DEVICE_STREAMING => "streaming",
+                DEVICE_RECOVERING => "recovering",
+                _ => "unknown",
+            }
+            .into(),
+            opens: s.opens,
+            lost: s.lost,
+            broken: s.broken,
+            refused: s.refused,
+            timeouts: s.timeouts,
+            restarts: s.restarts,
+            frames: s.frames,
+            published: s.published,
+            drift_ppm: s.drift_ppm.is_finite().then_some(s.drift_ppm),
+            latency_ms: s.latency_ns as f64 * 1e-6,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Serialize, PartialEq, Default)]
 pub struct HmiFaultReport {
     pub t_s: f64,
@@ -326,6 +371,8 @@ pub struct Report {
     pub journeys: Vec<JourneyReport>,
     pub doors: DoorReport,
     pub bci: BciReport,
+    /// The drivers' devices by status topic (`laser/front/device`): empty without drivers.
+    pub devices: BTreeMap<String, DeviceReport>,
     pub soak: SoakReport,
     /// The SVG of the run, if one was written.
     pub svg: Option<String>,

@@ -95,6 +95,8 @@ pub struct SimState {
     eeg: Option<Box<EegAmp>>,
     /// The scanners presented as devices (front, rear), whose topics the drivers publish.
     emulated: [Option<devices::EmulatedScanner>; 2],
+    /// Its section's name, which device faults are addressed to.
+    name: String,
 }
 
 /// What one simulator step produced.
@@ -164,6 +166,7 @@ impl SimState {
                     Box::new(EegAmp::new(p.snr_db.unwrap_or(DEFAULT_SNR_DB), seed))
                 }),
             emulated: [None, None],
+            name: "sim".into(),
         }
     }
 
@@ -182,6 +185,16 @@ impl SimState {
             }
         }
         Ok(())
+    }
+
+    /// A fault order for this simulator's emulated devices (others are not its business).
+    fn on_fault(&mut self, order: &FaultOrder, now_ns: u64) {
+        for (i, name) in devices::DEVICES.iter().enumerate() {
+            let named = order.topic.as_str() == *name || order.topic.as_str().is_empty();
+            if let (true, Some(scanner)) = (named, self.emulated[i].as_mut()) {
+                scanner.on_fault(order, now_ns);
+            }
+        }
     }
 
     /// Serves the emulated scanners: answers their drivers, sends the scans due.
@@ -550,6 +563,7 @@ impl rolland_process::Process for SimState {
             head: bus.writer(topics::IMU_HEAD)?,
             truth: bus.writer(topics::SIM_TRUTH)?,
             eeg: bus.writer(topics::EEG_WINDOW)?,
+            faults: bus.reader(topics::FAULT_INJECT)?,
         })
     }
     fn set_up(params: &SimParams, setting: &Setting, (): ()) -> Result<Self, SetupError> {
@@ -557,6 +571,7 @@ impl rolland_process::Process for SimState {
         let mut sim = SimState::new(world, setting.chair, setting.scenario()?, setting.epoch_ns);
         sim.publishes_sensors = params.sensors;
         sim.publishes_head = params.head_tracker;
+        sim.name = setting.name.to_string();
         if !params.emulate.is_empty() {
             let field = format!("processes.{}.params.emulate", setting.name);
             let run_dir = setting.run_dir.filter(|_| setting.live).ok_or_else(|| {
@@ -576,6 +591,16 @@ impl rolland_process::Process for SimState {
         self.set_display(p.display.latest().copied());
         p.routes.refresh()?;
         self.set_routes(p.routes.latest());
+        if p.faults.refresh()? {
+            if let Some(order) = p
+                .faults
+                .latest()
+                .filter(|o| o.process.as_str() == self.name)
+            {
+                let order = *order;
+                self.on_fault(&order, now);
+            }
+        }
         let tick = self.step(now, p.cmd_safe.latest(), p.stop.latest());
         if !self.publishes_sensors {
             return Ok(()); // a replay publishes the sensor side
@@ -615,6 +640,8 @@ pub struct SimPorts<B: Bus> {
     head: B::Writer<HeadOrientation>,
     truth: B::Writer<SimTruth>,
     eeg: B::Writer<EegWindow>,
+    /// Device faults for the emulated devices.
+    faults: B::Reader<FaultOrder>,
 }
 
 #[cfg(test)]

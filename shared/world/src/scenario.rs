@@ -299,6 +299,10 @@ pub enum FaultAction {
     Frozen,
     OdomJump,
     StalledClock,
+    /// Device faults of an emulated device (`topic` names it: `laser-front`, `laser-rear`).
+    CorruptBytes,
+    DropFrame,
+    Unplug,
 }
 
 impl FaultAction {
@@ -313,8 +317,19 @@ impl FaultAction {
             FaultAction::Frozen => FAULT_FROZEN_DATA,
             FaultAction::OdomJump => FAULT_ODOM_JUMP,
             FaultAction::StalledClock => FAULT_STALLED_CLOCK,
+            FaultAction::CorruptBytes => FAULT_DEVICE_CORRUPT,
+            FaultAction::DropFrame => FAULT_DEVICE_DROP,
+            FaultAction::Unplug => FAULT_DEVICE_UNPLUG,
             _ => return None,
         })
+    }
+
+    /// A fault of an emulated device, carried out by the simulator.
+    pub fn device_fault(self) -> bool {
+        matches!(
+            self,
+            FaultAction::CorruptBytes | FaultAction::DropFrame | FaultAction::Unplug
+        )
     }
 
     pub fn name(self) -> &'static str {
@@ -352,7 +367,7 @@ pub struct FaultSpec {
 }
 
 impl FaultAction {
-    pub const ALL: [FaultAction; 12] = [
+    pub const ALL: [FaultAction; 15] = [
         FaultAction::Kill,
         FaultAction::Stop,
         FaultAction::Cont,
@@ -365,6 +380,9 @@ impl FaultAction {
         FaultAction::Frozen,
         FaultAction::OdomJump,
         FaultAction::StalledClock,
+        FaultAction::CorruptBytes,
+        FaultAction::DropFrame,
+        FaultAction::Unplug,
     ];
 
     pub fn from_name(name: &str) -> Option<Self> {
@@ -402,6 +420,23 @@ impl FaultSpec {
         let Some(topic) = &self.topic else {
             return bad("topic", "a topic fault needs the topic".into());
         };
+        if let Some(devices) = self
+            .action
+            .device_fault()
+            .then_some(rolland_messages::DEVICE_NAMES)
+        {
+            if !devices.contains(&topic.as_str()) {
+                let known = devices.join(", ");
+                return bad(
+                    "topic",
+                    format!("a device fault names the device: one of {known}"),
+                );
+            }
+            if !(0.0..=1.0).contains(&self.fraction) {
+                return bad("fraction", "must be within 0..=1".into());
+            }
+            return Ok(());
+        }
         let names = &rolland_messages::topics::NAMES;
         if !names.contains(&topic.as_str()) && !topic.ends_with("/heartbeat") {
             return bad(
