@@ -1,8 +1,10 @@
 //! The byte links of the drivers and the emulators (issue 16): a driver's [`SerialLink`] to a
 //! device named by its path, read without blocking inside a cycle; an emulator's
 //! [`EmulatedPort`], a pseudo-terminal whose driver side is linked at a path, so a driver opens
-//! an emulated device exactly as it opens a real one. The protocols live with their drivers;
-//! this crate only moves bytes.
+//! an emulated device exactly as it opens a real one; [`clock`], a device's counter onto the
+//! PC's clock. The protocols live with their drivers; this crate moves bytes and times them.
+
+pub mod clock;
 
 use serialport::{SerialPort, TTYPort};
 use std::io::{ErrorKind, Read, Write};

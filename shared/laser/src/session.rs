@@ -6,8 +6,8 @@
 //! `retry_ns`. Nothing it does makes up a scan: while it recovers, no scan is published, so
 //! the scan topic goes stale and the chair stops.
 
-use crate::clock::{DeviceClock, Stamped};
 use crate::scip::{Command, Reply, Scan, ScipError, STATUS_OK, STATUS_SCAN};
+use rolland_devices::clock::{DeviceClock, Stamped};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct SessionConfig {

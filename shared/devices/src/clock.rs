@@ -1,5 +1,6 @@
-//! A scanner's clock onto the PC's: each scan carries the device's millisecond counter (SCIP:
-//! 24 bits, wrapping every 4.66 h), and arrives some latency after it was taken. The offset
+//! A device's clock onto the PC's: each frame carries the device's counter in milliseconds
+//! (SCIP: 24 bits, wrapping every 4.66 h; an XSens tracker's sample counter × its period), and
+//! arrives some latency after it was taken. The offset
 //! host − device of a scan is the true offset plus that latency, so the smallest offset over
 //! the last few seconds is the true one (plus the least latency); taking it over a sliding
 //! window follows the two clocks' drift. A scan's stamp is its device time plus that offset —
@@ -7,7 +8,7 @@
 
 /// Offsets remembered: a window of this many scans (at 40 Hz, 3.2 s).
 pub const WINDOW: usize = 128;
-/// The counter's range: 24 bits of milliseconds.
+/// A SCIP scanner's counter range: 24 bits of milliseconds.
 pub const COUNTER_MS: u64 = 1 << 24;
 
 /// A scan's stamp on the PC's clock and how long its bytes took to arrive after it.
@@ -28,6 +29,8 @@ pub struct DeviceClock {
     first: Option<(u64, i64)>,
     /// Times the counter went back by more than a wrap explains (the device was reset).
     pub resets: u32,
+    /// Where the counter wraps, ms.
+    wrap_ms: u64,
 }
 
 impl Default for DeviceClock {
@@ -40,11 +43,20 @@ impl Default for DeviceClock {
             next: 0,
             first: None,
             resets: 0,
+            wrap_ms: COUNTER_MS,
         }
     }
 }
 
 impl DeviceClock {
+    /// A clock whose counter wraps at `wrap_ms` (the default: SCIP's 24 bits).
+    pub fn wrapping_at(wrap_ms: u64) -> Self {
+        Self {
+            wrap_ms: wrap_ms.max(2_000),
+            ..Self::default()
+        }
+    }
+
     /// The scan whose device counter read `device_ms` arrived at `host_ns`.
     pub fn stamp(&mut self, host_ns: u64, device_ms: u32) -> Stamped {
         let device_ns = self.unwrap(device_ms) * 1_000_000;
@@ -78,21 +90,22 @@ impl DeviceClock {
 
     /// The counter's reading in ms since it was first read, across its wraps.
     fn unwrap(&mut self, raw: u32) -> u64 {
-        let raw = raw as u64 % COUNTER_MS;
+        let wrap = self.wrap_ms;
+        let raw = raw as u64 % wrap;
         if let Some(last) = self.last_raw.map(u64::from) {
-            if raw < last && last - raw > COUNTER_MS / 2 {
+            if raw < last && last - raw > wrap / 2 {
                 self.wraps += 1;
             } else if raw + 1000 < last {
                 // Back by more than a second, and not a wrap: the device restarted its counter.
                 self.resets += 1;
                 *self = Self {
                     resets: self.resets,
-                    ..Self::default()
+                    ..Self::wrapping_at(wrap)
                 };
             }
         }
         self.last_raw = Some(raw as u32);
-        self.wraps * COUNTER_MS + raw
+        self.wraps * wrap + raw
     }
 }
 
