@@ -100,6 +100,96 @@ impl SerialLink {
     }
 }
 
+/// A driver's device as its cycle sees it: opened when due (every `reopen_ns` while missing or
+/// lost), read and written without waiting; a failure closes it and is counted. It says why it
+/// cannot open once per change of reason, on stderr under `label`.
+pub struct DriverLink {
+    label: &'static str,
+    path: PathBuf,
+    baud: u32,
+    reopen_ns: u64,
+    link: Option<SerialLink>,
+    next_open_ns: u64,
+    said: Option<LinkError>,
+    /// Times the device was opened, and lost.
+    pub opens: u32,
+    pub lost: u32,
+}
+
+impl DriverLink {
+    pub fn new(label: &'static str, path: PathBuf, baud: u32, reopen_ns: u64) -> Self {
+        Self {
+            label,
+            path,
+            baud,
+            reopen_ns,
+            link: None,
+            next_open_ns: 0,
+            said: None,
+            opens: 0,
+            lost: 0,
+        }
+    }
+
+    pub fn is_open(&self) -> bool {
+        self.link.is_some()
+    }
+
+    /// Opens the device when it is due; true when it has just opened (the protocol starts over).
+    pub fn open_when_due(&mut self, now_ns: u64) -> bool {
+        if self.link.is_some() || now_ns < self.next_open_ns {
+            return false;
+        }
+        self.next_open_ns = now_ns + self.reopen_ns;
+        match SerialLink::open(&self.path, self.baud) {
+            Ok(link) => {
+                eprintln!("{}: {} opened", self.label, link.path());
+                self.link = Some(link);
+                self.opens += 1;
+                self.said = None;
+                true
+            }
+            Err(e) => {
+                if self.said.as_ref() != Some(&e) {
+                    let ms = self.reopen_ns / 1_000_000;
+                    eprintln!("{}: {e}; trying again every {ms} ms", self.label);
+                    self.said = Some(e);
+                }
+                false
+            }
+        }
+    }
+
+    /// Appends what has come to `into`; false if the device is not open (or has just failed).
+    pub fn read(&mut self, into: &mut Vec<u8>) -> bool {
+        let Some(link) = self.link.as_mut() else {
+            return false;
+        };
+        let read = link.read_available(into);
+        self.keep(read)
+    }
+
+    /// Writes `bytes` (nothing to write: nothing done); a failure closes the device.
+    pub fn write(&mut self, bytes: &[u8]) {
+        if let (Some(link), false) = (self.link.as_mut(), bytes.is_empty()) {
+            let written = link.write_all(bytes);
+            self.keep(written);
+        }
+    }
+
+    fn keep<T>(&mut self, r: Result<T, LinkError>) -> bool {
+        match r {
+            Ok(_) => true,
+            Err(e) => {
+                eprintln!("{}: {e}", self.label);
+                self.link = None;
+                self.lost += 1;
+                false
+            }
+        }
+    }
+}
+
 /// Reads until nothing more is waiting; `Err` once the other side has hung up or failed.
 fn read_available(port: &mut TTYPort, out: &mut Vec<u8>) -> Result<usize, String> {
     let mut buf = [0u8; 4096];

@@ -8,10 +8,9 @@
 
 use crate::protocol::{by_name, ScannerProtocol, PROTOCOLS};
 use crate::session::SessionConfig;
-use rolland_devices::{resolve, LinkError, SerialLink, EMULATED};
+use rolland_devices::{resolve, DriverLink, EMULATED};
 use rolland_messages::*;
 use rolland_process::{Setting, SetupError, StepError};
-use std::path::PathBuf;
 
 /// `[processes.laser_front.params]` (and `laser_rear`).
 #[derive(Debug, Clone, PartialEq, serde::Deserialize)]
@@ -82,11 +81,7 @@ impl LaserParams {
 
 /// One scanner's driver; `REAR` says which.
 pub struct LaserDriver<const REAR: bool> {
-    path: PathBuf,
-    baud: u32,
-    reopen_ns: u64,
-    link: Option<SerialLink>,
-    next_open_ns: u64,
+    device: DriverLink,
     protocol: Box<dyn ScannerProtocol>,
     received: Vec<u8>,
     send: Vec<u8>,
@@ -94,8 +89,6 @@ pub struct LaserDriver<const REAR: bool> {
     /// The counts of the device's earlier openings (its protocol starts from 0 each time).
     earlier: DeviceStatus,
     next_status_ns: u64,
-    /// Why the device could not be opened, last said (said again only when it changes).
-    said: Option<LinkError>,
 }
 
 impl<const REAR: bool> LaserDriver<REAR> {
@@ -110,62 +103,22 @@ impl<const REAR: bool> LaserDriver<REAR> {
         topics::LASER_FRONT_DEVICE
     };
 
-    /// Opens the device when it is due; says why not when that changes.
-    fn open_when_due(&mut self, now_ns: u64) {
-        if self.link.is_some() || now_ns < self.next_open_ns {
-            return;
-        }
-        self.next_open_ns = now_ns + self.reopen_ns;
-        match SerialLink::open(&self.path, self.baud) {
-            Ok(link) => {
-                eprintln!("{}: {} opened", Self::SCANS.name, link.path());
-                self.link = Some(link);
-                self.status.opens += 1;
-                // The protocol's counts of the last opening, kept before it starts over.
-                self.protocol.status(now_ns, &mut self.status);
-                add_counts(&mut self.earlier, &self.status);
-                self.protocol.restart();
-                self.said = None;
-            }
-            Err(e) if self.said.as_ref() != Some(&e) => {
-                eprintln!(
-                    "{}: {e}; trying again every {} ms",
-                    Self::SCANS.name,
-                    self.reopen_ns / 1_000_000
-                );
-                self.said = Some(e);
-            }
-            Err(_) => {}
-        }
-    }
-
-    /// Reads, steps the protocol, writes; true if a scan came.
+    /// Opens the device when due, reads, steps the protocol, writes; true if a scan came.
     fn exchange(&mut self, now_ns: u64) -> bool {
-        let Some(link) = self.link.as_mut() else {
-            return false;
-        };
+        if self.device.open_when_due(now_ns) {
+            // The protocol's counts of the last opening, kept before it starts over.
+            self.protocol.status(now_ns, &mut self.status);
+            add_counts(&mut self.earlier, &self.status);
+            self.protocol.restart();
+        }
         self.received.clear();
         self.send.clear();
-        let read = link.read_available(&mut self.received);
-        if let Err(e) = read {
-            return self.lose(e);
+        if !self.device.read(&mut self.received) {
+            return false;
         }
         let scan = self.protocol.step(now_ns, &self.received, &mut self.send);
-        let written = match self.send.is_empty() {
-            true => Ok(()),
-            false => link.write_all(&self.send),
-        };
-        match written {
-            Ok(()) => scan,
-            Err(e) => self.lose(e),
-        }
-    }
-
-    fn lose(&mut self, e: LinkError) -> bool {
-        eprintln!("{}: {e}", Self::SCANS.name);
-        self.link = None;
-        self.status.lost += 1;
-        false
+        self.device.write(&self.send);
+        scan && self.device.is_open()
     }
 
     fn status_due(&mut self, now_ns: u64) -> bool {
@@ -176,7 +129,8 @@ impl<const REAR: bool> LaserDriver<REAR> {
         (self.status.frames, self.status.broken, self.status.refused) =
             (total.frames, total.broken, total.refused);
         (self.status.timeouts, self.status.restarts) = (total.timeouts, total.restarts);
-        if self.link.is_none() {
+        (self.status.opens, self.status.lost) = (self.device.opens, self.device.lost);
+        if !self.device.is_open() {
             self.status.state = DEVICE_ABSENT;
         }
         let due = now_ns >= self.next_status_ns || self.status.state != was;
@@ -227,23 +181,18 @@ impl<const REAR: bool> rolland_process::Process for LaserDriver<REAR> {
             .ok_or_else(|| refuse(format!("unknown protocol {}", params.protocol)))?;
         let mut status = DeviceStatus::zeroed();
         status.drift_ppm = f64::NAN;
+        let reopen_ns = (params.reopen_s * 1e9) as u64;
         Ok(Self {
-            path,
-            baud: params.baud,
-            reopen_ns: (params.reopen_s * 1e9) as u64,
-            link: None,
-            next_open_ns: 0,
+            device: DriverLink::new(Self::SCANS.name, path, params.baud, reopen_ns),
             protocol,
             received: Vec::with_capacity(16 * 1024),
             send: Vec::with_capacity(256),
             status,
             earlier: DeviceStatus::zeroed(),
             next_status_ns: 0,
-            said: None,
         })
     }
     fn cycle<B: Bus>(&mut self, now_ns: u64, p: &mut LaserPorts<B>) -> Result<(), StepError> {
-        self.open_when_due(now_ns);
         let scanner = u32::from(REAR);
         if self.exchange(now_ns) {
             let scan = self.protocol.scan();
