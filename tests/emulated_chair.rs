@@ -61,7 +61,7 @@ fn the_emulated_deployment_is_the_simulated_one_with_the_drivers() {
         read("rt_config/chair_emulated.toml"),
     );
     let processes = emulated["processes"].as_table().unwrap().clone();
-    let drivers = ["laser_front", "laser_rear"];
+    let drivers = ["laser_front", "laser_rear", "imu"];
     for d in drivers {
         assert!(processes.contains_key(d), "{d}");
     }
@@ -70,7 +70,7 @@ fn the_emulated_deployment_is_the_simulated_one_with_the_drivers() {
     let sim_section = kept["sim"].as_table().unwrap().clone();
     let mut sim_section = sim_section;
     let emulate = sim_section.remove("params").unwrap();
-    assert_eq!(emulate["emulate"].as_array().unwrap().len(), 2);
+    assert_eq!(emulate["emulate"].as_array().unwrap().len(), 3);
     kept.insert("sim".into(), sim_section.into());
     emulated.insert("processes".into(), kept.into());
     emulated["deployment"]
@@ -78,4 +78,48 @@ fn the_emulated_deployment_is_the_simulated_one_with_the_drivers() {
         .unwrap()
         .insert("name".into(), "sim".into());
     assert_eq!(emulated, sim);
+}
+
+/// The head joystick user on the emulated chair: the imu driver configures the emulated XSens
+/// tracker and its samples drive the chair; the tracker unplugged at 15 s is named by hmi as a
+/// fault of its input (and nothing is named before it: the check can fail), and plugged back
+/// the driver opens it again.
+#[test]
+fn a_head_joystick_user_drives_the_emulated_chair_and_an_unplugged_tracker_stops_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let dep = common::deployment_copy(dir.path(), "rt_config/chair_emulated.toml", "e.toml", &[]);
+    let text = std::fs::read_to_string(common::repo().join("scenarios/head_joystick.toml"))
+        .unwrap()
+        .replace("duration_s = 75.0", "duration_s = 20.0");
+    let unplug = "\n[[fault]]\nt = 15.0\naction = \"unplug\"\nprocess = \"sim\"\n\
+                  topic = \"head-tracker\"\nduration_s = 2.0\n";
+    let scenario = common::write(dir.path(), "head.toml", &(text + unplug));
+    let run = common::rolland_run(dir.path(), &dep, &scenario, &[]);
+    assert!(run.output.status.success(), "{}", run.stderr);
+    let (r, hmi) = (&run.report, &run.report["hmi"]);
+    assert_eq!(hmi["input"], "head", "{hmi:#}");
+    let calibrated = common::f(&hmi["calibrated_t_s"]);
+    assert!(calibrated < 12.0, "{hmi:#}");
+    assert!(common::f(&r["distance_m"]) > 2.0, "{r:#}");
+    assert_eq!(r["collisions"], 0);
+    let faults = hmi["input_faults"].as_array().unwrap();
+    let t: Vec<f64> = faults.iter().filter_map(|f| f["t_s"].as_f64()).collect();
+    // (Before the calibration the tracker may not be open yet: the driver tries every second.)
+    let between = |&t: &f64| t > calibrated && t < 15.0;
+    assert!(
+        !t.iter().any(between),
+        "no input fault before the unplugging: {hmi:#}"
+    );
+    assert!(
+        t.iter().any(|&t| (15.0..15.5).contains(&t)),
+        "the unplugging named: {hmi:#}"
+    );
+    let d = &r["devices"]["imu/head/device"];
+    assert_eq!(
+        (d["lost"].as_u64(), d["opens"].as_u64()),
+        (Some(1), Some(2)),
+        "{d}"
+    );
+    assert_eq!(d["state"], "streaming", "{d}");
+    assert!(common::f(&d["frames"]) > 1000.0, "{d}");
 }

@@ -156,6 +156,7 @@ fn record(
     let mut devices = [
         device(topics::LASER_FRONT_DEVICE)?,
         device(topics::LASER_REAR_DEVICE)?,
+        device(topics::IMU_HEAD_DEVICE)?,
     ];
     let mut lasers = [
         ipc.subscriber(topics::LASER_FRONT).map_err(e)?,

@@ -5,6 +5,7 @@
 //! PC's clock. The protocols live with their drivers; this crate moves bytes and times them.
 
 pub mod clock;
+pub mod status;
 
 use serialport::{SerialPort, TTYPort};
 use std::io::{ErrorKind, Read, Write};
@@ -45,6 +46,22 @@ pub fn resolve(device: &str, run_dir: Option<&Path>) -> Result<PathBuf, LinkErro
             }),
         },
     }
+}
+
+/// Checks a driver's `device` parameter (`field` names it): not empty, and before a run starts
+/// (`live` false) a real device must be there — a running driver whose device goes away waits
+/// for it instead.
+pub fn check_device(field: &str, device: &str, live: bool, what: &str) -> Result<(), String> {
+    if device.trim().is_empty() {
+        return Err(format!("{field}: must name the {what}'s serial device"));
+    }
+    let real = !device.starts_with(EMULATED);
+    if !live && real && !Path::new(device).exists() {
+        return Err(format!(
+            "{field}: {device}: no such device (is the {what} plugged in and powered?)"
+        ));
+    }
+    Ok(())
 }
 
 /// Where emulated device `name` of the run in `run_dir` is linked.

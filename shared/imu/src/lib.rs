@@ -4,5 +4,8 @@
 //! I/O; [`process`] is the imu process, whose only I/O is its serial device.
 
 pub mod emulator;
+pub mod process;
 pub mod session;
 pub mod xbus;
+
+pub use process::{ImuDriver, ImuParams};

@@ -8,7 +8,8 @@
 
 use crate::protocol::{by_name, ScannerProtocol, PROTOCOLS};
 use crate::session::SessionConfig;
-use rolland_devices::{resolve, DriverLink, EMULATED};
+use rolland_devices::status::StatusKeeper;
+use rolland_devices::{check_device, resolve, DriverLink};
 use rolland_messages::*;
 use rolland_process::{Setting, SetupError, StepError};
 
@@ -43,11 +44,7 @@ impl Default for LaserParams {
 
 impl LaserParams {
     fn validate(&self, section: &str, live: bool) -> Result<(), String> {
-        if self.device.trim().is_empty() {
-            return Err(format!(
-                "{section}.device: must name the scanner's serial device"
-            ));
-        }
+        check_device(&format!("{section}.device"), &self.device, live, "scanner")?;
         if !PROTOCOLS.contains(&self.protocol.as_str()) {
             return Err(format!(
                 "{section}.protocol = \"{}\": must be one of {PROTOCOLS:?}",
@@ -66,15 +63,6 @@ impl LaserParams {
                 self.reopen_s
             ));
         }
-        // Before a run starts, a real device that is not there stops it at once; a running
-        // driver whose device goes away waits for it instead.
-        let real = !self.device.starts_with(EMULATED);
-        if !live && real && !std::path::Path::new(&self.device).exists() {
-            return Err(format!(
-                "{section}.device: {}: no such device (is the scanner plugged in and powered?)",
-                self.device
-            ));
-        }
         Ok(())
     }
 }
@@ -85,10 +73,9 @@ pub struct LaserDriver<const REAR: bool> {
     protocol: Box<dyn ScannerProtocol>,
     received: Vec<u8>,
     send: Vec<u8>,
-    status: DeviceStatus,
-    /// The counts of the device's earlier openings (its protocol starts from 0 each time).
-    earlier: DeviceStatus,
-    next_status_ns: u64,
+    /// The protocol's state and counts, and the device's across its openings.
+    current: DeviceStatus,
+    status: StatusKeeper,
 }
 
 impl<const REAR: bool> LaserDriver<REAR> {
@@ -107,8 +94,8 @@ impl<const REAR: bool> LaserDriver<REAR> {
     fn exchange(&mut self, now_ns: u64) -> bool {
         if self.device.open_when_due(now_ns) {
             // The protocol's counts of the last opening, kept before it starts over.
-            self.protocol.status(now_ns, &mut self.status);
-            add_counts(&mut self.earlier, &self.status);
+            self.protocol.status(now_ns, &mut self.current);
+            self.status.reopened(&self.current);
             self.protocol.restart();
         }
         self.received.clear();
@@ -122,22 +109,8 @@ impl<const REAR: bool> LaserDriver<REAR> {
     }
 
     fn status_due(&mut self, now_ns: u64) -> bool {
-        let was = self.status.state;
-        self.protocol.status(now_ns, &mut self.status);
-        let mut total = self.earlier;
-        add_counts(&mut total, &self.status);
-        (self.status.frames, self.status.broken, self.status.refused) =
-            (total.frames, total.broken, total.refused);
-        (self.status.timeouts, self.status.restarts) = (total.timeouts, total.restarts);
-        (self.status.opens, self.status.lost) = (self.device.opens, self.device.lost);
-        if !self.device.is_open() {
-            self.status.state = DEVICE_ABSENT;
-        }
-        let due = now_ns >= self.next_status_ns || self.status.state != was;
-        if due {
-            self.next_status_ns = now_ns + 1_000_000_000;
-        }
-        due
+        self.protocol.status(now_ns, &mut self.current);
+        self.status.update(now_ns, &self.current, &self.device)
     }
 }
 
@@ -179,17 +152,14 @@ impl<const REAR: bool> rolland_process::Process for LaserDriver<REAR> {
         };
         let protocol = by_name(&params.protocol, config)
             .ok_or_else(|| refuse(format!("unknown protocol {}", params.protocol)))?;
-        let mut status = DeviceStatus::zeroed();
-        status.drift_ppm = f64::NAN;
         let reopen_ns = (params.reopen_s * 1e9) as u64;
         Ok(Self {
             device: DriverLink::new(Self::SCANS.name, path, params.baud, reopen_ns),
             protocol,
             received: Vec::with_capacity(16 * 1024),
             send: Vec::with_capacity(256),
-            status,
-            earlier: DeviceStatus::zeroed(),
-            next_status_ns: 0,
+            current: DeviceStatus::zeroed(),
+            status: StatusKeeper::default(),
         })
     }
     fn cycle<B: Bus>(&mut self, now_ns: u64, p: &mut LaserPorts<B>) -> Result<(), StepError> {
@@ -201,23 +171,15 @@ impl<const REAR: bool> rolland_process::Process for LaserDriver<REAR> {
                 copy_payload(m, scan);
                 m.scanner = scanner;
             })?;
-            self.status.published += 1;
+            self.status.published();
         }
         if self.status_due(now_ns) {
+            let status = self.status.status();
             p.status
-                .write(Some((now_ns, now_ns)), |m| copy_payload(m, &self.status))?;
+                .write(Some((now_ns, now_ns)), |m| copy_payload(m, status))?;
         }
         Ok(())
     }
-}
-
-/// Adds the protocol's counts of `from` to `into`.
-fn add_counts(into: &mut DeviceStatus, from: &DeviceStatus) {
-    into.frames += from.frames;
-    into.broken += from.broken;
-    into.refused += from.refused;
-    into.timeouts += from.timeouts;
-    into.restarts += from.restarts;
 }
 
 /// The ports of a [`LaserDriver`].

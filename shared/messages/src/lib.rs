@@ -1097,7 +1097,7 @@ pub const FAULT_DEVICE_DROP: u32 = 9;
 pub const FAULT_DEVICE_UNPLUG: u32 = 10;
 
 /// The devices the simulator emulates, as device faults and `emulated:NAME` paths name them.
-pub const DEVICE_NAMES: [&str; 2] = ["laser-front", "laser-rear"];
+pub const DEVICE_NAMES: [&str; 3] = ["laser-front", "laser-rear", "head-tracker"];
 
 pub fn fault_kind_name(kind: u32) -> &'static str {
     match kind {
@@ -1226,9 +1226,10 @@ pub mod topics {
     pub const EEG_WINDOW: Topic<EegWindow> = Topic::new("eeg/window");
     pub const LASER_FRONT_DEVICE: Topic<DeviceStatus> = Topic::new("laser/front/device");
     pub const LASER_REAR_DEVICE: Topic<DeviceStatus> = Topic::new("laser/rear/device");
+    pub const IMU_HEAD_DEVICE: Topic<DeviceStatus> = Topic::new("imu/head/device");
 
     /// Every topic's name (heartbeats aside: `<process>/heartbeat`).
-    pub const NAMES: [&str; 29] = [
+    pub const NAMES: [&str; 30] = [
         LASER_FRONT.name,
         LASER_REAR.name,
         ODOM.name,
@@ -1258,6 +1259,7 @@ pub mod topics {
         EEG_WINDOW.name,
         LASER_FRONT_DEVICE.name,
         LASER_REAR_DEVICE.name,
+        IMU_HEAD_DEVICE.name,
     ];
 
     /// `<process>/heartbeat`: one service per process so a dead publisher's leftovers only

@@ -11,6 +11,7 @@ pub fn declarations<B: rolland_messages::Bus + 'static>() -> Vec<Box<dyn Declare
         // The drivers of a real (or emulated) chair, in place of the simulator's sensors.
         Box::new(Declaration::<rolland_laser::FrontLaser>::new()),
         Box::new(Declaration::<rolland_laser::RearLaser>::new()),
+        Box::new(Declaration::<rolland_imu::ImuDriver>::new()),
         Box::new(Declaration::<rolland_mapping::MappingState>::new()),
         Box::new(Declaration::<rolland_routegraph::RouteGraphState>::new()),
         Box::new(Declaration::<rolland_localisation::LocalisationState>::new()),

@@ -33,7 +33,7 @@ pub fn schema_name(topic: &str) -> &'static str {
         "map/doors" => "rolland.v2.DoorList",
         "hmi/bci" => "rolland.v2.BciCommand",
         "eeg/window" => "rolland.v2.EegWindow",
-        "laser/front/device" | "laser/rear/device" => "rolland.v2.DeviceStatus",
+        "laser/front/device" | "laser/rear/device" | "imu/head/device" => "rolland.v2.DeviceStatus",
         t if t.ends_with("/heartbeat") => "rolland.v2.Heartbeat",
         _ => "rolland.v2.Unknown",
     }

@@ -1,5 +1,6 @@
-//! The simulated chair's devices on pseudo-terminals (`params.emulate`): instead of publishing
-//! a sensor's topic, the simulator speaks the device's own bytes on a pseudo-terminal linked
+//! The simulated chair's devices on pseudo-terminals (`params.emulate`): the scanners (SCIP
+//! 2.0) and the head tracker (an XSens MT's Xbus). Instead of publishing a sensor's topic, the
+//! simulator speaks the device's own bytes on a pseudo-terminal linked
 //! at `<run folder>/devices/NAME`, and the real driver process reads it there as it would the
 //! chair's device (`device = "emulated:NAME"`). Only in a live set.
 
@@ -7,14 +8,18 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rolland_chair::ScannerConfig;
 use rolland_devices::{emulated_path, EmulatedPort};
+use rolland_imu::emulator::MtTracker;
 use rolland_laser::emulator::{ScipModel, ScipScanner};
 use rolland_messages::{
-    FaultOrder, FAULT_DEVICE_CORRUPT, FAULT_DEVICE_DROP, FAULT_DEVICE_UNPLUG, FAULT_NONE,
+    FaultOrder, HeadOrientation, FAULT_DEVICE_CORRUPT, FAULT_DEVICE_DROP, FAULT_DEVICE_UNPLUG,
+    FAULT_NONE,
 };
 use std::path::{Path, PathBuf};
 
 /// The devices the simulator can emulate, by the name their link has.
-pub const DEVICES: [&str; 2] = rolland_messages::DEVICE_NAMES;
+pub const DEVICES: [&str; 3] = rolland_messages::DEVICE_NAMES;
+/// The head tracker's place in [`DEVICES`] (the scanners are 0 and 1).
+pub const HEAD_TRACKER: usize = 2;
 
 /// A device fault being carried out: a share of the frames, until when, its draws.
 struct Share {
@@ -41,67 +46,54 @@ impl Share {
     }
 }
 
-/// A scanner speaking SCIP 2.0 with the chair's scanner's field of view, beams and rate.
-pub struct EmulatedScanner {
-    /// `None` while unplugged.
+/// An emulated device's plug: its pseudo-terminal (none while unplugged), the bytes each way
+/// and the device faults done to what it sends.
+struct Plug {
     port: Option<EmulatedPort>,
     link: PathBuf,
-    device: ScipScanner,
     corrupt: Option<Share>,
     drop: Option<Share>,
     unplugged_until: Option<u64>,
-    /// Each step's direction, rad in the scanner's frame, and what it measured, mm.
-    angles: Vec<f64>,
-    ranges_mm: Vec<u32>,
     received: Vec<u8>,
     sent: Vec<u8>,
 }
 
-impl EmulatedScanner {
-    /// Scanner `s` linked as `name` in `run_dir`; its counter starts at 0 at `now_ns`, as a
-    /// device's does when it is powered.
-    pub fn create(
-        run_dir: &Path,
-        name: &str,
-        s: &ScannerConfig,
-        now_ns: u64,
-    ) -> Result<Self, String> {
-        let link = emulated_path(run_dir, name);
-        let port = Some(EmulatedPort::create(&link).map_err(|e| e.to_string())?);
-        let beams = s.beams.min(rolland_messages::MAX_BEAMS) as u16;
-        let model = ScipModel::covering(s.fov_deg, beams, s.rate_hz, s.range_max_m);
-        let angles = (model.amin..=model.amax).map(|k| model.angle(k)).collect();
-        let mut device = ScipScanner::new(model);
-        device.counter_lag_ms = now_ns / 1_000_000;
+impl Plug {
+    fn create(link: PathBuf) -> Result<Self, String> {
         Ok(Self {
-            port,
+            port: Some(EmulatedPort::create(&link).map_err(|e| e.to_string())?),
             link,
-            device,
             corrupt: None,
             drop: None,
             unplugged_until: None,
-            angles,
-            ranges_mm: vec![0; usize::from(beams)],
             received: Vec::with_capacity(256),
             sent: Vec::with_capacity(4096),
         })
     }
 
-    /// Answers what the driver sent; true if a scan is due (measure it into
-    /// [`EmulatedScanner::beams`], then [`EmulatedScanner::send_scan`]).
-    pub fn answer(&mut self, now_ns: u64) -> bool {
-        self.replug_when_due(now_ns);
-        let Some(port) = self.port.as_mut() else {
-            return false;
-        };
+    /// Plugs back in when the unplugging ends (true: the device is powered up afresh), then
+    /// reads what the driver sent into `received`; false while unplugged.
+    fn poll(&mut self, now_ns: u64) -> (bool, bool) {
+        let mut replugged = false;
+        if self.unplugged_until.is_some_and(|t| now_ns >= t) {
+            if let Ok(port) = EmulatedPort::create(&self.link) {
+                (self.port, self.unplugged_until) = (Some(port), None);
+                self.sent.clear();
+                replugged = true;
+            }
+        }
         self.received.clear();
-        port.read_available(&mut self.received);
-        self.device.receive(now_ns, &self.received, &mut self.sent);
-        self.device.due(now_ns)
+        match self.port.as_mut() {
+            Some(port) => {
+                port.read_available(&mut self.received);
+                (replugged, true)
+            }
+            None => (replugged, false),
+        }
     }
 
-    /// A device fault ordered for this device (`FAULT_NONE`: every one ends, plugged back).
-    pub fn on_fault(&mut self, order: &FaultOrder, now_ns: u64) {
+    /// A device fault for this device (`FAULT_NONE`: every one ends, plugged back).
+    fn on_fault(&mut self, order: &FaultOrder, now_ns: u64) {
         match order.kind {
             FAULT_DEVICE_CORRUPT => self.corrupt = Some(Share::of(order)),
             FAULT_DEVICE_DROP => self.drop = Some(Share::of(order)),
@@ -117,20 +109,77 @@ impl EmulatedScanner {
         }
     }
 
-    /// Plugged in again when the unplugging ends: powered up afresh (not streaming, its
-    /// counter from 0), on a new pseudo-terminal at the same link.
-    fn replug_when_due(&mut self, now_ns: u64) {
-        if self.unplugged_until.is_none_or(|t| now_ns < t) {
-            return;
+    /// The data frame appended to `sent` from `at`: dropped or spoilt as the faults say.
+    fn frame_sent(&mut self, at: usize, now_ns: u64) {
+        let frame = self.sent.len() - at;
+        if frame > 0 && Share::hits(&mut self.drop, now_ns) {
+            self.sent.truncate(at);
+        } else if frame > 0 && Share::hits(&mut self.corrupt, now_ns) {
+            // One bit of a byte in the middle of the frame: its checksum no longer fits.
+            self.sent[at + frame / 2] ^= 0x01;
         }
-        if let Ok(port) = EmulatedPort::create(&self.link) {
-            self.port = Some(port);
-            self.unplugged_until = None;
+    }
+
+    /// Sends what is waiting.
+    fn flush(&mut self) {
+        if let Some(port) = self.port.as_mut() {
+            port.send(&self.sent);
+        }
+        self.sent.clear();
+    }
+}
+
+/// A scanner speaking SCIP 2.0 with the chair's scanner's field of view, beams and rate.
+pub struct EmulatedScanner {
+    plug: Plug,
+    device: ScipScanner,
+    /// Each step's direction, rad in the scanner's frame, and what it measured, mm.
+    angles: Vec<f64>,
+    ranges_mm: Vec<u32>,
+}
+
+impl EmulatedScanner {
+    /// Scanner `s` linked as `name` in `run_dir`; its counter starts at 0 at `now_ns`, as a
+    /// device's does when it is powered.
+    pub fn create(
+        run_dir: &Path,
+        name: &str,
+        s: &ScannerConfig,
+        now_ns: u64,
+    ) -> Result<Self, String> {
+        let plug = Plug::create(emulated_path(run_dir, name))?;
+        let beams = s.beams.min(rolland_messages::MAX_BEAMS) as u16;
+        let model = ScipModel::covering(s.fov_deg, beams, s.rate_hz, s.range_max_m);
+        let angles = (model.amin..=model.amax).map(|k| model.angle(k)).collect();
+        let mut device = ScipScanner::new(model);
+        device.counter_lag_ms = now_ns / 1_000_000;
+        Ok(Self {
+            plug,
+            device,
+            angles,
+            ranges_mm: vec![0; usize::from(beams)],
+        })
+    }
+
+    /// Answers what the driver sent; true if a scan is due (measure it into
+    /// [`EmulatedScanner::beams`], then [`EmulatedScanner::send_scan`]).
+    pub fn answer(&mut self, now_ns: u64) -> bool {
+        let (replugged, plugged) = self.plug.poll(now_ns);
+        if replugged {
             let mut device = ScipScanner::new(self.device.model.clone());
             device.counter_lag_ms = now_ns / 1_000_000;
             self.device = device;
-            self.sent.clear();
         }
+        if !plugged {
+            return false;
+        }
+        let plug = &mut self.plug;
+        self.device.receive(now_ns, &plug.received, &mut plug.sent);
+        self.device.due(now_ns)
+    }
+
+    pub fn on_fault(&mut self, order: &FaultOrder, now_ns: u64) {
+        self.plug.on_fault(order, now_ns);
     }
 
     /// Each step's direction (rad, the scanner's frame) and its range to fill (mm).
@@ -145,23 +194,55 @@ impl EmulatedScanner {
             let k = step.checked_sub(amin).map(usize::from);
             k.and_then(|k| ranges.get(k)).copied().unwrap_or(0)
         };
-        let at = self.sent.len();
-        self.device.tick(now_ns, range, &mut self.sent);
-        let frame = self.sent.len() - at;
-        if frame > 0 && Share::hits(&mut self.drop, now_ns) {
-            self.sent.truncate(at);
-        } else if frame > 0 && Share::hits(&mut self.corrupt, now_ns) {
-            // One bit of a byte in the middle of the frame: a line's checksum no longer fits.
-            self.sent[at + frame / 2] ^= 0x01;
-        }
-        self.flush();
+        let at = self.plug.sent.len();
+        self.device.tick(now_ns, range, &mut self.plug.sent);
+        self.plug.frame_sent(at, now_ns);
+        self.plug.flush();
     }
 
     /// Sends the answers waiting.
     pub fn flush(&mut self) {
-        if let Some(port) = self.port.as_mut() {
-            port.send(&self.sent);
+        self.plug.flush();
+    }
+}
+
+/// The head tracker: an XSens MT speaking Xbus, measuring the simulated head.
+pub struct EmulatedTracker {
+    plug: Plug,
+    device: MtTracker,
+}
+
+impl EmulatedTracker {
+    pub fn create(run_dir: &Path, name: &str) -> Result<Self, String> {
+        Ok(Self {
+            plug: Plug::create(emulated_path(run_dir, name))?,
+            device: MtTracker::default(),
+        })
+    }
+
+    pub fn on_fault(&mut self, order: &FaultOrder, now_ns: u64) {
+        self.plug.on_fault(order, now_ns);
+    }
+
+    /// Answers the driver and sends the sample due of the head's orientation (rad).
+    pub fn serve(&mut self, now_ns: u64, head: &HeadOrientation) {
+        let (replugged, plugged) = self.plug.poll(now_ns);
+        if replugged {
+            self.device = MtTracker::default(); // powered up afresh: configured anew
         }
-        self.sent.clear();
+        if !plugged {
+            return;
+        }
+        let plug = &mut self.plug;
+        self.device.receive(now_ns, &plug.received, &mut plug.sent);
+        let at = plug.sent.len();
+        let deg = (
+            head.roll.to_degrees(),
+            head.pitch.to_degrees(),
+            head.yaw.to_degrees(),
+        );
+        self.device.tick(now_ns, deg, &mut plug.sent);
+        plug.frame_sent(at, now_ns);
+        plug.flush();
     }
 }

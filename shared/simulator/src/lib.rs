@@ -95,6 +95,8 @@ pub struct SimState {
     eeg: Option<Box<EegAmp>>,
     /// The scanners presented as devices (front, rear), whose topics the drivers publish.
     emulated: [Option<devices::EmulatedScanner>; 2],
+    /// The head tracker presented as a device.
+    emulated_head: Option<devices::EmulatedTracker>,
     /// Its section's name, which device faults are addressed to.
     name: String,
 }
@@ -166,6 +168,7 @@ impl SimState {
                     Box::new(EegAmp::new(p.snr_db.unwrap_or(DEFAULT_SNR_DB), seed))
                 }),
             emulated: [None, None],
+            emulated_head: None,
             name: "sim".into(),
         }
     }
@@ -177,28 +180,42 @@ impl SimState {
         run_dir: &std::path::Path,
         now_ns: u64,
     ) -> Result<(), String> {
-        for (i, name) in devices::DEVICES.iter().enumerate() {
-            if names.iter().any(|n| n == name) {
-                let s = self.scanner(i).clone();
-                self.emulated[i] =
-                    Some(devices::EmulatedScanner::create(run_dir, name, &s, now_ns)?);
+        let wanted = |i: usize| names.iter().any(|n| n == devices::DEVICES[i]);
+        for i in 0..self.emulated.len() {
+            if wanted(i) {
+                let (s, name) = (self.scanner(i).clone(), devices::DEVICES[i]);
+                let scanner = devices::EmulatedScanner::create(run_dir, name, &s, now_ns)?;
+                self.emulated[i] = Some(scanner);
             }
+        }
+        if wanted(devices::HEAD_TRACKER) {
+            let name = devices::DEVICES[devices::HEAD_TRACKER];
+            self.emulated_head = Some(devices::EmulatedTracker::create(run_dir, name)?);
         }
         Ok(())
     }
 
     /// A fault order for this simulator's emulated devices (others are not its business).
     fn on_fault(&mut self, order: &FaultOrder, now_ns: u64) {
-        for (i, name) in devices::DEVICES.iter().enumerate() {
-            let named = order.topic.as_str() == *name || order.topic.as_str().is_empty();
-            if let (true, Some(scanner)) = (named, self.emulated[i].as_mut()) {
+        let named = |i: usize| {
+            let topic = order.topic.as_str();
+            topic == devices::DEVICES[i] || topic.is_empty()
+        };
+        for (i, scanner) in self.emulated.iter_mut().enumerate() {
+            if let (true, Some(scanner)) = (named(i), scanner.as_mut()) {
                 scanner.on_fault(order, now_ns);
             }
         }
+        if let (true, Some(tracker)) = (named(devices::HEAD_TRACKER), self.emulated_head.as_mut()) {
+            tracker.on_fault(order, now_ns);
+        }
     }
 
-    /// Serves the emulated scanners: answers their drivers, sends the scans due.
-    fn serve_devices(&mut self, now_ns: u64) {
+    /// Serves the emulated devices: answers their drivers, sends the scans and samples due.
+    fn serve_devices(&mut self, now_ns: u64, head: &HeadOrientation) {
+        if let Some(tracker) = self.emulated_head.as_mut() {
+            tracker.serve(now_ns, head);
+        }
         for i in 0..self.emulated.len() {
             let Some(mut scanner) = self.emulated[i].take() else {
                 continue;
@@ -605,7 +622,7 @@ impl rolland_process::Process for SimState {
         if !self.publishes_sensors {
             return Ok(()); // a replay publishes the sensor side
         }
-        self.serve_devices(now);
+        self.serve_devices(now, &tick.head);
         for (i, laser) in p.lasers.iter_mut().enumerate() {
             // An emulated scanner's scans reach the set through its driver.
             if tick.scans_due[i] && self.emulated[i].is_none() {
@@ -613,7 +630,8 @@ impl rolland_process::Process for SimState {
             }
         }
         p.odom.write_copy(&tick.odom)?;
-        if self.publishes_head {
+        // An emulated tracker's samples reach the set through its driver.
+        if self.publishes_head && self.emulated_head.is_none() {
             p.head.write_copy(&tick.head)?;
         }
         if let Some(hand) = &tick.hand {
