@@ -1,5 +1,7 @@
 //! The base's driver (issue 16 item 3): two CANopen CiA 402 drives in profile-velocity mode.
-//! [`can`] is a CAN frame, [`slcan`] the serial-line CAN of USB–CAN adapters — no I/O.
+//! [`can`] is a CAN frame, [`slcan`] the serial-line CAN of USB–CAN adapters, [`canopen`]
+//! the CANopen messages — no I/O.
 
 pub mod can;
+pub mod canopen;
 pub mod slcan;
