@@ -81,13 +81,10 @@ impl Cia402Drive {
                 pdo: 1,
                 len: 6,
                 data,
-            } if node == self.node => {
-                if self.nmt == state::OPERATIONAL {
-                    self.state = self
-                        .state
-                        .on_controlword(u16::from_le_bytes([data[0], data[1]]));
-                    self.target = i32::from_le_bytes([data[2], data[3], data[4], data[5]]);
-                }
+            } if node == self.node && self.nmt == state::OPERATIONAL => {
+                let cw = u16::from_le_bytes([data[0], data[1]]);
+                self.state = self.state.on_controlword(cw);
+                self.target = i32::from_le_bytes([data[2], data[3], data[4], data[5]]);
             }
             Message::Sync if self.nmt == state::OPERATIONAL => self.send_pdos(out),
             Message::Heartbeat { node, .. } if self.consumer.is_some_and(|(n, _)| n == node) => {
