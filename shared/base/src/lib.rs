@@ -1,10 +1,11 @@
 //! The base's driver (issue 16 item 3): two CANopen CiA 402 drives in profile-velocity mode.
 //! [`can`] is a CAN frame, [`slcan`] the serial-line CAN of USB–CAN adapters, [`canopen`]
 //! the CANopen messages, [`cia402`] the drive profile's state machine, [`drive`] an emulated
-//! drive — no I/O.
+//! drive, [`session`] the driver's conversation with the two drives — no I/O.
 
 pub mod can;
 pub mod canopen;
 pub mod cia402;
 pub mod drive;
+pub mod session;
 pub mod slcan;

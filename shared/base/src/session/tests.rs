@@ -1,0 +1,105 @@
+use super::*;
+use crate::drive::Cia402Drive;
+
+/// The session and two emulated drives on one bus, 10 ms cycles; `wanted` gives the wheel
+/// speeds at each time, `mute(k, t)` silences drive `k`'s outgoing messages.
+fn run(
+    session: &mut BaseSession,
+    drives: &mut [Cia402Drive; 2],
+    t0: u64,
+    seconds: f64,
+    wanted: [f64; 2],
+    mute: impl Fn(usize, u64) -> bool,
+) -> u64 {
+    let mut now = t0;
+    let (mut to_drives, mut to_pc) = (Vec::new(), Vec::new());
+    for _ in 0..(seconds * 100.0) as usize {
+        now += 10_000_000;
+        to_drives.clear();
+        session.step(now, wanted, &mut to_drives);
+        for (k, d) in drives.iter_mut().enumerate() {
+            let mut said = Vec::new();
+            for m in &to_drives {
+                d.receive(now, m, &mut said);
+            }
+            d.step(now, &mut said);
+            if !mute(k, now) {
+                to_pc.extend(said);
+            }
+        }
+        for m in to_pc.drain(..) {
+            session.receive(now, &m);
+        }
+    }
+    now
+}
+
+fn drives() -> [Cia402Drive; 2] {
+    [Cia402Drive::new(1), Cia402Drive::new(2)]
+}
+
+#[test]
+fn the_drives_are_set_up_enabled_and_the_wheels_follow() {
+    let mut s = BaseSession::new(BaseConfig::default());
+    let mut d = drives();
+    run(&mut s, &mut d, 0, 3.0, [0.5, 0.3], |_, _| false);
+    assert!(s.ready(), "{:?} {:?}", s.wheels, s.fault);
+    assert!((s.wheels[0].velocity - 0.5).abs() < 1e-3, "{:?}", s.wheels);
+    assert!((s.wheels[1].velocity - 0.3).abs() < 1e-3, "{:?}", s.wheels);
+    // The right motor is mirrored: its drive turns the other way for the same ground speed.
+    assert!(d[1].velocity < 0.0 && d[0].velocity > 0.0);
+    assert!(s.wheels[0].position > 0.5 && s.wheels[1].position > 0.3);
+    assert_eq!((s.sdo_timeouts, s.emergencies), (0, 0));
+}
+
+#[test]
+fn a_drive_that_falls_silent_stops_the_base() {
+    let mut s = BaseSession::new(BaseConfig::default());
+    let mut d = drives();
+    let t = run(&mut s, &mut d, 0, 3.0, [0.5, 0.5], |_, _| false);
+    assert!(s.ready());
+    // The right drive's messages stop reaching the PC (its cable cut).
+    run(&mut s, &mut d, t, 1.0, [0.5, 0.5], |k, _| k == 1);
+    assert_eq!(s.fault, Some(BaseFault::Silent(1)));
+    // Every drive is told to stop: the left one (still heard) is at rest.
+    assert!(s.wheels[0].velocity.abs() < 1e-3, "{:?}", s.wheels);
+}
+
+#[test]
+fn a_pc_that_falls_silent_is_stopped_by_the_drives_themselves() {
+    let mut s = BaseSession::new(BaseConfig::default());
+    let mut d = drives();
+    let t = run(&mut s, &mut d, 0, 3.0, [0.6, 0.6], |_, _| false);
+    assert!(d[0].velocity > 5_000.0);
+    // The PC stops sending (its process hung): the drives fault on the lost heartbeat and
+    // brake on their own.
+    let mut now = t;
+    let mut said = Vec::new();
+    for _ in 0..50 {
+        now += 10_000_000;
+        for dr in d.iter_mut() {
+            dr.step(now, &mut said);
+        }
+    }
+    assert!(d
+        .iter()
+        .all(|dr| dr.state == DriveState::Fault && dr.velocity == 0.0));
+    // Heard again, the PC learns of the faults and stops too.
+    for m in &said {
+        s.receive(now, m);
+    }
+    assert!(matches!(
+        s.fault,
+        Some(BaseFault::Emergency(_, crate::drive::EMCY_HEARTBEAT))
+    ));
+}
+
+#[test]
+fn negative_control_without_a_fault_the_base_keeps_driving() {
+    let mut s = BaseSession::new(BaseConfig::default());
+    let mut d = drives();
+    let t = run(&mut s, &mut d, 0, 3.0, [0.5, 0.5], |_, _| false);
+    run(&mut s, &mut d, t, 1.0, [0.5, 0.5], |_, _| false);
+    assert_eq!(s.fault, None);
+    assert!((s.wheels[1].velocity - 0.5).abs() < 1e-3);
+}
