@@ -221,10 +221,10 @@ impl BaseSession {
             return;
         }
         out.push(Message::Sync);
-        for k in 0..2 {
+        for (k, &wanted) in wheel_mps.iter().enumerate() {
             let s = self.wheels[k].state.unwrap_or(DriveState::SwitchOnDisabled);
             let (cw, target) = match self.fault {
-                None => (s.towards_operation(false), wheel_mps[k]),
+                None => (s.towards_operation(false), wanted),
                 Some(_) => (crate::cia402::controlword::QUICK_STOP, 0.0),
             };
             let counts = (target * self.config.direction[k] * self.config.counts_per_m).round();
