@@ -1,11 +1,14 @@
 //! The base's driver (issue 16 item 3): two CANopen CiA 402 drives in profile-velocity mode.
 //! [`can`] is a CAN frame, [`slcan`] the serial-line CAN of USB–CAN adapters, [`canopen`]
 //! the CANopen messages, [`cia402`] the drive profile's state machine, [`drive`] an emulated
-//! drive, [`session`] the driver's conversation with the two drives — no I/O.
+//! drive, [`session`] the driver's conversation with the two drives, [`transport`] the
+//! driver's side of an slcan adapter and [`adapter`] an emulated one — no I/O.
 
+pub mod adapter;
 pub mod can;
 pub mod canopen;
 pub mod cia402;
 pub mod drive;
 pub mod session;
 pub mod slcan;
+pub mod transport;
