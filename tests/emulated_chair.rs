@@ -1,6 +1,7 @@
 //! The chair's drivers on the emulated chair (rt_config/chair_emulated.toml): the simulator
-//! presents the scanners as SCIP 2.0 devices on pseudo-terminals and the real laser processes
-//! read them byte by byte. The office demo must drive as the simulation drives it.
+//! presents the scanners as SCIP 2.0 devices, the head tracker as an XSens MT and the base as two
+//! CiA 402 drives behind an slcan adapter, on pseudo-terminals, and the real driver processes
+//! talk to them byte by byte. The office demo must drive as the simulation drives it.
 
 mod common;
 
@@ -8,6 +9,7 @@ use rolland_world::scenario::Scenario;
 
 #[test]
 fn the_emulated_chair_drives_the_office_demo_as_the_simulation_does() {
+    let _serial = common::serial();
     let dir = tempfile::tempdir().unwrap();
     let dep = common::deployment_copy(dir.path(), "rt_config/chair_emulated.toml", "e.toml", &[]);
     let demo = common::repo().join("scenarios/office_demo.toml");
@@ -48,6 +50,15 @@ fn the_emulated_chair_drives_the_office_demo_as_the_simulation_does() {
         assert!(common::f(&d["frames"]) > 500.0, "{d}");
         assert_eq!(d["frames"], d["published"], "{d}");
     }
+    // The base: its drives enabled once and streaming odometry all along (100 Hz, some 2500).
+    let base = &r["devices"]["base/device"];
+    assert_eq!(
+        (base["opens"].as_u64(), base["restarts"].as_u64()),
+        (Some(1), Some(0)),
+        "{base}"
+    );
+    assert_eq!(base["state"], "streaming", "{base}");
+    assert!(common::f(&base["published"]) > 2000.0, "{base}");
 }
 
 /// The emulated deployment is sim.toml with the scanners' drivers: nothing else may drift.
@@ -61,7 +72,7 @@ fn the_emulated_deployment_is_the_simulated_one_with_the_drivers() {
         read("rt_config/chair_emulated.toml"),
     );
     let processes = emulated["processes"].as_table().unwrap().clone();
-    let drivers = ["laser_front", "laser_rear", "imu"];
+    let drivers = ["laser_front", "laser_rear", "imu", "base"];
     for d in drivers {
         assert!(processes.contains_key(d), "{d}");
     }
@@ -70,7 +81,7 @@ fn the_emulated_deployment_is_the_simulated_one_with_the_drivers() {
     let sim_section = kept["sim"].as_table().unwrap().clone();
     let mut sim_section = sim_section;
     let emulate = sim_section.remove("params").unwrap();
-    assert_eq!(emulate["emulate"].as_array().unwrap().len(), 3);
+    assert_eq!(emulate["emulate"].as_array().unwrap().len(), 4);
     kept.insert("sim".into(), sim_section.into());
     emulated.insert("processes".into(), kept.into());
     emulated["deployment"]
@@ -86,6 +97,7 @@ fn the_emulated_deployment_is_the_simulated_one_with_the_drivers() {
 /// the driver opens it again.
 #[test]
 fn a_head_joystick_user_drives_the_emulated_chair_and_an_unplugged_tracker_stops_it() {
+    let _serial = common::serial();
     let dir = tempfile::tempdir().unwrap();
     let dep = common::deployment_copy(dir.path(), "rt_config/chair_emulated.toml", "e.toml", &[]);
     let text = std::fs::read_to_string(common::repo().join("scenarios/head_joystick.toml"))

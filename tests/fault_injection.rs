@@ -162,6 +162,8 @@ fn groups() -> Vec<(&'static str, Vec<Case>)> {
                     "every scan spoilt by a byte: refused by its checksum and counted; silent 200 ms → the driver restarts the scanner → grids withheld → stop"),
                 case("drop_frame", "sim", Some("laser-front"), "", Stop(GRID),
                     "scans not sent → scanner silent → stop; the driver restarts the scanner"),
+                case("unplug", "sim", Some("base"), "", Stop(&["odom", "cmd/safe stale"]),
+                    "the CAN adapter unplugged: the drives lose the PC's heartbeat and brake on their own; odom stops → safety stops; plugged back, the driver resets the drives and drives again"),
                 case("corrupt_bytes", "sim", Some("laser-rear"), "fraction = 0.2", Tolerated,
                     "one scan in five spoilt: each refused and counted, the rest stream; two in a row (a 120 ms gap) stop the chair briefly"),
             ],
@@ -357,7 +359,8 @@ fn run_group(name: &str, cases: &[Case], edits: &[(&str, &str)]) -> (Vec<Row>, V
 }
 
 /// The drivers counted the device faults: the front scanner lost once and reopened, the
-/// rear's spoilt scans refused, both restarted and streaming at the end.
+/// rear's spoilt scans refused, both restarted and streaming at the end; the base's adapter
+/// lost once and its drives enabled again.
 fn device_counts(d: &serde_json::Value) -> Vec<String> {
     let (front, rear) = (&d["laser/front/device"], &d["laser/rear/device"]);
     let n = |v: &serde_json::Value| v.as_u64().unwrap_or(0);

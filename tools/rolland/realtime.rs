@@ -157,6 +157,7 @@ fn record(
         device(topics::LASER_FRONT_DEVICE)?,
         device(topics::LASER_REAR_DEVICE)?,
         device(topics::IMU_HEAD_DEVICE)?,
+        device(topics::BASE_DEVICE)?,
     ];
     let mut lasers = [
         ipc.subscriber(topics::LASER_FRONT).map_err(e)?,

@@ -2,13 +2,17 @@
 //! [`can`] is a CAN frame, [`slcan`] the serial-line CAN of USB–CAN adapters, [`canopen`]
 //! the CANopen messages, [`cia402`] the drive profile's state machine, [`drive`] an emulated
 //! drive, [`session`] the driver's conversation with the two drives, [`transport`] the
-//! driver's side of an slcan adapter and [`adapter`] an emulated one — no I/O.
+//! driver's side of an slcan adapter and [`adapter`] an emulated one — no I/O; [`process`] is
+//! the base process, whose only I/O is the adapter's serial device.
 
 pub mod adapter;
 pub mod can;
 pub mod canopen;
 pub mod cia402;
 pub mod drive;
+pub mod process;
 pub mod session;
 pub mod slcan;
 pub mod transport;
+
+pub use process::{BaseDriver, BaseParams};

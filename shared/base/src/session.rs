@@ -4,7 +4,9 @@
 //! drive's RPDO1 (controlword towards operation enabled, target velocity) and the PC's
 //! heartbeat; the drives' TPDOs (statusword, velocity, position) give the wheels' motion. A
 //! drive whose heartbeat stops, that sends an emergency or reports a fault, or an SDO refused,
-//! means stop: every target is 0 and `fault` says why, until `clear_fault`.
+//! means stop: every target is 0 and `fault` says why, until `clear_fault`. A drive found in
+//! its fault state before it was enabled in this session (left from a silent PC or a driver
+//! restarted) is reset: the new session is the attendant's or the driver's decision to go on.
 
 use crate::canopen::{nmt, sdo, sdo_write, state, Message};
 use crate::cia402::{object, DriveState, PROFILE_VELOCITY_MODE};
@@ -70,6 +72,9 @@ pub struct Wheel {
     /// When its newest TPDO2 (position) came.
     pub stamp_ns: u64,
     pub heard_ns: Option<u64>,
+    /// It has been enabled in this session: a fault from now on stops the base (before, it is
+    /// one left from before — a PC that was silent, a driver restarted — and is reset).
+    pub enabled: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -166,9 +171,10 @@ impl BaseSession {
                 let w = &mut self.wheels[k];
                 let s = DriveState::of(u16::from_le_bytes([data[0], data[1]]));
                 w.state = Some(s);
+                w.enabled |= s == DriveState::OperationEnabled;
                 let v = i32::from_le_bytes([data[2], data[3], data[4], data[5]]);
                 w.velocity = f64::from(v) * self.config.direction[k] / self.config.counts_per_m;
-                if s == DriveState::Fault {
+                if s == DriveState::Fault && w.enabled {
                     self.stop(BaseFault::DriveFault(k));
                 }
             }
@@ -224,7 +230,7 @@ impl BaseSession {
         for (k, &wanted) in wheel_mps.iter().enumerate() {
             let s = self.wheels[k].state.unwrap_or(DriveState::SwitchOnDisabled);
             let (cw, target) = match self.fault {
-                None => (s.towards_operation(false), wanted),
+                None => (s.towards_operation(true), wanted),
                 Some(_) => (crate::cia402::controlword::QUICK_STOP, 0.0),
             };
             let counts = (target * self.config.direction[k] * self.config.counts_per_m).round();

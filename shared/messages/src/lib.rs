@@ -261,6 +261,8 @@ pub struct Odometry {
 /// The base is braking on its own (stale `cmd/safe` or supervisor stop).
 pub const BASE_WATCHDOG_BRAKING: u32 = 1 << 0;
 pub const BASE_SUPERVISOR_STOP: u32 = 1 << 1;
+/// The base's drives are not enabled, or one has faulted (the base driver stops them).
+pub const BASE_DRIVES_DOWN: u32 = 1 << 2;
 
 /// Head orientation tracker reading (`imu/head`), Euler angles in radians.
 #[derive(Debug, Clone, Copy, Default, ZeroCopySend)]
@@ -1097,7 +1099,7 @@ pub const FAULT_DEVICE_DROP: u32 = 9;
 pub const FAULT_DEVICE_UNPLUG: u32 = 10;
 
 /// The devices the simulator emulates, as device faults and `emulated:NAME` paths name them.
-pub const DEVICE_NAMES: [&str; 3] = ["laser-front", "laser-rear", "head-tracker"];
+pub const DEVICE_NAMES: [&str; 4] = ["laser-front", "laser-rear", "head-tracker", "base"];
 
 pub fn fault_kind_name(kind: u32) -> &'static str {
     match kind {
@@ -1227,9 +1229,10 @@ pub mod topics {
     pub const LASER_FRONT_DEVICE: Topic<DeviceStatus> = Topic::new("laser/front/device");
     pub const LASER_REAR_DEVICE: Topic<DeviceStatus> = Topic::new("laser/rear/device");
     pub const IMU_HEAD_DEVICE: Topic<DeviceStatus> = Topic::new("imu/head/device");
+    pub const BASE_DEVICE: Topic<DeviceStatus> = Topic::new("base/device");
 
     /// Every topic's name (heartbeats aside: `<process>/heartbeat`).
-    pub const NAMES: [&str; 30] = [
+    pub const NAMES: [&str; 31] = [
         LASER_FRONT.name,
         LASER_REAR.name,
         ODOM.name,
@@ -1260,6 +1263,7 @@ pub mod topics {
         LASER_FRONT_DEVICE.name,
         LASER_REAR_DEVICE.name,
         IMU_HEAD_DEVICE.name,
+        BASE_DEVICE.name,
     ];
 
     /// `<process>/heartbeat`: one service per process so a dead publisher's leftovers only

@@ -12,6 +12,8 @@ pub fn declarations<B: rolland_messages::Bus + 'static>() -> Vec<Box<dyn Declare
         Box::new(Declaration::<rolland_laser::FrontLaser>::new()),
         Box::new(Declaration::<rolland_laser::RearLaser>::new()),
         Box::new(Declaration::<rolland_imu::ImuDriver>::new()),
+        // Reads cmd/safe of the instant before, as the simulator does.
+        Box::new(Declaration::<rolland_base::BaseDriver>::new()),
         Box::new(Declaration::<rolland_mapping::MappingState>::new()),
         Box::new(Declaration::<rolland_routegraph::RouteGraphState>::new()),
         Box::new(Declaration::<rolland_localisation::LocalisationState>::new()),

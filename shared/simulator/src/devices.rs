@@ -1,11 +1,17 @@
 //! The simulated chair's devices on pseudo-terminals (`params.emulate`): the scanners (SCIP
-//! 2.0) and the head tracker (an XSens MT's Xbus). Instead of publishing a sensor's topic, the
+//! 2.0), the head tracker (an XSens MT's Xbus) and the base (two CiA 402 drives behind an
+//! slcan adapter). Instead of publishing a sensor's topic, the
 //! simulator speaks the device's own bytes on a pseudo-terminal linked
 //! at `<run folder>/devices/NAME`, and the real driver process reads it there as it would the
 //! chair's device (`device = "emulated:NAME"`). Only in a live set.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rolland_base::adapter::SlcanAdapter;
+use rolland_base::can::CanFrame;
+use rolland_base::canopen::Message;
+use rolland_base::drive::Cia402Drive;
+use rolland_base::session::BaseConfig;
 use rolland_chair::ScannerConfig;
 use rolland_devices::{emulated_path, EmulatedPort};
 use rolland_imu::emulator::MtTracker;
@@ -17,9 +23,11 @@ use rolland_messages::{
 use std::path::{Path, PathBuf};
 
 /// The devices the simulator can emulate, by the name their link has.
-pub const DEVICES: [&str; 3] = rolland_messages::DEVICE_NAMES;
+pub const DEVICES: [&str; 4] = rolland_messages::DEVICE_NAMES;
 /// The head tracker's place in [`DEVICES`] (the scanners are 0 and 1).
 pub const HEAD_TRACKER: usize = 2;
+/// The base (two drives behind an slcan adapter).
+pub const BASE: usize = 3;
 
 /// A device fault being carried out: a share of the frames, until when, its draws.
 struct Share {
@@ -244,5 +252,68 @@ impl EmulatedTracker {
         self.device.tick(now_ns, deg, &mut plug.sent);
         plug.frame_sent(at, now_ns);
         plug.flush();
+    }
+}
+
+/// The base: two CiA 402 drives (nodes 1 and 2, the base driver's default units) behind an
+/// slcan adapter; the chair moves as the drives turn.
+pub struct EmulatedBase {
+    plug: Plug,
+    adapter: SlcanAdapter,
+    drives: [Cia402Drive; 2],
+    config: BaseConfig,
+    to_bus: Vec<CanFrame>,
+    said: Vec<Message>,
+}
+
+impl EmulatedBase {
+    pub fn create(run_dir: &Path, name: &str) -> Result<Self, String> {
+        let config = BaseConfig::default();
+        Ok(Self {
+            plug: Plug::create(emulated_path(run_dir, name))?,
+            adapter: SlcanAdapter::default(),
+            drives: config.nodes.map(Cia402Drive::new),
+            config,
+            to_bus: Vec::with_capacity(16),
+            said: Vec::with_capacity(16),
+        })
+    }
+
+    pub fn on_fault(&mut self, order: &FaultOrder, now_ns: u64) {
+        self.plug.on_fault(order, now_ns);
+    }
+
+    /// Answers the driver, steps the drives to `now_ns`: the wheels' ground speeds, m/s (left,
+    /// right). Unplugged, the adapter is gone and the drives, hearing the PC no longer, stop.
+    pub fn serve(&mut self, now_ns: u64) -> [f64; 2] {
+        let (replugged, plugged) = self.plug.poll(now_ns);
+        if replugged {
+            self.adapter = SlcanAdapter::default(); // powered up afresh: closed
+        }
+        self.to_bus.clear();
+        self.said.clear();
+        if plugged {
+            let plug = &mut self.plug;
+            self.adapter
+                .receive(&plug.received, &mut plug.sent, &mut self.to_bus);
+        }
+        for d in self.drives.iter_mut() {
+            for f in &self.to_bus {
+                if let Ok(m) = Message::decode(f) {
+                    d.receive(now_ns, &m, &mut self.said);
+                }
+            }
+            d.step(now_ns, &mut self.said);
+        }
+        if plugged {
+            for m in &self.said {
+                let at = self.plug.sent.len();
+                self.adapter.from_bus(&m.encode(), &mut self.plug.sent);
+                self.plug.frame_sent(at, now_ns);
+            }
+            self.plug.flush();
+        }
+        let c = &self.config;
+        [0, 1].map(|k| self.drives[k].velocity * c.direction[k] / c.counts_per_m)
     }
 }

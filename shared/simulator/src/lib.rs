@@ -97,6 +97,10 @@ pub struct SimState {
     emulated: [Option<devices::EmulatedScanner>; 2],
     /// The head tracker presented as a device.
     emulated_head: Option<devices::EmulatedTracker>,
+    /// The base presented as devices (two drives behind an slcan adapter), and the motion its
+    /// drives make, (v, ω).
+    emulated_base: Option<Box<devices::EmulatedBase>>,
+    drive_motion: Option<(f64, f64)>,
     /// Its section's name, which device faults are addressed to.
     name: String,
 }
@@ -169,6 +173,8 @@ impl SimState {
                 }),
             emulated: [None, None],
             emulated_head: None,
+            emulated_base: None,
+            drive_motion: None,
             name: "sim".into(),
         }
     }
@@ -192,6 +198,10 @@ impl SimState {
             let name = devices::DEVICES[devices::HEAD_TRACKER];
             self.emulated_head = Some(devices::EmulatedTracker::create(run_dir, name)?);
         }
+        if wanted(devices::BASE) {
+            let base = devices::EmulatedBase::create(run_dir, devices::DEVICES[devices::BASE])?;
+            self.emulated_base = Some(Box::new(base));
+        }
         Ok(())
     }
 
@@ -208,6 +218,9 @@ impl SimState {
         }
         if let (true, Some(tracker)) = (named(devices::HEAD_TRACKER), self.emulated_head.as_mut()) {
             tracker.on_fault(order, now_ns);
+        }
+        if let (true, Some(base)) = (named(devices::BASE), self.emulated_base.as_mut()) {
+            base.on_fault(order, now_ns);
         }
     }
 
@@ -280,14 +293,23 @@ impl SimState {
         for k in 1..=steps {
             let t = start + behind * k / steps;
             let dt = (behind / steps) as f64 * 1e-9;
-            let cmd = self.watchdog.command(
-                t,
-                cmd_safe.map(|c| (c.header.stamp_ns, c.v, c.omega)),
-                stop.map(|s| (s.header.stamp_ns, s.stop != 0)),
-                self.v,
-                self.omega,
-                dt,
-            );
+            // An emulated base moves as its drives turn; the driver's watchdog decides.
+            let cmd = match self.drive_motion {
+                Some((v, omega)) => rolland_chair::BaseCommand {
+                    v,
+                    omega,
+                    watchdog_braking: false,
+                    supervisor_stop: false,
+                },
+                None => self.watchdog.command(
+                    t,
+                    cmd_safe.map(|c| (c.header.stamp_ns, c.v, c.omega)),
+                    stop.map(|s| (s.header.stamp_ns, s.stop != 0)),
+                    self.v,
+                    self.omega,
+                    dt,
+                ),
+            };
             self.base_flags = (if cmd.watchdog_braking {
                 BASE_WATCHDOG_BRAKING
             } else {
@@ -618,6 +640,11 @@ impl rolland_process::Process for SimState {
                 self.on_fault(&order, now);
             }
         }
+        if let Some(base) = self.emulated_base.as_mut() {
+            let [l, r] = base.serve(now);
+            let axle = self.chair.geometry.axle_width_m;
+            self.drive_motion = Some(((l + r) / 2.0, (r - l) / axle));
+        }
         let tick = self.step(now, p.cmd_safe.latest(), p.stop.latest());
         if !self.publishes_sensors {
             return Ok(()); // a replay publishes the sensor side
@@ -629,7 +656,10 @@ impl rolland_process::Process for SimState {
                 laser.write(Some((now, now)), |scan| self.render_scan(i, now, scan))?;
             }
         }
-        p.odom.write_copy(&tick.odom)?;
+        // An emulated base's odometry reaches the set through its driver.
+        if self.emulated_base.is_none() {
+            p.odom.write_copy(&tick.odom)?;
+        }
         // An emulated tracker's samples reach the set through its driver.
         if self.publishes_head && self.emulated_head.is_none() {
             p.head.write_copy(&tick.head)?;

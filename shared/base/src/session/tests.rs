@@ -103,3 +103,21 @@ fn negative_control_without_a_fault_the_base_keeps_driving() {
     assert_eq!(s.fault, None);
     assert!((s.wheels[1].velocity - 0.5).abs() < 1e-3);
 }
+
+#[test]
+fn drives_faulted_by_a_silent_pc_are_reset_by_a_new_session_and_drive_again() {
+    let mut s = BaseSession::new(BaseConfig::default());
+    let mut d = drives();
+    let mut now = run(&mut s, &mut d, 0, 3.0, [0.5, 0.5], |_, _| false);
+    let mut said = Vec::new();
+    for _ in 0..50 {
+        now += 10_000_000;
+        d.iter_mut().for_each(|dr| dr.step(now, &mut said));
+    }
+    assert!(d.iter().all(|dr| dr.state == DriveState::Fault));
+    // The driver restarted (or the attendant cleared the stop): a new session.
+    let mut s = BaseSession::new(BaseConfig::default());
+    run(&mut s, &mut d, now, 3.0, [0.5, 0.5], |_, _| false);
+    assert!(s.ready(), "{:?} {:?}", s.wheels, s.fault);
+    assert!((s.wheels[0].velocity - 0.5).abs() < 1e-3);
+}
