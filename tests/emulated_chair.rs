@@ -135,3 +135,30 @@ fn a_head_joystick_user_drives_the_emulated_chair_and_an_unplugged_tracker_stops
     assert_eq!(d["state"], "streaming", "{d}");
     assert!(common::f(&d["frames"]) > 1000.0, "{d}");
 }
+
+/// The chair's own deployment on a machine without its devices stops at once, naming the
+/// missing device's path (the check before any process starts).
+#[test]
+fn the_chairs_deployment_without_its_devices_stops_at_once_naming_the_path() {
+    if std::path::Path::new("/dev/rolland").exists() {
+        eprintln!("skipped: this machine has the chair's devices (the set would start)");
+        return;
+    }
+    let out = std::process::Command::new(common::bin("rolland"))
+        .args(["run", "--quiet"])
+        .arg(common::repo().join("rt_config/rolland3.toml"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("/dev/rolland/") && err.contains("no such device"),
+        "{err}"
+    );
+    // Nothing was started: no run folder, no process (a start would take seconds).
+    assert!(
+        t0.elapsed() < std::time::Duration::from_secs(20),
+        "{:?}",
+        t0.elapsed()
+    );
+}

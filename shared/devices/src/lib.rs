@@ -347,6 +347,23 @@ mod tests {
     }
 
     #[test]
+    fn a_real_device_that_is_not_there_is_named_before_a_run_and_waited_for_in_one() {
+        let missing = check_device(
+            "processes.base.params.device",
+            "/dev/rolland/none",
+            false,
+            "adapter",
+        );
+        assert!(missing
+            .unwrap_err()
+            .contains("/dev/rolland/none: no such device"));
+        // Negative control: a path that exists passes; a live driver waits for its device.
+        assert!(check_device("f", "/dev/null", false, "adapter").is_ok());
+        assert!(check_device("f", "/dev/rolland/none", true, "adapter").is_ok());
+        assert!(check_device("f", "emulated:base", false, "adapter").is_ok());
+    }
+
+    #[test]
     fn an_emulated_path_needs_a_run_and_a_real_one_is_taken_as_it_is() {
         assert!(matches!(
             resolve("emulated:x", None),
