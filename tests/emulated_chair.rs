@@ -155,10 +155,7 @@ fn the_chairs_deployment_without_its_devices_stops_at_once_naming_the_path() {
         err.contains("/dev/rolland/") && err.contains("no such device"),
         "{err}"
     );
-    // Nothing was started: no run folder, no process (a start would take seconds).
-    assert!(
-        t0.elapsed() < std::time::Duration::from_secs(20),
-        "{:?}",
-        t0.elapsed()
-    );
+    // Nothing was started: the run's folder was never made.
+    let run = rolland_runtime::ipc::RunIdentity::named("rolland3");
+    assert!(!run.root.exists(), "{}", run.root.display());
 }
