@@ -11,7 +11,7 @@ use crate::session::{BaseConfig, BaseSession};
 use crate::transport::SlcanTransport;
 use rolland_chair::{integrate_pose, wheel_speeds, BaseWatchdog};
 use rolland_devices::status::StatusKeeper;
-use rolland_devices::{check_device, resolve, DriverLink};
+use rolland_devices::{check_device, driver_path, DriverLink};
 use rolland_messages::*;
 use rolland_process::{Setting, SetupError, StepError};
 
@@ -286,15 +286,9 @@ impl rolland_process::Process for BaseDriver {
         })
     }
     fn set_up(params: &BaseParams, setting: &Setting, (): ()) -> Result<Self, SetupError> {
-        let refuse = |why: String| {
+        let path = driver_path(&params.device, setting.live, setting.run_dir).map_err(|why| {
             SetupError::Params(format!("processes.{}.params.device: {why}", setting.name))
-        };
-        if !setting.live {
-            return Err(refuse(
-                "a device driver runs only in a live set (rolland run)".into(),
-            ));
-        }
-        let path = resolve(&params.device, setting.run_dir).map_err(|e| refuse(e.to_string()))?;
+        })?;
         let config = params.session(setting.chair);
         Ok(Self {
             device: DriverLink::new("base", path, params.baud, (params.reopen_s * 1e9) as u64),

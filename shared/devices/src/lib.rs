@@ -64,6 +64,15 @@ pub fn check_device(field: &str, device: &str, live: bool, what: &str) -> Result
     Ok(())
 }
 
+/// The path a driver's set-up opens: refused outside a live set (a lockstep run, a replay, a
+/// tool's check touch no device), else `device` resolved as [`resolve`] does.
+pub fn driver_path(device: &str, live: bool, run_dir: Option<&Path>) -> Result<PathBuf, String> {
+    if !live {
+        return Err("a device driver runs only in a live set (rolland run)".into());
+    }
+    resolve(device, run_dir).map_err(|e| e.to_string())
+}
+
 /// Where emulated device `name` of the run in `run_dir` is linked.
 pub fn emulated_path(run_dir: &Path, name: &str) -> PathBuf {
     run_dir.join("devices").join(name)

@@ -7,7 +7,7 @@
 use crate::session::{ImuConfig, ImuSession, Phase};
 use crate::xbus::{FrameReader, PERIOD_UNIT_HZ};
 use rolland_devices::status::StatusKeeper;
-use rolland_devices::{check_device, resolve, DriverLink};
+use rolland_devices::{check_device, driver_path, DriverLink};
 use rolland_messages::*;
 use rolland_process::{Setting, SetupError, StepError};
 
@@ -156,15 +156,9 @@ impl rolland_process::Process for ImuDriver {
         })
     }
     fn set_up(params: &ImuParams, setting: &Setting, (): ()) -> Result<Self, SetupError> {
-        let refuse = |why: String| {
+        let path = driver_path(&params.device, setting.live, setting.run_dir).map_err(|why| {
             SetupError::Params(format!("processes.{}.params.device: {why}", setting.name))
-        };
-        if !setting.live {
-            return Err(refuse(
-                "a device driver runs only in a live set (rolland run)".into(),
-            ));
-        }
-        let path = resolve(&params.device, setting.run_dir).map_err(|e| refuse(e.to_string()))?;
+        })?;
         let reopen_ns = (params.reopen_s * 1e9) as u64;
         let config = params.session();
         Ok(Self {

@@ -9,7 +9,7 @@
 use crate::protocol::{by_name, ScannerProtocol, PROTOCOLS};
 use crate::session::SessionConfig;
 use rolland_devices::status::StatusKeeper;
-use rolland_devices::{check_device, resolve, DriverLink};
+use rolland_devices::{check_device, driver_path, DriverLink};
 use rolland_messages::*;
 use rolland_process::{Setting, SetupError, StepError};
 
@@ -137,21 +137,19 @@ impl<const REAR: bool> rolland_process::Process for LaserDriver<REAR> {
         })
     }
     fn set_up(params: &LaserParams, setting: &Setting, (): ()) -> Result<Self, SetupError> {
-        let refuse = |why: String| {
+        let path = driver_path(&params.device, setting.live, setting.run_dir).map_err(|why| {
             SetupError::Params(format!("processes.{}.params.device: {why}", setting.name))
-        };
-        if !setting.live {
-            return Err(refuse(
-                "a device driver runs only in a live set (rolland run)".into(),
-            ));
-        }
-        let path = resolve(&params.device, setting.run_dir).map_err(|e| refuse(e.to_string()))?;
+        })?;
         let config = SessionConfig {
             cluster: params.cluster,
             ..SessionConfig::default()
         };
-        let protocol = by_name(&params.protocol, config)
-            .ok_or_else(|| refuse(format!("unknown protocol {}", params.protocol)))?;
+        let protocol = by_name(&params.protocol, config).ok_or_else(|| {
+            SetupError::Params(format!(
+                "processes.{}.params.protocol: unknown protocol {}",
+                setting.name, params.protocol
+            ))
+        })?;
         let reopen_ns = (params.reopen_s * 1e9) as u64;
         Ok(Self {
             device: DriverLink::new(Self::SCANS.name, path, params.baud, reopen_ns),
