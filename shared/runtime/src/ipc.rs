@@ -739,9 +739,9 @@ mod tests {
         let _ = cleanup_run(&ipc.run.clone());
     }
 
-    /// The chair's build (`--no-default-features`, run by `.ci/run`) has no fault hooks at
-    /// all — no fault module, no hook in any publisher — and refuses a deployment that asks
-    /// for them, by name.
+    /// The chair's build (`cargo test -p rolland-runtime --no-default-features --lib`) refuses
+    /// a deployment that asks for fault hooks, by name; that it has none is the assertion
+    /// below, checked whenever it compiles.
     #[cfg(not(feature = "fault-injection"))]
     #[test]
     fn a_chair_build_has_no_fault_hooks_and_refuses_to_pretend() {
@@ -752,11 +752,14 @@ mod tests {
                 .contains("built without the `fault-injection` feature"),
             "{e}"
         );
-        // A publisher is its port and nothing else.
-        assert_eq!(
-            std::mem::size_of::<Pub<rolland_messages::VelocityCommand>>(),
-            std::mem::size_of::<Rc<()>>()
-        );
         let _ = cleanup_run(&ipc.run.clone());
     }
 }
+
+// The chair's build: a publisher is its port and nothing else. Checked as it compiles, so
+// `.ci/run`'s `cargo check --no-default-features --bins` fails if a hook is left in.
+#[cfg(not(feature = "fault-injection"))]
+const _: () = assert!(
+    std::mem::size_of::<Pub<rolland_messages::VelocityCommand>>() == std::mem::size_of::<Rc<()>>(),
+    "a publisher of the chair's build carries more than its port"
+);
