@@ -164,6 +164,10 @@ fn groups() -> Vec<(&'static str, Vec<Case>)> {
                     "scans not sent → scanner silent → stop; the driver restarts the scanner"),
                 case("unplug", "sim", Some("base"), "", Stop(&["odom", "cmd/safe stale"]),
                     "the CAN adapter unplugged: the drives lose the PC's heartbeat and brake on their own; odom stops → safety stops; plugged back, the driver resets the drives and drives again"),
+                case("heartbeat_lost", "sim", Some("base"), "", Stop(&["drives down", "odom"]),
+                    "the left drive's heartbeats stop reaching the PC: the driver stops both drives (0 targets); heard again for 1 s → reset, set up anew, drives again"),
+                case("bus_off", "sim", Some("base"), "", Stop(&["odom", "drives down", "cmd/safe stale"]),
+                    "the adapter's bus off: every frame refused and counted, the drives silent and, without the PC's heartbeat, braking on their own; odom stops → safety stops; bus back → reset, drives again"),
                 case("corrupt_bytes", "sim", Some("laser-rear"), "fraction = 0.2", Tolerated,
                     "one scan in five spoilt: each refused and counted, the rest stream; two in a row (a 120 ms gap) stop the chair briefly"),
             ],
@@ -360,9 +364,14 @@ fn run_group(name: &str, cases: &[Case], edits: &[(&str, &str)]) -> (Vec<Row>, V
 
 /// The drivers counted the device faults: the front scanner lost once and reopened, the
 /// rear's spoilt scans refused, both restarted and streaming at the end; the base's adapter
-/// lost once and its drives enabled again.
+/// lost once, its frames refused while the bus was off, the drives reset after the heartbeat
+/// lost and the bus off, and enabled at the end.
 fn device_counts(d: &serde_json::Value) -> Vec<String> {
-    let (front, rear) = (&d["laser/front/device"], &d["laser/rear/device"]);
+    let (front, rear, base) = (
+        &d["laser/front/device"],
+        &d["laser/rear/device"],
+        &d["base/device"],
+    );
     let n = |v: &serde_json::Value| v.as_u64().unwrap_or(0);
     let mut failures = Vec::new();
     let mut want = |ok: bool, what: &str| {
@@ -384,6 +393,11 @@ fn device_counts(d: &serde_json::Value) -> Vec<String> {
         front["state"] == "streaming" && rear["state"] == "streaming",
         "both streaming",
     );
+    want(
+        n(&base["lost"]) == 1 && n(&base["refused"]) >= 1 && n(&base["restarts"]) >= 2,
+        "base lost once, frames refused, reset twice",
+    );
+    want(base["state"] == "streaming", "base enabled at the end");
     failures
 }
 

@@ -266,8 +266,9 @@ fn hog(cpu: Option<usize>, deadline_ns: u64, stop: &AtomicBool) {
 #[derive(clap::Args)]
 pub struct FaultArgs {
     /// kill, stop, cont, clear, hog, drop, duplicate, delay, non_finite, frozen, odom_jump,
-    /// stalled_clock; the emulated devices' corrupt_bytes, drop_frame, unplug (with
-    /// --device); or cancel (ends the topic faults on --process [--topic]).
+    /// stalled_clock; the emulated devices' corrupt_bytes, drop_frame, unplug, and the base's
+    /// heartbeat_lost, bus_off (with --device); or cancel (ends the topic faults on --process
+    /// [--topic]).
     pub action: String,
     /// The run (printed by `rolland run`; default: the deployment name `sim`).
     #[arg(long, default_value = "sim")]
@@ -279,7 +280,8 @@ pub struct FaultArgs {
     pub process: Option<String>,
     #[arg(long)]
     pub topic: Option<String>,
-    /// The emulated device of a device fault (laser-front, laser-rear); its process defaults
+    /// The emulated device of a device fault (laser-front, laser-rear, head-tracker, base);
+    /// its process defaults
     /// to `sim`, which emulates it.
     #[arg(long)]
     pub device: Option<String>,

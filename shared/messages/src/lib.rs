@@ -1097,6 +1097,10 @@ pub const FAULT_DEVICE_CORRUPT: u32 = 8;
 pub const FAULT_DEVICE_DROP: u32 = 9;
 /// … it is unplugged until the order ends, then plugged in again (powered up afresh).
 pub const FAULT_DEVICE_UNPLUG: u32 = 10;
+/// The base only: the left drive's heartbeats no longer reach the PC until the order ends.
+pub const FAULT_DEVICE_HEARTBEAT_LOST: u32 = 11;
+/// The base only: the CAN adapter's bus is off until the order ends (nothing sent or received).
+pub const FAULT_DEVICE_BUS_OFF: u32 = 12;
 
 /// The devices the simulator emulates, as device faults and `emulated:NAME` paths name them.
 pub const DEVICE_NAMES: [&str; 4] = ["laser-front", "laser-rear", "head-tracker", "base"];
@@ -1114,6 +1118,8 @@ pub fn fault_kind_name(kind: u32) -> &'static str {
         FAULT_DEVICE_CORRUPT => "corrupt_bytes",
         FAULT_DEVICE_DROP => "drop_frame",
         FAULT_DEVICE_UNPLUG => "unplug",
+        FAULT_DEVICE_HEARTBEAT_LOST => "heartbeat_lost",
+        FAULT_DEVICE_BUS_OFF => "bus_off",
         _ => "unknown",
     }
 }

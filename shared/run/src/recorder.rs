@@ -472,6 +472,9 @@ impl Recorder {
             if o.flags & BASE_WATCHDOG_BRAKING != 0 {
                 self.stop_ordered(o.header.stamp_ns, "base: cmd/safe stale");
             }
+            if o.flags & BASE_DRIVES_DOWN != 0 {
+                self.stop_ordered(o.header.stamp_ns, "base: drives down");
+            }
             // Set while the supervisor's last word was "go": its silence stopped the base.
             let silent = o.header.stamp_ns.saturating_sub(self.last_stop_ns) > 150_000_000;
             if o.flags & BASE_SUPERVISOR_STOP != 0 && silent {

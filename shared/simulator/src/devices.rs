@@ -17,8 +17,8 @@ use rolland_devices::{emulated_path, EmulatedPort};
 use rolland_imu::emulator::MtTracker;
 use rolland_laser::emulator::{ScipModel, ScipScanner};
 use rolland_messages::{
-    FaultOrder, HeadOrientation, FAULT_DEVICE_CORRUPT, FAULT_DEVICE_DROP, FAULT_DEVICE_UNPLUG,
-    FAULT_NONE,
+    FaultOrder, HeadOrientation, FAULT_DEVICE_BUS_OFF, FAULT_DEVICE_CORRUPT, FAULT_DEVICE_DROP,
+    FAULT_DEVICE_HEARTBEAT_LOST, FAULT_DEVICE_UNPLUG, FAULT_NONE,
 };
 use std::path::{Path, PathBuf};
 
@@ -256,7 +256,8 @@ impl EmulatedTracker {
 }
 
 /// The base: two CiA 402 drives (nodes 1 and 2, the base driver's default units) behind an
-/// slcan adapter; the chair moves as the drives turn.
+/// slcan adapter; the chair moves as the drives turn. Its own faults: the left drive's
+/// heartbeats lost on their way to the PC, the adapter's bus off — each until its order ends.
 pub struct EmulatedBase {
     plug: Plug,
     adapter: SlcanAdapter,
@@ -264,6 +265,8 @@ pub struct EmulatedBase {
     config: BaseConfig,
     to_bus: Vec<CanFrame>,
     said: Vec<Message>,
+    heartbeat_lost_until: Option<u64>,
+    bus_off_until: Option<u64>,
 }
 
 impl EmulatedBase {
@@ -276,10 +279,18 @@ impl EmulatedBase {
             config,
             to_bus: Vec::with_capacity(16),
             said: Vec::with_capacity(16),
+            heartbeat_lost_until: None,
+            bus_off_until: None,
         })
     }
 
     pub fn on_fault(&mut self, order: &FaultOrder, now_ns: u64) {
+        match order.kind {
+            FAULT_DEVICE_HEARTBEAT_LOST => self.heartbeat_lost_until = Some(order.until_ns),
+            FAULT_DEVICE_BUS_OFF => self.bus_off_until = Some(order.until_ns),
+            FAULT_NONE => (self.heartbeat_lost_until, self.bus_off_until) = (None, None),
+            _ => {}
+        }
         self.plug.on_fault(order, now_ns);
     }
 
@@ -292,6 +303,7 @@ impl EmulatedBase {
         }
         self.to_bus.clear();
         self.said.clear();
+        self.adapter.bus_off = self.bus_off_until.is_some_and(|t| now_ns < t);
         if plugged {
             let plug = &mut self.plug;
             self.adapter
@@ -306,7 +318,12 @@ impl EmulatedBase {
             d.step(now_ns, &mut self.said);
         }
         if plugged {
+            let lost = self.heartbeat_lost_until.is_some_and(|t| now_ns < t);
+            let left = self.config.nodes[0];
             for m in &self.said {
+                if lost && matches!(m, Message::Heartbeat { node, .. } if *node == left) {
+                    continue; // the left drive's heartbeat lost on its way to the PC
+                }
                 let at = self.plug.sent.len();
                 self.adapter.from_bus(&m.encode(), &mut self.plug.sent);
                 self.plug.frame_sent(at, now_ns);

@@ -299,10 +299,13 @@ pub enum FaultAction {
     Frozen,
     OdomJump,
     StalledClock,
-    /// Device faults of an emulated device (`topic` names it: `laser-front`, `laser-rear`).
+    /// Device faults of an emulated device (`topic` names it: `laser-front`, `laser-rear`, …).
     CorruptBytes,
     DropFrame,
     Unplug,
+    /// The base's device faults (`topic = "base"`): a drive's heartbeat lost, the bus off.
+    HeartbeatLost,
+    BusOff,
 }
 
 impl FaultAction {
@@ -320,6 +323,8 @@ impl FaultAction {
             FaultAction::CorruptBytes => FAULT_DEVICE_CORRUPT,
             FaultAction::DropFrame => FAULT_DEVICE_DROP,
             FaultAction::Unplug => FAULT_DEVICE_UNPLUG,
+            FaultAction::HeartbeatLost => FAULT_DEVICE_HEARTBEAT_LOST,
+            FaultAction::BusOff => FAULT_DEVICE_BUS_OFF,
             _ => return None,
         })
     }
@@ -328,7 +333,11 @@ impl FaultAction {
     pub fn device_fault(self) -> bool {
         matches!(
             self,
-            FaultAction::CorruptBytes | FaultAction::DropFrame | FaultAction::Unplug
+            FaultAction::CorruptBytes
+                | FaultAction::DropFrame
+                | FaultAction::Unplug
+                | FaultAction::HeartbeatLost
+                | FaultAction::BusOff
         )
     }
 
@@ -367,7 +376,7 @@ pub struct FaultSpec {
 }
 
 impl FaultAction {
-    pub const ALL: [FaultAction; 15] = [
+    pub const ALL: [FaultAction; 17] = [
         FaultAction::Kill,
         FaultAction::Stop,
         FaultAction::Cont,
@@ -383,6 +392,8 @@ impl FaultAction {
         FaultAction::CorruptBytes,
         FaultAction::DropFrame,
         FaultAction::Unplug,
+        FaultAction::HeartbeatLost,
+        FaultAction::BusOff,
     ];
 
     pub fn from_name(name: &str) -> Option<Self> {
@@ -430,6 +441,16 @@ impl FaultSpec {
                 return bad(
                     "topic",
                     format!("a device fault names the device: one of {known}"),
+                );
+            }
+            let base_only = matches!(
+                self.action,
+                FaultAction::HeartbeatLost | FaultAction::BusOff
+            );
+            if base_only && topic != "base" {
+                return bad(
+                    "topic",
+                    format!("{} is a fault of the base", self.action.name()),
                 );
             }
             if !(0.0..=1.0).contains(&self.fraction) {
@@ -985,5 +1006,17 @@ process = "safety"
             e.contains("fault[0].process") && e.contains("safety"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn the_base_faults_name_the_base() {
+        let mut f = FaultSpec::new(1.0, FaultAction::BusOff, Some("sim"));
+        f.topic = Some("laser-front".into());
+        let (field, why) = f.check().unwrap_err();
+        assert!(field == "topic" && why.contains("bus_off"), "{why}");
+        f.topic = Some("base".into());
+        assert_eq!(f.check(), Ok(()));
+        let lost = FaultAction::from_name("heartbeat_lost");
+        assert_eq!(lost, Some(FaultAction::HeartbeatLost));
     }
 }
