@@ -159,3 +159,53 @@ fn the_chairs_deployment_without_its_devices_stops_at_once_naming_the_path() {
     let run = rolland_runtime::ipc::RunIdentity::named("rolland3");
     assert!(!run.root.exists(), "{}", run.root.display());
 }
+
+/// `rolland check-rt` judges this machine against the chair's deployment: every item in the
+/// table, each shortfall with what to change, and it fails exactly when a setting would be
+/// refused; a deployment that cannot be read is named.
+#[test]
+fn check_rt_tabulates_what_this_machine_offers_the_chairs_deployment() {
+    let out = std::process::Command::new(common::bin("rolland"))
+        .arg("check-rt")
+        .arg(common::repo().join("rt_config/rolland3.toml"))
+        .output()
+        .unwrap();
+    let (table, err) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    eprintln!("{table}{err}");
+    let items = [
+        "kernel preemption",
+        "RT throttling",
+        "memlock limit",
+        "FIFO priorities allowed",
+        "CPU governor",
+        "isolated CPUs",
+    ];
+    for item in items {
+        let line = table.lines().find(|l| l.starts_with(item));
+        let line = line.unwrap_or_else(|| panic!("no row `{item}`: {table}"));
+        let verdict = line[item.len()..]
+            .split("  ")
+            .map(str::trim)
+            .find(|w| ["ok", "improve", "refused"].contains(w));
+        match verdict {
+            Some("ok") => {}
+            Some(_) => assert!(line.trim_end().len() > item.len() + 40, "no change: {line}"),
+            None => panic!("no verdict: {line}"),
+        }
+    }
+    let refused = table.lines().any(|l| l.contains("  refused  "));
+    assert_eq!(out.status.success(), !refused, "{table}{err}");
+    assert!(refused == err.contains("refuses the deployment's"), "{err}");
+    let out = std::process::Command::new(common::bin("rolland"))
+        .args(["check-rt", "no/such/deployment.toml"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && err.contains("no/such/deployment.toml"),
+        "{err}"
+    );
+}

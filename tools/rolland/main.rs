@@ -148,6 +148,13 @@ enum Command {
         #[arg(long, default_value = "sim")]
         run_id: String,
     },
+    /// What this machine offers a deployment's real-time settings (kernel preemption, RT
+    /// throttling, memlock, FIFO priorities, CPU governor, isolated CPUs) and what to change.
+    /// Fails if the machine would refuse a setting the deployment asks for.
+    CheckRt {
+        /// The deployment (default: the chair's, rt_config/rolland3.toml).
+        deployment: Option<PathBuf>,
+    },
 }
 
 #[derive(Subcommand)]
@@ -229,6 +236,33 @@ impl RunArgs {
     }
 }
 
+/// `rolland check-rt`: the table, and an error if the deployment would be refused here.
+fn check_rt(deployment: Option<PathBuf>) -> Result<(), String> {
+    use rolland_runtime::rt_check::{evaluate, table, MachineFacts, Needs, Verdict};
+    let path = deployment.unwrap_or_else(|| project_file("rt_config/rolland3.toml"));
+    let d = Deployment::load(&path).map_err(|e| e.to_string())?;
+    let rows = evaluate(&MachineFacts::read(), &Needs::of(&d));
+    println!("{}: what this machine offers it\n", path.display());
+    print!("{}", table(&rows));
+    let refused: Vec<&str> = rows
+        .iter()
+        .filter(|r| r.verdict == Verdict::Refused)
+        .map(|r| r.item)
+        .collect();
+    match (refused.is_empty(), d.deployment.strict) {
+        (true, _) => Ok(()),
+        (false, strict) => Err(format!(
+            "this machine refuses the deployment's {}{}",
+            refused.join(", "),
+            if strict {
+                " (strict: the set would not start)"
+            } else {
+                " (the set would run without them)"
+            }
+        )),
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -243,6 +277,7 @@ fn main() -> ExitCode {
         Command::Describe { text, run_id } => goto::describe(&text, &run_id),
         Command::Annotate { name, run_id } => goto::annotate(&name, &run_id),
         Command::Clear { run_id } => realtime::clear(&run_id),
+        Command::CheckRt { deployment } => check_rt(deployment),
         Command::Fault(args) => fault::command(&args),
         Command::Latency(args) => latency::command(&args),
         Command::RouteGraph(args) => route_graph::command(&args),

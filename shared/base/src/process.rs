@@ -1,17 +1,18 @@
-//! `base` as a process: the base's driver. Every cycle it reads what the slcan adapter passed
-//! on, steps the two drives' session with the wheel speeds the [`BaseWatchdog`] allows
+//! `base` as a process: the base's driver. Every cycle it reads what the bus passed on (an slcan
+//! adapter's serial device, or a SocketCAN interface), steps the two drives' session with the wheel speeds the [`BaseWatchdog`] allows
 //! (`cmd/safe` fresh and the supervisor's go, else braking at the deceleration limit — the
 //! simulator's very rule), writes the frames, and publishes `odom` from the drives' encoder
 //! positions. A drive fault, emergency, silent drive or a bus gone off stops both drives; once
 //! both are heard again for `fault_reset_s` they are reset and set up anew. Without encoder
 //! data no `odom` is published: it goes stale and safety stops the chair.
 
+use crate::bus::CanBus;
 use crate::canopen::Message;
 use crate::session::{BaseConfig, BaseSession};
-use crate::transport::SlcanTransport;
+use crate::socketcan::SocketCanLink;
 use rolland_chair::{integrate_pose, wheel_speeds, BaseWatchdog};
 use rolland_devices::status::StatusKeeper;
-use rolland_devices::{check_device, driver_path, DriverLink};
+use rolland_devices::{check_device, driver_path};
 use rolland_messages::*;
 use rolland_process::{Setting, SetupError, StepError};
 
@@ -19,7 +20,8 @@ use rolland_process::{Setting, SetupError, StepError};
 #[derive(Debug, Clone, PartialEq, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BaseParams {
-    /// The slcan adapter's serial device (`/dev/serial/by-id/…`, or `emulated:base`).
+    /// The slcan adapter's serial device (`/dev/serial/by-id/…`, or `emulated:base`), or a
+    /// SocketCAN interface (`socketcan:can0`).
     pub device: String,
     pub baud: u32,
     /// The left and right drives' node ids.
@@ -54,12 +56,15 @@ impl Default for BaseParams {
 
 impl BaseParams {
     fn validate(&self, section: &str, live: bool) -> Result<(), String> {
-        check_device(
-            &format!("{section}.device"),
-            &self.device,
-            live,
-            "CAN adapter",
-        )?;
+        match CanBus::socketcan_interface(&self.device) {
+            Some(iface) => check_interface(&format!("{section}.device"), iface, live)?,
+            None => check_device(
+                &format!("{section}.device"),
+                &self.device,
+                live,
+                "CAN adapter",
+            )?,
+        }
         let node_ok = |n: u8| (1..=127).contains(&n) && n != crate::session::PC_NODE;
         if !(self.nodes.iter().all(|&n| node_ok(n)) && self.nodes[0] != self.nodes[1]) {
             return Err(format!(
@@ -95,6 +100,18 @@ impl BaseParams {
         Ok(())
     }
 
+    /// The bus the device names: a SocketCAN interface, else an slcan adapter's serial device.
+    fn bus(&self, setting: &Setting) -> Result<CanBus, SetupError> {
+        let reopen_ns = (self.reopen_s * 1e9) as u64;
+        if let Some(iface) = CanBus::socketcan_interface(&self.device) {
+            return Ok(CanBus::SocketCan(SocketCanLink::new(iface, reopen_ns)));
+        }
+        let path = driver_path(&self.device, setting.live, setting.run_dir).map_err(|why| {
+            SetupError::Params(format!("processes.{}.params.device: {why}", setting.name))
+        })?;
+        Ok(CanBus::slcan(path, self.baud, reopen_ns))
+    }
+
     fn session(&self, chair: &rolland_chair::ChairConfig) -> BaseConfig {
         BaseConfig {
             nodes: self.nodes,
@@ -111,11 +128,28 @@ impl BaseParams {
     }
 }
 
+/// A SocketCAN interface's name: as the kernel allows (1 to 15 bytes, no `/` or space); one
+/// that does not exist is refused before a live run starts.
+fn check_interface(field: &str, iface: &str, live: bool) -> Result<(), String> {
+    let ok = (1..=15).contains(&iface.len()) && !iface.contains(['/', ' ', '\0']);
+    if !ok {
+        return Err(format!(
+            "{field} = \"socketcan:{iface}\": not a network interface's name"
+        ));
+    }
+    let exists = std::path::Path::new("/sys/class/net").join(iface).exists();
+    if live && !exists {
+        return Err(format!(
+            "{field}: no such CAN interface `{iface}` (ip link show {iface})"
+        ));
+    }
+    Ok(())
+}
+
 pub struct BaseDriver {
-    device: DriverLink,
+    bus: CanBus,
     config: BaseConfig,
     session: BaseSession,
-    transport: SlcanTransport,
     watchdog: BaseWatchdog,
     axle_m: f64,
     reset_ns: u64,
@@ -126,29 +160,22 @@ pub struct BaseDriver {
     pose: (f64, f64, f64),
     encoders: Option<([f64; 2], u64)>,
     down_since: Option<u64>,
-    received: Vec<u8>,
     messages: Vec<Message>,
     outgoing: Vec<Message>,
-    send: Vec<u8>,
     current: DeviceStatus,
     status: StatusKeeper,
 }
 
 impl BaseDriver {
-    /// Opens the adapter when due; reads and hands the drives' messages to the session.
+    /// Opens the bus when due; reads and hands the drives' messages to the session.
     fn receive(&mut self, now_ns: u64) {
-        if self.device.open_when_due(now_ns) {
-            self.send.clear();
-            SlcanTransport::open(&mut self.send);
-            self.device.write(&self.send);
+        if self.bus.open_when_due(now_ns) {
             self.session = BaseSession::new(self.config.clone());
-            self.transport = SlcanTransport::default();
             self.encoders = None;
         }
-        self.received.clear();
         self.messages.clear();
-        if self.device.read(&mut self.received) {
-            self.transport.receive(&self.received, &mut self.messages);
+        if self.bus.receive(&mut self.messages) {
+            self.session.bus_off();
         }
         for m in &self.messages {
             self.session.receive(now_ns, m);
@@ -181,11 +208,7 @@ impl BaseDriver {
         let (l, r) = wheel_speeds(self.commanded.0, self.commanded.1, self.axle_m);
         self.outgoing.clear();
         self.session.step(now_ns, [l, r], &mut self.outgoing);
-        self.send.clear();
-        for m in &self.outgoing {
-            SlcanTransport::send(m, &mut self.send);
-        }
-        self.device.write(&self.send);
+        self.bus.send(&self.outgoing);
         (if c.watchdog_braking {
             BASE_WATCHDOG_BRAKING
         } else {
@@ -258,10 +281,9 @@ impl BaseDriver {
             (false, Some(_)) => DEVICE_RECOVERING,
             (false, None) => DEVICE_STARTING,
         };
-        (self.current.broken, self.current.refused) =
-            (self.transport.broken, self.transport.refused);
+        (self.current.broken, self.current.refused) = self.bus.counts();
         self.current.timeouts = self.session.sdo_timeouts;
-        self.status.update(now_ns, &self.current, &self.device)
+        self.status.update(now_ns, &self.current, self.bus.link())
     }
 }
 
@@ -286,15 +308,11 @@ impl rolland_process::Process for BaseDriver {
         })
     }
     fn set_up(params: &BaseParams, setting: &Setting, (): ()) -> Result<Self, SetupError> {
-        let path = driver_path(&params.device, setting.live, setting.run_dir).map_err(|why| {
-            SetupError::Params(format!("processes.{}.params.device: {why}", setting.name))
-        })?;
         let config = params.session(setting.chair);
         Ok(Self {
-            device: DriverLink::new("base", path, params.baud, (params.reopen_s * 1e9) as u64),
+            bus: params.bus(setting)?,
             session: BaseSession::new(config.clone()),
             config,
-            transport: SlcanTransport::default(),
             watchdog: BaseWatchdog::new(setting.chair),
             axle_m: setting.chair.geometry.axle_width_m,
             reset_ns: (params.fault_reset_s * 1e9) as u64,
@@ -303,10 +321,8 @@ impl rolland_process::Process for BaseDriver {
             pose: (0.0, 0.0, 0.0),
             encoders: None,
             down_since: None,
-            received: Vec::with_capacity(8192),
             messages: Vec::with_capacity(64),
             outgoing: Vec::with_capacity(8),
-            send: Vec::with_capacity(256),
             current: DeviceStatus {
                 drift_ppm: f64::NAN, // the drives' clocks are not used
                 ..DeviceStatus::zeroed()
@@ -341,4 +357,36 @@ pub struct BasePorts<B: Bus> {
     stop: B::Reader<SupervisorStop>,
     odom: B::Writer<Odometry>,
     status: B::Writer<DeviceStatus>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn with_device(device: &str) -> BaseParams {
+        BaseParams {
+            device: device.into(),
+            ..BaseParams::default()
+        }
+    }
+
+    #[test]
+    fn a_socketcan_interface_is_named_as_the_kernel_allows_and_must_exist_in_a_live_run() {
+        let field = "processes.base.params";
+        let e = with_device("socketcan:")
+            .validate(field, false)
+            .unwrap_err();
+        assert!(e.contains("processes.base.params.device"), "{e}");
+        let long = with_device("socketcan:a_name_far_too_long");
+        assert!(long.validate(field, false).is_err());
+        let missing = with_device("socketcan:rollandnone0");
+        assert!(
+            missing.validate(field, false).is_ok(),
+            "not live: not looked for"
+        );
+        let e = missing.validate(field, true).unwrap_err();
+        assert!(e.contains("no such CAN interface `rollandnone0`"), "{e}");
+        // The loopback exists on every Linux machine: only its name is judged here.
+        assert!(with_device("socketcan:lo").validate(field, true).is_ok());
+    }
 }

@@ -60,6 +60,8 @@ pub enum BaseFault {
     DriveFault(usize),
     /// Drive `k` refused a set-up write (`index`).
     Refused(usize, u16),
+    /// The CAN controller reported its bus off (SocketCAN's error frame).
+    BusOff,
 }
 
 /// One wheel as its drive reports it.
@@ -211,6 +213,11 @@ impl BaseSession {
 
     fn stop(&mut self, why: BaseFault) {
         self.fault.get_or_insert(why);
+    }
+
+    /// The bus went off: nothing reaches the drives, which stop by themselves; so does the PC.
+    pub fn bus_off(&mut self) {
+        self.stop(BaseFault::BusOff);
     }
 
     /// Ends a fault (an attendant's decision): the drives' faults are reset, set-up again.

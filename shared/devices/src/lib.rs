@@ -126,6 +126,25 @@ impl SerialLink {
     }
 }
 
+/// What a driver's status says of its device's link: open now, how often opened and lost.
+pub trait LinkState {
+    fn is_open(&self) -> bool;
+    fn opens(&self) -> u32;
+    fn lost(&self) -> u32;
+}
+
+impl LinkState for DriverLink {
+    fn is_open(&self) -> bool {
+        self.link.is_some()
+    }
+    fn opens(&self) -> u32 {
+        self.opens
+    }
+    fn lost(&self) -> u32 {
+        self.lost
+    }
+}
+
 /// A driver's device as its cycle sees it: opened when due (every `reopen_ns` while missing or
 /// lost), read and written without waiting; a failure closes it and is counted. It says why it
 /// cannot open once per change of reason, on stderr under `label`.

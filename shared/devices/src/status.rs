@@ -1,7 +1,7 @@
 //! A driver's `DeviceStatus`, kept across its device's openings (its protocol counts from 0
 //! each time the device is opened again), published once a second and on every change of state.
 
-use crate::DriverLink;
+use crate::LinkState;
 use rolland_messages::{DeviceStatus, Zeroable, DEVICE_ABSENT};
 
 pub struct StatusKeeper {
@@ -31,7 +31,7 @@ impl StatusKeeper {
 
     /// The protocol's state and counts now (`current`) and the link's; true when the status is
     /// due to be published.
-    pub fn update(&mut self, now_ns: u64, current: &DeviceStatus, link: &DriverLink) -> bool {
+    pub fn update(&mut self, now_ns: u64, current: &DeviceStatus, link: &dyn LinkState) -> bool {
         let was = self.status.state;
         let mut s = self.earlier;
         add_counts(&mut s, current);
@@ -42,7 +42,7 @@ impl StatusKeeper {
         } else {
             DEVICE_ABSENT
         };
-        (s.opens, s.lost) = (link.opens, link.lost);
+        (s.opens, s.lost) = (link.opens(), link.lost());
         (s.drift_ppm, s.latency_ns) = (current.drift_ppm, current.latency_ns);
         self.status = s;
         let due = now_ns >= self.next_ns || s.state != was;

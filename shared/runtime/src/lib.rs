@@ -2,6 +2,7 @@
 //!
 //! - [`deployment`]: the deployment file (`rt_config/*.toml`) and each process's section;
 //! - [`rt`]: scheduling policy, priority, CPU affinity, memory locking and timer slack;
+//!   [`rt_check`]: what this machine offers them (`rolland check-rt`);
 //! - [`ipc`]: iceoryx2 ports under the run's own prefix and root, so two runs never meet;
 //! - [`cycle`]: the cycle accounting (execution time, start jitter, overruns) and the loop that
 //!   wakes on the period or on a trigger topic and publishes the heartbeat;
@@ -17,6 +18,7 @@ pub mod deployment;
 pub mod fault;
 pub mod ipc;
 pub mod rt;
+pub mod rt_check;
 mod shell;
 pub mod signals;
 
