@@ -333,8 +333,13 @@ pub fn command(a: &FaultArgs) -> Result<(), String> {
     spec.delay_ms = a.delay_ms;
     spec.magnitude_m = a.magnitude_m;
     spec.duration_s = a.duration;
+    // A device fault's device travels as the order's topic: an error names the flag given.
+    let flag = |field: String| match (field.as_str(), &a.device) {
+        ("topic", Some(_)) => "device".to_string(),
+        _ => field.replace('_', "-"),
+    };
     spec.check()
-        .map_err(|(field, m)| format!("--{}: {m}", field.replace('_', "-")))?;
+        .map_err(|(field, m)| format!("--{}: {m}", flag(field)))?;
     if let Some(p) = &spec.process {
         if p != "supervisor" && !deployment.processes.contains_key(p) {
             return Err(format!("no process `{p}` in {}", deployment.path.display()));
