@@ -241,7 +241,8 @@ fn check_rt(deployment: Option<PathBuf>) -> Result<(), String> {
     use rolland_runtime::rt_check::{evaluate, table, MachineFacts, Needs, Verdict};
     let path = deployment.unwrap_or_else(|| project_file("rt_config/rolland3.toml"));
     let d = Deployment::load(&path).map_err(|e| e.to_string())?;
-    let rows = evaluate(&MachineFacts::read(), &Needs::of(&d));
+    let needs = Needs::of(&d);
+    let rows = evaluate(&MachineFacts::read(), &needs);
     println!("{}: what this machine offers it\n", path.display());
     print!("{}", table(&rows));
     let refused: Vec<&str> = rows
@@ -249,7 +250,7 @@ fn check_rt(deployment: Option<PathBuf>) -> Result<(), String> {
         .filter(|r| r.verdict == Verdict::Refused)
         .map(|r| r.item)
         .collect();
-    match (refused.is_empty(), d.deployment.strict) {
+    match (refused.is_empty(), needs.strict) {
         (true, _) => Ok(()),
         (false, strict) => Err(format!(
             "this machine refuses the deployment's {}{}",

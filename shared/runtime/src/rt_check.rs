@@ -268,18 +268,8 @@ fn governor(m: &MachineFacts) -> CheckRow {
 }
 
 fn cpus(m: &MachineFacts, n: &Needs) -> CheckRow {
-    let missing: Vec<usize> = n
-        .pinned
-        .iter()
-        .copied()
-        .filter(|c| !m.online_cpus.contains(c))
-        .collect();
-    let shared: Vec<usize> = n
-        .critical_cpus
-        .iter()
-        .copied()
-        .filter(|c| !m.isolated_cpus.contains(c))
-        .collect();
+    let missing = outside(&n.pinned, &m.online_cpus);
+    let shared = outside(&n.critical_cpus, &m.isolated_cpus);
     let found = format!(
         "online {}; isolated {}",
         cpu_list(&m.online_cpus),
@@ -309,6 +299,15 @@ fn cpus(m: &MachineFacts, n: &Needs) -> CheckRow {
          nohz_full={list} rcu_nocbs={list} to the kernel command line"
     );
     row("isolated CPUs", found, verdict, &change)
+}
+
+/// The CPUs of `wanted` that `have` lacks.
+fn outside(wanted: &BTreeSet<usize>, have: &[usize]) -> Vec<usize> {
+    wanted
+        .iter()
+        .copied()
+        .filter(|c| !have.contains(c))
+        .collect()
 }
 
 /// `0-2,5` as the kernel writes CPU lists.
