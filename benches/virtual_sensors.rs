@@ -72,6 +72,7 @@ fn bench(c: &mut Criterion) {
             origin_x: 0.0,
             origin_y: 0.0,
             occupied: 128,
+            unseen: None,
         }
     }
     let centre = (150.5 * 0.025, 150.5 * 0.025);

@@ -100,6 +100,7 @@ fn refused(kind: PlannerKind, table: &VirtualSensorTable) -> (usize, usize, usiz
             origin_x: origin[0],
             origin_y: origin[1],
             occupied: 128,
+            unseen: None,
         };
         let Some(plan) = planner.plan(&field, s.start, s.goal).0 else {
             continue;

@@ -34,6 +34,7 @@ pub fn replay(a: &ReplayArgs) -> Result<(), String> {
         world: None,
         live: false,
         run_dir: None,
+        deployment: rolland_shell::facts(&deployment, &chair),
     };
     let e = |e: rolland_process::SetupError| e.to_string();
     let params = SafetyState::params(&section.params, &setting).map_err(e)?;

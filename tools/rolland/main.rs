@@ -363,6 +363,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared, String> {
             world: None,
             live: false,
             run_dir: None,
+            deployment: rolland_shell::facts(&deployment, &chair),
         };
         check_section(d.as_ref(), &p.params, &p.triggers, &setting)
             .map_err(|e| format!("{}: {e}", deployment.path.display()))?;
@@ -375,7 +376,7 @@ pub fn prepare(args: &RunArgs) -> Result<Prepared, String> {
         .find(|(_, p)| p.binary == SafetyState::BINARY)
         .and_then(|(n, p)| parse_params::<SafetyParams>(&p.params, n).ok())
         .map(|s| {
-            if s.obstacle_check {
+            if s.obstacle_check() {
                 s.mode.name().to_string()
             } else {
                 "off".to_string()

@@ -9,9 +9,12 @@
 //! right beside the chair (a dazzled or covered scanner window).
 //!
 //! Evidence relaxes towards "unknown" with time (`fade_s` from certain to unknown), so what
-//! the scanners cannot see any more — their blind zones beside the chair — does not leave
-//! permanent trails of moved obstacles and walking people; what they still see is refreshed by
-//! every scan. The window follows the chair by whole cells so evidence stays where it was seen.
+//! the scanners cannot see any more does not leave permanent trails of moved obstacles and
+//! walking people; what they still see is refreshed by every scan. Beside the chair (its
+//! enclosing circle grown by `hold_m`: the scanners' blind zones) nothing fades, free or
+//! occupied, and the unknown cells under the chair are free: the safety layer counts an
+//! unknown cell as an obstacle, and must not find one where the chair itself stands.
+//! The window follows the chair by whole cells so evidence stays where it was seen.
 //!
 //! The exact distance grid (with nearest occupied cells) is computed from the evidence grid
 //! only as often as it is read: its one reader, planning, runs at 10 Hz while scans arrive at
@@ -22,6 +25,7 @@ use rolland_grids::DistanceTransform;
 use rolland_messages::*;
 use rolland_process::{Setting, SetupError, StepError};
 use serde::Deserialize;
+use std::f64::consts::SQRT_2;
 
 /// The grid's wire meaning is the message's; the names here are for the mapping code.
 pub use rolland_messages::{EVIDENCE_OCCUPIED as OCCUPIED, EVIDENCE_UNKNOWN as UNKNOWN};
@@ -35,9 +39,10 @@ const RECENTRE_M: f64 = 0.5;
 pub struct MappingParams {
     /// Time for evidence to fade from certain (0 or 255) to unknown, s.
     pub fade_s: f64,
-    /// Obstacle evidence this close to the chair's enclosing circle never fades, m: the
-    /// blind zones beside the chair are right there, and a door jamb that the chair stands
-    /// next to for longer than `fade_s` must not vanish from under the safety layer.
+    /// Evidence this close to the chair's enclosing circle never fades, m: the blind zones
+    /// beside the chair are right there — a door jamb that the chair stands next to for longer
+    /// than `fade_s` must not vanish from under the safety layer, and the free floor beside it
+    /// must not turn unknown, which the safety layer counts as an obstacle.
     pub hold_m: f64,
     /// A scanner whose newest scan is older than this is silent (dead, unplugged, or its
     /// clock stalled), ms: 2.5 scan periods.
@@ -114,6 +119,8 @@ pub struct MappingState {
     /// obstacle evidence inside it does not fade.
     hold_centre: [f64; 2],
     hold_radius: f64,
+    /// The footprint's bounding box in the chair frame (`ChairConfig::footprint_bounds`).
+    own_box: [f64; 4],
     distance: DistanceTransform,
     distance_current: bool,
     distance_period_ns: u64,
@@ -178,6 +185,7 @@ impl MappingState {
             last_fade_ns: None,
             hold_centre,
             hold_radius: hold_radius + params.hold_m,
+            own_box: [x0, x1, y0, y1],
             distance: DistanceTransform::new(GRID_SIDE, GRID_SIDE),
             distance_current: true,
             distance_period_ns: (params.distance_period_ms * 1e6) as u64,
@@ -349,8 +357,10 @@ impl MappingState {
         self.origin_cell = new_origin;
     }
 
-    /// Relaxes all evidence towards unknown for the time since the last fade, except obstacle
-    /// evidence near the chair at `pose` (only a beam seeing through it clears that).
+    /// Relaxes all evidence towards unknown for the time since the last fade, except the
+    /// evidence near the chair at `pose`, free or occupied (only a beam seeing through it
+    /// changes that): the blind zones beside the chair are there, and the safety layer counts
+    /// what is unknown as an obstacle — a chair standing still must keep what it saw beside it.
     fn fade(&mut self, stamp_ns: u64, pose: &Pose2) {
         let last = *self.last_fade_ns.get_or_insert(stamp_ns);
         let steps = stamp_ns.saturating_sub(last) / self.fade_step_ns;
@@ -365,18 +375,59 @@ impl MappingState {
         let (col, row) = self.cell(cx, cy);
         let r_cells = self.hold_radius / self.res + 1.0;
         let side = GRID_SIDE as i64;
-        for (i, c) in self.cells.iter_mut().enumerate() {
-            if *c > UNKNOWN {
-                let (dc, dr) = (
-                    (i as i64 % side - col) as f64,
-                    (i as i64 / side - row) as f64,
-                );
-                if dc * dc + dr * dr <= r_cells * r_cells {
+        for (r, cells) in self.cells.chunks_exact_mut(GRID_SIDE).enumerate() {
+            // The held columns of this row: those within the hold circle.
+            let dr = (r as i64 - row) as f64;
+            let half = (r_cells * r_cells - dr * dr).max(-1.0);
+            let (h0, h1) = if half >= 0.0 {
+                let w = half.sqrt();
+                (
+                    (col as f64 - w).ceil() as i64,
+                    (col as f64 + w).floor() as i64,
+                )
+            } else {
+                (side, -1)
+            };
+            for (c, e) in cells.iter_mut().enumerate() {
+                if (h0..=h1).contains(&(c as i64)) {
                     continue; // held: beside the chair
                 }
-                *c = c.saturating_sub(s).max(UNKNOWN);
-            } else {
-                *c = c.saturating_add(s).min(UNKNOWN);
+                *e = if *e > UNKNOWN {
+                    e.saturating_sub(s).max(UNKNOWN)
+                } else {
+                    e.saturating_add(s).min(UNKNOWN)
+                };
+            }
+        }
+    }
+
+    /// Marks the unknown cells inside the chair's bounding box at `pose` free: nothing else
+    /// stands where the chair stands, though no scanner sees under it (at start-up, the cells
+    /// the safety layer would otherwise count as obstacles right against the chair's sides).
+    /// Evidence of an obstacle there is kept.
+    fn clear_under_chair(&mut self, pose: &Pose2) {
+        let [x0, x1, y0, y1] = self.own_box;
+        let (sin, cos) = pose.theta.sin_cos();
+        let h = self.res / 2.0;
+        let r = x0.abs().max(x1.abs()).hypot(y0.abs().max(y1.abs())) + self.res;
+        let (c0, r0) = self.cell(pose.x - r, pose.y - r);
+        let (c1, r1) = self.cell(pose.x + r, pose.y + r);
+        let side = GRID_SIDE as i64;
+        for row in r0.max(0)..=r1.min(side - 1) {
+            for col in c0.max(0)..=c1.min(side - 1) {
+                let i = (row * side + col) as usize;
+                if self.cells[i] != UNKNOWN {
+                    continue;
+                }
+                // The cell's centre in the chair frame; its whole square inside the box.
+                let x = ((self.origin_cell.0 + col) as f64 + 0.5) * self.res - pose.x;
+                let y = ((self.origin_cell.1 + row) as f64 + 0.5) * self.res - pose.y;
+                let (fx, fy) = (cos * x + sin * y, -sin * x + cos * y);
+                let inside =
+                    |v: f64, lo: f64, hi: f64| v - h * SQRT_2 >= lo && v + h * SQRT_2 <= hi;
+                if inside(fx, x0, x1) && inside(fy, y0, y1) {
+                    self.cells[i] = UNKNOWN - FREE_STEP;
+                }
             }
         }
     }
@@ -408,6 +459,7 @@ impl MappingState {
         }
         self.recentre(pose.x, pose.y);
         self.fade(scan.header.stamp_ns, pose);
+        self.clear_under_chair(pose);
         let [sx, sy, sth] = self.scanner_pose[which];
         let (sin, cos) = pose.theta.sin_cos();
         let ox = pose.x + cos * sx - sin * sy;

@@ -37,6 +37,31 @@ pub struct Setting<'a> {
     pub live: bool,
     /// The live run's own folder (its emulated devices are in `devices/`); `None` elsewhere.
     pub run_dir: Option<&'a std::path::Path>,
+    /// What the deployment around the process is: its parameters are judged against it.
+    pub deployment: DeploymentFacts,
+}
+
+/// The facts of a deployment that a process's parameters are judged against.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeploymentFacts {
+    /// Negative-control switches (a safety check turned off or weakened) may be set: a
+    /// build with the `fault-injection` feature, a deployment with `fault_injection = true`
+    /// that drives no device. Never on the chair.
+    pub test_switches: bool,
+    /// From a scan to the wheels at the slowest, ms: a scanner's period, the safety
+    /// process's and the base's (the simulator's or the driver's).
+    pub chain_ms: f64,
+}
+
+impl Default for DeploymentFacts {
+    /// The strict facts: no test switch, the default chain (25 Hz scans, safety every 20 ms,
+    /// the base every 10 ms).
+    fn default() -> Self {
+        Self {
+            test_switches: false,
+            chain_ms: 70.0,
+        }
+    }
 }
 
 impl<'a> Setting<'a> {

@@ -55,6 +55,7 @@ struct Proc {
 /// What every set-up of the run shares.
 struct World<'a> {
     chair: &'a ChairConfig,
+    facts: rolland_process::DeploymentFacts,
     scenario: &'a Scenario,
     world: &'a OccupancyMap,
     declarations: Vec<Box<dyn Declared<MemoryBus>>>,
@@ -71,6 +72,7 @@ impl<'a> World<'a> {
             world: Some(self.world),
             live: false,
             run_dir: None,
+            deployment: self.facts,
         }
     }
 }
@@ -173,6 +175,7 @@ fn run(
 ) -> Result<(Report, RunTrace), String> {
     let w = World {
         chair,
+        facts: rolland_shell::facts(deployment, chair),
         scenario,
         world,
         declarations,
@@ -294,7 +297,7 @@ fn declared_processes(
 }
 
 fn obstacle_check(params: &toml::Table, name: &str) -> bool {
-    parse_params::<SafetyParams>(params, name).is_ok_and(|s| s.obstacle_check)
+    parse_params::<SafetyParams>(params, name).is_ok_and(|s| s.obstacle_check())
 }
 
 /// A declaration's resource, through the cache directory when it names a file.
@@ -320,7 +323,7 @@ fn safety_mode(deployment: &Deployment) -> &'static str {
         .find(|(_, p)| p.binary == SafetyState::BINARY)
         .and_then(|(n, p)| parse_params::<SafetyParams>(&p.params, n).ok())
         .unwrap_or_default();
-    match safety.obstacle_check {
+    match safety.obstacle_check() {
         true => safety.mode.name(),
         false => "off",
     }

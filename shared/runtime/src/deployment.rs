@@ -280,6 +280,40 @@ impl Deployment {
         })
     }
 
+    /// Whether a process drives a device (its parameters name one): the chair itself, or
+    /// its drivers on emulated devices.
+    pub fn drives_devices(&self) -> bool {
+        self.processes
+            .values()
+            .any(|p| p.params.contains_key("device"))
+    }
+
+    /// Negative-control switches may be set: a build with the fault hooks, a deployment
+    /// that asks for them (`fault_injection = true`) and drives no device.
+    pub fn allows_test_switches(&self) -> bool {
+        cfg!(feature = "fault-injection")
+            && self.deployment.fault_injection
+            && !self.drives_devices()
+    }
+
+    /// From a scan to the wheels at the slowest, ms: the slower scanner's period, the
+    /// safety process's period and the base's (`base`, else `sim`).
+    pub fn chain_ms(&self, chair: &rolland_chair::ChairConfig) -> f64 {
+        let s = &chair.scanners;
+        let scan_ms = 1000.0 / s.front.rate_hz.min(s.rear.rate_hz);
+        let period = |binary: &str| {
+            self.processes
+                .values()
+                .find(|p| p.binary == binary)
+                .map(|p| p.period_ms)
+        };
+        let safety = period("rolland-safety").unwrap_or(0.0);
+        let base = period("rolland-base")
+            .or(period("rolland-sim"))
+            .unwrap_or(0.0);
+        scan_ms + safety + base
+    }
+
     pub fn process(&self, name: &str) -> Result<&ProcessSection, DeploymentError> {
         self.processes
             .get(name)

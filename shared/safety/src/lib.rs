@@ -50,7 +50,11 @@ pub struct SafetyParams {
     pub grid_timeout_ms: f64,
     pub stop_timeout_ms: f64,
     pub mode: SafetyMode,
-    /// The virtual-sensor check; `false` only for negative controls in tests.
+    /// The virtual-sensor check; `false` only for negative controls in tests. A build
+    /// without the `fault-injection` feature (the chair's) does not know the field, and a
+    /// deployment that drives devices or does not ask for test switches refuses it
+    /// ([`SafetyParams::judge`]).
+    #[cfg(feature = "fault-injection")]
     pub obstacle_check: bool,
     /// Time from a verdict to the brakes acting, s.
     pub reaction_time_s: f64,
@@ -84,6 +88,7 @@ impl Default for SafetyParams {
             grid_timeout_ms: 80.0,
             stop_timeout_ms: 200.0,
             mode: SafetyMode::Brake,
+            #[cfg(feature = "fault-injection")]
             obstacle_check: true,
             reaction_time_s: s.reaction_time_s,
             margin_m: s.margin_m,
@@ -99,7 +104,68 @@ impl Default for SafetyParams {
     }
 }
 
+/// The floors of the check (below them it no longer protects the chair) and the longest any
+/// input may be silent before the chair stops: only a test deployment may go past them.
+pub const MARGIN_FLOOR_M: f64 = 0.01;
+/// An input that stops this long lets the chair coast on commands checked with old data.
+pub const INPUT_TIMEOUT_CEILING_MS: f64 = 200.0;
+
 impl SafetyParams {
+    /// Whether the obstacle check is on (always, in a build without the `fault-injection`
+    /// feature).
+    pub fn obstacle_check(&self) -> bool {
+        #[cfg(feature = "fault-injection")]
+        return self.obstacle_check;
+        #[cfg(not(feature = "fault-injection"))]
+        true
+    }
+
+    /// The parameters against the deployment around them: a check switched off or weakened
+    /// below its floors — a margin under 1 cm, a reaction time shorter than a scan takes to
+    /// reach the wheels (`facts.chain_ms`), an input timeout over 200 ms — is refused unless
+    /// the deployment is a test one (`facts.test_switches`). The error names the field.
+    pub fn judge(&self, facts: &rolland_process::DeploymentFacts) -> Result<(), String> {
+        if facts.test_switches {
+            return Ok(());
+        }
+        let why = "refused outside a test deployment (one with `fault_injection = true`, \
+                   driving no device, in a build with the `fault-injection` feature)";
+        if !self.obstacle_check() {
+            return Err(format!(
+                "params.obstacle_check: `false` switches the check off; {why}"
+            ));
+        }
+        if self.margin_m < MARGIN_FLOOR_M {
+            return Err(format!(
+                "params.margin_m: {} m is under the floor of {MARGIN_FLOOR_M} m; {why}",
+                self.margin_m
+            ));
+        }
+        let chain_s = facts.chain_ms / 1000.0;
+        if self.reaction_time_s < chain_s {
+            return Err(format!(
+                "params.reaction_time_s: {} s is shorter than a scan takes to reach the wheels \
+                 in this deployment ({chain_s:.3} s: a scan period, the safety and the base \
+                 periods); {why}",
+                self.reaction_time_s
+            ));
+        }
+        for (f, v) in [
+            ("desired_timeout_ms", self.desired_timeout_ms),
+            ("odom_timeout_ms", self.odom_timeout_ms),
+            ("grid_timeout_ms", self.grid_timeout_ms),
+            ("stop_timeout_ms", self.stop_timeout_ms),
+        ] {
+            if v > INPUT_TIMEOUT_CEILING_MS {
+                return Err(format!(
+                    "params.{f}: {v} ms lets the chair coast on old inputs longer than \
+                     {INPUT_TIMEOUT_CEILING_MS} ms; {why}"
+                ));
+            }
+        }
+        Ok(())
+    }
+
     pub fn sensor_config(&self) -> SensorConfig {
         SensorConfig {
             reaction_time_s: self.reaction_time_s,
@@ -151,7 +217,7 @@ impl SafetyParams {
                 return Err(format!("params.{f}: must be a positive number"));
             }
         }
-        if !self.obstacle_check {
+        if !self.obstacle_check() {
             return Ok((None, None, None));
         }
         let res = GRID_RESOLUTION_M as f64;
@@ -209,7 +275,8 @@ struct Candidates {
 }
 
 impl Candidates {
-    fn len(&self) -> usize {
+    /// The candidates along (or, in `steer`, near) the requested curvature.
+    fn curved(&self) -> usize {
         match self.mode {
             SafetyMode::Brake => 1,
             SafetyMode::Assist => ASSIST_SCALES.len(),
@@ -217,6 +284,22 @@ impl Candidates {
             SafetyMode::Steer if self.request.0.abs() < 0.05 => ASSIST_SCALES.len(),
             SafetyMode::Steer => ASSIST_SCALES.len() * STEER_OFFSETS,
         }
+    }
+
+    /// After them, in `assist` and `steer`, the request's straight part, slower and slower:
+    /// a turn that would sweep where the scanners have not seen (beside the chair, just
+    /// after start-up) is refused, and driving straight is what shows the chair its sides.
+    fn straight(&self) -> usize {
+        let (v, w) = self.request;
+        match self.mode {
+            SafetyMode::Brake => 0,
+            _ if v.abs() < 0.05 || w == 0.0 => 0,
+            _ => ASSIST_SCALES.len(),
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.curved() + self.straight()
     }
 
     fn quality(&self, rank: usize) -> f64 {
@@ -227,10 +310,18 @@ impl Candidates {
         (((1.0 - quality) * self.len() as f64).round() as usize).min(self.len() - 1)
     }
 
-    /// The command of `rank`: a speed scale, then (steer) a change of ω at that scale.
+    /// The command of `rank`: a speed scale, then (steer) a change of ω at that scale; past
+    /// those, the straight part at a speed scale.
     fn get(&self, rank: usize) -> (f64, f64) {
         let (cv, cw) = self.request;
-        let per_scale = self.len() / ASSIST_SCALES.len().min(self.len());
+        let curved = self.curved();
+        if rank >= curved {
+            return (
+                cv * ASSIST_SCALES[(rank - curved).min(ASSIST_SCALES.len() - 1)],
+                0.0,
+            );
+        }
+        let per_scale = curved / ASSIST_SCALES.len().min(curved);
         let scale = ASSIST_SCALES[(rank / per_scale).min(ASSIST_SCALES.len() - 1)];
         let k = rank % per_scale;
         let side = if cw < 0.0 { -1.0 } else { 1.0 };
@@ -475,6 +566,7 @@ impl SafetyState {
             origin_x: grid.origin_x,
             origin_y: grid.origin_y,
             occupied: EVIDENCE_OCCUPIED,
+            unseen: Some(EVIDENCE_UNKNOWN),
         };
         let pose = (odom.pose.x, odom.pose.y, odom.pose.theta);
         let candidates = Candidates {
@@ -687,6 +779,11 @@ impl rolland_process::Process for SafetyState {
     type Resource = Option<Arc<VirtualSensorTable>>;
     type Ports<B: Bus> = SafetyPorts<B>;
 
+    fn check(params: &SafetyParams, setting: &Setting) -> Result<(), SetupError> {
+        params
+            .judge(&setting.deployment)
+            .map_err(|e| SetupError::Params(format!("processes.{}.{e}", setting.name)))
+    }
     fn resource_file(params: &SafetyParams, setting: &Setting) -> Option<String> {
         params.table_cache.then(|| params.table_file(setting.chair))
     }
@@ -1014,6 +1111,7 @@ mod tests {
             origin_x: f.grid.origin_x,
             origin_y: f.grid.origin_y,
             occupied: EVIDENCE_OCCUPIED,
+            unseen: Some(EVIDENCE_UNKNOWN),
         };
         let pose = (f.odom.pose.x, f.odom.pose.y, f.odom.pose.theta);
         let mut scratch = CheckScratch::default();
@@ -1239,5 +1337,73 @@ mod tests {
         };
         let (out, _) = run(&mut s, 120 * MS, &f);
         assert_eq!(out.header.origin_ns, 117 * MS);
+    }
+
+    /// A chair deployment (no test switches) refuses a check switched off or weakened below
+    /// its floors, naming the field; a test deployment lets each through (the negative
+    /// control of the refusal).
+    #[test]
+    fn a_chair_deployment_refuses_the_check_switched_off_or_weakened() {
+        use rolland_process::DeploymentFacts;
+        let chair = DeploymentFacts::default();
+        let test = DeploymentFacts {
+            test_switches: true,
+            ..chair
+        };
+        assert_eq!(SafetyParams::default().judge(&chair), Ok(()));
+        let weakened: Vec<(&str, SafetyParams)> = vec![
+            #[cfg(feature = "fault-injection")]
+            (
+                "params.obstacle_check",
+                SafetyParams {
+                    obstacle_check: false,
+                    ..SafetyParams::default()
+                },
+            ),
+            (
+                "params.margin_m",
+                SafetyParams {
+                    margin_m: 0.005,
+                    ..SafetyParams::default()
+                },
+            ),
+            (
+                "params.reaction_time_s",
+                SafetyParams {
+                    reaction_time_s: 0.05,
+                    ..SafetyParams::default()
+                },
+            ),
+            (
+                "params.grid_timeout_ms",
+                SafetyParams {
+                    grid_timeout_ms: 500.0,
+                    ..SafetyParams::default()
+                },
+            ),
+        ];
+        for (field, p) in &weakened {
+            let e = p.judge(&chair).unwrap_err();
+            assert!(e.starts_with(field), "{field}: {e}");
+            assert_eq!(p.judge(&test), Ok(()), "{field} in a test deployment");
+        }
+        // The reaction time is judged against the deployment's own chain.
+        let slow = DeploymentFacts {
+            chain_ms: 120.0,
+            ..chair
+        };
+        let e = SafetyParams::default().judge(&slow).unwrap_err();
+        assert!(e.starts_with("params.reaction_time_s"), "{e}");
+    }
+
+    /// The chair's build (without the `fault-injection` feature) does not know the switch:
+    /// a deployment naming it is refused as it is parsed.
+    #[cfg(not(feature = "fault-injection"))]
+    #[test]
+    fn the_chair_build_does_not_parse_the_switch() {
+        let table: toml::Table = toml::from_str("obstacle_check = false").unwrap();
+        let e =
+            rolland_process::params::parse_params::<SafetyParams>(&table, "safety").unwrap_err();
+        assert!(e.contains("obstacle_check"), "{e}");
     }
 }

@@ -84,7 +84,9 @@ pub struct Check {
 }
 
 /// The evidence grid a check reads: `side` × `side` cells, row-major, cell (0, 0) at
-/// (`origin_x`, `origin_y`); a cell at or above `occupied` is an obstacle.
+/// (`origin_x`, `origin_y`); a cell at or above `occupied` is an obstacle, and so is a cell
+/// of exactly `unseen` (never seen by a scanner): the chair may sweep only into space it has
+/// seen free. `None` treats unseen space as free — only an ideal grid in a test has none.
 #[derive(Debug, Clone, Copy)]
 pub struct GridView<'a> {
     pub cells: &'a [u8],
@@ -92,13 +94,17 @@ pub struct GridView<'a> {
     pub origin_x: f64,
     pub origin_y: f64,
     pub occupied: u8,
+    pub unseen: Option<u8>,
 }
 
 /// What a check needs besides the table, kept across checks so a cycle does not allocate.
 #[derive(Debug, Default)]
 pub struct CheckScratch {
-    hits: Vec<(i64, i64)>,
+    /// Cells found in the sensor: (column, row, unseen).
+    hits: Vec<(i64, i64, bool)>,
     sweep: ExactSweep,
+    /// The same manoeuvre for the footprint's bounding box (unseen cells).
+    box_sweep: ExactSweep,
 }
 
 pub struct VirtualSensorTable {
@@ -106,6 +112,8 @@ pub struct VirtualSensorTable {
     pub(crate) cfg: SensorConfig,
     pub(crate) limits: Limits,
     pub(crate) footprint: ConvexFootprint,
+    /// The footprint's bounding box: what an unseen cell is measured against.
+    pub(crate) own_box: ConvexFootprint,
     pub(crate) v_min: f64,
     pub(crate) nv: usize,
     pub(crate) w_min: f64,
@@ -568,11 +576,13 @@ impl VirtualSensorTable {
         spans: Vec<Span>,
         stops: Vec<StopFigures>,
     ) -> Self {
+        let own_box = bounding_box(&layout.footprint);
         Self {
             res: layout.res,
             cfg: layout.cfg,
             limits: layout.limits,
             footprint: layout.footprint,
+            own_box,
             v_min: layout.v_min,
             nv: layout.nv,
             w_min: layout.w_min,
@@ -627,9 +637,11 @@ impl VirtualSensorTable {
             })
             .max()
             .unwrap_or(0);
+        let reaction = self.cfg.reaction_time_s;
         CheckScratch {
             hits: Vec::with_capacity(cells),
-            sweep: ExactSweep::for_limits(&self.limits, &self.footprint, self.cfg.reaction_time_s),
+            sweep: ExactSweep::for_limits(&self.limits, &self.footprint, reaction),
+            box_sweep: ExactSweep::for_limits(&self.limits, &self.own_box, reaction),
         }
     }
 
@@ -646,9 +658,12 @@ impl VirtualSensorTable {
             .flat_map(|sp| (0..sp.len as i64).map(move |k| (sp.dc0 as i64 + k, sp.dr as i64)))
     }
 
-    /// Checks (v, ω) for the chair at `pose` (x, y, θ in the grid's frame): the occupied cells
-    /// of its virtual sensor, each decided exactly (see [`crate::exact`]). Cells outside the
-    /// grid count as free: the grid is 7.5 m wide and no sensor reaches its edge.
+    /// Checks (v, ω) for the chair at `pose` (x, y, θ in the grid's frame): the occupied and
+    /// unseen cells of its virtual sensor, each decided exactly (see [`crate::exact`]) — an
+    /// occupied cell against the footprint, an unseen one against the footprint's bounding
+    /// box, so that driving straight along unseen space beside the chair (the scanners' blind
+    /// zones) is not an approach while any turn that sweeps into it is. Cells outside the grid
+    /// count as free: the grid is 7.5 m wide and no sensor reaches its edge.
     pub fn check(
         &self,
         grid: &GridView,
@@ -660,7 +675,7 @@ impl VirtualSensorTable {
         let (i, is) = self.index(pose.2, v, omega);
         let col = ((pose.0 - grid.origin_x) / self.res).floor() as i64;
         let row = ((pose.1 - grid.origin_y) / self.res).floor() as i64;
-        self.occupied_cells(grid, i, col, row, &mut scratch.hits);
+        self.sensed_cells(grid, i, col, row, &mut scratch.hits);
         let mut out = Check {
             clear: true,
             nearest_hit_m: f64::INFINITY,
@@ -670,24 +685,26 @@ impl VirtualSensorTable {
         if scratch.hits.is_empty() {
             return out;
         }
-        let sweep = &mut scratch.sweep;
-        sweep.prepare(
-            &self.limits,
-            &self.footprint,
-            self.cfg.reaction_time_s,
-            pose,
-            v,
-            omega,
-        );
+        let (limits, reaction) = (&self.limits, self.cfg.reaction_time_s);
+        let (mut hull_ready, mut box_ready) = (false, false);
         // Nearest first: the first cell that blocks is the nearest one, and ends the check.
         scratch
             .hits
-            .sort_unstable_by_key(|&(c, r)| (c - col).pow(2) + (r - row).pow(2));
+            .sort_unstable_by_key(|&(c, r, _)| (c - col).pow(2) + (r - row).pow(2));
         let h = self.res / 2.0;
-        for &(c, r) in &scratch.hits {
+        for &(c, r, unseen) in &scratch.hits {
+            let (sweep, shape, ready) = if unseen {
+                (&mut scratch.box_sweep, &self.own_box, &mut box_ready)
+            } else {
+                (&mut scratch.sweep, &self.footprint, &mut hull_ready)
+            };
+            if !*ready {
+                sweep.prepare(limits, shape, reaction, pose, v, omega);
+                *ready = true;
+            }
             let x = grid.origin_x + (c as f64 + 0.5) * self.res;
             let y = grid.origin_y + (r as f64 + 0.5) * self.res;
-            if sweep.blocks(&self.footprint, h, x, y, self.cfg.margin_m) {
+            if sweep.blocks(shape, h, x, y, self.cfg.margin_m) {
                 out.clear = false;
                 out.nearest_hit_m =
                     (((c - col).pow(2) + (r - row).pow(2)) as f64).sqrt() * self.res;
@@ -697,17 +714,19 @@ impl VirtualSensorTable {
         out
     }
 
-    /// The occupied cells (absolute column, row) of sensor `i` for a chair in cell (col, row).
-    fn occupied_cells(
+    /// The occupied and unseen cells (absolute column, row, unseen) of sensor `i` for a chair
+    /// in cell (col, row).
+    fn sensed_cells(
         &self,
         grid: &GridView,
         i: usize,
         col: i64,
         row: i64,
-        out: &mut Vec<(i64, i64)>,
+        out: &mut Vec<(i64, i64, bool)>,
     ) {
         out.clear();
         let side = grid.side as i64;
+        let (occupied, unseen) = (grid.occupied, grid.unseen);
         for sp in self.sensor_spans(i) {
             let r = row + sp.dr as i64;
             if r < 0 || r >= side {
@@ -723,10 +742,23 @@ impl VirtualSensorTable {
                 .iter()
                 .enumerate()
             {
-                if e >= grid.occupied {
-                    out.push((c0 + k as i64, r));
+                if e >= occupied {
+                    out.push((c0 + k as i64, r, false));
+                } else if unseen == Some(e) {
+                    out.push((c0 + k as i64, r, true));
                 }
             }
         }
     }
+}
+
+/// The axis-aligned bounding box of a footprint, as a footprint.
+fn bounding_box(f: &ConvexFootprint) -> ConvexFootprint {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &[x, y] in f.vertices() {
+        (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+    }
+    let corners = [[x0, y0], [x1, y0], [x1, y1], [x0, y1]];
+    // A hull's box has an area whenever the hull has.
+    ConvexFootprint::hull(&corners).unwrap_or_else(|_| f.clone())
 }

@@ -28,6 +28,7 @@ fn grid(cells: &[u8]) -> GridView<'_> {
         origin_x: 0.0,
         origin_y: 0.0,
         occupied: 128,
+        unseen: None,
     }
 }
 

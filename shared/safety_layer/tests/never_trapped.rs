@@ -373,6 +373,7 @@ fn run(
             origin_x: 0.0,
             origin_y: 0.0,
             occupied: 128,
+            unseen: None,
         };
         for _ in 0..4 {
             let Some(pose) = pose_near(&mut rng, &blocks, oracle) else {

@@ -28,6 +28,7 @@ pub fn serve<P: Process>() -> ExitCode {
             world: world.as_ref(),
             live: true,
             run_dir: Some(&run.root),
+            deployment: facts(&ctx.deployment, &ctx.chair),
         };
         let setup = |e: rolland_process::SetupError| ShellError::Setup(e.to_string());
         let params = P::params(&ctx.section.params, &setting).map_err(setup)?;
@@ -36,6 +37,17 @@ pub fn serve<P: Process>() -> ExitCode {
         let mut ports = P::open(&mut ctx.ipc)?;
         Ok(move |cycle: &CycleInfo| state.cycle(cycle.now_ns, &mut ports))
     })
+}
+
+/// The facts of `deployment` its processes' parameters are judged against.
+pub fn facts(
+    deployment: &rolland_runtime::Deployment,
+    chair: &rolland_chair::ChairConfig,
+) -> rolland_process::DeploymentFacts {
+    rolland_process::DeploymentFacts {
+        test_switches: deployment.allows_test_switches(),
+        chain_ms: deployment.chain_ms(chair),
+    }
 }
 
 /// The scenario and its world, if the declaration needs them.
