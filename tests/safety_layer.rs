@@ -195,3 +195,41 @@ fn in_steer_mode_a_user_drifting_at_a_wall_is_turned_along_it_and_keeps_going() 
     // Assist slows the chair to a crawl at the wall; steer turns it along and keeps going.
     assert!(driven[1] > 1.3 * driven[0] && driven[1] > 9.0, "{driven:?}");
 }
+
+/// Issue 30's scenario and its neighbours: started at the corridor's end of `narrow_door`, the
+/// nose 0.3 m from the north wall it has never seen (its side is the scanners' blind zone), the
+/// user reverses and turns hard. The chair must not swing its nose into the wall in any mode;
+/// in `assist` and `steer` it reverses straight (the request's straight part) until it has
+/// seen its sides. Negative control: without the check the same command hits the wall.
+#[test]
+fn reversing_and_turning_beside_an_unseen_wall_never_swings_into_it() {
+    let scenario = |y: f64, w: f64| {
+        let text = format!(
+            "duration_s = 6\n[world]\nbuiltin = \"narrow_door\"\n[start]\npose = [-1.0, {y}, 0.0]\n\
+             [[user]]\nt = 2.0\nv = -0.4\nomega = {w}\n"
+        );
+        Scenario::parse(&text, Path::new("swing.toml")).unwrap()
+    };
+    for mode in ["assist", "brake", "steer"] {
+        let d = deployment(&[("mode = \"assist\"", &format!("mode = \"{mode}\""))]);
+        for (y, w) in [(0.9, 1.07), (0.9, 1.2), (0.9, 0.9), (0.85, 1.07)] {
+            let r = run(&d, &scenario(y, w), Some(table()));
+            eprintln!(
+                "{mode} y {y} ω {w}: {} collisions, {:.2} m, final pose {}",
+                r["collisions"],
+                f(&r["distance_m"]),
+                r["final_pose"]
+            );
+            assert_eq!(r["collisions"], 0, "{mode}, y {y}, ω {w}: {r:#}");
+        }
+    }
+    let d = deployment(&[(
+        "mode = \"assist\"",
+        "mode = \"assist\"\nobstacle_check = false",
+    )]);
+    let r = run(&d, &scenario(0.9, 1.07), None);
+    assert!(
+        r["collisions"].as_u64().unwrap() > 0,
+        "without the check the nose hits the wall: {r:#}"
+    );
+}

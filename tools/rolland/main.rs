@@ -30,6 +30,7 @@ mod realtime;
 mod record;
 mod route_graph;
 mod routes_experiment;
+mod swing_experiment;
 mod taps;
 mod view;
 mod voronoi_experiment;
@@ -181,6 +182,12 @@ enum Experiment {
     /// Thesis §3.1.2 / A.4 §5: coarse route descriptions interpreted by Algorithm 2 on the
     /// building's route graph; accuracy and time per description.
     Descriptions(descriptions_experiment::DescriptionsArgs),
+    /// The swing census: random starts 5–40 cm from a wall, one hard turning command held
+    /// (forward and reversing), per safety mode and without the check.
+    Swing(swing_experiment::SwingArgs),
+    /// Reckless users: 40 s episodes from near walls and corridor ends, a new full-speed
+    /// command every 0.8–2 s, per safety mode and without the check.
+    Reckless(swing_experiment::RecklessArgs),
 }
 
 #[derive(clap::Args, Clone)]
@@ -296,6 +303,8 @@ fn main() -> ExitCode {
             descriptions_experiment::descriptions(&args)
         }
         Command::Experiment(Experiment::LongRun(args)) => long_run::long_run(&args),
+        Command::Experiment(Experiment::Swing(args)) => swing_experiment::swing(&args),
+        Command::Experiment(Experiment::Reckless(args)) => swing_experiment::reckless(&args),
         Command::Experiment(Experiment::HeadJoystick(args)) => {
             head_experiment::head_joystick(&args)
         }

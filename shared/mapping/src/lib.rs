@@ -8,9 +8,10 @@
 //! ignored altogether: clearing along a beam that measured nothing could erase an obstacle
 //! right beside the chair (a dazzled or covered scanner window).
 //!
-//! Evidence relaxes towards "unknown" with time (`fade_s` from certain to unknown), so what
-//! the scanners cannot see any more does not leave permanent trails of moved obstacles and
-//! walking people; what they still see is refreshed by every scan. Beside the chair (its
+//! Evidence relaxes towards "faded" (126: seen once, nothing known now) with time (`fade_s`
+//! from certain), so what the scanners cannot see any more does not leave permanent trails of
+//! moved obstacles and walking people; what they still see is refreshed by every scan. Only a
+//! cell never seen is "unknown" (127). Beside the chair (its
 //! enclosing circle grown by `hold_m`: the scanners' blind zones) nothing fades, free or
 //! occupied, and the unknown cells under the chair are free: the safety layer counts an
 //! unknown cell as an obstacle, and must not find one where the chair itself stands.
@@ -28,9 +29,15 @@ use serde::Deserialize;
 use std::f64::consts::SQRT_2;
 
 /// The grid's wire meaning is the message's; the names here are for the mapping code.
-pub use rolland_messages::{EVIDENCE_OCCUPIED as OCCUPIED, EVIDENCE_UNKNOWN as UNKNOWN};
+pub use rolland_messages::{
+    EVIDENCE_FADED as FADED, EVIDENCE_OCCUPIED as OCCUPIED, EVIDENCE_UNKNOWN as UNKNOWN,
+};
 const FREE_STEP: u8 = 6;
 const HIT_STEP: u8 = 48;
+/// How far beside the chair a wall running along its side is looked for at start-up, m.
+const WALL_SEARCH_M: f64 = 0.6;
+/// A wall seen at both ends of a blind strip this nearly at the same distance runs along it, m.
+const WALL_PARALLEL_M: f64 = 0.05;
 /// Re-centre the window when the chair is this far from its centre, m.
 const RECENTRE_M: f64 = 0.5;
 
@@ -44,6 +51,12 @@ pub struct MappingParams {
     /// than `fade_s` must not vanish from under the safety layer, and the free floor beside it
     /// must not turn unknown, which the safety layer counts as an obstacle.
     pub hold_m: f64,
+    /// At start-up, the strip this wide along each side of the chair's bounding box — where
+    /// neither scanner sees — is taken as free if the scanners see it free at both its ends,
+    /// m: a chair is not started with something that close beside it that neither end of its
+    /// side shows (and up to a wall seen at both ends, which runs along the side). Without it
+    /// no turn is granted until the chair has driven a metre straight.
+    pub startup_side_m: f64,
     /// A scanner whose newest scan is older than this is silent (dead, unplugged, or its
     /// clock stalled), ms: 2.5 scan periods.
     pub scan_timeout_ms: f64,
@@ -62,6 +75,7 @@ impl Default for MappingParams {
         Self {
             fade_s: 8.0,
             hold_m: 0.3,
+            startup_side_m: 0.05,
             scan_timeout_ms: 100.0,
             max_invalid_fraction: 0.5,
             frozen_scans: 5,
@@ -80,6 +94,11 @@ impl MappingParams {
         if !(self.hold_m.is_finite() && self.hold_m >= 0.0) {
             return Err(format!(
                 "processes.{process}.params.hold_m: must be a distance ≥ 0 m"
+            ));
+        }
+        if !(self.startup_side_m.is_finite() && (0.0..=0.2).contains(&self.startup_side_m)) {
+            return Err(format!(
+                "processes.{process}.params.startup_side_m: must be within 0..=0.2 m"
             ));
         }
         if !(self.scan_timeout_ms.is_finite() && self.scan_timeout_ms > 0.0) {
@@ -121,6 +140,10 @@ pub struct MappingState {
     hold_radius: f64,
     /// The footprint's bounding box in the chair frame (`ChairConfig::footprint_bounds`).
     own_box: [f64; 4],
+    startup_side_m: f64,
+    /// Scanners integrated at least once; the sides are assumed once both have been.
+    scanned: [bool; 2],
+    sides_assumed: bool,
     distance: DistanceTransform,
     distance_current: bool,
     distance_period_ns: u64,
@@ -186,6 +209,9 @@ impl MappingState {
             hold_centre,
             hold_radius: hold_radius + params.hold_m,
             own_box: [x0, x1, y0, y1],
+            startup_side_m: params.startup_side_m,
+            scanned: [false; 2],
+            sides_assumed: false,
             distance: DistanceTransform::new(GRID_SIDE, GRID_SIDE),
             distance_current: true,
             distance_period_ns: (params.distance_period_ms * 1e6) as u64,
@@ -392,13 +418,90 @@ impl MappingState {
                 if (h0..=h1).contains(&(c as i64)) {
                     continue; // held: beside the chair
                 }
-                *e = if *e > UNKNOWN {
-                    e.saturating_sub(s).max(UNKNOWN)
-                } else {
-                    e.saturating_add(s).min(UNKNOWN)
+                // Faded evidence ends at FADED, not UNKNOWN: the cell was seen.
+                *e = match *e {
+                    UNKNOWN => UNKNOWN,
+                    e if e > UNKNOWN => match e.saturating_sub(s) {
+                        d if d > UNKNOWN => d,
+                        _ => FADED,
+                    },
+                    e => e.saturating_add(s).min(FADED),
                 };
             }
         }
+    }
+
+    /// The start-up assumptions for the scanners' blind strips along the chair's sides: the
+    /// unknown cells of a strip are free up to `startup_side_m` from the chair's box — less if
+    /// the scanners see an obstacle nearer at either end of the strip — and up to a wall seen
+    /// at both ends at about the same distance (it runs along the side: the wall's own cells
+    /// stay unknown, an obstacle to the check). Unseen space at an end leaves the side unknown.
+    fn assume_sides_free(&mut self, pose: &Pose2) {
+        let b = self.startup_side_m;
+        if b <= 0.0 {
+            return;
+        }
+        let [x0, x1, y0, y1] = self.own_box;
+        let end = 0.15;
+        for (edge, out) in [(y1, 1.0), (y0, -1.0)] {
+            let (lo, hi) = if out > 0.0 {
+                (edge, edge + WALL_SEARCH_M)
+            } else {
+                (edge - WALL_SEARCH_M, edge)
+            };
+            // Per end of the strip: the nearest obstacle's offset from the box, if any; None
+            // for the side if the end is not seen near the box.
+            let mut nearest = [f64::INFINITY; 2];
+            let mut seen = true;
+            for (k, (ex0, ex1)) in [(x1, x1 + end), (x0 - end, x0)].into_iter().enumerate() {
+                for (i, _, fy) in self.cells_in(pose, [ex0, ex1, lo, hi]) {
+                    let offset = (fy - edge) * out;
+                    match self.cells[i] {
+                        e if e >= OCCUPIED => nearest[k] = nearest[k].min(offset),
+                        UNKNOWN if offset < b => seen = false,
+                        _ => {}
+                    }
+                }
+            }
+            if !seen {
+                continue;
+            }
+            let band = b.min(nearest[0]).min(nearest[1]);
+            let wall = match nearest {
+                [f, r] if f.is_finite() && r.is_finite() && (f - r).abs() <= WALL_PARALLEL_M => {
+                    f.min(r)
+                }
+                _ => 0.0,
+            };
+            let width = band.max(wall) - self.res;
+            for (i, _, fy) in self.cells_in(pose, [x0, x1, lo, hi]) {
+                if (fy - edge) * out <= width && self.cells[i] == UNKNOWN {
+                    self.cells[i] = FADED;
+                }
+            }
+        }
+    }
+
+    /// The cells whose centres lie in the chair-frame box `[x0, x1, y0, y1]` at `pose`, with
+    /// those centres in the chair frame.
+    fn cells_in(&self, pose: &Pose2, [x0, x1, y0, y1]: [f64; 4]) -> Vec<(usize, f64, f64)> {
+        let (sin, cos) = pose.theta.sin_cos();
+        let r = x0.abs().max(x1.abs()).hypot(y0.abs().max(y1.abs())) + self.res;
+        let (c0, r0) = self.cell(pose.x - r, pose.y - r);
+        let (c1, r1) = self.cell(pose.x + r, pose.y + r);
+        let side = GRID_SIDE as i64;
+        let mut out = Vec::new();
+        for row in r0.max(0)..=r1.min(side - 1) {
+            for col in c0.max(0)..=c1.min(side - 1) {
+                let x = ((self.origin_cell.0 + col) as f64 + 0.5) * self.res - pose.x;
+                let y = ((self.origin_cell.1 + row) as f64 + 0.5) * self.res - pose.y;
+                let (fx, fy) = (cos * x + sin * y, -sin * x + cos * y);
+                if (x0..=x1).contains(&fx) && (y0..=y1).contains(&fy) {
+                    out.push(((row * side + col) as usize, fx, fy));
+                }
+            }
+        }
+        out
     }
 
     /// Marks the unknown cells inside the chair's bounding box at `pose` free: nothing else
@@ -426,7 +529,7 @@ impl MappingState {
                 let inside =
                     |v: f64, lo: f64, hi: f64| v - h * SQRT_2 >= lo && v + h * SQRT_2 <= hi;
                 if inside(fx, x0, x1) && inside(fy, y0, y1) {
-                    self.cells[i] = UNKNOWN - FREE_STEP;
+                    self.cells[i] = FADED;
                 }
             }
         }
@@ -480,6 +583,11 @@ impl MappingState {
             self.trace(start, end, hit);
         }
         self.scans_integrated += 1;
+        self.scanned[which] = true;
+        if self.scanned == [true; 2] && !self.sides_assumed {
+            self.sides_assumed = true;
+            self.assume_sides_free(pose);
+        }
         self.distance_current = false;
         Ok(())
     }
@@ -669,7 +777,61 @@ mod tests {
         let mut m = mapping();
         m.integrate(&scan(f32::NAN), &Pose2::default()).unwrap();
         m.integrate(&scan(-1.0), &Pose2::default()).unwrap();
-        assert!(m.cells().iter().all(|&c| c == UNKNOWN));
+        // Nothing but the cells under the chair (free: the chair stands there).
+        let known = m.cells().iter().filter(|&&c| c != UNKNOWN).count();
+        assert!(known <= 43 * 26, "{known} cells changed");
+        assert!(m.cells().iter().all(|&c| c <= UNKNOWN));
+    }
+
+    #[test]
+    fn under_the_chair_is_free_and_what_no_scanner_saw_stays_unknown() {
+        let mut m = mapping();
+        m.integrate(&scan(f32::NAN), &Pose2::new(1.0, 0.5, 0.3))
+            .unwrap();
+        // The chair's middle, and beside it (a blind zone: never seen).
+        let (s, c) = 0.3f64.sin_cos();
+        let at = |x: f64, y: f64| {
+            m.evidence_at(1.0 + c * x - s * y, 0.5 + s * x + c * y)
+                .unwrap()
+        };
+        assert!(at(0.3, 0.0) < UNKNOWN, "under the chair");
+        assert!(
+            at(-0.15, 0.25) < UNKNOWN && at(0.8, -0.25) < UNKNOWN,
+            "under its corners"
+        );
+        assert_eq!(at(0.3, 0.40), UNKNOWN, "beside it");
+        assert_eq!(at(-0.35, 0.0), UNKNOWN, "behind it");
+    }
+
+    #[test]
+    fn free_floor_beside_the_chair_never_fades_and_far_evidence_fades_to_faded_not_unknown() {
+        let mut m = mapping();
+        let s = scan(2.0);
+        m.integrate(&s, &Pose2::default()).unwrap();
+        // 0.3 m ahead of the front scanner (inside the hold circle) and 1.5 m ahead (outside).
+        let (near, far) = ((1.1, 0.01), (2.3, 0.01));
+        assert!(m.evidence_at(near.0, near.1).unwrap() < UNKNOWN);
+        let mut blind = scan(f32::NAN);
+        let mut t = 40_000_000;
+        while t < (2.0 * MappingParams::default().fade_s * 1e9) as u64 {
+            blind.header.stamp_ns = t;
+            m.integrate(&blind, &Pose2::default()).unwrap();
+            t += 40_000_000;
+        }
+        assert!(
+            m.evidence_at(near.0, near.1).unwrap() < FADED,
+            "held beside the chair"
+        );
+        assert_eq!(
+            m.evidence_at(far.0, far.1).unwrap(),
+            FADED,
+            "faded, not unknown"
+        );
+        assert_eq!(
+            m.evidence_at(2.79, 0.01).unwrap(),
+            FADED,
+            "the wall faded too"
+        );
     }
 
     #[test]

@@ -631,8 +631,13 @@ pub const LIMIT_NOT_FINITE: u32 = 1 << 3;
 pub const LIMIT_OBSTACLE: u32 = 1 << 4;
 pub const LIMIT_SUPERVISOR_STOP: u32 = 1 << 5;
 
-/// Evidence of a cell nothing is known of (`EvidenceGrid::cells`).
+/// Evidence of a cell no scanner has seen (`EvidenceGrid::cells`): the safety layer counts it
+/// as an obstacle.
 pub const EVIDENCE_UNKNOWN: u8 = 127;
+/// Evidence of a cell nothing is known of that is no unseen obstacle: seen once and faded
+/// since, under the chair, or beside it at start-up (mapping's `startup_side_m`) — taken as
+/// free by the safety layer, as unknown by the route graph.
+pub const EVIDENCE_FADED: u8 = 126;
 /// Evidence at or above this is an obstacle (`EvidenceGrid::cells`).
 pub const EVIDENCE_OCCUPIED: u8 = 128;
 

@@ -65,7 +65,7 @@ pub struct GridView<'a> {
     pub dist_mm: &'a [u16],
     /// The nearest occupied cell's index (`NO_CELL` without one): the generating point.
     pub nearest: &'a [u32],
-    /// Evidence (occupied from 128, unknown 127); the diagram lies on known-free cells only.
+    /// Evidence (occupied from 128, unknown 126–127); the diagram lies on known-free cells only.
     pub evidence: &'a [u8],
 }
 
@@ -100,7 +100,9 @@ const VISITED: u8 = 2;
 const THINNING_PASSES: usize = 8;
 /// Rounds of spur removal at most (each can uncover the next spur of a tree).
 const PRUNE_ROUNDS: usize = 8;
-const UNKNOWN: u8 = 127;
+/// Evidence below this is known free; from it up to occupied, nothing is known (never seen,
+/// or faded since).
+const UNKNOWN: u8 = rolland_messages::EVIDENCE_FADED;
 /// Places and route segments a graph holds at most (the message carries 256 and 512): their
 /// buffers are reserved once, so that no build allocates.
 pub const MAX_PLACES: usize = 2048;
@@ -358,7 +360,9 @@ impl VoronoiBuilder {
                 if x < 0 || y < 0 || x >= w || y >= h {
                     return true;
                 }
-                if g.evidence[(y * w + x) as usize] == UNKNOWN {
+                if (UNKNOWN..rolland_messages::EVIDENCE_OCCUPIED)
+                    .contains(&g.evidence[(y * w + x) as usize])
+                {
                     return true;
                 }
             }

@@ -103,8 +103,8 @@ pub struct CheckScratch {
     /// Cells found in the sensor: (column, row, unseen).
     hits: Vec<(i64, i64, bool)>,
     sweep: ExactSweep,
-    /// The same manoeuvre for the footprint's bounding box (unseen cells).
-    box_sweep: ExactSweep,
+    /// The same manoeuvre for the shape unseen cells are decided against.
+    blind_sweep: ExactSweep,
 }
 
 pub struct VirtualSensorTable {
@@ -112,8 +112,10 @@ pub struct VirtualSensorTable {
     pub(crate) cfg: SensorConfig,
     pub(crate) limits: Limits,
     pub(crate) footprint: ConvexFootprint,
-    /// The footprint's bounding box: what an unseen cell is measured against.
-    pub(crate) own_box: ConvexFootprint,
+    /// The scanners' fields of view: where an unseen cell is an obstacle.
+    pub(crate) views: BlindZones,
+    /// What an unseen cell is decided against ([`blind_side_shape`]).
+    pub(crate) blind_shape: ConvexFootprint,
     pub(crate) v_min: f64,
     pub(crate) nv: usize,
     pub(crate) w_min: f64,
@@ -140,6 +142,7 @@ pub(crate) struct Layout {
     pub w_first: usize,
     /// Slack of the conservative rasterisation that does not grow with distance, m.
     pub geo: f64,
+    pub views: BlindZones,
 }
 
 /// One (v, ω) bucket built: its braking figures and its sensor for every heading.
@@ -184,6 +187,7 @@ impl Layout {
             nw,
             w_first: if symmetric { kw0 as usize } else { 0 },
             geo,
+            views: BlindZones::of(chair),
         })
     }
 
@@ -576,13 +580,13 @@ impl VirtualSensorTable {
         spans: Vec<Span>,
         stops: Vec<StopFigures>,
     ) -> Self {
-        let own_box = bounding_box(&layout.footprint);
         Self {
             res: layout.res,
             cfg: layout.cfg,
             limits: layout.limits,
+            blind_shape: blind_side_shape(&layout.footprint, &layout.views),
             footprint: layout.footprint,
-            own_box,
+            views: layout.views,
             v_min: layout.v_min,
             nv: layout.nv,
             w_min: layout.w_min,
@@ -641,7 +645,7 @@ impl VirtualSensorTable {
         CheckScratch {
             hits: Vec::with_capacity(cells),
             sweep: ExactSweep::for_limits(&self.limits, &self.footprint, reaction),
-            box_sweep: ExactSweep::for_limits(&self.limits, &self.own_box, reaction),
+            blind_sweep: ExactSweep::for_limits(&self.limits, &self.blind_shape, reaction),
         }
     }
 
@@ -658,12 +662,12 @@ impl VirtualSensorTable {
             .flat_map(|sp| (0..sp.len as i64).map(move |k| (sp.dc0 as i64 + k, sp.dr as i64)))
     }
 
-    /// Checks (v, ω) for the chair at `pose` (x, y, θ in the grid's frame): the occupied and
-    /// unseen cells of its virtual sensor, each decided exactly (see [`crate::exact`]) — an
-    /// occupied cell against the footprint, an unseen one against the footprint's bounding
-    /// box, so that driving straight along unseen space beside the chair (the scanners' blind
-    /// zones) is not an approach while any turn that sweeps into it is. Cells outside the grid
-    /// count as free: the grid is 7.5 m wide and no sensor reaches its edge.
+    /// Checks (v, ω) for the chair at `pose` (x, y, θ in the grid's frame): the occupied cells
+    /// of its virtual sensor, and the unseen ones in the scanners' blind zones beside the
+    /// chair ([`BlindZones`]), each decided exactly (see [`crate::exact`]): the chair may not
+    /// sweep where no scanner can look and none has looked. An unseen cell is decided against
+    /// [`blind_side_shape`], so driving straight along unseen space is no approach. Cells outside the grid count as
+    /// free: the grid is 7.5 m wide and no sensor reaches its edge.
     pub fn check(
         &self,
         grid: &GridView,
@@ -675,7 +679,7 @@ impl VirtualSensorTable {
         let (i, is) = self.index(pose.2, v, omega);
         let col = ((pose.0 - grid.origin_x) / self.res).floor() as i64;
         let row = ((pose.1 - grid.origin_y) / self.res).floor() as i64;
-        self.sensed_cells(grid, i, col, row, &mut scratch.hits);
+        self.sensed_cells(grid, i, (col, row), pose, &mut scratch.hits);
         let mut out = Check {
             clear: true,
             nearest_hit_m: f64::INFINITY,
@@ -686,21 +690,21 @@ impl VirtualSensorTable {
             return out;
         }
         let (limits, reaction) = (&self.limits, self.cfg.reaction_time_s);
-        let (mut hull_ready, mut box_ready) = (false, false);
+        let mut ready = [false; 2];
         // Nearest first: the first cell that blocks is the nearest one, and ends the check.
         scratch
             .hits
             .sort_unstable_by_key(|&(c, r, _)| (c - col).pow(2) + (r - row).pow(2));
         let h = self.res / 2.0;
         for &(c, r, unseen) in &scratch.hits {
-            let (sweep, shape, ready) = if unseen {
-                (&mut scratch.box_sweep, &self.own_box, &mut box_ready)
+            let (sweep, shape) = if unseen {
+                (&mut scratch.blind_sweep, &self.blind_shape)
             } else {
-                (&mut scratch.sweep, &self.footprint, &mut hull_ready)
+                (&mut scratch.sweep, &self.footprint)
             };
-            if !*ready {
+            if !ready[unseen as usize] {
                 sweep.prepare(limits, shape, reaction, pose, v, omega);
-                *ready = true;
+                ready[unseen as usize] = true;
             }
             let x = grid.origin_x + (c as f64 + 0.5) * self.res;
             let y = grid.origin_y + (r as f64 + 0.5) * self.res;
@@ -714,19 +718,20 @@ impl VirtualSensorTable {
         out
     }
 
-    /// The occupied and unseen cells (absolute column, row, unseen) of sensor `i` for a chair
-    /// in cell (col, row).
+    /// The occupied cells (absolute column, row) of sensor `i` for a chair at `pose` in cell
+    /// (col, row), and the unseen ones in its blind zones.
     fn sensed_cells(
         &self,
         grid: &GridView,
         i: usize,
-        col: i64,
-        row: i64,
+        (col, row): (i64, i64),
+        pose: (f64, f64, f64),
         out: &mut Vec<(i64, i64, bool)>,
     ) {
         out.clear();
         let side = grid.side as i64;
         let (occupied, unseen) = (grid.occupied, grid.unseen);
+        let (sin, cos) = pose.2.sin_cos();
         for sp in self.sensor_spans(i) {
             let r = row + sp.dr as i64;
             if r < 0 || r >= side {
@@ -742,23 +747,77 @@ impl VirtualSensorTable {
                 .iter()
                 .enumerate()
             {
+                let c = c0 + k as i64;
                 if e >= occupied {
-                    out.push((c0 + k as i64, r, false));
+                    out.push((c, r, false));
                 } else if unseen == Some(e) {
-                    out.push((c0 + k as i64, r, true));
+                    // The cell's centre in the chair frame.
+                    let x = grid.origin_x + (c as f64 + 0.5) * self.res - pose.0;
+                    let y = grid.origin_y + (r as f64 + 0.5) * self.res - pose.1;
+                    if self.views.blind(cos * x + sin * y, -sin * x + cos * y) {
+                        out.push((c, r, true));
+                    }
                 }
             }
         }
     }
 }
 
-/// The axis-aligned bounding box of a footprint, as a footprint.
-fn bounding_box(f: &ConvexFootprint) -> ConvexFootprint {
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-    for &[x, y] in f.vertices() {
-        (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+/// Where the scanners cannot look from where the chair stands: outside both fields of view
+/// (the strips beside the chair, between the two 190° scanners). An unseen cell there is an
+/// obstacle to the check — nothing may have been missed — while an unseen cell a scanner
+/// looks at lies in the shadow of something it sees, or beyond its range, and is free as
+/// it always was.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BlindZones {
+    /// Per scanner: its position and heading in the chair frame, half its field of view.
+    scanners: [(f64, f64, f64, f64); 2],
+}
+
+impl BlindZones {
+    pub fn of(chair: &ChairConfig) -> Self {
+        let view = |s: &rolland_chair::ScannerConfig| {
+            (
+                s.pose[0],
+                s.pose[1],
+                s.pose[2],
+                s.fov_deg.to_radians() / 2.0,
+            )
+        };
+        Self {
+            scanners: [view(&chair.scanners.front), view(&chair.scanners.rear)],
+        }
     }
-    let corners = [[x0, y0], [x1, y0], [x1, y1], [x0, y1]];
-    // A hull's box has an area whenever the hull has.
-    ConvexFootprint::hull(&corners).unwrap_or_else(|_| f.clone())
+
+    /// The front scanner's x in the chair frame.
+    pub fn front_x(&self) -> f64 {
+        self.scanners[0].0
+    }
+
+    /// Whether chair-frame point (x, y) is outside every scanner's field of view.
+    pub fn blind(&self, x: f64, y: f64) -> bool {
+        self.scanners.iter().all(|&(sx, sy, th, half)| {
+            let a = normalize_angle((y - sy).atan2(x - sx) - th);
+            a.abs() > half
+        })
+    }
+}
+
+/// What an unseen cell is decided against: the footprint with its widest sides drawn straight
+/// forward to where the front scanner's view begins beside the chair. Driving straight, the
+/// chair's tapered front then sweeps nothing beside it that this shape does not already
+/// cover, so unseen space along its sides is no approach; a turn that swings a side into it
+/// is.
+fn blind_side_shape(f: &ConvexFootprint, views: &BlindZones) -> ConvexFootprint {
+    let v = f.vertices();
+    let (y0, y1) = v
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p[1]), b.max(p[1])));
+    let x1 = v.iter().map(|p| p[0]).fold(f64::MIN, f64::max);
+    // The front scanner's view reaches back past its own x by a little at the side's width.
+    let x = views.front_x().min(x1);
+    let mut points = v.to_vec();
+    points.extend([[x, y0], [x, y1]]);
+    // The hull of the footprint and two more points has an area whenever the footprint has.
+    ConvexFootprint::hull(&points).unwrap_or_else(|_| f.clone())
 }
