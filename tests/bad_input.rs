@@ -154,3 +154,53 @@ fn a_ros_map_world_runs_end_to_end_in_lockstep() {
     assert!(f(&r.report["distance_m"]) > 1.5);
     assert_eq!(r.report["collisions"], 0);
 }
+
+/// The chair's deployments refuse the check switched off or weakened below its floors, naming
+/// the file and field, before anything starts; the simulation's test deployment lets the
+/// switch through (the negative controls of the suites use it: the refusal's control).
+#[test]
+fn the_chair_deployments_refuse_the_check_switched_off_or_weakened() {
+    let dir = tempfile::tempdir().unwrap();
+    let scen = good_scenario(dir.path());
+    let params = "[processes.safety.params]\nmode = \"assist\"";
+    // The chair itself: its drivers' devices are checked first (absent here), so its refusal
+    // is read from the deployment's facts; the emulated chair is refused end to end.
+    let facts = |f: &str| rolland_runtime::Deployment::load(&repo().join(f)).unwrap();
+    assert!(!facts("rt_config/rolland3.toml").allows_test_switches());
+    assert!(!facts("rt_config/chair_emulated.toml").allows_test_switches());
+    assert!(facts("rt_config/sim.toml").allows_test_switches());
+    for source in ["rt_config/chair_emulated.toml"] {
+        for (edit, field) in [
+            (
+                "obstacle_check = false",
+                "processes.safety.params.obstacle_check",
+            ),
+            ("margin_m = 0.005", "processes.safety.params.margin_m"),
+            (
+                "reaction_time_s = 0.03",
+                "processes.safety.params.reaction_time_s",
+            ),
+            (
+                "grid_timeout_ms = 500.0",
+                "processes.safety.params.grid_timeout_ms",
+            ),
+        ] {
+            let with = format!("{params}\n{edit}");
+            let dep = deployment_copy(dir.path(), source, "weak.toml", &[(params, &with)]);
+            let r = rolland_run(dir.path(), &dep, &scen, &[]);
+            expect_refused(&r, &["weak.toml", field]);
+        }
+    }
+    let dep = sim_deployment(
+        dir.path(),
+        "test.toml",
+        &[(params, &format!("{params}\nobstacle_check = false"))],
+    );
+    let r = rolland_run(
+        dir.path(),
+        &dep,
+        &scen,
+        &["--lockstep", "--duration", "0.5"],
+    );
+    assert!(r.output.status.success(), "{}", r.stderr);
+}

@@ -53,9 +53,10 @@ pub struct MappingParams {
     pub hold_m: f64,
     /// At start-up, the strip this wide along each side of the chair's bounding box — where
     /// neither scanner sees — is taken as free if the scanners see it free at both its ends,
-    /// m: a chair is not started with something that close beside it that neither end of its
-    /// side shows (and up to a wall seen at both ends, which runs along the side). Without it
-    /// no turn is granted until the chair has driven a metre straight.
+    /// m. 0 by default: a table leg 1 cm beside the chair is seen at neither end (with 5 cm,
+    /// 65 of 100 070 cases of `tests/swing_property.rs` swung into one). Up to a wall seen at
+    /// both ends of the strip (it runs along the side) the strip is taken as free whatever this
+    /// is; beyond, no turn is granted until driving straight has shown the chair its sides.
     pub startup_side_m: f64,
     /// A scanner whose newest scan is older than this is silent (dead, unplugged, or its
     /// clock stalled), ms: 2.5 scan periods.
@@ -75,7 +76,7 @@ impl Default for MappingParams {
         Self {
             fade_s: 8.0,
             hold_m: 0.3,
-            startup_side_m: 0.05,
+            startup_side_m: 0.0,
             scan_timeout_ms: 100.0,
             max_invalid_fraction: 0.5,
             frozen_scans: 5,
@@ -438,9 +439,6 @@ impl MappingState {
     /// stay unknown, an obstacle to the check). Unseen space at an end leaves the side unknown.
     fn assume_sides_free(&mut self, pose: &Pose2) {
         let b = self.startup_side_m;
-        if b <= 0.0 {
-            return;
-        }
         let [x0, x1, y0, y1] = self.own_box;
         let end = 0.15;
         for (edge, out) in [(y1, 1.0), (y0, -1.0)] {
@@ -458,7 +456,7 @@ impl MappingState {
                     let offset = (fy - edge) * out;
                     match self.cells[i] {
                         e if e >= OCCUPIED => nearest[k] = nearest[k].min(offset),
-                        UNKNOWN if offset < b => seen = false,
+                        UNKNOWN if offset < b.max(self.res) => seen = false,
                         _ => {}
                     }
                 }
