@@ -41,7 +41,7 @@ pub struct BciArgs {
     #[arg(long)]
     pub quick: bool,
     /// Report (JSON); the text table and the plot (SVG) are written beside it.
-    #[arg(long, default_value = "bci-experiment.json")]
+    #[arg(long, default_value = "target/bci-experiment.json")]
     pub report: PathBuf,
     #[arg(long, default_value_os_t = crate::project_file("rt_config/sim.toml"))]
     pub deployment: PathBuf,
