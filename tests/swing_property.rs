@@ -423,7 +423,7 @@ fn run(seed: u64, n: usize, table: Arc<VirtualSensorTable>) -> (Tally, Vec<Strin
                 C + rng.gen_range(-1.2..1.2),
                 rng.gen_range(-PI..PI),
             );
-            let clearance = world.footprint_clearance(&s.footprint, pose.0, pose.1, pose.2);
+            let clearance = world.standing_clearance(&s.footprint, pose.0, pose.1, pose.2);
             if !(0.002..=0.5).contains(&clearance) {
                 continue;
             }

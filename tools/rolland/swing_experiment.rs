@@ -141,7 +141,7 @@ fn near_wall(
             map.origin_y + rng.gen_range(0.5..h - 0.5),
             rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI),
         ];
-        let c = map.footprint_clearance(fp, pose[0], pose[1], pose[2]);
+        let c = map.standing_clearance(fp, pose[0], pose[1], pose[2]);
         if (lo..=hi).contains(&c) {
             return Some((pose, c));
         }
@@ -189,7 +189,7 @@ fn reckless_start(seed: u64, duration: f64) -> Result<Start, String> {
             rng.gen_range(0.5..1.0),
             rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI),
         ];
-        let c = map.footprint_clearance(&footprint(), pose[0], pose[1], pose[2]);
+        let c = map.standing_clearance(&footprint(), pose[0], pose[1], pose[2]);
         if c > 0.03 {
             (pose, c)
         } else {

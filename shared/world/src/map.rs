@@ -167,9 +167,50 @@ impl OccupancyMap {
         self.footprint_clearance(footprint, x, y, theta) <= 0.0
     }
 
+    /// Whether an occupied cell's centre lies inside the footprint at `pose`: a chair placed
+    /// there stands on the obstacle, though its outline may touch nothing (a table leg).
+    pub fn obstacle_under(&self, footprint: &Footprint, x: f64, y: f64, theta: f64) -> bool {
+        let (s, c) = theta.sin_cos();
+        let world: Vec<[f64; 2]> = footprint
+            .polygon
+            .iter()
+            .map(|&[px, py]| [x + c * px - s * py, y + s * px + c * py])
+            .collect();
+        let (lo, hi) = world.iter().fold(
+            ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
+            |(lo, hi), p| {
+                (
+                    [lo[0].min(p[0]), lo[1].min(p[1])],
+                    [hi[0].max(p[0]), hi[1].max(p[1])],
+                )
+            },
+        );
+        let ((c0, r0), (c1, r1)) = (self.cell_of(lo[0], lo[1]), self.cell_of(hi[0], hi[1]));
+        let res = self.resolution;
+        (r0..=r1).any(|r| {
+            (c0..=c1).any(|col| {
+                let centre = [
+                    self.origin_x + (col as f64 + 0.5) * res,
+                    self.origin_y + (r as f64 + 0.5) * res,
+                ];
+                self.is_occupied_cell(col, r)
+                    && rolland_chair::plane::point_in_polygon(&world, centre)
+            })
+        })
+    }
+
+    /// The clearance of a chair placed at `pose`: as [`Self::footprint_clearance`], and zero
+    /// when it would stand on an obstacle. For choosing and validating start poses.
+    pub fn standing_clearance(&self, footprint: &Footprint, x: f64, y: f64, theta: f64) -> f64 {
+        if self.obstacle_under(footprint, x, y, theta) {
+            return 0.0;
+        }
+        self.footprint_clearance(footprint, x, y, theta)
+    }
+
     /// A pose where the chair stands free, for validating scenario start poses.
     pub fn pose_is_free(&self, footprint: &Footprint, x: f64, y: f64, theta: f64) -> bool {
-        !self.footprint_collides(footprint, x, y, normalize_angle(theta))
+        self.standing_clearance(footprint, x, y, normalize_angle(theta)) > 0.0
     }
 }
 
@@ -287,5 +328,28 @@ mod tests {
         assert!((c - 1.45).abs() < 0.04, "{c}");
         assert!(m.footprint_collides(&fp, 3.5, 2.0, 0.0));
         assert!(m.footprint_collides(&fp, 2.0, 3.7, 0.0));
+    }
+
+    #[test]
+    fn a_chair_standing_on_a_table_leg_is_not_free_though_its_outline_touches_nothing() {
+        let mut m = OccupancyMap::new(40, 40, 0.1, 0.0, 0.0);
+        m.fill_rect(2.0, 2.0, 2.05, 2.05);
+        let m = m.finish();
+        let fp = Footprint::new(
+            &[[0.5, -0.3], [0.5, 0.3], [-0.5, 0.3], [-0.5, -0.3]],
+            0.0125,
+        );
+        assert!(
+            !m.footprint_collides(&fp, 2.0, 2.0, 0.3),
+            "the outline is clear"
+        );
+        assert!(m.obstacle_under(&fp, 2.0, 2.0, 0.3));
+        assert!(!m.pose_is_free(&fp, 2.0, 2.0, 0.3));
+        assert_eq!(m.standing_clearance(&fp, 2.0, 2.0, 0.3), 0.0);
+        // The control: a metre away the chair stands free, with the same clearance either way.
+        assert!(m.pose_is_free(&fp, 3.0, 3.0, 0.0));
+        let c = m.standing_clearance(&fp, 3.0, 3.0, 0.0);
+        assert_eq!(c, m.footprint_clearance(&fp, 3.0, 3.0, 0.0));
+        assert!(c > 0.1, "{c}");
     }
 }
