@@ -24,20 +24,11 @@ pub struct SwingArgs {
     /// Random starts (each run in every mode and once without the check).
     #[arg(long, default_value_t = 2000)]
     pub starts: usize,
-    /// Safety modes: brake, assist, steer or all.
-    #[arg(long, default_value = "all")]
-    pub safety: String,
-    /// Seed of the first start.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Threads (default: the cores).
-    #[arg(long)]
-    pub jobs: Option<usize>,
     /// Report (JSON); the text table is written beside it.
     #[arg(long, default_value = "target/swing-experiment.json")]
     pub report: PathBuf,
-    #[arg(long, default_value_os_t = crate::project_file("rt_config/sim.toml"))]
-    pub deployment: PathBuf,
+    #[command(flatten)]
+    pub census: CensusArgs,
 }
 
 #[derive(clap::Args, Clone)]
@@ -48,14 +39,28 @@ pub struct RecklessArgs {
     /// Length of an episode, s.
     #[arg(long, default_value_t = 40.0)]
     pub duration: f64,
-    #[arg(long, default_value = "all")]
-    pub safety: String,
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    #[arg(long)]
-    pub jobs: Option<usize>,
+    /// Report (JSON); the text table is written beside it.
     #[arg(long, default_value = "target/reckless-experiment.json")]
     pub report: PathBuf,
+    #[command(flatten)]
+    pub census: CensusArgs,
+}
+
+/// What both censuses share.
+#[derive(clap::Args, Clone)]
+pub struct CensusArgs {
+    /// Safety modes: brake, assist, steer or all.
+    #[arg(long, default_value = "all")]
+    pub safety: String,
+    /// Seed of the first start.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Threads (default: the cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// The negative control (the check off) runs the first this many starts (default: all).
+    #[arg(long)]
+    pub control: Option<usize>,
     #[arg(long, default_value_os_t = crate::project_file("rt_config/sim.toml"))]
     pub deployment: PathBuf,
 }
@@ -102,25 +107,21 @@ struct SwingReport {
 }
 
 pub fn swing(args: &SwingArgs) -> Result<(), String> {
+    let seed = args.census.seed;
     let starts: Vec<Start> = (0..args.starts as u64)
-        .map(|i| census_start(args.seed + i))
+        .map(|i| census_start(seed + i))
         .collect::<Result<_, _>>()?;
-    let rows = census(&args.deployment, &args.safety, args.jobs, &starts, 6.0)?;
-    report("swing", args.seed, &rows, starts.len(), &args.report)
+    let rows = census(&args.census, &starts, 6.0)?;
+    report("swing", seed, &rows, starts.len(), &args.report)
 }
 
 pub fn reckless(args: &RecklessArgs) -> Result<(), String> {
+    let seed = args.census.seed;
     let starts: Vec<Start> = (0..args.episodes as u64)
-        .map(|i| reckless_start(args.seed + i, args.duration))
+        .map(|i| reckless_start(seed + i, args.duration))
         .collect::<Result<_, _>>()?;
-    let rows = census(
-        &args.deployment,
-        &args.safety,
-        args.jobs,
-        &starts,
-        args.duration,
-    )?;
-    report("reckless", args.seed, &rows, starts.len(), &args.report)
+    let rows = census(&args.census, &starts, args.duration)?;
+    report("reckless", seed, &rows, starts.len(), &args.report)
 }
 
 /// A pose in `world` whose footprint is `lo`–`hi` m from the nearest obstacle, any heading.
@@ -256,13 +257,8 @@ fn modes(safety: &str) -> Result<Vec<&str>, String> {
 }
 
 /// Every start in every mode and once without the check.
-fn census(
-    deployment: &Path,
-    safety: &str,
-    jobs: Option<usize>,
-    starts: &[Start],
-    duration: f64,
-) -> Result<Vec<ModeRow>, String> {
+fn census(args: &CensusArgs, starts: &[Start], duration: f64) -> Result<Vec<ModeRow>, String> {
+    let (deployment, jobs) = (&args.deployment, args.jobs);
     let base = Deployment::load(deployment).map_err(|e| e.to_string())?;
     let chair = rolland_chair::load_chair_file(&base.chair_path).map_err(|e| e.to_string())?;
     let (name, section) = base
@@ -274,7 +270,7 @@ fn census(
     let table = params
         .build_table(&chair)?
         .ok_or("the deployment's check is off: nothing to measure")?;
-    let mut all = modes(safety)?;
+    let mut all = modes(&args.safety)?;
     all.push("off");
     let worlds: Vec<(&str, OccupancyMap)> = WORLDS
         .iter()
@@ -288,6 +284,10 @@ fn census(
     for mode in all {
         let d = with_mode(&base, mode)?;
         let t: Option<Arc<VirtualSensorTable>> = (mode != "off").then(|| table.clone());
+        let starts = match (mode, args.control) {
+            ("off", Some(n)) => &starts[..n.min(starts.len())],
+            _ => starts,
+        };
         let runs = run_parallel(jobs, starts, |i, s| {
             let sc = scenario(s, duration, i as u64 + 1)?;
             let world = &worlds.iter().find(|(w, _)| *w == s.world).ok_or("world")?.1;
