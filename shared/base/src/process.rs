@@ -112,7 +112,7 @@ impl BaseParams {
         Ok(CanBus::slcan(path, self.baud, reopen_ns))
     }
 
-    fn session(&self, chair: &rolland_chair::ChairConfig) -> BaseConfig {
+    pub(crate) fn session(&self, chair: &rolland_chair::ChairConfig) -> BaseConfig {
         BaseConfig {
             nodes: self.nodes,
             counts_per_m: self.counts_per_m,

@@ -9,9 +9,11 @@ mod config;
 mod geometry;
 mod kinematics;
 pub mod plane;
+mod stop;
 mod watchdog;
 
 pub use config::ConfigError;
 pub use geometry::{load_chair_file, ChairConfig, ChairError, Limits, ScannerConfig};
 pub use kinematics::{integrate_pose, normalize_angle, ramp_towards, wheel_speeds};
+pub use stop::StopModel;
 pub use watchdog::{BaseCommand, BaseWatchdog};

@@ -1,6 +1,6 @@
 //! The base's own stop rule: it trusts no one to tell it to stop.
 
-use crate::{ramp_towards, ChairConfig};
+use crate::{ramp_towards, ChairConfig, StopModel};
 
 /// What the base drives after applying its watchdog.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -21,8 +21,7 @@ pub struct BaseWatchdog {
     cmd_timeout_ns: u64,
     stop_timeout_ns: u64,
     accel_max: f64,
-    decel_max: f64,
-    alpha_max: f64,
+    stop: StopModel,
     v_max: f64,
     v_reverse_max: f64,
     omega_max: f64,
@@ -34,8 +33,7 @@ impl BaseWatchdog {
             cmd_timeout_ns: (chair.base.cmd_timeout_ms * 1e6) as u64,
             stop_timeout_ns: (chair.base.stop_timeout_ms * 1e6) as u64,
             accel_max: chair.limits.accel_max,
-            decel_max: chair.limits.decel_max,
-            alpha_max: chair.limits.alpha_max,
+            stop: StopModel::of(&chair.limits),
             v_max: chair.limits.v_max,
             v_reverse_max: chair.limits.v_reverse_max,
             omega_max: chair.limits.omega_max,
@@ -71,9 +69,10 @@ impl BaseWatchdog {
         };
         let watchdog_braking = target.is_none();
         if watchdog_braking || supervisor_stop {
+            let (v, omega) = self.stop.brake(v, omega, dt);
             return BaseCommand {
-                v: ramp_towards(v, 0.0, self.decel_max * dt),
-                omega: ramp_towards(omega, 0.0, self.alpha_max * dt),
+                v,
+                omega,
                 watchdog_braking,
                 supervisor_stop,
             };
@@ -81,13 +80,13 @@ impl BaseWatchdog {
         let (tv, tw) = target.unwrap_or((0.0, 0.0));
         // Slowing down may use the braking deceleration; speeding up the acceleration limit.
         let dv_max = if tv.abs() < v.abs() || tv * v < 0.0 {
-            self.decel_max
+            self.stop.decel_max
         } else {
             self.accel_max
         };
         BaseCommand {
             v: ramp_towards(v, tv, dv_max * dt),
-            omega: ramp_towards(omega, tw, self.alpha_max * dt),
+            omega: ramp_towards(omega, tw, self.stop.alpha_max * dt),
             watchdog_braking: false,
             supervisor_stop: false,
         }

@@ -1,8 +1,8 @@
 //! The braking manoeuvre of a command: the chair poses of an immediate full stop from (v, ω) —
-//! the reaction time at (v, ω), then braking at the chair's deceleration limits — sampled so
+//! the reaction time at (v, ω), then braking as the chair's [`StopModel`] says — sampled so
 //! that no point of the chair moves more than a given step between two samples.
 
-use rolland_chair::{integrate_pose, ramp_towards, Limits};
+use rolland_chair::{integrate_pose, Limits, StopModel};
 
 /// What the braking manoeuvre of a command takes.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -28,14 +28,14 @@ pub(crate) fn braking_poses(
 ) -> StopFigures {
     let (mut x, mut y, mut th) = (0.0, 0.0, 0.0);
     let (mut cv, mut cw) = (v, w);
+    let stop = StopModel::of(limits);
     let mut t = 0.0;
     let mut dist = 0.0;
     let mut last = (0.0, 0.0, 0.0);
     out.push((0.0, 0.0, 0.0));
     while t < 30.0 && (t < reaction_s || cv != 0.0 || cw != 0.0) {
         if t >= reaction_s {
-            cv = ramp_towards(cv, 0.0, limits.decel_max * DT_S);
-            cw = ramp_towards(cw, 0.0, limits.alpha_max * DT_S);
+            (cv, cw) = stop.brake(cv, cw, DT_S);
         }
         (x, y, th) = integrate_pose(x, y, th, cv, cw, DT_S);
         dist += (cv * DT_S).abs();

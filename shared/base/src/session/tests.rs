@@ -121,3 +121,67 @@ fn drives_faulted_by_a_silent_pc_are_reset_by_a_new_session_and_drive_again() {
     assert!(s.ready(), "{:?} {:?}", s.wheels, s.fault);
     assert!((s.wheels[0].velocity - 0.5).abs() < 1e-3);
 }
+
+/// Each wheel's travel from the moment the chair's stop begins (wheels at `(v, ω)`, the
+/// targets then following [`StopModel`]) until at rest: as the drives make it, and as the model
+/// says.
+fn braking_travel(config: &BaseConfig, v: f64, w: f64) -> ([f64; 2], [f64; 2]) {
+    use rolland_chair::{wheel_speeds, ChairConfig, StopModel};
+    let chair = ChairConfig::rolland3();
+    let (axle, stop) = (chair.geometry.axle_width_m, StopModel::of(&chair.limits));
+    let mut s = BaseSession::new(config.clone());
+    let mut d = drives();
+    let (l, r) = wheel_speeds(v, w, axle);
+    let mut now = run(&mut s, &mut d, 0, 4.0, [l, r], |_, _| false);
+    let start = [s.wheels[0].position, s.wheels[1].position];
+    let (mut cv, mut cw, mut model) = (v, w, [0.0; 2]);
+    while (cv, cw) != (0.0, 0.0) {
+        (cv, cw) = stop.brake(cv, cw, 0.01);
+        let (l, r) = wheel_speeds(cv, cw, axle);
+        model[0] += l.abs() * 0.01;
+        model[1] += r.abs() * 0.01;
+        now = run(&mut s, &mut d, now, 0.01, [l, r], |_, _| false);
+    }
+    run(&mut s, &mut d, now, 1.0, [0.0, 0.0], |_, _| false);
+    let drives = [0, 1].map(|k| (s.wheels[k].position - start[k]).abs());
+    (drives, model)
+}
+
+/// The drives set up as the driver sets them up for the chair (their profile deceleration,
+/// 6084h) stop the wheels within the chair's stop model: no wheel travels further than the
+/// model says plus the two 10 ms cycles the targets take to reach the wheels (which the
+/// check's reaction time holds). The negative control: drives ramped at the chair's braking
+/// deceleration alone lag behind a stop that also stops a turn.
+#[test]
+fn the_drives_profile_ramps_stop_within_the_chairs_stop_model() {
+    use rand::{Rng, SeedableRng};
+    let chair = rolland_chair::ChairConfig::rolland3();
+    let config = crate::BaseParams::default().session(&chair);
+    let stop = rolland_chair::StopModel::of(&chair.limits);
+    assert!(config.decel >= stop.wheel_decel_max(chair.geometry.axle_width_m));
+    let l = &chair.limits;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(30);
+    let over = |config: &BaseConfig, v: f64, w: f64| {
+        let (drives, model) = braking_travel(config, v, w);
+        (0..2)
+            .map(|k| drives[k] - model[k] - (v.abs() + w.abs() * 0.3) * 0.02)
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    for _ in 0..2000 {
+        let (v, w) = (
+            rng.gen_range(-l.v_reverse_max..l.v_max),
+            rng.gen_range(-l.omega_max..l.omega_max),
+        );
+        let o = over(&config, v, w);
+        assert!(
+            o <= 1e-3,
+            "v {v:.2} ω {w:.2}: a wheel {o:.4} m past the model"
+        );
+    }
+    let slow = BaseConfig {
+        decel: chair.limits.decel_max,
+        ..config
+    };
+    let o = over(&slow, -0.4, 1.07);
+    assert!(o > 0.005, "the control must lag: {o:.4} m");
+}
