@@ -28,7 +28,7 @@ pub struct DescriptionsArgs {
     #[arg(long, default_value_t = 20)]
     pub repeat: u32,
     /// Table file (JSON); the text table is written beside it.
-    #[arg(long, default_value = "descriptions-experiment.json")]
+    #[arg(long, default_value = "target/descriptions-experiment.json")]
     pub report: PathBuf,
 }
 

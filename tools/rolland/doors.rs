@@ -20,7 +20,7 @@ pub struct DoorsArgs {
     #[arg(long, default_value = "all")]
     pub planner: String,
     /// Matrix file (JSON); the text matrix and one SVG per failed run are written beside it.
-    #[arg(long, default_value = "doors-experiment.json")]
+    #[arg(long, default_value = "target/doors-experiment.json")]
     pub report: PathBuf,
     #[arg(long, default_value_os_t = crate::project_file("rt_config/sim.toml"))]
     pub deployment: PathBuf,
@@ -40,7 +40,7 @@ pub struct ClutterArgs {
     /// Seeded episodes.
     #[arg(long, default_value_t = 200)]
     pub episodes: u64,
-    #[arg(long, default_value = "clutter-experiment.json")]
+    #[arg(long, default_value = "target/clutter-experiment.json")]
     pub report: PathBuf,
     #[arg(long, default_value_os_t = crate::project_file("rt_config/sim.toml"))]
     pub deployment: PathBuf,

@@ -16,7 +16,7 @@ pub struct DoorArgs {
     #[arg(long, default_value = "cbcpp")]
     pub planner: String,
     /// Table file (JSON); the text table and one SVG per run are written beside it.
-    #[arg(long, default_value = "door-experiment.json")]
+    #[arg(long, default_value = "target/door-experiment.json")]
     pub report: PathBuf,
     /// Deployment whose `planning` process is configured per run.
     #[arg(long, default_value_os_t = crate::project_file("rt_config/sim.toml"))]

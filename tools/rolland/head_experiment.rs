@@ -25,7 +25,7 @@ pub struct HeadArgs {
     #[arg(long, default_value = "brake")]
     pub safety: String,
     /// Table file (JSON); the text table and the SVGs are written beside it.
-    #[arg(long, default_value = "head-joystick-experiment.json")]
+    #[arg(long, default_value = "target/head-joystick-experiment.json")]
     pub report: PathBuf,
     #[arg(long, default_value_os_t = crate::project_file("rt_config/sim.toml"))]
     pub deployment: PathBuf,

@@ -11,7 +11,7 @@ use std::path::PathBuf;
 #[derive(clap::Args, Clone)]
 pub struct LongRunArgs {
     /// Report (JSON); the text table and the SVG are written beside it.
-    #[arg(long, default_value = "long-run.json")]
+    #[arg(long, default_value = "target/long-run.json")]
     pub report: PathBuf,
     #[arg(long, default_value_os_t = crate::project_file("rt_config/sim.toml"))]
     pub deployment: PathBuf,

@@ -199,7 +199,7 @@ pub struct RunArgs {
     #[arg(long, default_value_os_t = crate::project_file("scenarios/office_demo.toml"))]
     pub scenario: PathBuf,
     /// Report file (JSON); the SVG is written beside it.
-    #[arg(long, default_value = "rolland-report.json")]
+    #[arg(long, default_value = "target/rolland-report.json")]
     pub report: PathBuf,
     /// Run this long instead of the scenario's duration, s.
     #[arg(long)]
@@ -234,7 +234,7 @@ impl RunArgs {
         Self {
             deployment,
             scenario,
-            report: PathBuf::from("rolland-report.json"),
+            report: PathBuf::from("target/rolland-report.json"),
             duration,
             lockstep: false,
             run_id: None,

@@ -47,7 +47,7 @@ pub struct ReplayArgs {
     #[arg(default_value_os_t = crate::project_file("rt_config/sim.toml"))]
     pub deployment: PathBuf,
     /// The comparison of safety verdicts (JSON).
-    #[arg(long, default_value = "rolland-replay.json")]
+    #[arg(long, default_value = "target/rolland-replay.json")]
     pub report: PathBuf,
     /// Replay the safety checks deterministically through the step function on the recorded
     /// clock instead of live: every check and `cmd/safe` must come out identical.

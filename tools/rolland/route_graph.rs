@@ -11,7 +11,7 @@ pub struct RouteGraphArgs {
     #[arg(default_value_os_t = crate::project_file("scenarios/maps/office.annotations.yaml"))]
     pub annotations: PathBuf,
     /// The graph (JSON); its SVG is written beside it.
-    #[arg(long, default_value = "route-graph.json")]
+    #[arg(long, default_value = "target/route-graph.json")]
     pub out: PathBuf,
     /// Find the route to this place or region.
     #[arg(long)]

@@ -24,7 +24,7 @@ pub struct RoutesArgs {
     #[arg(long, default_value = "untrained")]
     pub participant: String,
     /// Table file (JSON); the text table and the SVG of all paths are written beside it.
-    #[arg(long, default_value = "routes-experiment.json")]
+    #[arg(long, default_value = "target/routes-experiment.json")]
     pub report: PathBuf,
     #[arg(long, default_value_os_t = crate::project_file("rt_config/sim.toml"))]
     pub deployment: PathBuf,

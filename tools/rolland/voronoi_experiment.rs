@@ -15,7 +15,7 @@ use std::path::PathBuf;
 #[derive(clap::Args, Clone)]
 pub struct VoronoiArgs {
     /// Report (JSON); the text table is written beside it.
-    #[arg(long, default_value = "voronoi-experiment.json")]
+    #[arg(long, default_value = "target/voronoi-experiment.json")]
     pub report: PathBuf,
     #[arg(long, default_value_os_t = crate::project_file("rt_config/sim.toml"))]
     pub deployment: PathBuf,
