@@ -26,7 +26,6 @@ use rolland_grids::DistanceTransform;
 use rolland_messages::*;
 use rolland_process::{Setting, SetupError, StepError};
 use serde::Deserialize;
-use std::f64::consts::SQRT_2;
 
 /// The grid's wire meaning is the message's; the names here are for the mapping code.
 pub use rolland_messages::{
@@ -34,10 +33,6 @@ pub use rolland_messages::{
 };
 const FREE_STEP: u8 = 6;
 const HIT_STEP: u8 = 48;
-/// How far beside the chair a wall running along its side is looked for at start-up, m.
-const WALL_SEARCH_M: f64 = 0.6;
-/// A wall seen at both ends of a blind strip this nearly at the same distance runs along it, m.
-const WALL_PARALLEL_M: f64 = 0.05;
 /// Re-centre the window when the chair is this far from its centre, m.
 const RECENTRE_M: f64 = 0.5;
 
@@ -51,13 +46,6 @@ pub struct MappingParams {
     /// than `fade_s` must not vanish from under the safety layer, and the free floor beside it
     /// must not turn unknown, which the safety layer counts as an obstacle.
     pub hold_m: f64,
-    /// At start-up, the strip this wide along each side of the chair's bounding box — where
-    /// neither scanner sees — is taken as free if the scanners see it free at both its ends,
-    /// m. 0 by default: a table leg 1 cm beside the chair is seen at neither end (with 5 cm,
-    /// 65 of 100 070 cases of `tests/swing_property.rs` swung into one). Up to a wall seen at
-    /// both ends of the strip (it runs along the side) the strip is taken as free whatever this
-    /// is; beyond, no turn is granted until driving straight has shown the chair its sides.
-    pub startup_side_m: f64,
     /// A scanner whose newest scan is older than this is silent (dead, unplugged, or its
     /// clock stalled), ms: 2.5 scan periods.
     pub scan_timeout_ms: f64,
@@ -76,7 +64,6 @@ impl Default for MappingParams {
         Self {
             fade_s: 8.0,
             hold_m: 0.3,
-            startup_side_m: 0.0,
             scan_timeout_ms: 100.0,
             max_invalid_fraction: 0.5,
             frozen_scans: 5,
@@ -95,11 +82,6 @@ impl MappingParams {
         if !(self.hold_m.is_finite() && self.hold_m >= 0.0) {
             return Err(format!(
                 "processes.{process}.params.hold_m: must be a distance ≥ 0 m"
-            ));
-        }
-        if !(self.startup_side_m.is_finite() && (0.0..=0.2).contains(&self.startup_side_m)) {
-            return Err(format!(
-                "processes.{process}.params.startup_side_m: must be within 0..=0.2 m"
             ));
         }
         if !(self.scan_timeout_ms.is_finite() && self.scan_timeout_ms > 0.0) {
@@ -141,10 +123,8 @@ pub struct MappingState {
     hold_radius: f64,
     /// The footprint's bounding box in the chair frame (`ChairConfig::footprint_bounds`).
     own_box: [f64; 4],
-    startup_side_m: f64,
-    /// Scanners integrated at least once; the sides are assumed once both have been.
-    scanned: [bool; 2],
-    sides_assumed: bool,
+    /// The chair's footprint (convex), chair frame.
+    footprint: Vec<[f64; 2]>,
     distance: DistanceTransform,
     distance_current: bool,
     distance_period_ns: u64,
@@ -210,9 +190,7 @@ impl MappingState {
             hold_centre,
             hold_radius: hold_radius + params.hold_m,
             own_box: [x0, x1, y0, y1],
-            startup_side_m: params.startup_side_m,
-            scanned: [false; 2],
-            sides_assumed: false,
+            footprint: chair.geometry.footprint.clone(),
             distance: DistanceTransform::new(GRID_SIDE, GRID_SIDE),
             distance_current: true,
             distance_period_ns: (params.distance_period_ms * 1e6) as u64,
@@ -432,80 +410,12 @@ impl MappingState {
         }
     }
 
-    /// The start-up assumptions for the scanners' blind strips along the chair's sides: the
-    /// unknown cells of a strip are free up to `startup_side_m` from the chair's box — less if
-    /// the scanners see an obstacle nearer at either end of the strip — and up to a wall seen
-    /// at both ends at about the same distance (it runs along the side: the wall's own cells
-    /// stay unknown, an obstacle to the check). Unseen space at an end leaves the side unknown.
-    fn assume_sides_free(&mut self, pose: &Pose2) {
-        let b = self.startup_side_m;
-        let [x0, x1, y0, y1] = self.own_box;
-        let end = 0.15;
-        for (edge, out) in [(y1, 1.0), (y0, -1.0)] {
-            let (lo, hi) = if out > 0.0 {
-                (edge, edge + WALL_SEARCH_M)
-            } else {
-                (edge - WALL_SEARCH_M, edge)
-            };
-            // Per end of the strip: the nearest obstacle's offset from the box, if any; None
-            // for the side if the end is not seen near the box.
-            let mut nearest = [f64::INFINITY; 2];
-            let mut seen = true;
-            for (k, (ex0, ex1)) in [(x1, x1 + end), (x0 - end, x0)].into_iter().enumerate() {
-                for (i, _, fy) in self.cells_in(pose, [ex0, ex1, lo, hi]) {
-                    let offset = (fy - edge) * out;
-                    match self.cells[i] {
-                        e if e >= OCCUPIED => nearest[k] = nearest[k].min(offset),
-                        UNKNOWN if offset < b.max(self.res) => seen = false,
-                        _ => {}
-                    }
-                }
-            }
-            if !seen {
-                continue;
-            }
-            let band = b.min(nearest[0]).min(nearest[1]);
-            let wall = match nearest {
-                [f, r] if f.is_finite() && r.is_finite() && (f - r).abs() <= WALL_PARALLEL_M => {
-                    f.min(r)
-                }
-                _ => 0.0,
-            };
-            let width = band.max(wall) - self.res;
-            for (i, _, fy) in self.cells_in(pose, [x0, x1, lo, hi]) {
-                if (fy - edge) * out <= width && self.cells[i] == UNKNOWN {
-                    self.cells[i] = FADED;
-                }
-            }
-        }
-    }
-
-    /// The cells whose centres lie in the chair-frame box `[x0, x1, y0, y1]` at `pose`, with
-    /// those centres in the chair frame.
-    fn cells_in(&self, pose: &Pose2, [x0, x1, y0, y1]: [f64; 4]) -> Vec<(usize, f64, f64)> {
-        let (sin, cos) = pose.theta.sin_cos();
-        let r = x0.abs().max(x1.abs()).hypot(y0.abs().max(y1.abs())) + self.res;
-        let (c0, r0) = self.cell(pose.x - r, pose.y - r);
-        let (c1, r1) = self.cell(pose.x + r, pose.y + r);
-        let side = GRID_SIDE as i64;
-        let mut out = Vec::new();
-        for row in r0.max(0)..=r1.min(side - 1) {
-            for col in c0.max(0)..=c1.min(side - 1) {
-                let x = ((self.origin_cell.0 + col) as f64 + 0.5) * self.res - pose.x;
-                let y = ((self.origin_cell.1 + row) as f64 + 0.5) * self.res - pose.y;
-                let (fx, fy) = (cos * x + sin * y, -sin * x + cos * y);
-                if (x0..=x1).contains(&fx) && (y0..=y1).contains(&fy) {
-                    out.push(((row * side + col) as usize, fx, fy));
-                }
-            }
-        }
-        out
-    }
-
-    /// Marks the unknown cells inside the chair's bounding box at `pose` free: nothing else
-    /// stands where the chair stands, though no scanner sees under it (at start-up, the cells
-    /// the safety layer would otherwise count as obstacles right against the chair's sides).
-    /// Evidence of an obstacle there is kept.
+    /// Marks the unknown cells wholly under the chair's footprint at `pose` free: nothing
+    /// else stands where the chair stands, though no scanner sees under it (at start-up, the
+    /// cells the safety layer would otherwise count as obstacles right against the chair's
+    /// sides). Not its bounding box: beside the chamfered corners and the slanted sides the box
+    /// reaches past the chair, and an unseen obstacle there (a bin's corner) would be taken for
+    /// free as the chair turned towards it. Evidence of an obstacle is kept.
     fn clear_under_chair(&mut self, pose: &Pose2) {
         let [x0, x1, y0, y1] = self.own_box;
         let (sin, cos) = pose.theta.sin_cos();
@@ -520,13 +430,17 @@ impl MappingState {
                 if self.cells[i] != UNKNOWN {
                     continue;
                 }
-                // The cell's centre in the chair frame; its whole square inside the box.
                 let x = ((self.origin_cell.0 + col) as f64 + 0.5) * self.res - pose.x;
                 let y = ((self.origin_cell.1 + row) as f64 + 0.5) * self.res - pose.y;
-                let (fx, fy) = (cos * x + sin * y, -sin * x + cos * y);
-                let inside =
-                    |v: f64, lo: f64, hi: f64| v - h * SQRT_2 >= lo && v + h * SQRT_2 <= hi;
-                if inside(fx, x0, x1) && inside(fy, y0, y1) {
+                // All four corners of the square inside the convex footprint: all of it is.
+                let under = [(-h, -h), (-h, h), (h, -h), (h, h)]
+                    .iter()
+                    .all(|&(dx, dy)| {
+                        let (cx, cy) = (x + dx, y + dy);
+                        let corner = [cos * cx + sin * cy, -sin * cx + cos * cy];
+                        rolland_chair::plane::point_in_polygon(&self.footprint, corner)
+                    });
+                if under {
                     self.cells[i] = FADED;
                 }
             }
@@ -581,11 +495,6 @@ impl MappingState {
             self.trace(start, end, hit);
         }
         self.scans_integrated += 1;
-        self.scanned[which] = true;
-        if self.scanned == [true; 2] && !self.sides_assumed {
-            self.sides_assumed = true;
-            self.assume_sides_free(pose);
-        }
         self.distance_current = false;
         Ok(())
     }
@@ -794,9 +703,11 @@ mod tests {
         };
         assert!(at(0.3, 0.0) < UNKNOWN, "under the chair");
         assert!(
-            at(-0.15, 0.25) < UNKNOWN && at(0.8, -0.25) < UNKNOWN,
+            at(-0.12, 0.22) < UNKNOWN && at(0.74, -0.2) < UNKNOWN,
             "under its corners"
         );
+        // Inside the bounding box but beside the footprint's slanted side: not under it.
+        assert_eq!(at(0.8, -0.305), UNKNOWN, "beside its front corner");
         assert_eq!(at(0.3, 0.40), UNKNOWN, "beside it");
         assert_eq!(at(-0.35, 0.0), UNKNOWN, "behind it");
     }
@@ -1063,6 +974,50 @@ mod tests {
             occupied > 300,
             "the walls around the chair are seen: {occupied} cells"
         );
+    }
+
+    /// The census start that found the start-up "wall seen at both ends of a blind strip"
+    /// assumption wrong: beside the chair a bin, the south wall at one end of the strip and the
+    /// east wall at the other at nearly the same distance. Nothing beside the chair is taken
+    /// as free at start-up, so the bin's unseen corner stays unknown (an obstacle to the check).
+    #[test]
+    fn nothing_beside_a_chair_just_started_is_taken_as_free() {
+        let chair = ChairConfig::rolland3();
+        let scenario = Scenario::parse(
+            "duration_s = 5\n[world]\nbuiltin = \"lab_course\"\n[start]\npose = [6.31, 0.796, 0.636]\n",
+            std::path::Path::new("t.toml"),
+        )
+        .unwrap();
+        let world: OccupancyMap = scenario
+            .load_world(&Footprint::new(&chair.geometry.footprint, 0.0125))
+            .unwrap();
+        let mut sim = SimState::new(world, &chair, &scenario, 0);
+        let mut m = mapping();
+        let mut s = LaserScan::boxed();
+        for k in 0..10u64 {
+            for which in 0..2 {
+                sim.render_scan(which, k * 20_000_000, &mut s);
+                m.integrate(&s, &Pose2::default()).unwrap();
+            }
+        }
+        // The bin's corner nearest the chair, (6.6, 0.5) in the world, in the odom frame.
+        let [wx, wy, wth] = scenario.start;
+        let (sn, cs) = wth.sin_cos();
+        let odom = |x: f64, y: f64| {
+            let (dx, dy) = (x - wx, y - wy);
+            (cs * dx + sn * dy, -sn * dx + cs * dy)
+        };
+        for (x, y) in [(6.61, 0.49), (6.65, 0.45), (6.7, 0.48)] {
+            let (ox, oy) = odom(x, y);
+            assert_eq!(
+                m.evidence_at(ox, oy),
+                Some(UNKNOWN),
+                "the bin at ({x}, {y})"
+            );
+        }
+        // The control: ahead of the chair the scanners see the floor free.
+        let (ox, oy) = odom(6.31 + 1.2 * cs, 0.796 + 1.2 * sn);
+        assert!(m.evidence_at(ox, oy).unwrap() < FADED);
     }
 
     #[test]
