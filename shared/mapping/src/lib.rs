@@ -26,6 +26,7 @@ use rolland_grids::DistanceTransform;
 use rolland_messages::*;
 use rolland_process::{Setting, SetupError, StepError};
 use serde::Deserialize;
+use std::f64::consts::SQRT_2;
 
 /// The grid's wire meaning is the message's; the names here are for the mapping code.
 pub use rolland_messages::{
@@ -123,8 +124,6 @@ pub struct MappingState {
     hold_radius: f64,
     /// The footprint's bounding box in the chair frame (`ChairConfig::footprint_bounds`).
     own_box: [f64; 4],
-    /// The chair's footprint (convex), chair frame.
-    footprint: Vec<[f64; 2]>,
     distance: DistanceTransform,
     distance_current: bool,
     distance_period_ns: u64,
@@ -190,7 +189,6 @@ impl MappingState {
             hold_centre,
             hold_radius: hold_radius + params.hold_m,
             own_box: [x0, x1, y0, y1],
-            footprint: chair.geometry.footprint.clone(),
             distance: DistanceTransform::new(GRID_SIDE, GRID_SIDE),
             distance_current: true,
             distance_period_ns: (params.distance_period_ms * 1e6) as u64,
@@ -410,12 +408,12 @@ impl MappingState {
         }
     }
 
-    /// Marks the unknown cells wholly under the chair's footprint at `pose` free: nothing
-    /// else stands where the chair stands, though no scanner sees under it (at start-up, the
-    /// cells the safety layer would otherwise count as obstacles right against the chair's
-    /// sides). Not its bounding box: beside the chamfered corners and the slanted sides the box
-    /// reaches past the chair, and an unseen obstacle there (a bin's corner) would be taken for
-    /// free as the chair turned towards it. Evidence of an obstacle is kept.
+    /// Marks the unknown cells inside the chair's bounding box at `pose` free: nothing else
+    /// stands where the chair stands, though no scanner sees under it (at start-up, the cells
+    /// the safety layer would otherwise count as obstacles right against the chair's sides).
+    /// The box, not the footprint: with the footprint, the unseen slivers beside its tapered
+    /// front held chairs just started against walls (3 of 9 000 poses of
+    /// `tests/swing_property.rs` trapped). Evidence of an obstacle there is kept.
     fn clear_under_chair(&mut self, pose: &Pose2) {
         let [x0, x1, y0, y1] = self.own_box;
         let (sin, cos) = pose.theta.sin_cos();
@@ -432,14 +430,11 @@ impl MappingState {
                 }
                 let x = ((self.origin_cell.0 + col) as f64 + 0.5) * self.res - pose.x;
                 let y = ((self.origin_cell.1 + row) as f64 + 0.5) * self.res - pose.y;
-                // All four corners of the square inside the convex footprint: all of it is.
-                let under = [(-h, -h), (-h, h), (h, -h), (h, h)]
-                    .iter()
-                    .all(|&(dx, dy)| {
-                        let (cx, cy) = (x + dx, y + dy);
-                        let corner = [cos * cx + sin * cy, -sin * cx + cos * cy];
-                        rolland_chair::plane::point_in_polygon(&self.footprint, corner)
-                    });
+                // The cell's centre in the chair frame; its whole square inside the box.
+                let (fx, fy) = (cos * x + sin * y, -sin * x + cos * y);
+                let inside =
+                    |v: f64, lo: f64, hi: f64| v - h * SQRT_2 >= lo && v + h * SQRT_2 <= hi;
+                let under = inside(fx, x0, x1) && inside(fy, y0, y1);
                 if under {
                     self.cells[i] = FADED;
                 }
@@ -706,8 +701,6 @@ mod tests {
             at(-0.12, 0.22) < UNKNOWN && at(0.74, -0.2) < UNKNOWN,
             "under its corners"
         );
-        // Inside the bounding box but beside the footprint's slanted side: not under it.
-        assert_eq!(at(0.8, -0.305), UNKNOWN, "beside its front corner");
         assert_eq!(at(0.3, 0.40), UNKNOWN, "beside it");
         assert_eq!(at(-0.35, 0.0), UNKNOWN, "behind it");
     }
