@@ -9,7 +9,9 @@
 //! stands — and, when moving, from the poses it came through — laid in by mapping. The
 //! scanners do not see beside the chair (190° each, front and back), so a chair just started
 //! has never seen its sides. Negative control: the same check with the unseen cells taken as
-//! free (what the check did before) lets the chair swing into walls.
+//! free (what the check did before) lets the chair swing into walls. A chair at rest touching
+//! only what no scan from where it stands can show (beside its tapered front, or within one
+//! grid cell: [`beside_the_taper`]) is counted apart, and must stay under 1 in 1 000.
 //!
 //! Never trapped, with it: at every pose at rest with an escape free in the world, the check
 //! grants one of ten escape commands.
