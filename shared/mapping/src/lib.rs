@@ -34,6 +34,11 @@ pub use rolland_messages::{
 };
 const FREE_STEP: u8 = 6;
 const HIT_STEP: u8 = 48;
+/// How far beside the chair a wall running along its side is looked for at start-up, m.
+const WALL_SEARCH_M: f64 = 0.6;
+/// A wall seen at both ends of a blind strip, and along each end, this nearly at the same
+/// distance runs along it, m.
+const WALL_PARALLEL_M: f64 = 0.05;
 /// Re-centre the window when the chair is this far from its centre, m.
 const RECENTRE_M: f64 = 0.5;
 
@@ -124,6 +129,9 @@ pub struct MappingState {
     hold_radius: f64,
     /// The footprint's bounding box in the chair frame (`ChairConfig::footprint_bounds`).
     own_box: [f64; 4],
+    /// Scanners integrated at least once; the sides are assumed once both have been.
+    scanned: [bool; 2],
+    sides_assumed: bool,
     distance: DistanceTransform,
     distance_current: bool,
     distance_period_ns: u64,
@@ -189,6 +197,8 @@ impl MappingState {
             hold_centre,
             hold_radius: hold_radius + params.hold_m,
             own_box: [x0, x1, y0, y1],
+            scanned: [false; 2],
+            sides_assumed: false,
             distance: DistanceTransform::new(GRID_SIDE, GRID_SIDE),
             distance_current: true,
             distance_period_ns: (params.distance_period_ms * 1e6) as u64,
@@ -408,6 +418,78 @@ impl MappingState {
         }
     }
 
+    /// The start-up assumption for the scanners' blind strips along the chair's sides: a strip
+    /// is free up to a wall seen at both of its ends, and along each end, at about the same
+    /// distance (it runs along the side: the wall's own cells stay unknown, an obstacle to the
+    /// check). Two walls meeting in a corner beside the chair are no such wall (the census
+    /// found a bin between them taken for free); unseen space at an end leaves the side unknown.
+    fn assume_sides_free(&mut self, pose: &Pose2) {
+        let [x0, x1, y0, y1] = self.own_box;
+        let half = 0.075;
+        for (edge, out) in [(y1, 1.0), (y0, -1.0)] {
+            let (lo, hi) = if out > 0.0 {
+                (edge, edge + WALL_SEARCH_M)
+            } else {
+                (edge - WALL_SEARCH_M, edge)
+            };
+            // The nearest obstacle's offset from the box in each half of each end of the strip.
+            let halves = [
+                (x1, x1 + half),
+                (x1 + half, x1 + 2.0 * half),
+                (x0 - 2.0 * half, x0 - half),
+                (x0 - half, x0),
+            ];
+            let mut nearest = [f64::INFINITY; 4];
+            let mut seen = true;
+            for (k, (ex0, ex1)) in halves.into_iter().enumerate() {
+                for (i, _, fy) in self.cells_in(pose, [ex0, ex1, lo, hi]) {
+                    let offset = (fy - edge) * out;
+                    match self.cells[i] {
+                        e if e >= OCCUPIED => nearest[k] = nearest[k].min(offset),
+                        UNKNOWN if offset < self.res => seen = false,
+                        _ => {}
+                    }
+                }
+            }
+            let (min, max) = nearest
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &n| {
+                    (a.min(n), b.max(n))
+                });
+            if !seen || !max.is_finite() || max - min > WALL_PARALLEL_M {
+                continue;
+            }
+            let width = min - self.res;
+            for (i, _, fy) in self.cells_in(pose, [x0, x1, lo, hi]) {
+                if (fy - edge) * out <= width && self.cells[i] == UNKNOWN {
+                    self.cells[i] = FADED;
+                }
+            }
+        }
+    }
+
+    /// The cells whose centres lie in the chair-frame box `[x0, x1, y0, y1]` at `pose`, with
+    /// those centres in the chair frame.
+    fn cells_in(&self, pose: &Pose2, [x0, x1, y0, y1]: [f64; 4]) -> Vec<(usize, f64, f64)> {
+        let (sin, cos) = pose.theta.sin_cos();
+        let r = x0.abs().max(x1.abs()).hypot(y0.abs().max(y1.abs())) + self.res;
+        let (c0, r0) = self.cell(pose.x - r, pose.y - r);
+        let (c1, r1) = self.cell(pose.x + r, pose.y + r);
+        let side = GRID_SIDE as i64;
+        let mut out = Vec::new();
+        for row in r0.max(0)..=r1.min(side - 1) {
+            for col in c0.max(0)..=c1.min(side - 1) {
+                let x = ((self.origin_cell.0 + col) as f64 + 0.5) * self.res - pose.x;
+                let y = ((self.origin_cell.1 + row) as f64 + 0.5) * self.res - pose.y;
+                let (fx, fy) = (cos * x + sin * y, -sin * x + cos * y);
+                if (x0..=x1).contains(&fx) && (y0..=y1).contains(&fy) {
+                    out.push(((row * side + col) as usize, fx, fy));
+                }
+            }
+        }
+        out
+    }
+
     /// Marks the unknown cells inside the chair's bounding box at `pose` free: nothing else
     /// stands where the chair stands, though no scanner sees under it (at start-up, the cells
     /// the safety layer would otherwise count as obstacles right against the chair's sides).
@@ -490,6 +572,11 @@ impl MappingState {
             self.trace(start, end, hit);
         }
         self.scans_integrated += 1;
+        self.scanned[which] = true;
+        if self.scanned == [true; 2] && !self.sides_assumed {
+            self.sides_assumed = true;
+            self.assume_sides_free(pose);
+        }
         self.distance_current = false;
         Ok(())
     }
@@ -971,10 +1058,10 @@ mod tests {
 
     /// The census start that found the start-up "wall seen at both ends of a blind strip"
     /// assumption wrong: beside the chair a bin, the south wall at one end of the strip and the
-    /// east wall at the other at nearly the same distance. Nothing beside the chair is taken
-    /// as free at start-up, so the bin's unseen corner stays unknown (an obstacle to the check).
+    /// east wall at the other at nearly the same distance. Two walls meeting are no wall along
+    /// the side, so the bin's unseen corner stays unknown (an obstacle to the check).
     #[test]
-    fn nothing_beside_a_chair_just_started_is_taken_as_free() {
+    fn two_walls_meeting_beside_a_chair_just_started_are_no_wall_along_it() {
         let chair = ChairConfig::rolland3();
         let scenario = Scenario::parse(
             "duration_s = 5\n[world]\nbuiltin = \"lab_course\"\n[start]\npose = [6.31, 0.796, 0.636]\n",
