@@ -635,8 +635,8 @@ pub const LIMIT_SUPERVISOR_STOP: u32 = 1 << 5;
 /// as an obstacle.
 pub const EVIDENCE_UNKNOWN: u8 = 127;
 /// Evidence of a cell nothing is known of that is no unseen obstacle: seen once and faded
-/// since, or under the chair — taken as free by the safety layer, as unknown by the route
-/// graph.
+/// since, under the chair, or beside it at start-up up to a wall along its side — taken as
+/// free by the safety layer, as unknown by the route graph.
 pub const EVIDENCE_FADED: u8 = 126;
 /// Evidence at or above this is an obstacle (`EvidenceGrid::cells`).
 pub const EVIDENCE_OCCUPIED: u8 = 128;
