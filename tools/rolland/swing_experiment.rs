@@ -77,6 +77,8 @@ const WORLDS: [&str; 5] = [
 /// One run: the world, start and what the user asks.
 #[derive(Debug, Clone, Serialize)]
 struct Start {
+    /// Seeds the start and the scenario: `--seed N --episodes 1` (or `--starts 1`) runs it again.
+    seed: u64,
     world: &'static str,
     pose: [f64; 3],
     clearance_m: f64,
@@ -94,7 +96,8 @@ pub struct ModeRow {
     /// Runs in which the chair moved less than 5 cm (held where it stood).
     pub held: usize,
     pub distance_m: f64,
-    /// The runs that collided (world, pose, first command).
+    /// The runs that collided (seed, world, pose, first command); each one's scenario is
+    /// written beside the report, in `<report>-collisions/`.
     pub examples: Vec<String>,
 }
 
@@ -111,7 +114,7 @@ pub fn swing(args: &SwingArgs) -> Result<(), String> {
     let starts: Vec<Start> = (0..args.starts as u64)
         .map(|i| census_start(seed + i))
         .collect::<Result<_, _>>()?;
-    let rows = census(&args.census, &starts, 6.0)?;
+    let rows = census(&args.census, &starts, 6.0, &args.report)?;
     report("swing", seed, &rows, starts.len(), &args.report)
 }
 
@@ -120,7 +123,7 @@ pub fn reckless(args: &RecklessArgs) -> Result<(), String> {
     let starts: Vec<Start> = (0..args.episodes as u64)
         .map(|i| reckless_start(seed + i, args.duration))
         .collect::<Result<_, _>>()?;
-    let rows = census(&args.census, &starts, args.duration)?;
+    let rows = census(&args.census, &starts, args.duration, &args.report)?;
     report("reckless", seed, &rows, starts.len(), &args.report)
 }
 
@@ -169,6 +172,7 @@ fn census_start(seed: u64) -> Result<Start, String> {
     };
     let w = rng.gen_range(0.5..1.2) * if rng.gen_bool(0.5) { 1.0 } else { -1.0 };
     Ok(Start {
+        seed,
         world,
         pose,
         clearance_m,
@@ -209,6 +213,7 @@ fn reckless_start(seed: u64, duration: f64) -> Result<Start, String> {
         t += rng.gen_range(0.8..2.0);
     }
     Ok(Start {
+        seed,
         world,
         pose,
         clearance_m,
@@ -216,16 +221,21 @@ fn reckless_start(seed: u64, duration: f64) -> Result<Start, String> {
     })
 }
 
-fn scenario(s: &Start, duration: f64, seed: u64) -> Result<Scenario, String> {
+/// The scenario of a start, as a file `rolland run --scenario` reads.
+fn scenario_text(s: &Start, duration: f64) -> String {
     let mut text = format!(
-        "name = \"swing\"\nduration_s = {duration}\nseed = {seed}\n[world]\nbuiltin = \"{}\"\n\
+        "name = \"swing\"\nduration_s = {duration}\nseed = {}\n[world]\nbuiltin = \"{}\"\n\
          [start]\npose = [{}, {}, {}]\n",
-        s.world, s.pose[0], s.pose[1], s.pose[2]
+        s.seed, s.world, s.pose[0], s.pose[1], s.pose[2]
     );
     for [t, v, w] in &s.user {
         text += &format!("[[user]]\nt = {t:.3}\nv = {v:.4}\nomega = {w:.4}\n");
     }
-    Scenario::parse(&text, Path::new("swing.toml")).map_err(|e| e.to_string())
+    text
+}
+
+fn scenario(s: &Start, duration: f64) -> Result<Scenario, String> {
+    Scenario::parse(&scenario_text(s, duration), Path::new("swing.toml")).map_err(|e| e.to_string())
 }
 
 /// The deployment with the safety process in `mode` ("off": the check switched off).
@@ -257,7 +267,12 @@ fn modes(safety: &str) -> Result<Vec<&str>, String> {
 }
 
 /// Every start in every mode and once without the check.
-fn census(args: &CensusArgs, starts: &[Start], duration: f64) -> Result<Vec<ModeRow>, String> {
+fn census(
+    args: &CensusArgs,
+    starts: &[Start],
+    duration: f64,
+    report: &Path,
+) -> Result<Vec<ModeRow>, String> {
     let (deployment, jobs) = (&args.deployment, args.jobs);
     let base = Deployment::load(deployment).map_err(|e| e.to_string())?;
     let chair = rolland_chair::load_chair_file(&base.chair_path).map_err(|e| e.to_string())?;
@@ -288,8 +303,8 @@ fn census(args: &CensusArgs, starts: &[Start], duration: f64) -> Result<Vec<Mode
             ("off", Some(n)) => &starts[..n.min(starts.len())],
             _ => starts,
         };
-        let runs = run_parallel(jobs, starts, |i, s| {
-            let sc = scenario(s, duration, i as u64 + 1)?;
+        let runs = run_parallel(jobs, starts, |_, s| {
+            let sc = scenario(s, duration)?;
             let world = &worlds.iter().find(|(w, _)| *w == s.world).ok_or("world")?.1;
             let (r, _) = run_lockstep_with(&d, &chair, &sc, world, t.clone())?;
             Ok((r.collisions, r.distance_m))
@@ -307,9 +322,14 @@ fn census(args: &CensusArgs, starts: &[Start], duration: f64) -> Result<Vec<Mode
                 row.collided_reversing += (s.user[0][1] < 0.0) as usize;
                 if row.examples.len() < 20 {
                     row.examples.push(format!(
-                        "{} at {:?} ({:.2} m off), first command v {:.2} ω {:.2}",
-                        s.world, s.pose, s.clearance_m, s.user[0][1], s.user[0][2]
+                        "seed {}: {} at {:?} ({:.2} m off), first command v {:.2} ω {:.2}",
+                        s.seed, s.world, s.pose, s.clearance_m, s.user[0][1], s.user[0][2]
                     ));
+                    if mode != "off" {
+                        let dir = report.with_extension("collisions");
+                        let file = dir.join(format!("{mode}-seed-{}.toml", s.seed));
+                        write_file(&file, &scenario_text(s, duration))?;
+                    }
                 }
             }
         }

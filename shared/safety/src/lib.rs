@@ -5,7 +5,8 @@
 //! evidence grid with its virtual sensor (the cells a full stop from that command would sweep):
 //! clear → forwarded; not clear → in `brake` mode (the thesis) the braking manoeuvre is
 //! commanded, in `assist` mode the largest speed along the same curvature whose virtual sensor
-//! is clear (the thesis's "Drive Assistant"). An unsafe verdict is released only after
+//! is clear (the thesis's "Drive Assistant"). A turn refused for space beside the chair that no
+//! scanner has seen yet is granted its straight part in every mode ([`Candidates`]). An unsafe verdict is released only after
 //! `release_cycles` clear checks in a row, so the chair does not flicker between the two.
 //! A desired command, odometry, evidence grid or supervisor order that is missing, stale, not
 //! finite or invalid brings the chair to rest. Only this step's output is published on `cmd/safe`.
@@ -272,6 +273,8 @@ struct Candidates {
     mode: SafetyMode,
     request: (f64, f64),
     steer_omega_max: f64,
+    /// The request is refused for a cell no scanner has seen (beside the chair).
+    refused_unseen: bool,
 }
 
 impl Candidates {
@@ -286,14 +289,17 @@ impl Candidates {
         }
     }
 
-    /// After them, in `assist` and `steer`, the request's straight part, slower and slower:
-    /// a turn that would sweep where the scanners have not seen (beside the chair, just
-    /// after start-up) is refused, and driving straight is what shows the chair its sides.
+    /// After them, the request's straight part: a turn that would sweep where the scanners
+    /// have not seen (beside the chair, just after start-up) is refused, and driving straight
+    /// is what shows the chair its sides. `assist` and `steer` try it slower and slower;
+    /// `brake` tries it at the requested speed, and only when the turn was refused for unseen
+    /// space — before a wall it has seen it brakes, as in the thesis — or a chair just
+    /// started whose user turns would be held for ever.
     fn straight(&self) -> usize {
         let (v, w) = self.request;
         match self.mode {
-            SafetyMode::Brake => 0,
             _ if v.abs() < 0.05 || w == 0.0 => 0,
+            SafetyMode::Brake => self.refused_unseen as usize,
             _ => ASSIST_SCALES.len(),
         }
     }
@@ -569,17 +575,19 @@ impl SafetyState {
             unseen: Some(EVIDENCE_UNKNOWN),
         };
         let pose = (odom.pose.x, odom.pose.y, odom.pose.theta);
+        let (limits, from, scratch) = (&self.limits, (self.v, self.omega), &mut self.scratch);
+        let mut check_command = |command: (f64, f64)| {
+            let (rv, rw) = ramp(limits, from, command, dt);
+            table.check(&view, pose, rv, rw, scratch)
+        };
+        let full = check_command((cv, cw));
         let candidates = Candidates {
             mode: self.mode,
             request: (cv, cw),
             steer_omega_max: self.steer_omega_max,
+            refused_unseen: full.blocked_unseen,
         };
-        let (limits, from, scratch) = (&self.limits, (self.v, self.omega), &mut self.scratch);
-        let mut check = |rank: usize| {
-            let (rv, rw) = ramp(limits, from, candidates.get(rank), dt);
-            table.check(&view, pose, rv, rw, scratch)
-        };
-        let full = check(0);
+        let mut check = |rank: usize| check_command(candidates.get(rank));
         // The best clear candidate now (none: only the braking manoeuvre is safe).
         let best = (0..candidates.len()).find_map(|rank| {
             let c = if rank == 0 { full } else { check(rank) };
@@ -1121,6 +1129,53 @@ mod tests {
         );
         // Negative control: the request itself is not clear there.
         assert!(!t.check(&view, pose, 1.0, 0.0, &mut scratch).clear);
+    }
+
+    /// Brake mode, from rest, asked for (0.5, ω) for 2 s on a grid where nothing but the
+    /// floor under the chair is seen (a chair just started, as mapping leaves it), or on one
+    /// with a wall seen 0.4 m to its left: the commands it sent.
+    fn brake_mode_turning_left(unseen: bool, w: f64) -> Vec<(VelocityCommand, SafetyCheck)> {
+        let mut s = state(SafetyMode::Brake);
+        let [x0, x1, y0, y1] = ChairConfig::rolland3().footprint_bounds();
+        let cell = |x: f64| (150.0 + (x / GRID_RESOLUTION_M as f64).floor()) as usize;
+        let mut now = 0;
+        (0..100)
+            .map(|_| {
+                now += 20 * MS;
+                let mut f = fresh(now, 0.5, w);
+                if unseen {
+                    f.grid.cells.fill(EVIDENCE_UNKNOWN);
+                    for r in cell(y0)..=cell(y1) {
+                        f.grid.cells[r * GRID_SIDE + cell(x0)..=r * GRID_SIDE + cell(x1)].fill(0);
+                    }
+                } else {
+                    for r in 166..168 {
+                        f.grid.cells[r * GRID_SIDE + 130..r * GRID_SIDE + 190].fill(255);
+                    }
+                }
+                run(&mut s, now, &f)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn brake_mode_drives_straight_on_where_a_turn_is_refused_for_unseen_space_only() {
+        // It turns no more than one ramp step (α_max · dt) at a time, as the sides show.
+        let started = brake_mode_turning_left(true, 0.8);
+        for (cmd, _) in &started[50..] {
+            assert!(cmd.v > 0.4 && cmd.omega.abs() <= 0.041, "{cmd:?}");
+        }
+        assert!(started.iter().any(|(_, k)| k.verdict == VERDICT_ASSIST));
+        // Negative controls: the same turn before a wall the chair has seen is braked for, as
+        // in the thesis; turning on the spot has no straight part, and is held.
+        let walled = brake_mode_turning_left(false, 0.8);
+        assert!(walled.iter().any(|(_, k)| k.verdict == VERDICT_BRAKE));
+        assert!(walled.iter().all(|(c, _)| c.v < 0.3 && c.omega >= c.v));
+        let straight = brake_mode_turning_left(false, 0.0);
+        assert!(
+            straight[straight.len() - 1].0.v > 0.4,
+            "the wall is beside, not ahead"
+        );
     }
 
     #[test]

@@ -80,6 +80,8 @@ pub struct Check {
     pub cells_hit: u32,
     /// Distance from the chair's cell to the nearest cell that blocks, m (∞ if none).
     pub nearest_hit_m: f64,
+    /// The nearest cell that blocks was never seen (a blind-zone cell beside the chair).
+    pub blocked_unseen: bool,
     pub stop: StopFigures,
 }
 
@@ -684,6 +686,7 @@ impl VirtualSensorTable {
             clear: true,
             nearest_hit_m: f64::INFINITY,
             cells_hit: scratch.hits.len() as u32,
+            blocked_unseen: false,
             stop: self.stops[is],
         };
         if scratch.hits.is_empty() {
@@ -709,7 +712,7 @@ impl VirtualSensorTable {
             let x = grid.origin_x + (c as f64 + 0.5) * self.res;
             let y = grid.origin_y + (r as f64 + 0.5) * self.res;
             if sweep.blocks(shape, h, x, y, self.cfg.margin_m) {
-                out.clear = false;
+                (out.clear, out.blocked_unseen) = (false, unseen);
                 out.nearest_hit_m =
                     (((c - col).pow(2) + (r - row).pow(2)) as f64).sqrt() * self.res;
                 break;
