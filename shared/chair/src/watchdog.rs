@@ -13,9 +13,11 @@ pub struct BaseCommand {
     pub supervisor_stop: bool,
 }
 
-/// The rule the simulator and the real `base` driver share: `cmd/safe` older than
-/// `cmd_timeout`, a `supervisor/stop` that is set, or no fresh `supervisor/stop` at all →
-/// brake at the deceleration limit. Otherwise follow `cmd/safe` within the acceleration limits.
+/// The rule the simulator and the real `base` driver share: `cmd/safe` that would be older
+/// than `cmd_timeout` before the next cycle, a `supervisor/stop` that is set, or no fresh
+/// `supervisor/stop` at all → brake by the [`StopModel`]. Otherwise follow `cmd/safe` within
+/// the acceleration limits. So the brakes act at most `cmd_timeout` after the last `cmd/safe`
+/// was checked — the safety check's reaction time must cover it.
 #[derive(Debug, Clone)]
 pub struct BaseWatchdog {
     cmd_timeout_ns: u64,
@@ -56,9 +58,12 @@ impl BaseWatchdog {
             Some((stamp, set)) => set || !fresh(stamp, self.stop_timeout_ns),
             None => true,
         };
+        // Followed now, a command is followed till the next cycle: that must not pass its
+        // timeout.
+        let cmd_timeout = self.cmd_timeout_ns.saturating_sub((dt * 1e9) as u64);
         let target = match cmd_safe {
             Some((stamp, tv, tw))
-                if fresh(stamp, self.cmd_timeout_ns) && tv.is_finite() && tw.is_finite() =>
+                if fresh(stamp, cmd_timeout) && tv.is_finite() && tw.is_finite() =>
             {
                 Some((
                     tv.clamp(-self.v_reverse_max, self.v_max),
@@ -139,6 +144,41 @@ mod tests {
             0.01,
         );
         assert!(!c.watchdog_braking && c.v == 1.0);
+    }
+
+    /// When the base, cycling every `period_ms` from `phase_ms`, first brakes after a
+    /// `cmd/safe` stamped at 0 and never followed by another, ms after the stamp.
+    fn braking_starts(period_ms: u64, phase_ms: u64) -> u64 {
+        let w = wd();
+        (0..)
+            .map(|k| phase_ms + k * period_ms)
+            .find(|&t| {
+                let c = w.command(
+                    t * MS,
+                    Some((0, 1.0, 0.0)),
+                    Some((t * MS, false)),
+                    1.0,
+                    0.0,
+                    period_ms as f64 / 1e3,
+                );
+                c.watchdog_braking
+            })
+            .unwrap_or(u64::MAX)
+    }
+
+    #[test]
+    fn the_brakes_act_by_the_command_timeout_whatever_the_cycle_phase() {
+        let timeout = ChairConfig::rolland3().base.cmd_timeout_ms as u64;
+        for period in [1, 4, 10, 20] {
+            let latest = (0..period).map(|p| braking_starts(period, p)).max();
+            assert!(latest <= Some(timeout), "period {period}: {latest:?} ms");
+            // Not before the timeout's last cycle: the rule is no stricter than it must be.
+            let earliest = (0..period).map(|p| braking_starts(period, p)).min();
+            assert!(
+                earliest > Some(timeout - 2 * period),
+                "period {period}: {earliest:?} ms"
+            );
+        }
     }
 
     #[test]

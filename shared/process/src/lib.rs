@@ -51,15 +51,19 @@ pub struct DeploymentFacts {
     /// From a scan to the wheels at the slowest, ms: a scanner's period, the safety
     /// process's and the base's (the simulator's or the driver's).
     pub chain_ms: f64,
+    /// The base brakes on its own at most this long after the last `cmd/safe` was checked
+    /// (the chair file's `base.cmd_timeout_ms`): the last command runs at most so long.
+    pub cmd_timeout_ms: f64,
 }
 
 impl Default for DeploymentFacts {
     /// The strict facts: no test switch, the default chain (25 Hz scans, safety every 20 ms,
-    /// the base every 10 ms).
+    /// the base every 10 ms), the default base timeout.
     fn default() -> Self {
         Self {
             test_switches: false,
             chain_ms: 70.0,
+            cmd_timeout_ms: 100.0,
         }
     }
 }

@@ -123,7 +123,8 @@ impl SafetyParams {
 
     /// The parameters against the deployment around them: a check switched off or weakened
     /// below its floors — a margin under 1 cm, a reaction time shorter than a scan takes to
-    /// reach the wheels (`facts.chain_ms`), an input timeout over 200 ms — is refused unless
+    /// reach the wheels (`facts.chain_ms`) or than the base follows its last command when
+    /// `cmd/safe` stops (`facts.cmd_timeout_ms`), an input timeout over 200 ms — is refused unless
     /// the deployment is a test one (`facts.test_switches`). The error names the field.
     pub fn judge(&self, facts: &rolland_process::DeploymentFacts) -> Result<(), String> {
         if facts.test_switches {
@@ -148,6 +149,15 @@ impl SafetyParams {
                 "params.reaction_time_s: {} s is shorter than a scan takes to reach the wheels \
                  in this deployment ({chain_s:.3} s: a scan period, the safety and the base \
                  periods); {why}",
+                self.reaction_time_s
+            ));
+        }
+        let timeout_s = facts.cmd_timeout_ms / 1000.0;
+        if self.reaction_time_s < timeout_s {
+            return Err(format!(
+                "params.reaction_time_s: {} s is shorter than the base follows the last \
+                 checked command when `cmd/safe` stops (the chair file's base.cmd_timeout_ms, \
+                 {timeout_s:.3} s): raise it or lower the timeout; {why}",
                 self.reaction_time_s
             ));
         }
@@ -1449,6 +1459,14 @@ mod tests {
         };
         let e = SafetyParams::default().judge(&slow).unwrap_err();
         assert!(e.starts_with("params.reaction_time_s"), "{e}");
+        // And against how long the base follows the last command when `cmd/safe` stops.
+        let lax_base = DeploymentFacts {
+            cmd_timeout_ms: 150.0,
+            ..chair
+        };
+        let e = SafetyParams::default().judge(&lax_base).unwrap_err();
+        assert!(e.contains("base.cmd_timeout_ms"), "{e}");
+        assert_eq!(SafetyParams::default().judge(&chair), Ok(()));
     }
 
     /// The chair's build (without the `fault-injection` feature) does not know the switch:

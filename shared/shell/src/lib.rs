@@ -47,6 +47,7 @@ pub fn facts(
     rolland_process::DeploymentFacts {
         test_switches: deployment.allows_test_switches(),
         chain_ms: deployment.chain_ms(chair),
+        cmd_timeout_ms: chair.base.cmd_timeout_ms,
     }
 }
 
