@@ -28,7 +28,7 @@ use rolland_mapping::{MappingParams, MappingState};
 use rolland_messages::*;
 use rolland_safety::{SafetyInputs, SafetyMode, SafetyParams, SafetyState};
 use rolland_safety_layer::table::BlindZones;
-use rolland_safety_layer::VirtualSensorTable;
+use rolland_safety_layer::{ConvexFootprint, VirtualSensorTable};
 use rolland_simulator::SimState as Simulator;
 use rolland_world::scenario::Scenario;
 use rolland_world::{Footprint, OccupancyMap};
@@ -333,7 +333,8 @@ fn beside_the_taper(
     let front_x = s.chair.scanners.front.pose[0].min(x_max);
     let mut taper: Vec<[f64; 2]> = fp.clone();
     taper.extend([[front_x, y_min], [front_x, y_max]]);
-    let taper = convex_hull(&taper);
+    let taper = ConvexFootprint::hull(&taper).expect("the chair file's footprint");
+    let taper = taper.vertices();
     let views = BlindZones::of(&s.chair);
     let in_frame = |p: (f64, f64, f64), x: f64, y: f64| {
         let (sn, cs) = p.2.sin_cos();
@@ -356,41 +357,13 @@ fn beside_the_taper(
             }
             touched += 1;
             let p = in_frame(start, x, y);
-            let beside = signed_distance(&taper, p) <= RES / 2.0 || signed_distance(fp, p) <= RES;
+            let beside = signed_distance(taper, p) <= RES / 2.0 || signed_distance(fp, p) <= RES;
             if !(views.blind(p[0], p[1]) && beside) {
                 return false;
             }
         }
     }
     touched > 0
-}
-
-/// The convex hull of `points`, counter-clockwise (Andrew's monotone chain).
-fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
-    let mut p = points.to_vec();
-    p.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
-        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-    };
-    let mut hull: Vec<[f64; 2]> = Vec::new();
-    for pass in 0..2 {
-        let start = hull.len();
-        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
-            Box::new(p.iter())
-        } else {
-            Box::new(p.iter().rev())
-        };
-        for &q in iter {
-            while hull.len() >= start + 2
-                && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0
-            {
-                hull.pop();
-            }
-            hull.push(q);
-        }
-        hull.pop();
-    }
-    hull
 }
 
 /// Distance from `p` to convex polygon `poly` (counter-clockwise), negative inside, m.
