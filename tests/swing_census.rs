@@ -73,3 +73,24 @@ fn reckless_users_from_near_walls_never_collide_and_do_without_the_check() {
         }
     }
 }
+
+/// The reckless episode that found v and ω braked each on its own (seed 55, office): turning
+/// away from a room's corner at full speed, refused, the chair braked — ω ended first and it
+/// ran on straight off the arc the check had predicted, into the wall. Stopping along the arc
+/// (`rolland_chair::StopModel`) it does not; without the check it does.
+#[test]
+fn the_episode_that_found_the_stop_leaving_its_arc_no_longer_collides() {
+    let r = experiment(&[
+        "reckless",
+        "--seed",
+        "55",
+        "--episodes",
+        "1",
+        "--safety",
+        "steer",
+        "--control",
+        "1",
+    ]);
+    let rows = rows(&r);
+    assert_eq!(rows, [("steer".into(), 1, 0), ("off".into(), 1, 1)]);
+}

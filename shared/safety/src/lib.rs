@@ -11,7 +11,7 @@
 //! A desired command, odometry, evidence grid or supervisor order that is missing, stale, not
 //! finite or invalid brings the chair to rest. Only this step's output is published on `cmd/safe`.
 
-use rolland_chair::{ramp_towards, ChairConfig, Limits};
+use rolland_chair::{ramp_towards, ChairConfig, Limits, StopModel};
 use rolland_messages::*;
 use rolland_process::age_ns;
 use rolland_process::{Prepared, Setting, SetupError, StepError};
@@ -770,7 +770,12 @@ impl SafetyState {
 }
 
 /// The command `to` after one cycle's acceleration limits, from `from` (what was sent last).
+/// To rest by the chair's [`StopModel`] (along the arc it drives, as the check predicts);
+/// towards anything else each speed within its limit.
 fn ramp(l: &Limits, from: (f64, f64), to: (f64, f64), dt: f64) -> (f64, f64) {
+    if to == (0.0, 0.0) {
+        return StopModel::of(l).brake(from.0, from.1, dt);
+    }
     let slowing = to.0.abs() < from.0.abs() || to.0 * from.0 < 0.0;
     let dv = if slowing { l.decel_max } else { l.accel_max } * dt;
     (

@@ -17,10 +17,11 @@ use rolland_chair::ChairConfig;
 
 const MAGIC: &[u8; 8] = b"RLVST\0\x02\0";
 /// The code the table's content follows: any change of it names a new cache file.
-const SOURCES: [&[u8]; 3] = [
+const SOURCES: [&[u8]; 4] = [
     include_bytes!("table.rs"),
     include_bytes!("sweep.rs"),
     include_bytes!("exact.rs"),
+    include_bytes!("../../chair/src/stop.rs"),
 ];
 
 /// The hash that names the table of these inputs.

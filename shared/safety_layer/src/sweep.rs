@@ -89,7 +89,9 @@ mod tests {
             for p in poses.windows(2) {
                 assert!(movement_bound(p[0], p[1], 0.9) <= bound + 1e-12);
             }
-            let d = v * 0.1 + v * v.abs() / (2.0 * l.decel_max);
+            // Both ramp to rest together, in the time the slower one needs at its limit.
+            let t = (v.abs() / l.decel_max).max(w.abs() / l.alpha_max);
+            let d = v * 0.1 + v * t / 2.0;
             let last = poses[poses.len() - 1];
             if w == 0.0 {
                 assert!((last.0 - d).abs() < 0.005, "{v}: {last:?} vs {d}");

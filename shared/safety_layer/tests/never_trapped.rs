@@ -15,7 +15,7 @@ use parry2d_f64::query;
 use parry2d_f64::shape::{ConvexPolygon, Cuboid};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rolland_chair::{integrate_pose, ramp_towards, ChairConfig};
+use rolland_chair::{integrate_pose, ChairConfig};
 use rolland_safety_layer::{CheckScratch, GridView, SensorConfig, VirtualSensorTable};
 use std::f64::consts::PI;
 
@@ -106,18 +106,18 @@ impl Oracle {
         }
     }
 
-    /// Every integration step of the braking manoeuvre from (v, ω) at `pose`.
+    /// Every integration step of the braking manoeuvre from (v, ω) at `pose`: 0.1 s at the
+    /// command, then v and ω falling linearly to rest together, in the time the slower of
+    /// them needs at its limit (the chair stops along its arc).
     fn manoeuvre(&self, pose: (f64, f64, f64), v: f64, w: f64) -> Vec<(f64, f64, f64)> {
         let l = &self.chair.limits;
         let dt = 0.001;
-        let (mut p, mut cv, mut cw, mut t) = (pose, v, w, 0.0);
+        let stop_s = (v.abs() / l.decel_max).max(w.abs() / l.alpha_max);
+        let (mut p, mut t) = (pose, 0.0);
         let mut out = vec![p];
-        while t < 0.1 || cv != 0.0 || cw != 0.0 {
-            if t >= 0.1 {
-                cv = ramp_towards(cv, 0.0, l.decel_max * dt);
-                cw = ramp_towards(cw, 0.0, l.alpha_max * dt);
-            }
-            p = integrate_pose(p.0, p.1, p.2, cv, cw, dt);
+        while t < 0.1 + stop_s {
+            let k = (1.0 - (t + dt - 0.1).max(0.0) / stop_s.max(1e-9)).max(0.0);
+            p = integrate_pose(p.0, p.1, p.2, v * k, w * k, dt);
             t += dt;
             out.push(p);
         }

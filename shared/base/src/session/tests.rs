@@ -182,6 +182,7 @@ fn the_drives_profile_ramps_stop_within_the_chairs_stop_model() {
         decel: chair.limits.decel_max,
         ..config
     };
-    let o = over(&slow, -0.4, 1.07);
+    // v and ω both at their limits till rest (0.6 s): the outer wheel slows at 2.06 m/s².
+    let o = over(&slow, 0.9, 1.2);
     assert!(o > 0.005, "the control must lag: {o:.4} m");
 }
