@@ -111,6 +111,25 @@ impl MappingParams {
     }
 }
 
+/// Odometry is not carried further than this to a scan's stamp, s: a scan so far from the
+/// newest pose is placed at the nearer end (the scanner's timeout refuses older ones).
+const POSE_SHIFT_MAX_S: f64 = 0.1;
+
+/// Where odometry says the chair was at `stamp_ns`: its newest pose carried back (or on) at
+/// its measured speeds. A scan placed at a pose taken after it puts what it saw further
+/// along the chair's way than it is — at 1.5 m/s, 1.5 cm per 10 ms, more than the check's
+/// margin.
+pub fn pose_at(odom: &Odometry, stamp_ns: u64) -> Pose2 {
+    let dt = (stamp_ns as i128 - odom.header.stamp_ns as i128) as f64 * 1e-9;
+    let dt = dt.clamp(-POSE_SHIFT_MAX_S, POSE_SHIFT_MAX_S);
+    let p = odom.pose;
+    if !(odom.v.is_finite() && odom.omega.is_finite()) {
+        return p;
+    }
+    let (x, y, theta) = rolland_chair::integrate_pose(p.x, p.y, p.theta, odom.v, odom.omega, dt);
+    Pose2::new(x, y, theta)
+}
+
 pub struct MappingState {
     cells: Vec<u8>,
     /// The re-centred window is built here, then swapped with `cells`.
@@ -210,7 +229,8 @@ impl MappingState {
         }
     }
 
-    /// One cycle: lays in every scan not seen before (from the newest odometry pose), checks
+    /// One cycle: lays in every scan not seen before (from where odometry says the chair was
+    /// at the scan's stamp, [`pose_at`]), checks
     /// both scanners' health, and says whether the grids are to be published. A scanner that
     /// is silent, frozen or reads mostly nonsense withholds the grids: the chair must not drive
     /// on a map with a blind side.
@@ -221,7 +241,7 @@ impl MappingState {
         odom: Option<&Odometry>,
     ) -> MappingCycle {
         let mut out = MappingCycle::default();
-        let Some(pose) = odom.map(|o| o.pose) else {
+        let Some(odom) = odom else {
             return out; // no odometry yet: nothing can be placed
         };
         let mut stamp = None::<(u64, u64)>;
@@ -232,6 +252,7 @@ impl MappingState {
             }
             self.scanners[i].seen_seq = scan.header.seq;
             let checked = self.check_scan(i, scan);
+            let pose = pose_at(odom, scan.header.stamp_ns);
             match checked.and_then(|()| self.integrate(scan, &pose)) {
                 Ok(()) => {
                     self.scanners[i].refused = None;
@@ -853,6 +874,65 @@ mod tests {
             ..Default::default()
         };
         m.step(t, [Some(&f), Some(&r)], Some(&odom))
+    }
+
+    /// A scan taken 20 ms before the newest odometry, the chair driving ahead at 1.5 m/s:
+    /// laid in from where the chair was when it was taken, the wall 2 m ahead of the front
+    /// scanner is where it is. Negative control: from the newest pose (odometry that says
+    /// nothing of its speed) it lands 3 cm further on — three times the check's margin.
+    #[test]
+    fn a_scan_is_laid_in_from_where_the_chair_was_when_it_was_taken() {
+        let wall_x = |v: f64| {
+            let mut m = mapping();
+            let mut f = scan(2.0);
+            f.header = Header {
+                seq: 1,
+                stamp_ns: 1_000_000_000,
+                origin_ns: 1_000_000_000,
+            };
+            let odom = Odometry {
+                header: Header {
+                    seq: 1,
+                    stamp_ns: 1_020_000_000,
+                    origin_ns: 1_020_000_000,
+                },
+                pose: Pose2::new(0.03, 0.0, 0.0),
+                v,
+                ..Default::default()
+            };
+            m.step(1_020_000_000, [Some(&f), None], Some(&odom));
+            let (ox, _) = m.origin();
+            let c = (0..GRID_SIDE)
+                .filter(|&c| m.cells()[(GRID_SIDE / 2) * GRID_SIDE + c] >= OCCUPIED)
+                .max()
+                .expect("the wall");
+            ox + (c as f64 + 0.5) * 0.025
+        };
+        // The wall is at x = 0.78 + 2.0 = 2.78: its cell's centre within half a cell.
+        assert!((wall_x(1.5) - 2.78).abs() <= 0.0125 + 1e-9, "{}", wall_x(1.5));
+        assert!(wall_x(0.0) - 2.78 > 0.02, "{}", wall_x(0.0));
+    }
+
+    #[test]
+    fn pose_at_carries_odometry_back_at_its_speeds_and_no_further_than_its_bound() {
+        let odom = Odometry {
+            header: Header {
+                stamp_ns: 2_000_000_000,
+                ..Default::default()
+            },
+            pose: Pose2::new(1.0, 2.0, 0.5),
+            v: 0.0,
+            omega: 1.0,
+            ..Default::default()
+        };
+        let p = pose_at(&odom, 1_950_000_000);
+        assert!((p.theta - 0.45).abs() < 1e-9 && (p.x, p.y) == (1.0, 2.0));
+        assert!((pose_at(&odom, 0).theta - (0.5 - POSE_SHIFT_MAX_S)).abs() < 1e-9);
+        let broken = Odometry {
+            v: f64::NAN,
+            ..odom
+        };
+        assert_eq!(pose_at(&broken, 0), odom.pose);
     }
 
     #[test]
