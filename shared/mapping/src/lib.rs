@@ -884,18 +884,15 @@ mod tests {
     fn a_scan_is_laid_in_from_where_the_chair_was_when_it_was_taken() {
         let wall_x = |v: f64| {
             let mut m = mapping();
-            let mut f = scan(2.0);
-            f.header = Header {
+            let stamped = |t: u64| Header {
                 seq: 1,
-                stamp_ns: 1_000_000_000,
-                origin_ns: 1_000_000_000,
+                stamp_ns: t,
+                origin_ns: t,
             };
+            let mut f = scan(2.0);
+            f.header = stamped(1_000_000_000);
             let odom = Odometry {
-                header: Header {
-                    seq: 1,
-                    stamp_ns: 1_020_000_000,
-                    origin_ns: 1_020_000_000,
-                },
+                header: stamped(1_020_000_000),
                 pose: Pose2::new(0.03, 0.0, 0.0),
                 v,
                 ..Default::default()
@@ -909,7 +906,11 @@ mod tests {
             ox + (c as f64 + 0.5) * 0.025
         };
         // The wall is at x = 0.78 + 2.0 = 2.78: its cell's centre within half a cell.
-        assert!((wall_x(1.5) - 2.78).abs() <= 0.0125 + 1e-9, "{}", wall_x(1.5));
+        assert!(
+            (wall_x(1.5) - 2.78).abs() <= 0.0125 + 1e-9,
+            "{}",
+            wall_x(1.5)
+        );
         assert!(wall_x(0.0) - 2.78 > 0.02, "{}", wall_x(0.0));
     }
 
