@@ -169,27 +169,47 @@ fn the_chair_deployments_refuse_the_check_switched_off_or_weakened() {
     assert!(!facts("rt_config/rolland3.toml").allows_test_switches());
     assert!(!facts("rt_config/chair_emulated.toml").allows_test_switches());
     assert!(facts("rt_config/sim.toml").allows_test_switches());
-    for source in ["rt_config/chair_emulated.toml"] {
-        for (edit, field) in [
-            (
-                "obstacle_check = false",
-                "processes.safety.params.obstacle_check",
-            ),
-            ("margin_m = 0.005", "processes.safety.params.margin_m"),
-            (
-                "reaction_time_s = 0.03",
-                "processes.safety.params.reaction_time_s",
-            ),
-            (
-                "grid_timeout_ms = 500.0",
-                "processes.safety.params.grid_timeout_ms",
-            ),
-        ] {
-            let with = format!("{params}\n{edit}");
-            let dep = deployment_copy(dir.path(), source, "weak.toml", &[(params, &with)]);
-            let r = rolland_run(dir.path(), &dep, &scen, &[]);
-            expect_refused(&r, &["weak.toml", field]);
-        }
+    let margin = "margin_m = 0.03";
+    let base = "[processes.base.params]";
+    let weak = |edit: &str| format!("{params}\n{edit}");
+    for (from, to, field) in [
+        (
+            params,
+            weak("obstacle_check = false"),
+            "processes.safety.params.obstacle_check",
+        ),
+        (
+            margin,
+            "margin_m = 0.005".into(),
+            "processes.safety.params.margin_m",
+        ),
+        // Above the floor, but under what the drives' own stop may leave the predicted one by.
+        (
+            margin,
+            "margin_m = 0.02".into(),
+            "processes.safety.params.margin_m",
+        ),
+        (
+            params,
+            weak("reaction_time_s = 0.03"),
+            "processes.safety.params.reaction_time_s",
+        ),
+        (
+            params,
+            weak("grid_timeout_ms = 500.0"),
+            "processes.safety.params.grid_timeout_ms",
+        ),
+        // The drives would run the last command past the reaction time once the PC is silent.
+        (
+            base,
+            format!("{base}\npc_heartbeat_timeout_ms = 150"),
+            "pc_heartbeat_timeout_ms",
+        ),
+    ] {
+        let source = "rt_config/chair_emulated.toml";
+        let dep = deployment_copy(dir.path(), source, "weak.toml", &[(from, to.as_str())]);
+        let r = rolland_run(dir.path(), &dep, &scen, &[]);
+        expect_refused(&r, &["weak.toml", field]);
     }
     let dep = sim_deployment(
         dir.path(),

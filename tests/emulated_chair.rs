@@ -61,7 +61,8 @@ fn the_emulated_chair_drives_the_office_demo_as_the_simulation_does() {
     assert!(common::f(&base["published"]) > 2000.0, "{base}");
 }
 
-/// The emulated deployment is sim.toml with the scanners' drivers: nothing else may drift.
+/// The emulated deployment is sim.toml with the drivers (and the margin drives ask for):
+/// nothing else may drift.
 #[test]
 fn the_emulated_deployment_is_the_simulated_one_with_the_drivers() {
     let read = |f: &str| -> toml::Table {
@@ -83,6 +84,15 @@ fn the_emulated_deployment_is_the_simulated_one_with_the_drivers() {
     let emulate = sim_section.remove("params").unwrap();
     assert_eq!(emulate["emulate"].as_array().unwrap().len(), 4);
     kept.insert("sim".into(), sim_section.into());
+    // With drives, the margin covers their own stop when the PC falls silent.
+    let safety = kept["safety"]["params"].as_table().unwrap().clone();
+    let mut safety = safety;
+    let margin = safety.remove("margin_m").and_then(|m| m.as_float());
+    assert_eq!(margin, Some(rolland_chair::QUICK_STOP_OUT_M));
+    kept["safety"]
+        .as_table_mut()
+        .unwrap()
+        .insert("params".into(), safety.into());
     emulated.insert("processes".into(), kept.into());
     emulated["deployment"]
         .as_table_mut()

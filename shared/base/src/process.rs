@@ -10,7 +10,7 @@ use crate::bus::CanBus;
 use crate::canopen::Message;
 use crate::session::{BaseConfig, BaseSession};
 use crate::socketcan::SocketCanLink;
-use rolland_chair::{integrate_pose, wheel_speeds, BaseWatchdog};
+use rolland_chair::{integrate_pose, wheel_speeds, BaseWatchdog, StopModel};
 use rolland_devices::status::StatusKeeper;
 use rolland_devices::{check_device, driver_path};
 use rolland_messages::*;
@@ -85,9 +85,9 @@ impl BaseParams {
             ));
         }
         if !(10..=1000).contains(&self.heartbeat_ms)
-            || self.pc_heartbeat_timeout_ms < 2 * self.heartbeat_ms
+            || !(20..=1000).contains(&self.pc_heartbeat_timeout_ms)
         {
-            return Err(format!("{section}.heartbeat_ms = {}, pc_heartbeat_timeout_ms = {}: 10..=1000, and the timeout at least twice it", self.heartbeat_ms, self.pc_heartbeat_timeout_ms));
+            return Err(format!("{section}.heartbeat_ms = {}, pc_heartbeat_timeout_ms = {}: 10..=1000 and 20..=1000 ms", self.heartbeat_ms, self.pc_heartbeat_timeout_ms));
         }
         for (name, v) in [
             ("reopen_s", self.reopen_s),
@@ -120,7 +120,8 @@ impl BaseParams {
             // The drives' own ramps leave the chair's limits to the watchdog.
             accel: chair.limits.accel_max * 2.0,
             decel: chair.limits.decel_max * 2.0,
-            quick_stop_decel: chair.limits.decel_max,
+            quick_stop_decel: StopModel::of(&chair.limits)
+                .quick_stop_decel(chair.geometry.axle_width_m),
             heartbeat_ms: self.heartbeat_ms,
             pc_heartbeat_timeout_ms: self.pc_heartbeat_timeout_ms,
             ..BaseConfig::default()

@@ -25,8 +25,8 @@ pub struct BaseConfig {
     pub accel: f64,
     pub decel: f64,
     pub quick_stop_decel: f64,
-    /// The drives' heartbeat period, and the PC's (which the drives consume, allowing
-    /// `pc_heartbeat_timeout_ms`), ms.
+    /// The drives' heartbeat period, and how long they wait for the PC's (sent five times
+    /// within it) before they stop on their own, ms.
     pub heartbeat_ms: u16,
     pub pc_heartbeat_timeout_ms: u16,
     /// An SDO answer not come in this long is asked again.
@@ -43,7 +43,7 @@ impl Default for BaseConfig {
             decel: 2.0,
             quick_stop_decel: 3.0,
             heartbeat_ms: 50,
-            pc_heartbeat_timeout_ms: 150,
+            pc_heartbeat_timeout_ms: rolland_chair::DRIVES_PC_TIMEOUT_MS,
             sdo_timeout_ns: 200_000_000,
         }
     }
@@ -251,7 +251,9 @@ impl BaseSession {
             });
         }
         if now_ns >= self.next_heartbeat_ns {
-            self.next_heartbeat_ns = now_ns + u64::from(self.config.heartbeat_ms) * 1_000_000;
+            // Five beats within the drives' wait: a late cycle or two is not a silent PC.
+            let period_ms = (self.config.pc_heartbeat_timeout_ms / 5).max(1);
+            self.next_heartbeat_ns = now_ns + u64::from(period_ms) * 1_000_000;
             out.push(Message::Heartbeat {
                 node: PC_NODE,
                 state: state::OPERATIONAL,

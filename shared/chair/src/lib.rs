@@ -15,5 +15,5 @@ mod watchdog;
 pub use config::ConfigError;
 pub use geometry::{load_chair_file, ChairConfig, ChairError, Limits, ScannerConfig};
 pub use kinematics::{integrate_pose, normalize_angle, ramp_towards, wheel_speeds};
-pub use stop::StopModel;
+pub use stop::{StopModel, DRIVES_PC_TIMEOUT_MS, QUICK_STOP_OUT_M};
 pub use watchdog::{BaseCommand, BaseWatchdog};

@@ -9,6 +9,16 @@
 
 use crate::Limits;
 
+/// How long the drives run their last target once the PC's heartbeat stops, by default, ms
+/// (CiA 402 consumer heartbeat, 1016h). With the safety period and two base periods it fits
+/// the check's reaction time, so the drives' own stop begins within the predicted hold.
+pub const DRIVES_PC_TIMEOUT_MS: u16 = 50;
+
+/// How far the chair may come out of the predicted stop's sweep when the drives stop it on
+/// their own ([`StopModel::quick_stop_decel`]), m: a chair deployment's margin is at least
+/// this (rolland-base's `the_drives_own_quick_stop_…` test measures it).
+pub const QUICK_STOP_OUT_M: f64 = 0.03;
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StopModel {
     /// m/s².
@@ -45,6 +55,16 @@ impl StopModel {
     /// ramp is slower lags behind the stop (and the chair stops further than predicted).
     pub fn wheel_decel_max(&self, axle_width_m: f64) -> f64 {
         self.decel_max + self.alpha_max * axle_width_m / 2.0
+    }
+
+    /// The drives' own stop when the PC falls silent (CiA 402 quick stop, 6085h), m/s² at
+    /// each wheel. Each wheel brakes on its own ramp, so the inner wheel of a turn stops
+    /// first and the chair pivots off the model's arc; twice the fastest a wheel slows in the
+    /// model's stop keeps it within [`QUICK_STOP_OUT_M`] of the predicted sweep (at the
+    /// model's own rate it leaves it by up to 0.45 m). A fault stop: harder, but still under
+    /// half a g.
+    pub fn quick_stop_decel(&self, axle_width_m: f64) -> f64 {
+        2.0 * self.wheel_decel_max(axle_width_m)
     }
 }
 

@@ -54,16 +54,21 @@ pub struct DeploymentFacts {
     /// The base brakes on its own at most this long after the last `cmd/safe` was checked
     /// (the chair file's `base.cmd_timeout_ms`): the last command runs at most so long.
     pub cmd_timeout_ms: f64,
+    /// The drives run the last target they were sent at most this long after its command was
+    /// checked, once the PC falls silent (the safety period, two base periods and the drives'
+    /// wait for the PC's heartbeat, the base's `pc_heartbeat_timeout_ms`); 0 with no drives.
+    pub drive_hold_ms: f64,
 }
 
 impl Default for DeploymentFacts {
     /// The strict facts: no test switch, the default chain (25 Hz scans, safety every 20 ms,
-    /// the base every 10 ms), the default base timeout.
+    /// the base every 10 ms), the default base timeout and drives' wait.
     fn default() -> Self {
         Self {
             test_switches: false,
             chain_ms: 70.0,
             cmd_timeout_ms: 100.0,
+            drive_hold_ms: 90.0,
         }
     }
 }

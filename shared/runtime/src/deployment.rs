@@ -314,6 +314,30 @@ impl Deployment {
         scan_ms + safety + base
     }
 
+    /// How long the drives may run the last target after its command was checked, once the
+    /// PC falls silent, ms: the safety period, two base periods and the drives' wait for the
+    /// PC's heartbeat (the base driver's `pc_heartbeat_timeout_ms`); 0 without a base driver.
+    pub fn drive_hold_ms(&self) -> f64 {
+        let period = |binary: &str| {
+            self.processes
+                .values()
+                .find(|p| p.binary == binary)
+                .map(|p| (p.period_ms, p))
+        };
+        let Some((base_ms, base)) = period("rolland-base") else {
+            return 0.0;
+        };
+        let wait_ms = base
+            .params
+            .get("pc_heartbeat_timeout_ms")
+            .and_then(toml::Value::as_integer)
+            .map_or(f64::from(rolland_chair::DRIVES_PC_TIMEOUT_MS), |ms| {
+                ms as f64
+            });
+        let safety_ms = period("rolland-safety").map_or(0.0, |(ms, _)| ms);
+        safety_ms + 2.0 * base_ms + wait_ms
+    }
+
     pub fn process(&self, name: &str) -> Result<&ProcessSection, DeploymentError> {
         self.processes
             .get(name)
@@ -485,5 +509,21 @@ priority = 80
             .unwrap_err()
             .to_string();
         assert!(e.contains("processes.nope"), "{e}");
+    }
+
+    /// The drives' hold counts the safety period, two base periods and the base's wait for
+    /// the PC's heartbeat, as set or by default; a deployment without a base driver has none.
+    #[test]
+    fn the_drives_hold_is_read_from_the_base_drivers_section() {
+        let d = Deployment::parse(GOOD, Path::new("d.toml")).unwrap();
+        assert_eq!(d.drive_hold_ms(), 0.0);
+        let base = "\n[processes.base]\nbinary = \"rolland-base\"\ncritical = true\n\
+                    period_ms = 10\ndeadline_ms = 8\n";
+        let d = Deployment::parse(&format!("{GOOD}{base}"), Path::new("d.toml")).unwrap();
+        let wait = f64::from(rolland_chair::DRIVES_PC_TIMEOUT_MS);
+        assert_eq!(d.drive_hold_ms(), 20.0 + 20.0 + wait);
+        let set = format!("{GOOD}{base}[processes.base.params]\npc_heartbeat_timeout_ms = 150\n");
+        let d = Deployment::parse(&set, Path::new("d.toml")).unwrap();
+        assert_eq!(d.drive_hold_ms(), 190.0);
     }
 }

@@ -124,7 +124,8 @@ impl SafetyParams {
     /// The parameters against the deployment around them: a check switched off or weakened
     /// below its floors — a margin under 1 cm, a reaction time shorter than a scan takes to
     /// reach the wheels (`facts.chain_ms`) or than the base follows its last command when
-    /// `cmd/safe` stops (`facts.cmd_timeout_ms`), an input timeout over 200 ms — is refused unless
+    /// `cmd/safe` stops (`facts.cmd_timeout_ms`) or the drives run it when the PC falls silent
+    /// (`facts.drive_hold_ms`), an input timeout over 200 ms — is refused unless
     /// the deployment is a test one (`facts.test_switches`). The error names the field.
     pub fn judge(&self, facts: &rolland_process::DeploymentFacts) -> Result<(), String> {
         if facts.test_switches {
@@ -143,6 +144,14 @@ impl SafetyParams {
                 self.margin_m
             ));
         }
+        let out_m = rolland_chair::QUICK_STOP_OUT_M;
+        if facts.drive_hold_ms > 0.0 && self.margin_m < out_m {
+            return Err(format!(
+                "params.margin_m: {} m is under the {out_m} m the drives' own stop may leave \
+                 the predicted one by when the PC falls silent; {why}",
+                self.margin_m
+            ));
+        }
         let chain_s = facts.chain_ms / 1000.0;
         if self.reaction_time_s < chain_s {
             return Err(format!(
@@ -158,6 +167,15 @@ impl SafetyParams {
                 "params.reaction_time_s: {} s is shorter than the base follows the last \
                  checked command when `cmd/safe` stops (the chair file's base.cmd_timeout_ms, \
                  {timeout_s:.3} s): raise it or lower the timeout; {why}",
+                self.reaction_time_s
+            ));
+        }
+        let hold_s = facts.drive_hold_ms / 1000.0;
+        if self.reaction_time_s < hold_s {
+            return Err(format!(
+                "params.reaction_time_s: {} s is shorter than the drives run the last command \
+                 when the PC falls silent ({hold_s:.3} s: the safety period, two base periods \
+                 and the base's pc_heartbeat_timeout_ms): lower the timeout; {why}",
                 self.reaction_time_s
             ));
         }
@@ -1409,6 +1427,15 @@ mod tests {
         assert_eq!(out.header.origin_ns, 117 * MS);
     }
 
+    /// The safety parameters of a deployment that drives the base's drives: the default, with
+    /// the margin that covers the drives' own stop.
+    fn on_drives() -> SafetyParams {
+        SafetyParams {
+            margin_m: rolland_chair::QUICK_STOP_OUT_M,
+            ..SafetyParams::default()
+        }
+    }
+
     /// A chair deployment (no test switches) refuses a check switched off or weakened below
     /// its floors, naming the field; a test deployment lets each through (the negative
     /// control of the refusal).
@@ -1420,35 +1447,35 @@ mod tests {
             test_switches: true,
             ..chair
         };
-        assert_eq!(SafetyParams::default().judge(&chair), Ok(()));
+        assert_eq!(on_drives().judge(&chair), Ok(()));
         let weakened: Vec<(&str, SafetyParams)> = vec![
             #[cfg(feature = "fault-injection")]
             (
                 "params.obstacle_check",
                 SafetyParams {
                     obstacle_check: false,
-                    ..SafetyParams::default()
+                    ..on_drives()
                 },
             ),
             (
                 "params.margin_m",
                 SafetyParams {
                     margin_m: 0.005,
-                    ..SafetyParams::default()
+                    ..on_drives()
                 },
             ),
             (
                 "params.reaction_time_s",
                 SafetyParams {
                     reaction_time_s: 0.05,
-                    ..SafetyParams::default()
+                    ..on_drives()
                 },
             ),
             (
                 "params.grid_timeout_ms",
                 SafetyParams {
                     grid_timeout_ms: 500.0,
-                    ..SafetyParams::default()
+                    ..on_drives()
                 },
             ),
         ];
@@ -1462,16 +1489,42 @@ mod tests {
             chain_ms: 120.0,
             ..chair
         };
-        let e = SafetyParams::default().judge(&slow).unwrap_err();
+        let e = on_drives().judge(&slow).unwrap_err();
         assert!(e.starts_with("params.reaction_time_s"), "{e}");
         // And against how long the base follows the last command when `cmd/safe` stops.
         let lax_base = DeploymentFacts {
             cmd_timeout_ms: 150.0,
             ..chair
         };
-        let e = SafetyParams::default().judge(&lax_base).unwrap_err();
+        let e = on_drives().judge(&lax_base).unwrap_err();
         assert!(e.contains("base.cmd_timeout_ms"), "{e}");
-        assert_eq!(SafetyParams::default().judge(&chair), Ok(()));
+        // And against how long the drives run it on their own when the PC falls silent.
+        let slow_drives = DeploymentFacts {
+            drive_hold_ms: 190.0,
+            ..chair
+        };
+        let e = on_drives().judge(&slow_drives).unwrap_err();
+        assert!(e.contains("pc_heartbeat_timeout_ms"), "{e}");
+        // With drives, the margin covers the drives' own stop; the simulator has none.
+        let thin = SafetyParams {
+            margin_m: 0.02,
+            ..on_drives()
+        };
+        assert_eq!(
+            SafetyParams::default().margin_m,
+            0.01,
+            "the simulator's margin"
+        );
+        assert!(thin
+            .judge(&chair)
+            .unwrap_err()
+            .starts_with("params.margin_m"));
+        let simulated = DeploymentFacts {
+            drive_hold_ms: 0.0,
+            ..chair
+        };
+        assert_eq!(thin.judge(&simulated), Ok(()));
+        assert_eq!(on_drives().judge(&chair), Ok(()));
     }
 
     /// The chair's build (without the `fault-injection` feature) does not know the switch:

@@ -48,6 +48,7 @@ pub fn facts(
         test_switches: deployment.allows_test_switches(),
         chain_ms: deployment.chain_ms(chair),
         cmd_timeout_ms: chair.base.cmd_timeout_ms,
+        drive_hold_ms: deployment.drive_hold_ms(),
     }
 }
 
