@@ -39,7 +39,7 @@ struct Browser {
 impl Browser {
     fn open(exe: &str, url: &str) -> Browser {
         let profile = tempfile::tempdir().unwrap();
-        // The flags of a closed network (README, `env`): no background connections.
+        // The flags of a closed network (the machine notes, `env`): no background connections.
         let child = Command::new(exe)
             .args([
                 "--headless",

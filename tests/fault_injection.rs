@@ -6,8 +6,8 @@
 //! after 1 s of health).
 //!
 //! The matrix (fault × process → detection, stopping distance, recovery) is written to
-//! `target/fault-matrix.md`; `ROLLAND_UPDATE_README=1 cargo test --release --test
-//! fault_injection` also replaces it in the README.
+//! `target/fault-matrix.md`; `ROLLAND_UPDATE_DOCS=1 cargo test --release --test
+//! fault_injection` also replaces it in docs/ON_THE_CHAIR.md.
 
 mod common;
 
@@ -31,7 +31,7 @@ struct Case {
     /// Extra TOML fields of the `[[fault]]` entry.
     extra: &'static str,
     expect: Expect,
-    /// What the chair is expected to do (the README's matrix prints it).
+    /// What the chair is expected to do (the fault matrix in docs/ON_THE_CHAIR.md prints it).
     doc: &'static str,
 }
 
@@ -511,7 +511,7 @@ fn negative_control_an_unchecked_frozen_scanner_fails_the_suite() {
 }
 
 /// The matrix of every group run so far, in group order, to `target/fault-matrix.md` (and
-/// the README with `ROLLAND_UPDATE_README=1`).
+/// docs/ON_THE_CHAIR.md with `ROLLAND_UPDATE_DOCS=1`).
 fn write_matrix() {
     let rows = ROWS.lock().unwrap_or_else(|p| p.into_inner());
     let mut sorted: Vec<&(usize, Vec<Row>)> = rows.iter().collect();
@@ -531,8 +531,8 @@ fn write_matrix() {
     let target = repo().join("target");
     let _ = std::fs::create_dir_all(&target);
     let _ = std::fs::write(target.join("fault-matrix.md"), &t);
-    if std::env::var("ROLLAND_UPDATE_README").is_ok() && sorted.len() == groups().len() {
-        let readme = repo().join("README.md");
+    if std::env::var("ROLLAND_UPDATE_DOCS").is_ok() && sorted.len() == groups().len() {
+        let readme = repo().join("docs/ON_THE_CHAIR.md");
         let text = std::fs::read_to_string(&readme).unwrap();
         let (a, b) = ("<!-- fault-matrix:begin -->\n", "<!-- fault-matrix:end -->");
         if let (Some(i), Some(j)) = (text.find(a), text.find(b)) {

@@ -183,7 +183,7 @@ fn tracking_holds_the_chair_on_an_s_bend_under_slip() {
 
 /// Issue 13 item 6: the project's tracking (reference 5 cm past the closest point, eq. 4.5 on
 /// top of a feed-forward) against eq. 4.4 at the closest point and eq. 4.5 as printed, same
-/// gains, same S-bend and slip. The README quotes these figures.
+/// gains, same S-bend and slip. docs/DRIVING.md quotes these figures.
 #[test]
 fn the_projects_tracking_holds_the_s_bend_where_the_printed_equations_do_not() {
     let project = ControlParams::default();

@@ -1,4 +1,4 @@
-//! The soak's short version (the README has the long one): a run of the demo deployment keeps
+//! The soak's short version (docs/ON_THE_CHAIR.md has the long one): a run of the demo deployment keeps
 //! every process's memory flat after the warm-up and its report says so; a leaking fixture
 //! process beside it shows the check can fail.
 

@@ -2,7 +2,7 @@
 //! `rolland experiment reckless`), in their short form: started near walls and at corridor
 //! ends, no run with the check collides in `assist`, `brake` or `steer`, and without the
 //! check (the negative control) the same runs do. The full figures (2 000 starts, 1 000
-//! episodes of 40 s) are in the README with the commands.
+//! episodes of 40 s) are in docs/RESULTS.md with the commands.
 
 mod common;
 use common::*;

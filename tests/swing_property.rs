@@ -16,7 +16,7 @@
 //! Never trapped, with it: at every pose at rest with an escape free in the world, the check
 //! grants one of ten escape commands.
 //!
-//! `ROLLAND_SWING_CASES=N` sets the number of cases (CI: 6 000; the README's figure: 100 000).
+//! `ROLLAND_SWING_CASES=N` sets the number of cases (CI: 6 000; docs/RESULTS.md's figure: 100 000).
 
 mod common;
 

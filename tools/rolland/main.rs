@@ -114,7 +114,7 @@ enum Command {
     /// Drive a running set where a route description leads ("leave the room, turn left, take
     /// the first door on the left"), interpreted on its floor plan from where the chair is.
     Describe {
-        /// The description (see the README's grammar).
+        /// The description (docs/DRIVING.md, "Describing the route").
         text: String,
         #[arg(long)]
         run_id: String,
@@ -141,7 +141,7 @@ enum Command {
     View(view::ViewArgs),
     /// Replay a recording's sensor and user inputs into a deployment; compare safety verdicts.
     Replay(record::ReplayArgs),
-    /// Inject a fault into a running deployment (see the README's fault table).
+    /// Inject a fault into a running deployment (docs/ON_THE_CHAIR.md's fault table).
     Fault(fault::FaultArgs),
     /// Clear a latched safe stop (refused while a critical process is not up).
     Clear {

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 #[derive(clap::Args, Clone)]
 pub struct RouteGraphArgs {
-    /// The annotation file (YAML: the map, regions, doors, named places; see the README).
+    /// The annotation file (YAML: the map, regions, doors, named places; see docs/DRIVING.md).
     #[arg(default_value_os_t = crate::project_file("scenarios/maps/office.annotations.yaml"))]
     pub annotations: PathBuf,
     /// The graph (JSON); its SVG is written beside it.

@@ -6,7 +6,7 @@
 //! footprint as a parry2d convex polygon. Negative controls: the table alone (no exact
 //! decision) and the table as it was before it (`old_table.rs`) trap.
 //!
-//! `ROLLAND_TRAP_POSES=N` sets the number of poses (CI: 1 500; the README's figure: 10 000).
+//! `ROLLAND_TRAP_POSES=N` sets the number of poses (CI: 1 500; docs/RESULTS.md's figure: 10 000).
 
 mod old_table;
 

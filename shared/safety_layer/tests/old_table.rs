@@ -8,7 +8,7 @@
 //! stop — the system's reaction time at (v, ω), then braking at the chair's deceleration
 //! limits. A command is safe when no occupied cell lies in its virtual sensor.
 //!
-//! **Layout (decided by measurement, see the README):** one table per heading bucket, in grid
+//! **Layout (decided by measurement, see docs/RESULTS.md):** one table per heading bucket, in grid
 //! cells relative to the chair's cell, as row spans, so a check is a handful of contiguous
 //! byte scans with no trigonometry. The sweep is computed once per (v, ω) bucket in the chair
 //! frame as a distance field; each heading bucket then rasterises it conservatively: a grid
