@@ -301,12 +301,7 @@ impl Deployment {
     pub fn chain_ms(&self, chair: &rolland_chair::ChairConfig) -> f64 {
         let s = &chair.scanners;
         let scan_ms = 1000.0 / s.front.rate_hz.min(s.rear.rate_hz);
-        let period = |binary: &str| {
-            self.processes
-                .values()
-                .find(|p| p.binary == binary)
-                .map(|p| p.period_ms)
-        };
+        let period = |binary: &str| self.running(binary).map(|p| p.period_ms);
         let safety = period("rolland-safety").unwrap_or(0.0);
         let base = period("rolland-base")
             .or(period("rolland-sim"))
@@ -318,13 +313,7 @@ impl Deployment {
     /// PC falls silent, ms: the safety period, two base periods and the drives' wait for the
     /// PC's heartbeat (the base driver's `pc_heartbeat_timeout_ms`); 0 without a base driver.
     pub fn drive_hold_ms(&self) -> f64 {
-        let period = |binary: &str| {
-            self.processes
-                .values()
-                .find(|p| p.binary == binary)
-                .map(|p| (p.period_ms, p))
-        };
-        let Some((base_ms, base)) = period("rolland-base") else {
+        let Some(base) = self.running("rolland-base") else {
             return 0.0;
         };
         let wait_ms = base
@@ -334,8 +323,13 @@ impl Deployment {
             .map_or(f64::from(rolland_chair::DRIVES_PC_TIMEOUT_MS), |ms| {
                 ms as f64
             });
-        let safety_ms = period("rolland-safety").map_or(0.0, |(ms, _)| ms);
-        safety_ms + 2.0 * base_ms + wait_ms
+        let safety_ms = self.running("rolland-safety").map_or(0.0, |p| p.period_ms);
+        safety_ms + 2.0 * base.period_ms + wait_ms
+    }
+
+    /// The section that runs `binary`, if any.
+    fn running(&self, binary: &str) -> Option<&ProcessSection> {
+        self.processes.values().find(|p| p.binary == binary)
     }
 
     pub fn process(&self, name: &str) -> Result<&ProcessSection, DeploymentError> {

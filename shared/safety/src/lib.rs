@@ -1484,27 +1484,38 @@ mod tests {
             assert!(e.starts_with(field), "{field}: {e}");
             assert_eq!(p.judge(&test), Ok(()), "{field} in a test deployment");
         }
-        // The reaction time is judged against the deployment's own chain.
-        let slow = DeploymentFacts {
-            chain_ms: 120.0,
-            ..chair
-        };
-        let e = on_drives().judge(&slow).unwrap_err();
-        assert!(e.starts_with("params.reaction_time_s"), "{e}");
-        // And against how long the base follows the last command when `cmd/safe` stops.
-        let lax_base = DeploymentFacts {
-            cmd_timeout_ms: 150.0,
-            ..chair
-        };
-        let e = on_drives().judge(&lax_base).unwrap_err();
-        assert!(e.contains("base.cmd_timeout_ms"), "{e}");
-        // And against how long the drives run it on their own when the PC falls silent.
-        let slow_drives = DeploymentFacts {
-            drive_hold_ms: 190.0,
-            ..chair
-        };
-        let e = on_drives().judge(&slow_drives).unwrap_err();
-        assert!(e.contains("pc_heartbeat_timeout_ms"), "{e}");
+        // The reaction time is judged against the deployment's own chain, how long the base
+        // follows the last command when `cmd/safe` stops, and how long the drives run it on
+        // their own when the PC falls silent.
+        for (facts, names) in [
+            (
+                DeploymentFacts {
+                    chain_ms: 120.0,
+                    ..chair
+                },
+                "params.reaction_time_s",
+            ),
+            (
+                DeploymentFacts {
+                    cmd_timeout_ms: 150.0,
+                    ..chair
+                },
+                "base.cmd_timeout_ms",
+            ),
+            (
+                DeploymentFacts {
+                    drive_hold_ms: 190.0,
+                    ..chair
+                },
+                "pc_heartbeat_timeout_ms",
+            ),
+        ] {
+            let e = on_drives().judge(&facts).unwrap_err();
+            assert!(
+                e.starts_with("params.reaction_time_s") && e.contains(names),
+                "{e}"
+            );
+        }
         // With drives, the margin covers the drives' own stop; the simulator has none.
         let thin = SafetyParams {
             margin_m: 0.02,
